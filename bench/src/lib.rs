@@ -1,0 +1,4 @@
+//! # bench
+//!
+//! Benchmarks: criterion benches of the step functions (`benches/`), and later
+//! the transport latency binaries (issue 4).

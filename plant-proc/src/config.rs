@@ -1,0 +1,158 @@
+//! Configuration errors: every one names the file, the key and what was expected.
+
+use std::path::PathBuf;
+
+/// A ship or environment description that could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// The file could not be read.
+    #[error("{path}: cannot read: {source}")]
+    Io {
+        /// File that failed.
+        path: PathBuf,
+        /// Underlying error.
+        source: std::io::Error,
+    },
+    /// The file is not valid TOML, has an unknown key, or a value of the wrong type.
+    #[error("{path}: {message}")]
+    Parse {
+        /// File that failed.
+        path: PathBuf,
+        /// Parser message (names the key and line).
+        message: String,
+    },
+    /// A value is outside its physical or numerical range.
+    #[error("{path}: {key} = {value}: expected {expected}")]
+    Invalid {
+        /// File that holds the value.
+        path: PathBuf,
+        /// Dotted key of the value, e.g. `principal.length_pp_m`.
+        key: String,
+        /// The offending value as written.
+        value: String,
+        /// The accepted range in words.
+        expected: String,
+    },
+}
+
+/// Collects range checks for one file so each failure names the file and key.
+pub(crate) struct Validator<'a> {
+    pub(crate) path: &'a std::path::Path,
+}
+
+impl Validator<'_> {
+    fn invalid(&self, key: &str, value: f64, expected: String) -> ConfigError {
+        ConfigError::Invalid {
+            path: self.path.to_path_buf(),
+            key: key.to_string(),
+            value: format!("{value}"),
+            expected,
+        }
+    }
+
+    /// Requires a finite value within `[lo, hi]`.
+    pub(crate) fn range(&self, key: &str, value: f64, lo: f64, hi: f64) -> Result<(), ConfigError> {
+        if value.is_finite() && value >= lo && value <= hi {
+            Ok(())
+        } else {
+            Err(self.invalid(key, value, format!("a finite number in [{lo}, {hi}]")))
+        }
+    }
+
+    /// Requires a finite value strictly greater than zero and at most `hi`.
+    pub(crate) fn positive(&self, key: &str, value: f64, hi: f64) -> Result<(), ConfigError> {
+        if value.is_finite() && value > 0.0 && value <= hi {
+            Ok(())
+        } else {
+            Err(self.invalid(key, value, format!("a finite number in (0, {hi}]")))
+        }
+    }
+
+    /// Requires any finite value.
+    pub(crate) fn finite(&self, key: &str, value: f64) -> Result<(), ConfigError> {
+        if value.is_finite() {
+            Ok(())
+        } else {
+            Err(self.invalid(key, value, "a finite number".to_string()))
+        }
+    }
+}
+
+/// Reads and parses a TOML file into `T`, refusing unknown keys (the types use
+/// `deny_unknown_fields`).
+pub fn read_toml<T: serde::de::DeserializeOwned>(path: &std::path::Path) -> Result<T, ConfigError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse_toml(path, &text)
+}
+
+/// Parses TOML text that came from `path` (used for error messages only).
+pub fn parse_toml<T: serde::de::DeserializeOwned>(
+    path: &std::path::Path,
+    text: &str,
+) -> Result<T, ConfigError> {
+    toml::from_str(text).map_err(|e| ConfigError::Parse {
+        path: path.to_path_buf(),
+        message: e.to_string().trim_end().to_string(),
+    })
+}
+
+/// Applies `key=value` overrides (dotted keys, TOML values) to a parsed document,
+/// so a study can vary one coefficient without editing the file.
+pub fn apply_overrides(
+    path: &std::path::Path,
+    doc: &mut toml::Value,
+    overrides: &[String],
+) -> Result<(), ConfigError> {
+    for item in overrides {
+        let bad = |message: String| ConfigError::Parse {
+            path: path.to_path_buf(),
+            message: format!("override `{item}`: {message}"),
+        };
+        let (key, raw) = item
+            .split_once('=')
+            .ok_or_else(|| bad("expected key=value".to_string()))?;
+        let value: toml::Value = toml::from_str::<toml::Table>(&format!("v = {}", raw.trim()))
+            .map_err(|e| bad(format!("value is not TOML: {e}")))?
+            .remove("v")
+            .ok_or_else(|| bad("empty value".to_string()))?;
+        let mut node = &mut *doc;
+        let parts: Vec<&str> = key.trim().split('.').collect();
+        for (i, part) in parts.iter().enumerate() {
+            let table = node
+                .as_table_mut()
+                .ok_or_else(|| bad(format!("`{part}` is not inside a table")))?;
+            if i + 1 == parts.len() {
+                if !table.contains_key(*part) {
+                    return Err(bad(format!("no key `{key}` in the file")));
+                }
+                table.insert((*part).to_string(), value.clone());
+                break;
+            }
+            node = table
+                .get_mut(*part)
+                .ok_or_else(|| bad(format!("no table `{part}` in the file")))?;
+        }
+    }
+    Ok(())
+}
+
+/// Reads a TOML file, applies overrides, and deserialises it into `T`.
+pub fn read_toml_with_overrides<T: serde::de::DeserializeOwned>(
+    path: &std::path::Path,
+    overrides: &[String],
+) -> Result<T, ConfigError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let mut doc: toml::Value = parse_toml(path, &text)?;
+    apply_overrides(path, &mut doc, overrides)?;
+    doc.try_into()
+        .map_err(|e: toml::de::Error| ConfigError::Parse {
+            path: path.to_path_buf(),
+            message: e.to_string().trim_end().to_string(),
+        })
+}

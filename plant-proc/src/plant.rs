@@ -1,0 +1,247 @@
+//! The plant: MMG model + steering gear + environment, advanced by fixed-step RK4.
+
+use serde::{Deserialize, Serialize};
+
+use crate::environment::{Environment, EnvironmentLoads};
+use crate::mmg::{BodyVelocity, MmgForces, MmgModel};
+use crate::steering::{GearStep, SteeringGear};
+
+/// Numerical settings of the integration.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IntegrationSettings {
+    /// Fixed RK4 step (s). 0.5 s reproduces 0.1 s results at full scale (spec 1.11).
+    pub step_s: f64,
+    /// Guard for U -> 0 in the non-dimensional velocities (m/s).
+    pub speed_floor_mps: f64,
+}
+
+/// The full plant state: everything needed to resume a run exactly.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct PlantState {
+    /// Simulated time (s).
+    pub t_s: f64,
+    /// Midship position north (m).
+    pub x_m: f64,
+    /// Midship position east (m).
+    pub y_m: f64,
+    /// Heading, clockwise from North, *continuous* (not wrapped) so that turning
+    /// manoeuvres can count full circles (rad).
+    pub heading_rad: f64,
+    /// Velocities through the water at midship.
+    pub velocity: BodyVelocity,
+    /// Actual rudder angle, positive = starboard turn (rad).
+    pub rudder_rad: f64,
+}
+
+/// What happened in one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepReport {
+    /// State at the end of the step.
+    pub state: PlantState,
+    /// Steering gear outcome of the step.
+    pub gear: GearStep,
+    /// Calm-water forces at the start of the step.
+    pub forces: MmgForces,
+    /// Environmental loads at the start of the step.
+    pub environment: EnvironmentLoads,
+    /// Accelerations (u_dot, v_dot, r_dot) at the start of the step.
+    pub acceleration: BodyVelocity,
+}
+
+/// A ship in its environment.
+#[derive(Debug, Clone)]
+pub struct Plant {
+    model: MmgModel,
+    gear: SteeringGear,
+    environment: Environment,
+    settings: IntegrationSettings,
+    propeller_rps: f64,
+    state: PlantState,
+}
+
+type Vec6 = [f64; 6];
+
+impl Plant {
+    /// A plant at `state` with propeller revolutions `propeller_rps` held constant.
+    pub fn new(
+        model: MmgModel,
+        environment: Environment,
+        settings: IntegrationSettings,
+        propeller_rps: f64,
+        state: PlantState,
+    ) -> Self {
+        let gear = SteeringGear::new(&model.ship().file.steering_gear);
+        Plant {
+            model,
+            gear,
+            environment,
+            settings,
+            propeller_rps,
+            state,
+        }
+    }
+
+    /// A plant heading `heading_rad` at `speed_mps` through the water, with the
+    /// propeller set to the calm-water straight-running equilibrium at that speed.
+    pub fn at_equilibrium(
+        model: MmgModel,
+        environment: Environment,
+        settings: IntegrationSettings,
+        speed_mps: f64,
+        heading_rad: f64,
+    ) -> Self {
+        let rps = model.equilibrium_rps(speed_mps);
+        let state = PlantState {
+            heading_rad,
+            velocity: BodyVelocity {
+                u_mps: speed_mps,
+                ..BodyVelocity::default()
+            },
+            ..PlantState::default()
+        };
+        Plant::new(model, environment, settings, rps, state)
+    }
+
+    /// Current state.
+    pub fn state(&self) -> &PlantState {
+        &self.state
+    }
+
+    /// Replaces the state (restore after a restart).
+    pub fn set_state(&mut self, state: PlantState) {
+        self.state = state;
+    }
+
+    /// The force model.
+    pub fn model(&self) -> &MmgModel {
+        &self.model
+    }
+
+    /// The steering gear.
+    pub fn gear(&self) -> &SteeringGear {
+        &self.gear
+    }
+
+    /// The environment.
+    pub fn environment(&self) -> &Environment {
+        &self.environment
+    }
+
+    /// Propeller revolutions (rev/s).
+    pub fn propeller_rps(&self) -> f64 {
+        self.propeller_rps
+    }
+
+    /// Integration settings.
+    pub fn settings(&self) -> &IntegrationSettings {
+        &self.settings
+    }
+
+    /// Velocity over ground in body axes (u, v) for the current state.
+    pub fn ground_velocity(&self) -> (f64, f64) {
+        let (u_c, v_c) = self
+            .environment
+            .current
+            .body_velocity(self.state.heading_rad);
+        (
+            self.state.velocity.u_mps + u_c,
+            self.state.velocity.v_mps + v_c,
+        )
+    }
+
+    fn derivative(
+        &self,
+        t_s: f64,
+        wind_speed_mps: f64,
+        y: &Vec6,
+        rudder_rad: f64,
+    ) -> (Vec6, MmgForces, EnvironmentLoads, BodyVelocity) {
+        let [x, yy, psi, u, v, r] = *y;
+        let vel = BodyVelocity {
+            u_mps: u,
+            v_mps: v,
+            r_radps: r,
+        };
+        let forces = self.model.forces(&vel, rudder_rad, self.propeller_rps);
+        let current = &self.environment.current;
+        let (u_c, v_c) = current.body_velocity(psi);
+        let env = self
+            .environment
+            .loads(t_s, wind_speed_mps, x, yy, psi, u + u_c, v + v_c);
+        let acc = self
+            .model
+            .accelerations(&vel, &(forces.total() + env.total()));
+        let (c_north, c_east) = current.earth_velocity();
+        let (s, c) = psi.sin_cos();
+        (
+            [
+                u * c - v * s + c_north,
+                u * s + v * c + c_east,
+                r,
+                acc.u_mps,
+                acc.v_mps,
+                acc.r_radps,
+            ],
+            forces,
+            env,
+            acc,
+        )
+    }
+
+    /// Advances one step with rudder command `command_rad`. The gear moves the
+    /// rudder over the step; RK4 sees the rudder interpolated linearly between its
+    /// start and end angles, which is exact while the gear runs at a constant rate.
+    pub fn step(&mut self, command_rad: f64) -> StepReport {
+        let h = self.settings.step_s;
+        let s0 = self.state;
+        let gear = self.gear.step(s0.rudder_rad, command_rad, h);
+        let (d0, d1) = (s0.rudder_rad, gear.rudder_rad);
+        let y0: Vec6 = [
+            s0.x_m,
+            s0.y_m,
+            s0.heading_rad,
+            s0.velocity.u_mps,
+            s0.velocity.v_mps,
+            s0.velocity.r_radps,
+        ];
+        let add = |y: &Vec6, k: &Vec6, f: f64| -> Vec6 { std::array::from_fn(|i| y[i] + f * k[i]) };
+        let t = s0.t_s;
+        let env = &self.environment;
+        let (w0, w_mid, w1) = (
+            env.wind_speed_mps(t),
+            env.wind_speed_mps(t + 0.5 * h),
+            env.wind_speed_mps(t + h),
+        );
+        let (k1, forces, environment, acceleration) = self.derivative(t, w0, &y0, d0);
+        let mid = 0.5 * (d0 + d1);
+        let k2 = self
+            .derivative(t + 0.5 * h, w_mid, &add(&y0, &k1, 0.5 * h), mid)
+            .0;
+        let k3 = self
+            .derivative(t + 0.5 * h, w_mid, &add(&y0, &k2, 0.5 * h), mid)
+            .0;
+        let k4 = self.derivative(t + h, w1, &add(&y0, &k3, h), d1).0;
+        let y1: Vec6 =
+            std::array::from_fn(|i| y0[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+        self.state = PlantState {
+            t_s: t + h,
+            x_m: y1[0],
+            y_m: y1[1],
+            heading_rad: y1[2],
+            velocity: BodyVelocity {
+                u_mps: y1[3],
+                v_mps: y1[4],
+                r_radps: y1[5],
+            },
+            rudder_rad: d1,
+        };
+        StepReport {
+            state: self.state,
+            gear,
+            forces,
+            environment,
+            acceleration,
+        }
+    }
+}

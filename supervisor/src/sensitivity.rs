@@ -1,0 +1,144 @@
+//! Sensitivity of the manoeuvre indices to the coefficients the sources disagree on
+//! (spec ship-model.md 1.10 item 5). A study file lists variants as overrides.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use plant_proc::config::read_toml;
+use plant_proc::{ConfigError, Ship};
+use serde::{Deserialize, Serialize};
+
+use crate::manoeuvre::{self, ManoeuvreError, ManoeuvreSetup, Side};
+
+/// A study: named variants, each a list of `key=value` ship overrides.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Study {
+    /// The variants, the first being the baseline.
+    pub variant: Vec<Variant>,
+}
+
+/// One variant of the study.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Variant {
+    /// Row label.
+    pub name: String,
+    /// Where the alternative value comes from.
+    pub source: String,
+    /// Overrides, e.g. `propeller.x_p_over_lpp = -0.69`.
+    pub set: Vec<String>,
+}
+
+impl Study {
+    /// Reads a study file.
+    pub fn load(path: &Path) -> Result<Study, ConfigError> {
+        read_toml(path)
+    }
+}
+
+/// Manoeuvre indices of one variant.
+#[derive(Debug, Clone, Serialize)]
+pub struct Row {
+    /// Variant name.
+    pub name: String,
+    /// Source of the value.
+    pub source: String,
+    /// Advance, 35 deg starboard (L).
+    pub advance_stbd_l: f64,
+    /// Tactical diameter, 35 deg starboard (L).
+    pub tactical_diameter_stbd_l: f64,
+    /// Advance, 35 deg port (L).
+    pub advance_port_l: f64,
+    /// Tactical diameter, 35 deg port (L).
+    pub tactical_diameter_port_l: f64,
+    /// 10/10 starboard first: overshoots (deg).
+    pub zz10_overshoots_deg: [f64; 2],
+    /// 20/20 starboard first: overshoots (deg).
+    pub zz20_overshoots_deg: [f64; 2],
+}
+
+/// Failure of a study.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    /// A variant's overrides do not make a valid ship.
+    #[error("variant `{name}`: {source}")]
+    Ship {
+        /// Variant.
+        name: String,
+        /// Cause.
+        source: ConfigError,
+    },
+    /// A manoeuvre did not complete.
+    #[error("variant `{name}`: {source}")]
+    Manoeuvre {
+        /// Variant.
+        name: String,
+        /// Cause.
+        source: ManoeuvreError,
+    },
+}
+
+/// Runs every variant; `progress(i, n, name)` is called before each.
+pub fn run(
+    ship_path: &Path,
+    rudder_variant: Option<&str>,
+    step_s: f64,
+    study: &Study,
+    mut progress: impl FnMut(usize, usize, &str),
+) -> Result<Vec<Row>, StudyError> {
+    let n = study.variant.len();
+    let mut rows = Vec::with_capacity(n);
+    for (i, v) in study.variant.iter().enumerate() {
+        progress(i + 1, n, &v.name);
+        let ship =
+            Ship::load(ship_path, &v.set, rudder_variant).map_err(|source| StudyError::Ship {
+                name: v.name.clone(),
+                source,
+            })?;
+        let setup = ManoeuvreSetup::standard(&ship, step_s);
+        let m = |source| StudyError::Manoeuvre {
+            name: v.name.clone(),
+            source,
+        };
+        let ts = manoeuvre::turning(&ship, &setup, 35.0, Side::Starboard).map_err(m)?;
+        let tp = manoeuvre::turning(&ship, &setup, 35.0, Side::Port).map_err(m)?;
+        let z10 = manoeuvre::zigzag(&ship, &setup, 10.0, 10.0, Side::Starboard).map_err(m)?;
+        let z20 = manoeuvre::zigzag(&ship, &setup, 20.0, 20.0, Side::Starboard).map_err(m)?;
+        rows.push(Row {
+            name: v.name.clone(),
+            source: v.source.clone(),
+            advance_stbd_l: ts.advance_l,
+            tactical_diameter_stbd_l: ts.tactical_diameter_l,
+            advance_port_l: tp.advance_l,
+            tactical_diameter_port_l: tp.tactical_diameter_l,
+            zz10_overshoots_deg: [z10.first_overshoot_deg, z10.second_overshoot_deg],
+            zz20_overshoots_deg: [z20.first_overshoot_deg, z20.second_overshoot_deg],
+        });
+    }
+    Ok(rows)
+}
+
+/// The rows as a Markdown table.
+pub fn markdown(rows: &[Row]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "| variant | source | advance stbd / port (L) | tactical diam. stbd / port (L) | 10/10 stbd 1st / 2nd (deg) | 20/20 stbd 1st / 2nd (deg) |");
+    let _ = writeln!(s, "|---|---|---|---|---|---|");
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.2} / {:.2} | {:.2} / {:.2} | {:.1} / {:.1} | {:.1} / {:.1} |",
+            r.name,
+            r.source,
+            r.advance_stbd_l,
+            r.advance_port_l,
+            r.tactical_diameter_stbd_l,
+            r.tactical_diameter_port_l,
+            r.zz10_overshoots_deg[0],
+            r.zz10_overshoots_deg[1],
+            r.zz20_overshoots_deg[0],
+            r.zz20_overshoots_deg[1]
+        );
+    }
+    s
+}
