@@ -148,6 +148,10 @@ pub fn read_toml_with_overrides<T: serde::de::DeserializeOwned>(
         path: path.to_path_buf(),
         source,
     })?;
+    if overrides.is_empty() {
+        // Straight from the text, so errors keep their line and column.
+        return parse_toml(path, &text);
+    }
     let mut doc: toml::Value = parse_toml(path, &text)?;
     apply_overrides(path, &mut doc, overrides)?;
     doc.try_into()

@@ -9,3 +9,4 @@ pub mod nomoto;
 pub mod plot;
 pub mod report;
 pub mod sensitivity;
+pub mod validation;

@@ -7,7 +7,7 @@ use anyhow::Context;
 use clap::{Parser, Subcommand, ValueEnum};
 use plant_proc::Ship;
 use supervisor::manoeuvre::{self, ManoeuvreSetup, Side};
-use supervisor::{nomoto, plot, report, sensitivity};
+use supervisor::{nomoto, plot, report, sensitivity, validation};
 
 #[derive(Parser)]
 #[command(version, about = "helmsman supervisor and offline tools")]
@@ -98,6 +98,20 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Compare the standard manoeuvres with reference free-running tests.
+    Validate {
+        #[command(flatten)]
+        ship: ShipArgs,
+        /// Reference results.
+        #[arg(
+            long,
+            default_value = "scenarios/reference/simman2008-marin-kvlcc2.toml"
+        )]
+        reference: PathBuf,
+        /// Print JSON instead of a Markdown table.
+        #[arg(long)]
+        json: bool,
+    },
     /// Manoeuvre indices for the uncertain coefficients (spec 1.10 item 5).
     Sensitivity {
         #[command(flatten)]
@@ -180,6 +194,20 @@ fn main() -> anyhow::Result<()> {
                 println!("{}", serde_json::to_string_pretty(&fit)?);
             } else {
                 println!("{}", report::nomoto_table(&fit));
+            }
+        }
+        Command::Validate {
+            ship,
+            reference,
+            json,
+        } => {
+            let (ship, setup) = ship.load()?;
+            let reference = validation::Reference::load(&reference)?;
+            let rows = validation::compare(&ship, &setup, &reference)?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&rows)?);
+            } else {
+                println!("{}", validation::markdown(&rows));
             }
         }
         Command::Sensitivity { ship, study, json } => {

@@ -5,7 +5,7 @@ use plant_proc::{Environment, IntegrationSettings, MmgModel, Plant, Ship};
 use serde::Serialize;
 
 /// Side of the first rudder order.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Side {
     /// Rudder to port first (turn to port, heading decreases).

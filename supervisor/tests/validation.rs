@@ -6,6 +6,7 @@ use std::path::Path;
 
 use plant_proc::Ship;
 use supervisor::manoeuvre::{turning, zigzag, ManoeuvreSetup, Side};
+use supervisor::validation::Reference;
 
 fn kvlcc2() -> (Ship, ManoeuvreSetup) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/ships/kvlcc2.toml");
