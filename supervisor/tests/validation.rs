@@ -47,18 +47,31 @@ fn turning_35_deg_both_sides_within_marin_band() {
 #[test]
 fn zigzag_20_20_overshoots_within_3_deg_of_marin() {
     let (ship, setup) = kvlcc2();
-    // MARIN EFD, spec 2.1: starboard first 12.8 / 15.8, port first 15.6 / 12.8.
-    for (side, first, second) in [(Side::Starboard, 12.8, 15.8), (Side::Port, 15.6, 12.8)] {
-        let r = zigzag(&ship, &setup, 20.0, 20.0, side).expect("zig-zag completes");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../scenarios/reference/simman2008-marin-kvlcc2.toml");
+    let reference = Reference::load(&path).expect("reference loads");
+    let cases: Vec<_> = reference
+        .zigzag
+        .iter()
+        .filter(|z| z.rudder_deg == 20.0)
+        .collect();
+    assert_eq!(
+        cases.len(),
+        2,
+        "both sides of the 20/20 are in the reference"
+    );
+    for z in cases {
+        let r = zigzag(&ship, &setup, 20.0, 20.0, z.side).expect("zig-zag completes");
+        let (first, second) = (r.first_overshoot_deg, r.second_overshoot_deg);
         assert!(
-            (r.first_overshoot_deg - first).abs() <= 3.0,
-            "{side:?}: 1st {}",
-            r.first_overshoot_deg
+            (first - z.first_overshoot_deg).abs() <= 3.0,
+            "{:?}: 1st {first}",
+            z.side
         );
         assert!(
-            (r.second_overshoot_deg - second).abs() <= 3.0,
-            "{side:?}: 2nd {}",
-            r.second_overshoot_deg
+            (second - z.second_overshoot_deg).abs() <= 3.0,
+            "{:?}: 2nd {second}",
+            z.side
         );
     }
 }
