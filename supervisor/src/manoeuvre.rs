@@ -206,12 +206,16 @@ pub struct TurningResult {
     /// Side of the turn.
     pub side: Side,
     /// Advance at 90 deg heading change.
+    #[serde(rename = "advance_L")]
     pub advance_l: f64,
     /// Transfer at 90 deg.
+    #[serde(rename = "transfer_L")]
     pub transfer_l: f64,
     /// Tactical diameter (transfer at 180 deg).
+    #[serde(rename = "tactical_diameter_L")]
     pub tactical_diameter_l: f64,
     /// Steady turning diameter, 2 U / |r| averaged over 540-720 deg.
+    #[serde(rename = "steady_turning_diameter_L")]
     pub steady_turning_diameter_l: f64,
     /// Steady speed over approach speed.
     pub speed_loss_ratio: f64,
@@ -312,6 +316,7 @@ pub struct ZigzagResult {
     pub third_overshoot_deg: f64,
     /// Distance run (track length) until the heading changed by the check angle,
     /// in L_pp (IMO initial turning ability uses the 10 deg case).
+    #[serde(rename = "initial_turning_distance_L")]
     pub initial_turning_distance_l: f64,
     /// Time from the first to the third rudder execution (s): one full period.
     pub period_s: f64,
