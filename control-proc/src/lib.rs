@@ -1,5 +1,15 @@
 //! # control-proc
 //!
 //! Path guidance and the three controllers of Li, Bao & Guo (2025): SMC, AF-SMC
-//! and AF-SMC + FTDO. Not built yet: this is issue 3. The crate exists so the
-//! workspace has its final shape and dependency direction.
+//! (adaptive switching gain + Mamdani fuzzy smoothing gain) and AF-SMC + FTDO.
+//! Pure: `Controller::step(input, dt)` with all state in a `Copy` struct. The
+//! shared maths (angles, path errors, sliding surface) is in `helm-math`.
+
+pub mod controller;
+pub mod fuzzy;
+
+pub use controller::{
+    AdaptiveGain, ControlInput, ControlOutput, Controller, ControllerConfig, ControllerKind,
+    ControllerState, ReachingLaw, SmcGains,
+};
+pub use fuzzy::FuzzyConfig;

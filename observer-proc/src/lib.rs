@@ -1,4 +1,15 @@
 //! # observer-proc
 //!
-//! The fixed-time disturbance observer of Li, Bao & Guo (2025). Not built yet:
-//! this is issue 3. The crate exists so the workspace has its final shape.
+//! The fixed-time disturbance observer (spec controller.md 5): an integral
+//! sliding-mode observer with a non-singular terminal super-twisting law,
+//! estimating the total matched uncertainty Delta in s_dot = A + B delta + Delta.
+//!
+//! It works on *increments* of s supplied by the controller (taken on one segment
+//! with wrapped heading differences, so waypoint switches and +-180 deg crossings
+//! inject nothing), and on the *applied* rudder angle. Pure: `Ftdo::step(input)`
+//! with all state in a `Copy` struct.
+
+pub mod convergence;
+pub mod ftdo;
+
+pub use ftdo::{Discretisation, Ftdo, FtdoConfig, FtdoState, ObserverInput, ObserverOutput};

@@ -35,9 +35,10 @@ pub enum ConfigError {
     },
 }
 
-/// Collects range checks for one file so each failure names the file and key.
-pub(crate) struct Validator<'a> {
-    pub(crate) path: &'a std::path::Path,
+/// Range checks for one file, so each failure names the file and the key.
+pub struct Validator<'a> {
+    /// File the values come from.
+    pub path: &'a std::path::Path,
 }
 
 impl Validator<'_> {
@@ -51,7 +52,7 @@ impl Validator<'_> {
     }
 
     /// Requires a finite value within `[lo, hi]`.
-    pub(crate) fn range(&self, key: &str, value: f64, lo: f64, hi: f64) -> Result<(), ConfigError> {
+    pub fn range(&self, key: &str, value: f64, lo: f64, hi: f64) -> Result<(), ConfigError> {
         if value.is_finite() && value >= lo && value <= hi {
             Ok(())
         } else {
@@ -60,7 +61,7 @@ impl Validator<'_> {
     }
 
     /// Requires a finite value strictly greater than zero and at most `hi`.
-    pub(crate) fn positive(&self, key: &str, value: f64, hi: f64) -> Result<(), ConfigError> {
+    pub fn positive(&self, key: &str, value: f64, hi: f64) -> Result<(), ConfigError> {
         if value.is_finite() && value > 0.0 && value <= hi {
             Ok(())
         } else {
@@ -69,7 +70,7 @@ impl Validator<'_> {
     }
 
     /// Requires any finite value.
-    pub(crate) fn finite(&self, key: &str, value: f64) -> Result<(), ConfigError> {
+    pub fn finite(&self, key: &str, value: f64) -> Result<(), ConfigError> {
         if value.is_finite() {
             Ok(())
         } else {

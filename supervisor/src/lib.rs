@@ -4,9 +4,15 @@
 //! that link the process libraries directly: standard manoeuvres, Nomoto
 //! identification and the coefficient sensitivity study.
 
+pub mod convergence;
+pub mod figures;
 pub mod manoeuvre;
+pub mod metrics;
 pub mod nomoto;
+pub mod offline;
 pub mod plot;
 pub mod report;
+pub mod scenario;
 pub mod sensitivity;
+pub mod simulate;
 pub mod validation;

@@ -5,9 +5,11 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand, ValueEnum};
+use control_proc::ControllerKind;
 use plant_proc::Ship;
 use supervisor::manoeuvre::{self, ManoeuvreSetup, Side};
-use supervisor::{nomoto, plot, report, sensitivity, validation};
+use supervisor::scenario::Scenario;
+use supervisor::{metrics, nomoto, offline, plot, report, sensitivity, validation};
 
 #[derive(Parser)]
 #[command(version, about = "helmsman supervisor and offline tools")]
@@ -62,6 +64,25 @@ enum Kind {
     Zigzag,
 }
 
+#[derive(Clone, Copy, ValueEnum)]
+enum ControllerChoice {
+    Smc,
+    Afsmc,
+    AfsmcFtdo,
+    All,
+}
+
+impl ControllerChoice {
+    fn kinds(self) -> Vec<ControllerKind> {
+        match self {
+            ControllerChoice::Smc => vec![ControllerKind::Smc],
+            ControllerChoice::Afsmc => vec![ControllerKind::Afsmc],
+            ControllerChoice::AfsmcFtdo => vec![ControllerKind::AfsmcFtdo],
+            ControllerChoice::All => ControllerKind::ALL.to_vec(),
+        }
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Run a standard manoeuvre (turning circle or zig-zag) in calm water.
@@ -97,6 +118,33 @@ enum Command {
         /// Print JSON.
         #[arg(long)]
         json: bool,
+    },
+    /// Run the closed loop offline (the same library code as the real-time loop).
+    Simulate {
+        /// Scenario file.
+        #[arg(long, default_value = "scenarios/paper-retuned.toml")]
+        scenario: PathBuf,
+        /// Which controller(s).
+        #[arg(long, value_enum, default_value_t = ControllerChoice::All)]
+        controller: ControllerChoice,
+        /// Output folder.
+        #[arg(long, default_value = "out/simulate")]
+        out: PathBuf,
+        /// Override a scenario value, e.g. `--set design_model="paper"` (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        overrides: Vec<String>,
+    },
+    /// FTDO settling time against the initial error (table and PNG).
+    FtdoConvergence {
+        /// Scenario whose observer gains and control period to use.
+        #[arg(long, default_value = "scenarios/paper.toml")]
+        scenario: PathBuf,
+        /// Settling tolerance on |Delta_hat - Delta| (rad/s).
+        #[arg(long, default_value_t = 1e-5)]
+        tolerance: f64,
+        /// Write the figure here.
+        #[arg(long)]
+        plot: Option<PathBuf>,
     },
     /// Compare the standard manoeuvres with reference free-running tests.
     Validate {
@@ -194,6 +242,59 @@ fn main() -> anyhow::Result<()> {
                 println!("{}", serde_json::to_string_pretty(&fit)?);
             } else {
                 println!("{}", report::nomoto_table(&fit));
+            }
+        }
+        Command::Simulate {
+            scenario,
+            controller,
+            out,
+            overrides,
+        } => {
+            let scn = Scenario::load_with(&scenario, &overrides)?;
+            let kinds = controller.kinds();
+            let bar = indicatif::ProgressBar::new(1000 * kinds.len() as u64);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{prefix:>12} [{bar:40}] {percent:>3}% {elapsed}",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+                .progress_chars("=> "),
+            );
+            let index: std::collections::HashMap<&str, u64> = kinds
+                .iter()
+                .enumerate()
+                .map(|(i, k)| (k.name(), i as u64))
+                .collect();
+            let all = offline::simulate_all(&scn, &kinds, &out, |name, f| {
+                bar.set_prefix(name.to_string());
+                bar.set_position(
+                    1000 * index.get(name).copied().unwrap_or(0) + (1000.0 * f) as u64,
+                );
+            })?;
+            bar.finish_and_clear();
+            println!("{}", metrics::markdown(&scn, &all));
+            println!(
+                "wrote {}/{{{}}}/trajectory.csv, metrics.json, metrics.md, fig06..fig12 PNGs",
+                out.display(),
+                kinds.iter().map(|k| k.name()).collect::<Vec<_>>().join(",")
+            );
+        }
+        Command::FtdoConvergence {
+            scenario,
+            tolerance,
+            plot: plot_path,
+        } => {
+            let scn = Scenario::load(&scenario)?;
+            let rows = supervisor::convergence::run(
+                scn.file.observer,
+                scn.file.timing.control_period_s,
+                tolerance,
+            );
+            println!("{}", supervisor::convergence::markdown(&rows, tolerance));
+            if let Some(p) = plot_path {
+                supervisor::convergence::plot(&p, &rows)
+                    .map_err(|e| anyhow::anyhow!("writing {}: {e}", p.display()))?;
+                println!("plot written to {}", p.display());
             }
         }
         Command::Validate {

@@ -1,0 +1,316 @@
+//! Guidance plus the three sliding-mode controllers (spec controller.md 1, 3).
+
+use helm_math::{NomotoModel, Path, PathErrors, SlidingSurface, SwitchRule};
+use serde::{Deserialize, Serialize};
+
+use crate::fuzzy::FuzzyConfig;
+
+/// Which controller.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ControllerKind {
+    /// Fixed gains h and rho.
+    Smc,
+    /// Adaptive h_hat, fuzzy rho_hat.
+    Afsmc,
+    /// AF-SMC with the FTDO estimate subtracted.
+    AfsmcFtdo,
+}
+
+impl ControllerKind {
+    /// All three, in the paper's order.
+    pub const ALL: [ControllerKind; 3] = [
+        ControllerKind::Smc,
+        ControllerKind::Afsmc,
+        ControllerKind::AfsmcFtdo,
+    ];
+
+    /// The name used on the command line and in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            ControllerKind::Smc => "smc",
+            ControllerKind::Afsmc => "afsmc",
+            ControllerKind::AfsmcFtdo => "afsmc-ftdo",
+        }
+    }
+}
+
+/// The reaching law s_dot = -k_s s - h sw(s) - rho tanh(s / eps).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReachingLaw {
+    /// Proportional rate k_s (1/s).
+    pub k_s_per_s: f64,
+    /// Width of the tanh smoothing eps (rad, the unit of s).
+    pub eps: f64,
+    /// Boundary layer Phi for sw(s) = sat(s / Phi) (rad); 0 = the paper's sgn(s).
+    pub boundary_layer: f64,
+}
+
+/// Fixed gains of the plain SMC.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SmcGains {
+    /// Switching gain h (rad/s).
+    pub h: f64,
+    /// Smoothing gain rho (rad/s).
+    pub rho: f64,
+}
+
+/// Adaptive law h_hat_dot = eta |s| - sigma (h_hat - h_min), projected on [h_min, h_max].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AdaptiveGain {
+    /// Adaptation rate eta (1/s^2 per rad of |s|... i.e. h_hat units per rad s).
+    pub eta: f64,
+    /// Lower bound h_min (rad/s).
+    pub h_min: f64,
+    /// Upper bound h_max (rad/s).
+    pub h_max: f64,
+    /// Initial h_hat(0) (rad/s).
+    pub h_initial: f64,
+    /// Leakage sigma (1/s); 0 = the paper's law.
+    pub leakage_per_s: f64,
+}
+
+/// Everything a controller needs.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerConfig {
+    /// Sliding surface.
+    pub surface: SlidingSurface,
+    /// Design model.
+    pub design_model: NomotoModel,
+    /// Reaching law.
+    pub reaching: ReachingLaw,
+    /// SMC gains.
+    pub smc: SmcGains,
+    /// Adaptive gain (AF-SMC, AF-SMC+FTDO).
+    pub adaptive: AdaptiveGain,
+    /// Fuzzy smoothing gain (AF-SMC, AF-SMC+FTDO).
+    pub fuzzy: FuzzyConfig,
+}
+
+/// What the controller sees of the ship.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ControlInput {
+    /// Position north (m).
+    pub x_m: f64,
+    /// Position east (m).
+    pub y_m: f64,
+    /// Heading (rad).
+    pub heading_rad: f64,
+    /// Surge velocity over ground, body axes (m/s).
+    pub u_mps: f64,
+    /// Sway velocity over ground, body axes (m/s).
+    pub v_mps: f64,
+    /// Yaw rate (rad/s).
+    pub r_radps: f64,
+    /// Latest observer estimate of Delta (rad/s); used by AF-SMC+FTDO only.
+    pub delta_hat: f64,
+}
+
+/// The controller's whole state: copy it to save, `set_state` to resume.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ControllerState {
+    /// Active segment.
+    pub segment: usize,
+    /// Adaptive gain h_hat.
+    pub h_hat: f64,
+    /// Whether `previous` holds a sample.
+    pub has_previous: bool,
+    /// The previous step's input: (x, y, heading, r, u, v).
+    pub previous: [f64; 6],
+    /// Steps taken.
+    pub steps: u64,
+}
+
+/// One control step's result.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ControlOutput {
+    /// Rudder command after saturation at the rudder limit (rad).
+    pub command_rad: f64,
+    /// Unsaturated demand (rad).
+    pub demand_rad: f64,
+    /// The demand exceeded the rudder limit.
+    pub saturated: bool,
+    /// Path errors on the active segment.
+    pub errors: PathErrors,
+    /// The segment changed in this step.
+    pub switched: bool,
+    /// s (rad).
+    pub s: f64,
+    /// A (rad/s).
+    pub a: f64,
+    /// B (1/s).
+    pub b: f64,
+    /// s now minus s at the previous step, both on the active segment, heading
+    /// difference wrapped (rad); valid when `has_increment`.
+    pub s_increment: f64,
+    /// Whether `s_increment` and `a_previous` are valid (false on the first step).
+    pub has_increment: bool,
+    /// A of the previous step re-expressed on the active segment (rad/s), so an
+    /// observer averaging A over the period sees no jump at a switch.
+    pub a_previous: f64,
+    /// h (fixed for SMC, h_hat before this step's update otherwise).
+    pub h: f64,
+    /// rho (fixed for SMC, rho_hat otherwise).
+    pub rho: f64,
+    /// Delta_hat subtracted (0 unless AF-SMC+FTDO).
+    pub delta_hat_used: f64,
+}
+
+/// A controller: fixed configuration plus a `Copy` state.
+#[derive(Debug, Clone, Copy)]
+pub struct Controller {
+    kind: ControllerKind,
+    config: ControllerConfig,
+    path: Path,
+    switching: SwitchRule,
+    rudder_limit_rad: f64,
+    state: ControllerState,
+}
+
+/// sat(x) = x clipped to [-1, 1].
+fn sat(x: f64) -> f64 {
+    x.clamp(-1.0, 1.0)
+}
+
+impl Controller {
+    /// A controller at the start of `path`.
+    pub fn new(
+        kind: ControllerKind,
+        config: ControllerConfig,
+        path: Path,
+        switching: SwitchRule,
+        rudder_limit_rad: f64,
+    ) -> Self {
+        Controller {
+            kind,
+            config,
+            path,
+            switching,
+            rudder_limit_rad,
+            state: ControllerState {
+                h_hat: config.adaptive.h_initial,
+                ..ControllerState::default()
+            },
+        }
+    }
+
+    /// Which controller this is.
+    pub fn kind(&self) -> ControllerKind {
+        self.kind
+    }
+
+    /// The state (to save).
+    pub fn state(&self) -> ControllerState {
+        self.state
+    }
+
+    /// Restores a saved state.
+    pub fn set_state(&mut self, state: ControllerState) {
+        self.state = state;
+    }
+
+    /// The path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// One control step of length `dt_s`.
+    pub fn step(&mut self, input: &ControlInput, dt_s: f64) -> ControlOutput {
+        let c = &self.config;
+        let st = &mut self.state;
+        let segment = self
+            .path
+            .advance(st.segment, self.switching, input.x_m, input.y_m);
+        let switched = segment != st.segment && st.steps > 0;
+        st.segment = segment;
+        let e = self
+            .path
+            .errors(segment, input.x_m, input.y_m, input.heading_rad);
+        let surf = &c.surface;
+        let s = surf.s(e.cross_m, e.heading_error_rad, input.r_radps);
+        let a = surf.a_term(
+            &c.design_model,
+            input.u_mps,
+            input.v_mps,
+            e.heading_error_rad,
+            input.r_radps,
+        );
+        let b = surf.b_term(&c.design_model);
+        let (s_increment, a_previous) = if st.has_previous {
+            let [px, py, ppsi, pr, pu, pv] = st.previous;
+            // The previous sample re-expressed on the current segment, so a switch
+            // injects no step into the increment or into the mean of A.
+            let pe = self.path.errors(segment, px, py, ppsi);
+            (
+                surf.increment(
+                    pe.cross_m,
+                    pe.heading_error_rad,
+                    pr,
+                    e.cross_m,
+                    e.heading_error_rad,
+                    input.r_radps,
+                ),
+                surf.a_term(&c.design_model, pu, pv, pe.heading_error_rad, pr),
+            )
+        } else {
+            (0.0, a)
+        };
+        let has_increment = st.has_previous;
+        let (h, rho) = match self.kind {
+            ControllerKind::Smc => (c.smc.h, c.smc.rho),
+            _ => (st.h_hat, c.fuzzy.rho(e.cross_m, e.heading_error_rad)),
+        };
+        let delta_hat_used = if self.kind == ControllerKind::AfsmcFtdo {
+            input.delta_hat
+        } else {
+            0.0
+        };
+        let sw = if c.reaching.boundary_layer > 0.0 {
+            sat(s / c.reaching.boundary_layer)
+        } else {
+            s.signum() * f64::from(u8::from(s != 0.0))
+        };
+        let demand = (-c.reaching.k_s_per_s * s
+            - h * sw
+            - rho * (s / c.reaching.eps).tanh()
+            - a
+            - delta_hat_used)
+            / b;
+        let command = demand.clamp(-self.rudder_limit_rad, self.rudder_limit_rad);
+        if self.kind != ControllerKind::Smc {
+            let g = &c.adaptive;
+            let h_dot = g.eta * s.abs() - g.leakage_per_s * (st.h_hat - g.h_min);
+            st.h_hat = (st.h_hat + h_dot * dt_s).clamp(g.h_min, g.h_max);
+        }
+        st.previous = [
+            input.x_m,
+            input.y_m,
+            input.heading_rad,
+            input.r_radps,
+            input.u_mps,
+            input.v_mps,
+        ];
+        st.has_previous = true;
+        st.steps += 1;
+        ControlOutput {
+            command_rad: command,
+            demand_rad: demand,
+            saturated: demand.abs() > self.rudder_limit_rad,
+            errors: e,
+            switched,
+            s,
+            a,
+            b,
+            s_increment,
+            has_increment,
+            a_previous,
+            h,
+            rho,
+            delta_hat_used,
+        }
+    }
+}

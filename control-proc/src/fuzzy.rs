@@ -1,0 +1,202 @@
+//! Mamdani fuzzy smoothing gain rho_hat (spec controller.md 4): inputs e_y and
+//! e_psi normalised to [-1, 1], five triangular sets each with shoulders at the
+//! ends; output on [0, 1] with five triangular sets VS..VL; min for AND, min
+//! implication, max aggregation, centroid defuzzification.
+//!
+//! The centroid is computed exactly: the aggregated membership is piecewise
+//! linear, so integrating it between its breakpoints is exact and cheap (no grid).
+
+use serde::{Deserialize, Serialize};
+
+/// Output sets in order VS, S, M, L, VL.
+const VS: usize = 0;
+const S: usize = 1;
+const M: usize = 2;
+const L: usize = 3;
+const VL: usize = 4;
+
+/// The paper's rule table: rows e_y (NB..PB), columns e_psi (NB..PB).
+pub const RULES: [[usize; 5]; 5] = [
+    [VL, VL, L, L, M],
+    [VL, L, M, S, S],
+    [L, M, VS, M, L],
+    [S, S, M, L, VL],
+    [M, L, L, VL, VL],
+];
+
+/// Peaks of the output sets on [0, 1]; each set is a triangle of half-width 0.25
+/// (VS and VL are halves, cut at the domain ends).
+const OUT_PEAK: [f64; 5] = [0.0, 0.25, 0.5, 0.75, 1.0];
+const OUT_HALF_WIDTH: f64 = 0.25;
+
+/// Configuration of the fuzzy gain.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FuzzyConfig {
+    /// Cross-track error that maps to +-1 (m); larger errors are clipped.
+    pub e_y_scale_m: f64,
+    /// Heading error that maps to +-1 (deg).
+    pub e_psi_scale_deg: f64,
+    /// rho_hat = rho_max x the defuzzified output (same unit as s_dot, rad/s).
+    pub rho_max: f64,
+}
+
+/// Memberships of a normalised input in NB, NS, Z, PS, PB (peaks at -1, -0.5, 0,
+/// 0.5, 1; shoulders beyond +-1).
+pub fn input_memberships(x: f64) -> [f64; 5] {
+    let x = x.clamp(-1.0, 1.0);
+    let mut mu = [0.0; 5];
+    for (k, m) in mu.iter_mut().enumerate() {
+        let peak = -1.0 + 0.5 * k as f64;
+        *m = (1.0 - (x - peak).abs() / 0.5).max(0.0);
+    }
+    mu
+}
+
+/// Membership of y in output set j.
+pub fn output_membership(j: usize, y: f64) -> f64 {
+    if !(0.0..=1.0).contains(&y) {
+        return 0.0;
+    }
+    (1.0 - (y - OUT_PEAK[j]).abs() / OUT_HALF_WIDTH).max(0.0)
+}
+
+/// Firing strength of each output set: max over the rules that conclude it of
+/// min(mu_ey, mu_epsi).
+pub fn firing(e_y_norm: f64, e_psi_norm: f64) -> [f64; 5] {
+    let my = input_memberships(e_y_norm);
+    let mp = input_memberships(e_psi_norm);
+    let mut w = [0.0f64; 5];
+    for (i, row) in RULES.iter().enumerate() {
+        for (j, &out) in row.iter().enumerate() {
+            w[out] = w[out].max(my[i].min(mp[j]));
+        }
+    }
+    w
+}
+
+/// Aggregated output membership at y for firing strengths `w`.
+pub fn aggregated(w: &[f64; 5], y: f64) -> f64 {
+    (0..5)
+        .map(|j| w[j].min(output_membership(j, y)))
+        .fold(0.0, f64::max)
+}
+
+/// Exact centroid of the aggregated membership on [0, 1]; 0.5 if nothing fires
+/// (cannot happen with these covering sets, kept total).
+pub fn centroid(w: &[f64; 5]) -> f64 {
+    // Breakpoints: set feet and peaks (multiples of 0.25), where a clipped set
+    // reaches its clip level, and where neighbouring edges or clip levels cross.
+    let mut knots = [0.0f64; 64];
+    let mut n = 0;
+    let mut push = |y: f64| {
+        if (0.0..=1.0).contains(&y) && n < knots.len() {
+            knots[n] = y;
+            n += 1;
+        }
+    };
+    for k in 0..5 {
+        push(0.25 * k as f64);
+    }
+    for j in 0..5 {
+        let c = OUT_PEAK[j];
+        // Clip points on the rising and falling edges.
+        push(c - OUT_HALF_WIDTH * (1.0 - w[j]));
+        push(c + OUT_HALF_WIDTH * (1.0 - w[j]));
+        if j + 1 < 5 {
+            // Falling edge of j meets rising edge of j+1 at the midpoint (value 0.5);
+            // a clip level meets the other set's edge.
+            push(c + 0.5 * OUT_HALF_WIDTH);
+            push(c + OUT_HALF_WIDTH * (1.0 - w[j + 1])); // w[j+1] level on falling edge of j
+            push(OUT_PEAK[j + 1] - OUT_HALF_WIDTH * (1.0 - w[j])); // w[j] level on rising edge of j+1
+        }
+    }
+    let knots = &mut knots[..n];
+    knots.sort_unstable_by(f64::total_cmp);
+    let (mut area, mut moment) = (0.0, 0.0);
+    for pair in knots.windows(2) {
+        let (a, b) = (pair[0], pair[1]);
+        let len = b - a;
+        if len <= 0.0 {
+            continue;
+        }
+        let (ma, mb) = (aggregated(w, a), aggregated(w, b));
+        area += 0.5 * (ma + mb) * len;
+        moment += len / 6.0 * (a * (2.0 * ma + mb) + b * (ma + 2.0 * mb));
+    }
+    if area > 0.0 {
+        moment / area
+    } else {
+        0.5
+    }
+}
+
+impl FuzzyConfig {
+    /// rho_hat for errors e_y (m) and e_psi (rad).
+    pub fn rho(&self, e_y_m: f64, e_psi_rad: f64) -> f64 {
+        let ey = e_y_m / self.e_y_scale_m;
+        let ep = e_psi_rad.to_degrees() / self.e_psi_scale_deg;
+        self.rho_max * centroid(&firing(ey, ep))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The straightforward reference: centroid on a uniform grid of `n` points.
+    fn grid_centroid(w: &[f64; 5], n: usize) -> f64 {
+        let (mut num, mut den) = (0.0, 0.0);
+        for i in 0..n {
+            let y = i as f64 / (n - 1) as f64;
+            let m = aggregated(w, y);
+            num += y * m;
+            den += m;
+        }
+        num / den
+    }
+
+    #[test]
+    fn exact_centroid_matches_a_fine_grid_reference() {
+        let mut worst = 0.0f64;
+        for i in 0..=24 {
+            for j in 0..=24 {
+                let (ey, ep) = (-1.2 + 0.1 * i as f64, -1.2 + 0.1 * j as f64);
+                let w = firing(ey, ep);
+                let d = (centroid(&w) - grid_centroid(&w, 20_001)).abs();
+                worst = worst.max(d);
+            }
+        }
+        // The reference grid's own error is O(1/n); 20,001 points: ~1e-5.
+        assert!(worst < 5e-5, "worst difference {worst}");
+    }
+
+    #[test]
+    fn rule_table_is_point_symmetric_only() {
+        let mut point = true;
+        let (mut mirror_y, mut transpose) = (true, true);
+        for i in 0..5 {
+            for j in 0..5 {
+                point &= RULES[i][j] == RULES[4 - i][4 - j];
+                mirror_y &= RULES[i][j] == RULES[4 - i][j];
+                transpose &= RULES[i][j] == RULES[j][i];
+            }
+        }
+        assert!(point && !mirror_y && !transpose);
+        for (ey, ep) in [(0.3, 0.7), (-0.8, 0.2), (0.55, -0.45)] {
+            let a = centroid(&firing(ey, ep));
+            let b = centroid(&firing(-ey, -ep));
+            assert!((a - b).abs() < 1e-12, "rho({ey},{ep}) = {a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn output_span_and_diverging_errors_get_more() {
+        let min = centroid(&firing(0.0, 0.0));
+        let max = centroid(&firing(1.0, 1.0));
+        assert!((min - 1.0 / 12.0).abs() < 1e-12, "{min}"); // centroid of VS alone
+        assert!((max - 11.0 / 12.0).abs() < 1e-12, "{max}");
+        // Same sign (moving away from the path) is larger than opposite sign.
+        assert!(centroid(&firing(0.5, 0.5)) > centroid(&firing(0.5, -0.5)));
+    }
+}

@@ -1,0 +1,300 @@
+//! The paper's figures 6-12 for a set of closed-loop runs.
+
+use std::path::Path;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::plot::PlotResult;
+use crate::simulate::Row;
+
+/// One panel of a time-series figure: title, y label, the value to plot.
+type Panel<'a> = (&'a str, &'a str, &'a dyn Fn(&Row) -> f64);
+
+/// A run to draw: its name and rows.
+pub type Run<'a> = (&'a str, &'a [Row]);
+
+const COLOURS: [RGBColor; 4] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+];
+
+fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    if !lo.is_finite() {
+        return (-1.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.05).max(1e-9);
+    (lo - pad, hi + pad)
+}
+
+/// One time-series panel: every run's `value` against time.
+fn panel(
+    area: &DrawingArea<BitMapBackend, Shift>,
+    title: &str,
+    y_label: &str,
+    runs: &[Run],
+    value: &dyn Fn(&Row) -> f64,
+    extra: &[(&str, Vec<(f64, f64)>)],
+) -> PlotResult {
+    let t_end = runs
+        .iter()
+        .filter_map(|(_, r)| r.last())
+        .map(|r| r.t_s)
+        .fold(1.0, f64::max);
+    let (lo, hi) = bounds(
+        runs.iter()
+            .flat_map(|(_, rows)| rows.iter().map(value))
+            .chain(extra.iter().flat_map(|(_, p)| p.iter().map(|q| q.1))),
+    );
+    let mut chart = ChartBuilder::on(area)
+        .margin(12)
+        .caption(title, ("sans-serif", 20))
+        .x_label_area_size(35)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..t_end, lo..hi)?;
+    chart
+        .configure_mesh()
+        .x_desc("time (s)")
+        .y_desc(y_label)
+        .draw()?;
+    for (i, (name, rows)) in runs.iter().enumerate() {
+        let c = COLOURS[i % COLOURS.len()];
+        chart
+            .draw_series(LineSeries::new(
+                rows.iter().map(|r| (r.t_s, value(r))),
+                c.stroke_width(2),
+            ))?
+            .label(*name)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+    }
+    for (name, pts) in extra {
+        chart
+            .draw_series(LineSeries::new(pts.iter().copied(), BLACK.stroke_width(1)))?
+            .label(*name)
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()?;
+    Ok(())
+}
+
+fn series_figure(path: &Path, title: &str, panels: &[Panel], runs: &[Run]) -> PlotResult {
+    let root = BitMapBackend::new(path, (1200, 380 * panels.len() as u32 + 40)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let root = root.titled(title, ("sans-serif", 24))?;
+    for (area, (t, y, f)) in root.split_evenly((panels.len(), 1)).iter().zip(panels) {
+        panel(area, t, y, runs, *f, &[])?;
+    }
+    root.present()?;
+    Ok(())
+}
+
+/// The track in the (East, North) plane with the path, on `area`, within bounds.
+fn track(
+    area: &DrawingArea<BitMapBackend, Shift>,
+    title: &str,
+    runs: &[Run],
+    waypoints: &[[f64; 2]],
+    east: (f64, f64),
+    north: (f64, f64),
+    legend: bool,
+) -> PlotResult {
+    let mut chart = ChartBuilder::on(area)
+        .margin(12)
+        .caption(title, ("sans-serif", 18))
+        .x_label_area_size(35)
+        .y_label_area_size(60)
+        .build_cartesian_2d(east.0..east.1, north.0..north.1)?;
+    chart
+        .configure_mesh()
+        .x_desc("East (m)")
+        .y_desc("North (m)")
+        .draw()?;
+    chart
+        .draw_series(LineSeries::new(
+            waypoints.iter().map(|w| (w[1], w[0])),
+            BLACK.stroke_width(1),
+        ))?
+        .label("path")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+    chart.draw_series(
+        waypoints
+            .iter()
+            .map(|w| Circle::new((w[1], w[0]), 4, BLACK.filled())),
+    )?;
+    let inside =
+        |r: &Row| (east.0..=east.1).contains(&r.y_m) && (north.0..=north.1).contains(&r.x_m);
+    for (i, (name, rows)) in runs.iter().enumerate() {
+        let c = COLOURS[i % COLOURS.len()];
+        // plotters clamps points outside the axes onto the border instead of clipping,
+        // so draw only the runs of consecutive points inside the window.
+        let mut first = true;
+        for piece in rows.split(|r| !inside(r)).filter(|p| p.len() > 1) {
+            let series = chart.draw_series(LineSeries::new(
+                piece.iter().map(|r| (r.y_m, r.x_m)),
+                c.stroke_width(2),
+            ))?;
+            if first {
+                series.label(*name).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                });
+                first = false;
+            }
+        }
+    }
+    if legend {
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()?;
+    }
+    Ok(())
+}
+
+/// Writes fig06..fig12 into `dir`. `zoom_m` is the half-size of the turn zooms.
+pub fn write_all(
+    dir: &Path,
+    scenario_name: &str,
+    runs: &[Run],
+    waypoints: &[[f64; 2]],
+    zoom_m: f64,
+) -> PlotResult {
+    // Fig. 6: the path, whole and zoomed at each interior waypoint.
+    {
+        let file = dir.join("fig06_path.png");
+        let root = BitMapBackend::new(&file, (1500, 900)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let root = root.titled(
+            &format!("Fig. 6  path following - {scenario_name}"),
+            ("sans-serif", 24),
+        )?;
+        let (main, side) = root.split_horizontally(950);
+        let (e0, e1) = bounds(
+            runs.iter()
+                .flat_map(|(_, r)| r.iter().map(|x| x.y_m))
+                .chain(waypoints.iter().map(|w| w[1])),
+        );
+        let (n0, n1) = bounds(
+            runs.iter()
+                .flat_map(|(_, r)| r.iter().map(|x| x.x_m))
+                .chain(waypoints.iter().map(|w| w[0])),
+        );
+        let half = 0.5 * (e1 - e0).max(n1 - n0);
+        let (ce, cn) = (0.5 * (e0 + e1), 0.5 * (n0 + n1));
+        track(
+            &main,
+            "track",
+            runs,
+            waypoints,
+            (ce - half, ce + half),
+            (cn - half, cn + half),
+            true,
+        )?;
+        let interior: Vec<[f64; 2]> = waypoints
+            .iter()
+            .skip(1)
+            .take(waypoints.len().saturating_sub(2))
+            .copied()
+            .collect();
+        let zooms = side.split_evenly((interior.len().max(1), 1));
+        for (k, (area, w)) in zooms.iter().zip(&interior).enumerate() {
+            track(
+                area,
+                &format!("zoom at WP{}", k + 2),
+                runs,
+                waypoints,
+                (w[1] - zoom_m, w[1] + zoom_m),
+                (w[0] - zoom_m, w[0] + zoom_m),
+                false,
+            )?;
+        }
+        root.present()?;
+    }
+    series_figure(
+        &dir.join("fig07_cross_track.png"),
+        &format!("Fig. 7  cross-track error - {scenario_name}"),
+        &[("e_y", "m", &|r: &Row| r.e_y_m)],
+        runs,
+    )?;
+    series_figure(
+        &dir.join("fig08_heading.png"),
+        &format!("Fig. 8  heading - {scenario_name}"),
+        &[
+            ("heading", "deg", &|r: &Row| r.psi_deg),
+            ("heading error e_psi", "deg", &|r: &Row| r.e_psi_deg),
+        ],
+        runs,
+    )?;
+    series_figure(
+        &dir.join("fig09_rudder.png"),
+        &format!("Fig. 9  rudder - {scenario_name}"),
+        &[
+            ("applied rudder", "deg", &|r: &Row| r.rudder_deg),
+            (
+                "unsaturated demand (clipped to +-100 deg for display)",
+                "deg",
+                &|r: &Row| r.rudder_demand_deg.clamp(-100.0, 100.0),
+            ),
+        ],
+        runs,
+    )?;
+    series_figure(
+        &dir.join("fig10_velocities.png"),
+        &format!("Fig. 10  u, v, r - {scenario_name}"),
+        &[
+            ("surge u", "m/s", &|r: &Row| r.u_mps),
+            ("sway v", "m/s", &|r: &Row| r.v_mps),
+            ("yaw rate r", "deg/s", &|r: &Row| r.r_dps),
+        ],
+        runs,
+    )?;
+    series_figure(
+        &dir.join("fig11_gains.png"),
+        &format!("Fig. 11  h_hat and rho_hat - {scenario_name}"),
+        &[
+            ("h (adaptive h_hat; fixed for SMC)", "rad/s", &|r: &Row| {
+                r.h_hat
+            }),
+            ("rho (fuzzy rho_hat; fixed for SMC)", "rad/s", &|r: &Row| {
+                r.rho_hat
+            }),
+        ],
+        runs,
+    )?;
+    // Fig. 12: the estimate of the run that uses it, against the truth.
+    {
+        let file = dir.join("fig12_observer.png");
+        let root = BitMapBackend::new(&file, (1200, 800)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let root = root.titled(
+            &format!("Fig. 12  FTDO estimate against the true Delta - {scenario_name}"),
+            ("sans-serif", 24),
+        )?;
+        let areas = root.split_evenly((runs.len().max(1), 1));
+        for ((name, rows), area) in runs.iter().zip(areas.iter()) {
+            let truth: Vec<(f64, f64)> = rows.iter().map(|r| (r.t_s, r.delta_true)).collect();
+            panel(
+                area,
+                &format!("{name}: Delta_hat (colour) and true Delta (black)"),
+                "rad/s",
+                &[(name, rows)],
+                &|r: &Row| r.delta_hat,
+                &[("true Delta", truth)],
+            )?;
+        }
+        root.present()?;
+    }
+    Ok(())
+}

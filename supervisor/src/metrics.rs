@@ -1,0 +1,237 @@
+//! Per-controller metrics of a closed-loop run (issue 3, spec controller.md 6).
+
+use std::fmt::Write as _;
+
+use serde::Serialize;
+
+use crate::scenario::Scenario;
+use crate::simulate::Row;
+
+/// Errors around one interior waypoint.
+#[derive(Debug, Clone, Serialize)]
+pub struct TurnMetrics {
+    /// Waypoint number (1-based, as in the paper: WP2, WP3, ...).
+    pub waypoint: usize,
+    /// RMS |e_y| while within the turn window (m); None if never within it.
+    pub rms_e_y_m: Option<f64>,
+    /// Max |e_y| while within the turn window (m); None if never within it.
+    pub max_abs_e_y_m: Option<f64>,
+}
+
+/// Metrics of one run.
+#[derive(Debug, Clone, Serialize)]
+pub struct Metrics {
+    /// Controller name.
+    pub controller: String,
+    /// RMS e_y over the run (m).
+    pub rms_e_y_m: f64,
+    /// Max |e_y| over the run (m).
+    pub max_abs_e_y_m: f64,
+    /// Per interior waypoint.
+    pub turns: Vec<TurnMetrics>,
+    /// RMS e_psi (deg).
+    pub rms_e_psi_deg: f64,
+    /// Time after which |e_y| stays inside the settle band while on the first segment (s).
+    pub settling_time_first_segment_s: Option<f64>,
+    /// Sum of |rudder change| between control steps (deg).
+    pub rudder_total_variation_deg: f64,
+    /// Total variation over the run time (deg/s).
+    pub mean_abs_rudder_rate_dps: f64,
+    /// Time with the demand beyond the rudder limit (s).
+    pub time_saturated_s: f64,
+    /// Time with the gear rate-limited (s).
+    pub time_rate_limited_s: f64,
+    /// RMS of delta_hat - delta_true over the run (rad/s).
+    pub ftdo_rms_error: f64,
+    /// The same after the first 100 s (rad/s).
+    pub ftdo_rms_error_after_100s: f64,
+    /// RMS of delta_true itself (rad/s), the scale of the above.
+    pub delta_true_rms: f64,
+    /// Time the ship passed the last waypoint (s).
+    pub time_to_last_waypoint_s: Option<f64>,
+    /// Largest h_hat (rad/s).
+    pub max_h_hat: f64,
+    /// Largest |e_y| at any time on the path after settling (m), for the corridor.
+    pub max_abs_e_y_after_settling_m: Option<f64>,
+    /// Any NaN in the run.
+    pub finite: bool,
+    /// SHA-256 of scenario and ship files.
+    pub scenario_hash: String,
+}
+
+fn rms(xs: impl Iterator<Item = f64>) -> f64 {
+    let (n, sq) = xs.fold((0usize, 0.0), |(n, s), x| (n + 1, s + x * x));
+    if n == 0 {
+        0.0
+    } else {
+        (sq / n as f64).sqrt()
+    }
+}
+
+fn max_abs(xs: impl Iterator<Item = f64>) -> f64 {
+    xs.fold(0.0, |m: f64, x| m.max(x.abs()))
+}
+
+/// Computes the metrics of `rows` for `scenario`.
+pub fn compute(scenario: &Scenario, controller: &str, rows: &[Row]) -> Metrics {
+    let f = &scenario.file;
+    let dt = f.timing.control_period_s;
+    let wps = &f.guidance.waypoints_m;
+    let turns = (1..wps.len().saturating_sub(1))
+        .map(|i| {
+            let [wx, wy] = wps[i];
+            let near: Vec<f64> = rows
+                .iter()
+                .filter(|r| (r.x_m - wx).hypot(r.y_m - wy) <= f.metrics.turn_window_m)
+                .map(|r| r.e_y_m)
+                .collect();
+            let reached = !near.is_empty();
+            TurnMetrics {
+                waypoint: i + 1,
+                rms_e_y_m: reached.then(|| rms(near.iter().copied())),
+                max_abs_e_y_m: reached.then(|| max_abs(near.iter().copied())),
+            }
+        })
+        .collect();
+    let band = f.metrics.settle_band_m;
+    let first: Vec<&Row> = rows.iter().filter(|r| r.segment == 0).collect();
+    let settling = match first.iter().rposition(|r| r.e_y_m.abs() >= band) {
+        None => first.first().map(|r| r.t_s),
+        Some(i) if i + 1 < first.len() => Some(first[i + 1].t_s),
+        Some(_) => None,
+    };
+    let tv: f64 = rows
+        .windows(2)
+        .map(|w| (w[1].rudder_deg - w[0].rudder_deg).abs())
+        .sum();
+    let duration = rows.len() as f64 * dt;
+    let last_seg = wps.len().saturating_sub(2);
+    let last_len = {
+        let (a, b) = (wps[last_seg], wps[last_seg + 1]);
+        (b[0] - a[0]).hypot(b[1] - a[1])
+    };
+    let finite = rows.iter().all(|r| {
+        [
+            r.x_m,
+            r.y_m,
+            r.psi_deg,
+            r.u_mps,
+            r.v_mps,
+            r.r_dps,
+            r.rudder_deg,
+            r.s,
+            r.h_hat,
+            r.delta_hat,
+            r.delta_true,
+        ]
+        .iter()
+        .all(|x| x.is_finite())
+    });
+    Metrics {
+        controller: controller.to_string(),
+        rms_e_y_m: rms(rows.iter().map(|r| r.e_y_m)),
+        max_abs_e_y_m: max_abs(rows.iter().map(|r| r.e_y_m)),
+        turns,
+        rms_e_psi_deg: rms(rows.iter().map(|r| r.e_psi_deg)),
+        settling_time_first_segment_s: settling,
+        rudder_total_variation_deg: tv,
+        mean_abs_rudder_rate_dps: tv / duration.max(dt),
+        time_saturated_s: rows.iter().filter(|r| r.saturated).count() as f64 * dt,
+        time_rate_limited_s: rows.iter().filter(|r| r.rate_limited).count() as f64 * dt,
+        ftdo_rms_error: rms(rows.iter().map(|r| r.delta_hat - r.delta_true)),
+        ftdo_rms_error_after_100s: rms(rows
+            .iter()
+            .filter(|r| r.t_s >= 100.0)
+            .map(|r| r.delta_hat - r.delta_true)),
+        delta_true_rms: rms(rows.iter().map(|r| r.delta_true)),
+        time_to_last_waypoint_s: rows
+            .iter()
+            .find(|r| r.segment == last_seg && r.along_m >= last_len)
+            .map(|r| r.t_s),
+        max_h_hat: rows.iter().map(|r| r.h_hat).fold(0.0, f64::max),
+        max_abs_e_y_after_settling_m: settling
+            .map(|ts| max_abs(rows.iter().filter(|r| r.t_s >= ts).map(|r| r.e_y_m))),
+        finite,
+        scenario_hash: scenario.hash.clone(),
+    }
+}
+
+fn opt(x: Option<f64>, digits: usize) -> String {
+    x.map_or("never".to_string(), |v| format!("{v:.digits$}"))
+}
+
+/// The metrics of several controllers as a Markdown table (one column each).
+pub fn markdown(scenario: &Scenario, all: &[Metrics]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "Scenario `{}` ({}), hash `{}`\n",
+        scenario.file.name,
+        scenario.path.display(),
+        &scenario.hash[..16]
+    );
+    let _ = write!(s, "| metric |");
+    for m in all {
+        let _ = write!(s, " {} |", m.controller);
+    }
+    let _ = write!(s, "\n|---|");
+    for _ in all {
+        let _ = write!(s, "---|");
+    }
+    let _ = writeln!(s);
+    let mut row = |name: &str, f: &dyn Fn(&Metrics) -> String| {
+        let _ = write!(s, "| {name} |");
+        for m in all {
+            let _ = write!(s, " {} |", f(m));
+        }
+        let _ = writeln!(s);
+    };
+    row("RMS e_y (m)", &|m| format!("{:.1}", m.rms_e_y_m));
+    row("max abs e_y (m)", &|m| format!("{:.1}", m.max_abs_e_y_m));
+    let n_turns = all.first().map_or(0, |m| m.turns.len());
+    for t in 0..n_turns {
+        let wp = all[0].turns[t].waypoint;
+        row(
+            &format!(
+                "RMS / max abs e_y within {:.0} m of WP{wp} (m)",
+                scenario.file.metrics.turn_window_m
+            ),
+            &|m| match (m.turns[t].rms_e_y_m, m.turns[t].max_abs_e_y_m) {
+                (Some(a), Some(b)) => format!("{a:.1} / {b:.1}"),
+                _ => "not reached".to_string(),
+            },
+        );
+    }
+    row("RMS e_psi (deg)", &|m| format!("{:.2}", m.rms_e_psi_deg));
+    row("settling onto segment 1 (s)", &|m| {
+        opt(m.settling_time_first_segment_s, 0)
+    });
+    row("rudder total variation (deg)", &|m| {
+        format!("{:.0}", m.rudder_total_variation_deg)
+    });
+    row("mean abs rudder rate (deg/s)", &|m| {
+        format!("{:.3}", m.mean_abs_rudder_rate_dps)
+    });
+    row("time saturated (s)", &|m| {
+        format!("{:.0}", m.time_saturated_s)
+    });
+    row("time rate-limited (s)", &|m| {
+        format!("{:.0}", m.time_rate_limited_s)
+    });
+    row("FTDO RMS error (1e-3 rad/s)", &|m| {
+        format!("{:.3}", 1e3 * m.ftdo_rms_error)
+    });
+    row("FTDO RMS error after 100 s (1e-3 rad/s)", &|m| {
+        format!("{:.3}", 1e3 * m.ftdo_rms_error_after_100s)
+    });
+    row("RMS true Delta (1e-3 rad/s)", &|m| {
+        format!("{:.3}", 1e3 * m.delta_true_rms)
+    });
+    row("max h_hat (1e-3 rad/s)", &|m| {
+        format!("{:.3}", 1e3 * m.max_h_hat)
+    });
+    row("time to last waypoint (s)", &|m| {
+        opt(m.time_to_last_waypoint_s, 0)
+    });
+    s
+}

@@ -1,0 +1,302 @@
+//! Scenario files (`scenarios/*.toml`): ship, initial state, path, every gain,
+//! environment and timing of one closed-loop run.
+
+use std::path::{Path, PathBuf};
+
+use std::collections::BTreeMap;
+
+use control_proc::{
+    AdaptiveGain, ControllerConfig, ControllerKind, FuzzyConfig, ReachingLaw, SmcGains,
+};
+use helm_math::{NomotoModel, SlidingSurface, SwitchRule};
+use observer_proc::FtdoConfig;
+use plant_proc::config::{read_toml_with_overrides, Validator};
+use plant_proc::{ConfigError, EnvironmentConfig, Ship};
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+/// A scenario file as written.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// Short name.
+    pub name: String,
+    /// What the scenario is for.
+    pub description: String,
+    /// Ship file, relative to the scenario file.
+    pub ship: PathBuf,
+    /// Rudder variant of the ship (default: its `[rudder]`).
+    #[serde(default)]
+    pub rudder_variant: Option<String>,
+    /// Controller that `supervisor run` uses.
+    pub controller: ControllerKind,
+    /// Simulated duration (s).
+    pub duration_s: f64,
+    /// Time steps.
+    pub timing: Timing,
+    /// Initial state.
+    pub initial: Initial,
+    /// Path and switching rule.
+    pub guidance: Guidance,
+    /// Name of the design model in use, a key of `design_models`.
+    pub design_model: String,
+    /// Nomoto design models by name (`identified` from the plant, `paper`, ...).
+    pub design_models: BTreeMap<String, NomotoModel>,
+    /// Controller gains.
+    pub control: ControlSection,
+    /// Observer gains.
+    pub observer: FtdoConfig,
+    /// How the metrics are computed.
+    pub metrics: MetricsConfig,
+    /// Wind, waves, current.
+    #[serde(default)]
+    pub environment: EnvironmentConfig,
+}
+
+/// Controller gains (the design model is chosen by name, see `design_model`).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControlSection {
+    /// Sliding surface.
+    pub surface: SlidingSurface,
+    /// Reaching law.
+    pub reaching: ReachingLaw,
+    /// SMC gains.
+    pub smc: SmcGains,
+    /// Adaptive gain.
+    pub adaptive: AdaptiveGain,
+    /// Fuzzy smoothing gain.
+    pub fuzzy: FuzzyConfig,
+}
+
+/// Time steps.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Timing {
+    /// Plant RK4 step (s).
+    pub plant_step_s: f64,
+    /// Control period (s), a whole multiple of the plant step.
+    pub control_period_s: f64,
+    /// U -> 0 guard of the plant (m/s).
+    pub speed_floor_mps: f64,
+}
+
+/// Initial state and propulsion.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Initial {
+    /// North (m).
+    pub x_m: f64,
+    /// East (m).
+    pub y_m: f64,
+    /// Heading (deg).
+    pub heading_deg: f64,
+    /// Surge through the water (m/s).
+    pub u_mps: f64,
+    /// Sway through the water (m/s).
+    pub v_mps: f64,
+    /// Yaw rate (deg/s).
+    pub r_dps: f64,
+    /// Rudder angle (deg).
+    pub rudder_deg: f64,
+    /// Propeller revolutions, held constant (rpm).
+    pub propeller_rpm: f64,
+}
+
+/// Path.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Guidance {
+    /// Waypoints [north, east] (m).
+    pub waypoints_m: Vec<[f64; 2]>,
+    /// Segment switching rule.
+    pub switching: SwitchRule,
+}
+
+/// Metric definitions.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MetricsConfig {
+    /// Radius around each interior waypoint for the turn metrics (m).
+    pub turn_window_m: f64,
+    /// |e_y| band that counts as settled onto the first segment (m).
+    pub settle_band_m: f64,
+    /// Half-width of the corridor the tests hold the retuned runs to (m).
+    pub corridor_m: f64,
+}
+
+/// A loaded, validated scenario.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    /// Where it came from.
+    pub path: PathBuf,
+    /// The file.
+    pub file: ScenarioFile,
+    /// The ship.
+    pub ship: Ship,
+    /// SHA-256 of the scenario text, the ship text and any overrides, hex.
+    pub hash: String,
+    /// The controller configuration with the selected design model.
+    pub control: ControllerConfig,
+}
+
+impl Scenario {
+    /// Loads and validates `path`; the ship path is resolved against its folder.
+    pub fn load(path: &Path) -> Result<Scenario, ConfigError> {
+        Scenario::load_with(path, &[])
+    }
+
+    /// Like [`Scenario::load`], with `key=value` overrides applied to the scenario.
+    pub fn load_with(path: &Path, overrides: &[String]) -> Result<Scenario, ConfigError> {
+        let file: ScenarioFile = read_toml_with_overrides(path, overrides)?;
+        let ship_path = path.parent().unwrap_or(Path::new(".")).join(&file.ship);
+        let ship = Ship::load(&ship_path, &[], file.rudder_variant.as_deref())?;
+        validate(path, &file)?;
+        let mut h = Sha256::new();
+        for p in [path, ship_path.as_path()] {
+            let text = std::fs::read(p).map_err(|source| ConfigError::Io {
+                path: p.to_path_buf(),
+                source,
+            })?;
+            h.update(&text);
+        }
+        for o in overrides {
+            h.update(o.as_bytes());
+        }
+        let hash = h.finalize().iter().map(|b| format!("{b:02x}")).collect();
+        let design_model =
+            *file
+                .design_models
+                .get(&file.design_model)
+                .ok_or_else(|| ConfigError::Invalid {
+                    path: path.to_path_buf(),
+                    key: "design_model".into(),
+                    value: file.design_model.clone(),
+                    expected: format!("one of {:?}", file.design_models.keys().collect::<Vec<_>>()),
+                })?;
+        let c = &file.control;
+        let control = ControllerConfig {
+            surface: c.surface,
+            design_model,
+            reaching: c.reaching,
+            smc: c.smc,
+            adaptive: c.adaptive,
+            fuzzy: c.fuzzy,
+        };
+        Ok(Scenario {
+            path: path.to_path_buf(),
+            file,
+            ship,
+            hash,
+            control,
+        })
+    }
+
+    /// Plant steps per control period.
+    pub fn plant_steps_per_period(&self) -> usize {
+        let t = &self.file.timing;
+        (t.control_period_s / t.plant_step_s).round() as usize
+    }
+}
+
+fn validate(path: &Path, f: &ScenarioFile) -> Result<(), ConfigError> {
+    let v = Validator { path };
+    let invalid = |key: &str, value: String, expected: &str| ConfigError::Invalid {
+        path: path.to_path_buf(),
+        key: key.into(),
+        value,
+        expected: expected.into(),
+    };
+    v.positive("duration_s", f.duration_s, 1e6)?;
+    let t = &f.timing;
+    v.positive("timing.plant_step_s", t.plant_step_s, 5.0)?;
+    v.positive("timing.control_period_s", t.control_period_s, 60.0)?;
+    v.positive("timing.speed_floor_mps", t.speed_floor_mps, 2.0)?;
+    let ratio = t.control_period_s / t.plant_step_s;
+    if (ratio - ratio.round()).abs() > 1e-9 || ratio.round() < 1.0 {
+        return Err(invalid(
+            "timing.control_period_s",
+            t.control_period_s.to_string(),
+            "a whole multiple of timing.plant_step_s",
+        ));
+    }
+    let i = &f.initial;
+    for (key, x) in [
+        ("initial.x_m", i.x_m),
+        ("initial.y_m", i.y_m),
+        ("initial.heading_deg", i.heading_deg),
+        ("initial.v_mps", i.v_mps),
+        ("initial.r_dps", i.r_dps),
+    ] {
+        v.finite(key, x)?;
+    }
+    v.range("initial.u_mps", i.u_mps, 0.0, 20.0)?;
+    v.range("initial.rudder_deg", i.rudder_deg, -35.0, 35.0)?;
+    v.range("initial.propeller_rpm", i.propeller_rpm, 0.0, 300.0)?;
+    helm_math::Path::new(&f.guidance.waypoints_m).map_err(|e| {
+        invalid(
+            "guidance.waypoints_m",
+            format!("{} points", f.guidance.waypoints_m.len()),
+            &e.to_string(),
+        )
+    })?;
+    let c = &f.control;
+    v.positive("control.surface.lambda3_s", c.surface.lambda3_s, 1e4)?;
+    v.finite("control.surface.lambda1_per_m", c.surface.lambda1_per_m)?;
+    v.finite("control.surface.lambda2", c.surface.lambda2)?;
+    for (name, m) in &f.design_models {
+        v.positive(&format!("design_models.{name}.k_per_s"), m.k_per_s, 10.0)?;
+        v.positive(&format!("design_models.{name}.t_s"), m.t_s, 1e5)?;
+    }
+    v.range(
+        "control.reaching.k_s_per_s",
+        c.reaching.k_s_per_s,
+        0.0,
+        100.0,
+    )?;
+    v.positive("control.reaching.eps", c.reaching.eps, 1e3)?;
+    v.range(
+        "control.reaching.boundary_layer",
+        c.reaching.boundary_layer,
+        0.0,
+        1e3,
+    )?;
+    v.range("control.smc.h", c.smc.h, 0.0, 1e3)?;
+    v.range("control.smc.rho", c.smc.rho, 0.0, 1e3)?;
+    let a = &c.adaptive;
+    v.range("control.adaptive.eta", a.eta, 0.0, 1e3)?;
+    v.range("control.adaptive.h_min", a.h_min, 0.0, 1e3)?;
+    v.range("control.adaptive.h_max", a.h_max, a.h_min, 1e3)?;
+    v.range("control.adaptive.h_initial", a.h_initial, a.h_min, a.h_max)?;
+    v.range("control.adaptive.leakage_per_s", a.leakage_per_s, 0.0, 10.0)?;
+    v.positive("control.fuzzy.e_y_scale_m", c.fuzzy.e_y_scale_m, 1e5)?;
+    v.positive(
+        "control.fuzzy.e_psi_scale_deg",
+        c.fuzzy.e_psi_scale_deg,
+        180.0,
+    )?;
+    v.range("control.fuzzy.rho_max", c.fuzzy.rho_max, 0.0, 1e3)?;
+    let o = &f.observer;
+    for (key, x) in [
+        ("observer.n", o.n),
+        ("observer.a", o.a),
+        ("observer.p", o.p),
+        ("observer.vartheta", o.vartheta),
+        ("observer.k1", o.k1),
+        ("observer.k2", o.k2),
+        ("observer.k3", o.k3),
+        ("observer.k4", o.k4),
+    ] {
+        v.positive(key, x, 1e6)?;
+    }
+    v.range("observer.gamma", o.gamma, 1e-6, 1.0 - 1e-6)?;
+    v.range("observer.alpha0", o.alpha0, 1e-6, 1.0 - 1e-6)?;
+    v.range("observer.beta0", o.beta0, 1.0 + 1e-6, 10.0)?;
+    v.range("observer.substeps", f64::from(o.substeps), 1.0, 1000.0)?;
+    v.finite("observer.initial_estimate", o.initial_estimate)?;
+    let m = &f.metrics;
+    v.positive("metrics.turn_window_m", m.turn_window_m, 1e5)?;
+    v.positive("metrics.settle_band_m", m.settle_band_m, 1e5)?;
+    v.positive("metrics.corridor_m", m.corridor_m, 1e5)?;
+    Ok(())
+}
