@@ -38,7 +38,7 @@ pub fn markdown(rows: &[(f64, Settling, Settling)], tolerance: f64) -> String {
         s.time_s
             .map_or("did not settle".to_string(), |t| format!("{t:.1}"))
     };
-    let mut out = format!("| initial error (rad/s) | settling time, constant Delta (s) | settling time, varying Delta (s) |\n|---|---|---|\n");
+    let mut out = String::from("| initial error (rad/s) | settling time, constant Delta (s) | settling time, varying Delta (s) |\n|---|---|---|\n");
     for (e0, c, v) in rows {
         out += &format!("| {e0:e} | {} | {} |\n", f(c), f(v));
     }
