@@ -85,9 +85,10 @@ pub fn aggregated(w: &[f64; 5], y: f64) -> f64 {
 /// Exact centroid of the aggregated membership on [0, 1]; 0.5 if nothing fires
 /// (cannot happen with these covering sets, kept total).
 pub fn centroid(w: &[f64; 5]) -> f64 {
-    // Breakpoints: set feet and peaks (multiples of 0.25), where a clipped set
-    // reaches its clip level, and where neighbouring edges or clip levels cross.
-    let mut knots = [0.0f64; 64];
+    // Breakpoints of the piecewise-linear aggregate: set feet and peaks (multiples
+    // of 0.25), where a clipped set reaches its clip level, and where neighbouring
+    // edges or clip levels cross. Sets that do not fire add none.
+    let mut knots = [0.0f64; 32];
     let mut n = 0;
     let mut push = |y: f64| {
         if (0.0..=1.0).contains(&y) && n < knots.len() {
@@ -99,30 +100,34 @@ pub fn centroid(w: &[f64; 5]) -> f64 {
         push(0.25 * k as f64);
     }
     for j in 0..5 {
+        if w[j] <= 0.0 {
+            continue;
+        }
         let c = OUT_PEAK[j];
-        // Clip points on the rising and falling edges.
         push(c - OUT_HALF_WIDTH * (1.0 - w[j]));
         push(c + OUT_HALF_WIDTH * (1.0 - w[j]));
-        if j + 1 < 5 {
+        if j + 1 < 5 && w[j + 1] > 0.0 {
             // Falling edge of j meets rising edge of j+1 at the midpoint (value 0.5);
-            // a clip level meets the other set's edge.
+            // each clip level meets the other set's edge.
             push(c + 0.5 * OUT_HALF_WIDTH);
-            push(c + OUT_HALF_WIDTH * (1.0 - w[j + 1])); // w[j+1] level on falling edge of j
-            push(OUT_PEAK[j + 1] - OUT_HALF_WIDTH * (1.0 - w[j])); // w[j] level on rising edge of j+1
+            push(c + OUT_HALF_WIDTH * (1.0 - w[j + 1]));
+            push(OUT_PEAK[j + 1] - OUT_HALF_WIDTH * (1.0 - w[j]));
         }
     }
     let knots = &mut knots[..n];
     knots.sort_unstable_by(f64::total_cmp);
     let (mut area, mut moment) = (0.0, 0.0);
-    for pair in knots.windows(2) {
-        let (a, b) = (pair[0], pair[1]);
+    let mut a = knots[0];
+    let mut ma = aggregated(w, a);
+    for &b in &knots[1..] {
         let len = b - a;
-        if len <= 0.0 {
-            continue;
+        if len > 0.0 {
+            let mb = aggregated(w, b);
+            area += 0.5 * (ma + mb) * len;
+            moment += len / 6.0 * (a * (2.0 * ma + mb) + b * (ma + 2.0 * mb));
+            a = b;
+            ma = mb;
         }
-        let (ma, mb) = (aggregated(w, a), aggregated(w, b));
-        area += 0.5 * (ma + mb) * len;
-        moment += len / 6.0 * (a * (2.0 * ma + mb) + b * (ma + 2.0 * mb));
     }
     if area > 0.0 {
         moment / area

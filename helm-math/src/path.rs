@@ -131,6 +131,19 @@ impl Path {
         }
     }
 
+    /// Distance from (x, y) to the nearest point of the polyline (m).
+    pub fn distance_m(&self, x_m: f64, y_m: f64) -> f64 {
+        (0..self.segments())
+            .map(|i| {
+                let [x0, y0] = self.points[i];
+                let [x1, y1] = self.points[i + 1];
+                let (dx, dy) = (x1 - x0, y1 - y0);
+                let f = (((x_m - x0) * dx + (y_m - y0) * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
+                (x_m - x0 - f * dx).hypot(y_m - y0 - f * dy)
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
     /// The segment to steer on, given the current one: moves on (possibly over
     /// several segments at once) while `rule` says the current one is done. The last
     /// segment is never left.
@@ -205,6 +218,15 @@ mod tests {
         let rule = SwitchRule::Circle { radius_m: 200.0 };
         assert_eq!(p.advance(0, rule, 1300.0, 400.0), 0);
         assert_eq!(p.advance(0, rule, 1400.0, 450.0), 1);
+    }
+
+    #[test]
+    fn distance_to_the_polyline() {
+        let p = paper();
+        assert!((p.distance_m(600.0, 500.0) - 284.6).abs() < 0.1);
+        assert_eq!(p.distance_m(3000.0, 2000.0), 0.0);
+        // Beyond the last waypoint the distance is to the end point.
+        assert_eq!(p.distance_m(6100.0, 2000.0), 100.0);
     }
 
     #[test]

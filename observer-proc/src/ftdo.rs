@@ -137,16 +137,15 @@ impl Ftdo {
 
 /// The two terms |q|^alpha0 sat(q/phi) and |q|^beta0 sat(q/phi); 0 at q = 0.
 fn terms(c: &FtdoConfig, q: f64) -> (f64, f64) {
-    {
-        if q == 0.0 {
-            return (0.0, 0.0);
-        }
-        let aq = q.abs();
-        let phi = c.vartheta * aq.powf(c.gamma);
-        let x = q / phi;
-        let sat = x / (1.0 + x.abs());
-        (aq.powf(c.alpha0) * sat, aq.powf(c.beta0) * sat)
+    if q == 0.0 || !q.is_finite() {
+        return (0.0, 0.0);
     }
+    // |q|^e = exp(e ln|q|): one logarithm for the three powers.
+    let ln_q = q.abs().ln();
+    // q / phi = sign(q) |q|^(1 - gamma) / vartheta.
+    let x = ((1.0 - c.gamma) * ln_q).exp() / c.vartheta;
+    let sat = q.signum() * x / (1.0 + x);
+    ((c.alpha0 * ln_q).exp() * sat, (c.beta0 * ln_q).exp() * sat)
 }
 
 impl Ftdo {

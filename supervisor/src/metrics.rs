@@ -51,8 +51,9 @@ pub struct Metrics {
     pub time_to_last_waypoint_s: Option<f64>,
     /// Largest h_hat (rad/s).
     pub max_h_hat: f64,
-    /// Largest |e_y| at any time on the path after settling (m), for the corridor.
-    pub max_abs_e_y_after_settling_m: Option<f64>,
+    /// Largest distance from the path polyline until the last waypoint is passed
+    /// (the whole run if it never is) (m): the corridor the tests use.
+    pub max_distance_from_path_m: f64,
     /// Any NaN in the run.
     pub finite: bool,
     /// SHA-256 of scenario and ship files.
@@ -127,6 +128,10 @@ pub fn compute(scenario: &Scenario, controller: &str, rows: &[Row]) -> Metrics {
         .iter()
         .all(|x| x.is_finite())
     });
+    let last_time = rows
+        .iter()
+        .find(|r| r.segment == last_seg && r.along_m >= last_len)
+        .map(|r| r.t_s);
     Metrics {
         controller: controller.to_string(),
         rms_e_y_m: rms(rows.iter().map(|r| r.e_y_m)),
@@ -149,8 +154,14 @@ pub fn compute(scenario: &Scenario, controller: &str, rows: &[Row]) -> Metrics {
             .find(|r| r.segment == last_seg && r.along_m >= last_len)
             .map(|r| r.t_s),
         max_h_hat: rows.iter().map(|r| r.h_hat).fold(0.0, f64::max),
-        max_abs_e_y_after_settling_m: settling
-            .map(|ts| max_abs(rows.iter().filter(|r| r.t_s >= ts).map(|r| r.e_y_m))),
+        max_distance_from_path_m: match helm_math::Path::new(wps) {
+            Ok(path) => rows
+                .iter()
+                .filter(|r| last_time.is_none_or(|t| r.t_s <= t))
+                .map(|r| path.distance_m(r.x_m, r.y_m))
+                .fold(0.0, f64::max),
+            Err(_) => f64::NAN,
+        },
         finite,
         scenario_hash: scenario.hash.clone(),
     }
@@ -202,6 +213,9 @@ pub fn markdown(scenario: &Scenario, all: &[Metrics]) -> String {
             },
         );
     }
+    row("max distance from the path (m)", &|m| {
+        format!("{:.1}", m.max_distance_from_path_m)
+    });
     row("RMS e_psi (deg)", &|m| format!("{:.2}", m.rms_e_psi_deg));
     row("settling onto segment 1 (s)", &|m| {
         opt(m.settling_time_first_segment_s, 0)

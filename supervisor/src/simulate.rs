@@ -69,6 +69,20 @@ pub enum SimulateError {
     Path(std::path::PathBuf, String),
 }
 
+/// Everything that evolves in a closed loop: save it, rebuild, `set_state`, and the
+/// run continues bit for bit (what a restarted process set must do).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopState {
+    /// Plant.
+    pub plant: PlantState,
+    /// Controller.
+    pub controller: control_proc::ControllerState,
+    /// Observer.
+    pub observer: observer_proc::FtdoState,
+    /// The estimate waiting for the controller's next step.
+    pub delta_hat: f64,
+}
+
 /// The three libraries wired together for one scenario and controller.
 #[derive(Debug, Clone)]
 pub struct ClosedLoop {
@@ -125,6 +139,24 @@ impl ClosedLoop {
             design: scenario.control.design_model,
             plant,
         })
+    }
+
+    /// The evolving state.
+    pub fn state(&self) -> LoopState {
+        LoopState {
+            plant: *self.plant.state(),
+            controller: self.controller.state(),
+            observer: self.observer.state(),
+            delta_hat: self.delta_hat,
+        }
+    }
+
+    /// Restores a saved state.
+    pub fn set_state(&mut self, s: LoopState) {
+        self.plant.set_state(s.plant);
+        self.controller.set_state(s.controller);
+        self.observer.set_state(s.observer);
+        self.delta_hat = s.delta_hat;
     }
 
     /// One control period; returns the row for the state at its start.
