@@ -7,6 +7,7 @@
 
 pub mod controller;
 pub mod fuzzy;
+pub mod process;
 
 pub use controller::{
     AdaptiveGain, ControlInput, ControlOutput, Controller, ControllerConfig, ControllerKind,

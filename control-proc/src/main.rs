@@ -1,6 +1,151 @@
-//! control-proc binary: the fixed-rate iceoryx2 shell arrives with issue 4.
+//! control-proc: the controller as a process. Computes command k from state k
+//! (woken by the state's event, or at its offset in the time schedule) and the
+//! latest observer estimate (in lockstep: the estimate from step k-1, waited for).
+
+use std::time::Duration;
+
+use clap::Parser;
+use control_proc::process::{command_sample, input_from, ControllerProcessConfig};
+use ipc_types::{
+    exit_code, process_id, request, service, Heartbeat, ObserverEstimate, RudderCommand, ShipState,
+    SupervisorRequest, LAYOUT_VERSION,
+};
+use rt_shell::ipc::{node, termination_requested, Endpoints, Link};
+use rt_shell::{monotonic_ns, read_config, sleep_until_ns, CommonArgs, Schedule, TimingArgs};
+
+/// helmsman controller process (started by `supervisor run`).
+#[derive(Parser)]
+#[command(version, about)]
+struct Cli {
+    #[command(flatten)]
+    common: CommonArgs,
+    #[command(flatten)]
+    timing: TimingArgs,
+}
 
 fn main() {
-    eprintln!("control-proc: the real-time process is not built yet (issue 4); see README.md");
-    std::process::exit(2);
+    let cli = Cli::parse();
+    std::process::exit(run(&cli.common, &cli.timing));
+}
+
+fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
+    let cfg: ControllerProcessConfig = match read_config(&common.config) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("control-proc: {e}");
+            return exit_code::CONFIG;
+        }
+    };
+    let mut ctl = match cfg.build() {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!(
+                "control-proc: {}: waypoints_m: {e}",
+                common.config.display()
+            );
+            return exit_code::CONFIG;
+        }
+    };
+    let rt = common.rt.apply();
+    for w in &rt.warnings {
+        eprintln!("control-proc: warning: {w}");
+    }
+    let links = (|| -> Result<_, rt_shell::IpcError> {
+        let n = node(&common.prefix, "controller")?;
+        let state = Link::<ShipState>::open(&n, service::SHIP_STATE, Endpoints::Receive)?;
+        let est =
+            Link::<ObserverEstimate>::open(&n, service::OBSERVER_ESTIMATE, Endpoints::Receive)?;
+        let cmd = Link::<RudderCommand>::open(&n, service::RUDDER_COMMAND, Endpoints::Send)?;
+        let beat = Link::<Heartbeat>::open(&n, service::HEARTBEAT, Endpoints::Send)?;
+        let req = Link::<SupervisorRequest>::open(&n, service::SUPERVISOR, Endpoints::Receive)?;
+        Ok((n, state, est, cmd, beat, req))
+    })();
+    let (n, state_rx, est_rx, cmd_tx, beat_tx, req_rx) = match links {
+        Ok(l) => l,
+        Err(e) => {
+            eprintln!("control-proc: {e}");
+            return exit_code::IPC;
+        }
+    };
+    let timeout_ns = timing.peer_timeout_ms * 1_000_000;
+    let mut delta_hat = cfg.initial_delta_hat;
+    let mut estimate_seq: Option<u64> = None;
+    let mut latest: Option<(ShipState, u64)> = None;
+    let mut lateness = 0u64;
+    let mut stop = false;
+    // The next state sequence to answer: the loop follows the plant's sequence, so
+    // a state skipped after a late wake-up does not leave the count behind.
+    let mut next = 0u64;
+    let mut tick = 0u64;
+    while next < cfg.periods {
+        let since = monotonic_ns();
+        let state = loop {
+            if timing.schedule == Schedule::Time {
+                lateness =
+                    sleep_until_ns(timing.epoch_ns + tick * timing.period_ns + timing.offset_ns);
+                tick += 1;
+            }
+            state_rx.drain(|s| latest = Some((s, monotonic_ns())));
+            match latest {
+                Some((s, at)) if s.sequence >= next => break Some((s, at)),
+                _ => {}
+            }
+            req_rx.drain(|r| stop |= r.request == request::STOP);
+            if stop || termination_requested(&n) || monotonic_ns() - since > timeout_ns {
+                break None;
+            }
+            if timing.schedule != Schedule::Time {
+                state_rx.wait(Duration::from_millis(10));
+            }
+        };
+        let Some((state, received_ns)) = state else {
+            return if stop {
+                exit_code::STOPPED
+            } else {
+                exit_code::PEER_LOST
+            };
+        };
+        if state.sequence >= cfg.periods {
+            break;
+        }
+        // The estimate: in lockstep exactly the one from step k-1.
+        let since = monotonic_ns();
+        loop {
+            est_rx.drain(|e| {
+                delta_hat = e.delta_hat;
+                estimate_seq = Some(e.command_sequence);
+            });
+            let needed = timing.schedule == Schedule::Lockstep && state.sequence > 0;
+            if !needed || estimate_seq.is_some_and(|q| q + 1 >= state.sequence) {
+                break;
+            }
+            if termination_requested(&n) || monotonic_ns() - since > timeout_ns {
+                eprintln!(
+                    "control-proc: no estimate for step {} within {} ms",
+                    state.sequence, timing.peer_timeout_ms
+                );
+                return exit_code::PEER_LOST;
+            }
+            est_rx.wait(Duration::from_millis(10));
+        }
+        let t0 = monotonic_ns();
+        let out = ctl.step(&input_from(&state, delta_hat), cfg.period_s);
+        let mut c = command_sample(&out, &state, delta_hat);
+        c.state_received_ns = received_ns;
+        c.compute_ns = monotonic_ns() - t0;
+        c.publish_stamp_ns = monotonic_ns();
+        cmd_tx.send(c);
+        next = state.sequence + 1;
+        beat_tx.send(Heartbeat {
+            layout_version: LAYOUT_VERSION,
+            process: process_id::CONTROLLER,
+            sequence: state.sequence,
+            stamp_ns: monotonic_ns(),
+            last_compute_ns: c.compute_ns,
+            last_wake_lateness_ns: lateness,
+            state: if next >= cfg.periods { 2 } else { 1 },
+            rt_flags: rt.flags(),
+        });
+    }
+    exit_code::OK
 }

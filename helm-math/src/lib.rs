@@ -8,7 +8,7 @@
 pub mod path;
 pub mod surface;
 
-pub use path::{Path, PathErrors, SwitchRule, MAX_WAYPOINTS};
+pub use path::{Path, PathError, PathErrors, SwitchRule, MAX_WAYPOINTS};
 pub use surface::{NomotoModel, SlidingSurface};
 
 /// Wraps an angle into (-pi, pi].

@@ -1,19 +1,251 @@
 //! # ipc-types
 //!
-//! The bottom layer of helmsman: fixed-layout samples the processes exchange, the
-//! service names and the exit codes. Depends on nothing of ours.
-//!
-//! The iceoryx2 samples themselves (`#[repr(C)]`, `ZeroCopySend`, pinned type
-//! names, layout tests) arrive with issue 4; what is here is what the offline
-//! tools already share.
+//! The bottom layer of helmsman: the fixed-layout samples the processes exchange
+//! over iceoryx2 publish/subscribe, their service names, and the exit codes. No heap,
+//! no pointers: every sample is `#[repr(C)]`, `Copy`, `ZeroCopySend`, with a pinned
+//! type name that carries the layout version, so a process built against another
+//! layout is refused when it opens the service (iceoryx2 compares name, size and
+//! alignment). `tests/layout.rs` pins sizes, alignments and offsets.
 
-/// Version of the sample layouts; bump on any change to a `#[repr(C)]` sample.
-pub const LAYOUT_VERSION: u32 = 0;
+use iceoryx2::prelude::ZeroCopySend;
+
+/// Version of the sample layouts; bump it, and the type names, on any change.
+pub const LAYOUT_VERSION: u32 = 1;
+
+/// Bit flags of [`ShipState::flags`].
+pub mod state_flags {
+    /// Position, heading and velocities are valid.
+    pub const VALID: u32 = 1;
+    /// The rudder command was saturated in the last period.
+    pub const RUDDER_SATURATED: u32 = 2;
+    /// The steering gear was rate-limited in the last period.
+    pub const RUDDER_RATE_LIMITED: u32 = 4;
+    /// The last period ran on a held command (the new one had not arrived).
+    pub const COMMAND_HELD: u32 = 8;
+    /// The state comes from sensors (the NMEA bridge), not from the simulation.
+    pub const FROM_SENSORS: u32 = 16;
+}
+
+/// Ship state k, published by the plant (or the sensor bridge).
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[type_name("helmsman::ShipState::v1")]
+#[repr(C)]
+pub struct ShipState {
+    /// Always [`LAYOUT_VERSION`].
+    pub layout_version: u32,
+    /// [`state_flags`].
+    pub flags: u32,
+    /// Step number k.
+    pub sequence: u64,
+    /// Monotonic clock at publication (ns).
+    pub publish_stamp_ns: u64,
+    /// Sequence of the command applied over the period that ended here.
+    pub applied_command_sequence: u64,
+    /// Commands that had not arrived in time so far.
+    pub deadline_misses: u64,
+    /// Arrival at the plant of the command applied over the last period minus the
+    /// publish stamp of the state it answered (ns); 0 if the command was held.
+    pub command_latency_ns: u64,
+    /// Wake-up lateness of the plant's last tick against its absolute deadline (ns).
+    pub wake_lateness_ns: u64,
+    /// Ship time (s).
+    pub t_s: f64,
+    /// North (m).
+    pub x_m: f64,
+    /// East (m).
+    pub y_m: f64,
+    /// Heading, continuous (rad).
+    pub heading_rad: f64,
+    /// Surge over ground, body axes (m/s).
+    pub u_mps: f64,
+    /// Sway over ground, body axes (m/s).
+    pub v_mps: f64,
+    /// Yaw rate (rad/s).
+    pub r_radps: f64,
+    /// Yaw acceleration at this state (rad/s^2), for the true uncertainty.
+    pub r_dot_radps2: f64,
+    /// Applied rudder angle (rad).
+    pub rudder_rad: f64,
+    /// Surge through the water (m/s).
+    pub u_water_mps: f64,
+    /// Sway through the water (m/s).
+    pub v_water_mps: f64,
+}
+
+/// Rudder command k, published by the controller in answer to state k.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[type_name("helmsman::RudderCommand::v1")]
+#[repr(C)]
+pub struct RudderCommand {
+    /// Always [`LAYOUT_VERSION`].
+    pub layout_version: u32,
+    /// 1 = the demand exceeded the rudder limit; 2 = `s_increment` is valid.
+    pub flags: u32,
+    /// The state sequence this answers.
+    pub state_sequence: u64,
+    /// That state's publish stamp (ns), echoed for the loop latency.
+    pub state_stamp_ns: u64,
+    /// Monotonic clock at publication (ns).
+    pub publish_stamp_ns: u64,
+    /// Time the control step took (ns).
+    pub compute_ns: u64,
+    /// When the controller received the state (ns).
+    pub state_received_ns: u64,
+    /// Active segment.
+    pub segment: u64,
+    /// Rudder command after saturation (rad).
+    pub command_rad: f64,
+    /// Unsaturated demand (rad).
+    pub demand_rad: f64,
+    /// s (rad).
+    pub s: f64,
+    /// A (rad/s).
+    pub a: f64,
+    /// A of the previous step on the active segment (rad/s).
+    pub a_previous: f64,
+    /// B (1/s).
+    pub b: f64,
+    /// s increment since the previous step, one segment (rad).
+    pub s_increment: f64,
+    /// h or h_hat (rad/s).
+    pub h_hat: f64,
+    /// rho or rho_hat (rad/s).
+    pub rho_hat: f64,
+    /// Delta_hat subtracted (rad/s): 0 unless AF-SMC + FTDO.
+    pub delta_hat_used: f64,
+    /// The observer estimate the controller had at this step (rad/s).
+    pub delta_hat_input: f64,
+    /// Cross-track error (m).
+    pub e_y_m: f64,
+    /// Heading error (rad).
+    pub e_psi_rad: f64,
+    /// Along-track distance on the active segment (m).
+    pub along_m: f64,
+}
+
+/// Flags of [`RudderCommand::flags`].
+pub mod command_flags {
+    /// The demand exceeded the rudder limit.
+    pub const SATURATED: u32 = 1;
+    /// `s_increment` and `a_previous` are valid.
+    pub const HAS_INCREMENT: u32 = 2;
+}
+
+/// Observer estimate after command k, for the controller's step k+1.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[type_name("helmsman::ObserverEstimate::v1")]
+#[repr(C)]
+pub struct ObserverEstimate {
+    /// Always [`LAYOUT_VERSION`].
+    pub layout_version: u32,
+    /// Unused, zero.
+    pub flags: u32,
+    /// The command sequence this update consumed.
+    pub command_sequence: u64,
+    /// Monotonic clock at publication (ns).
+    pub publish_stamp_ns: u64,
+    /// Time the update took (ns).
+    pub compute_ns: u64,
+    /// When the observer received the command (ns).
+    pub command_received_ns: u64,
+    /// Delta_hat (rad/s).
+    pub delta_hat: f64,
+    /// q.
+    pub q: f64,
+    /// z (rad).
+    pub z: f64,
+    /// w.
+    pub w: f64,
+}
+
+/// Which process a heartbeat comes from.
+pub mod process_id {
+    /// The plant (or sensor bridge).
+    pub const PLANT: u32 = 1;
+    /// The controller.
+    pub const CONTROLLER: u32 = 2;
+    /// The observer.
+    pub const OBSERVER: u32 = 3;
+}
+
+/// Heartbeat, one per loop iteration of every process.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[type_name("helmsman::Heartbeat::v1")]
+#[repr(C)]
+pub struct Heartbeat {
+    /// Always [`LAYOUT_VERSION`].
+    pub layout_version: u32,
+    /// [`process_id`].
+    pub process: u32,
+    /// Iterations so far.
+    pub sequence: u64,
+    /// Monotonic clock at publication (ns).
+    pub stamp_ns: u64,
+    /// Compute time of the last step (ns).
+    pub last_compute_ns: u64,
+    /// How late the last wake-up was against its absolute deadline (ns).
+    pub last_wake_lateness_ns: u64,
+    /// 1 while running, 2 when the process has finished its run.
+    pub state: u32,
+    /// Real-time privileges in force: [`rt_flags`].
+    pub rt_flags: u32,
+}
+
+/// Bits of [`Heartbeat::rt_flags`].
+pub mod rt_flags {
+    /// SCHED_FIFO.
+    pub const FIFO: u32 = 1;
+    /// Pinned to a CPU.
+    pub const PINNED: u32 = 2;
+    /// mlockall.
+    pub const MLOCKALL: u32 = 4;
+    /// /dev/cpu_dma_latency held at 0.
+    pub const DMA_LATENCY_ZERO: u32 = 8;
+}
+
+/// A request from the supervisor to every process.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[type_name("helmsman::SupervisorRequest::v1")]
+#[repr(C)]
+pub struct SupervisorRequest {
+    /// Always [`LAYOUT_VERSION`].
+    pub layout_version: u32,
+    /// [`request`].
+    pub request: u32,
+    /// Monotonic clock at publication (ns).
+    pub stamp_ns: u64,
+}
+
+/// Values of [`SupervisorRequest::request`].
+pub mod request {
+    /// Finish the current step and exit.
+    pub const STOP: u32 = 1;
+}
+
+/// Service names, all under one root so a prefix isolates a whole run.
+pub mod service {
+    /// Ship state samples (publish/subscribe and its event).
+    pub const SHIP_STATE: &str = "helmsman/ship_state";
+    /// Rudder command samples.
+    pub const RUDDER_COMMAND: &str = "helmsman/rudder_command";
+    /// Observer estimates.
+    pub const OBSERVER_ESTIMATE: &str = "helmsman/observer_estimate";
+    /// Heartbeats of all processes.
+    pub const HEARTBEAT: &str = "helmsman/heartbeat";
+    /// Supervisor requests.
+    pub const SUPERVISOR: &str = "helmsman/supervisor";
+}
 
 /// Process exit codes shared by the shells and the supervisor.
 pub mod exit_code {
     /// Normal end.
     pub const OK: i32 = 0;
+    /// Stopped by a signal or a supervisor request before the end of the run.
+    pub const STOPPED: i32 = 1;
     /// Bad configuration (file, key or value).
     pub const CONFIG: i32 = 2;
+    /// IPC could not be set up (service open/create failed).
+    pub const IPC: i32 = 3;
+    /// A peer vanished or a wait timed out.
+    pub const PEER_LOST: i32 = 4;
 }

@@ -11,5 +11,6 @@
 
 pub mod convergence;
 pub mod ftdo;
+pub mod process;
 
 pub use ftdo::{Discretisation, Ftdo, FtdoConfig, FtdoState, ObserverInput, ObserverOutput};

@@ -1,6 +1,145 @@
-//! observer-proc binary: the fixed-rate iceoryx2 shell arrives with issue 4.
+//! observer-proc: the FTDO as a process. For each command k (woken by its event,
+//! or at its offset in the time schedule) it takes state k's applied rudder,
+//! updates, and publishes the estimate the controller uses at step k+1.
+
+use std::collections::VecDeque;
+use std::time::Duration;
+
+use clap::Parser;
+use ipc_types::{
+    exit_code, process_id, request, service, Heartbeat, ObserverEstimate, RudderCommand, ShipState,
+    SupervisorRequest, LAYOUT_VERSION,
+};
+use observer_proc::process::{estimate_sample, input_from, ObserverProcessConfig};
+use observer_proc::Ftdo;
+use rt_shell::ipc::{node, termination_requested, Endpoints, Link};
+use rt_shell::{monotonic_ns, read_config, sleep_until_ns, CommonArgs, Schedule, TimingArgs};
+
+/// helmsman observer process (started by `supervisor run`).
+#[derive(Parser)]
+#[command(version, about)]
+struct Cli {
+    #[command(flatten)]
+    common: CommonArgs,
+    #[command(flatten)]
+    timing: TimingArgs,
+}
 
 fn main() {
-    eprintln!("observer-proc: the real-time process is not built yet (issue 4); see README.md");
-    std::process::exit(2);
+    let cli = Cli::parse();
+    std::process::exit(run(&cli.common, &cli.timing));
+}
+
+/// States kept to match commands to the state they answered.
+const STATE_RING: usize = 64;
+
+fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
+    let cfg: ObserverProcessConfig = match read_config(&common.config) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("observer-proc: {e}");
+            return exit_code::CONFIG;
+        }
+    };
+    let mut ftdo = Ftdo::new(cfg.observer);
+    let rt = common.rt.apply();
+    for w in &rt.warnings {
+        eprintln!("observer-proc: warning: {w}");
+    }
+    let links = (|| -> Result<_, rt_shell::IpcError> {
+        let n = node(&common.prefix, "observer")?;
+        let state = Link::<ShipState>::open(&n, service::SHIP_STATE, Endpoints::Receive)?;
+        let cmd = Link::<RudderCommand>::open(&n, service::RUDDER_COMMAND, Endpoints::Receive)?;
+        let est = Link::<ObserverEstimate>::open(&n, service::OBSERVER_ESTIMATE, Endpoints::Send)?;
+        let beat = Link::<Heartbeat>::open(&n, service::HEARTBEAT, Endpoints::Send)?;
+        let req = Link::<SupervisorRequest>::open(&n, service::SUPERVISOR, Endpoints::Receive)?;
+        Ok((n, state, cmd, est, beat, req))
+    })();
+    let (n, state_rx, cmd_rx, est_tx, beat_tx, req_rx) = match links {
+        Ok(l) => l,
+        Err(e) => {
+            eprintln!("observer-proc: {e}");
+            return exit_code::IPC;
+        }
+    };
+    let timeout_ns = timing.peer_timeout_ms * 1_000_000;
+    let mut states: VecDeque<ShipState> = VecDeque::with_capacity(STATE_RING);
+    let mut commands: VecDeque<(RudderCommand, u64)> = VecDeque::with_capacity(STATE_RING);
+    let mut stop = false;
+    let mut done = 0u64;
+    let mut lateness = 0u64;
+    let mut k = 0u64;
+    while done < cfg.periods {
+        if timing.schedule == Schedule::Time {
+            lateness = sleep_until_ns(timing.epoch_ns + k * timing.period_ns + timing.offset_ns);
+            k += 1;
+        }
+        let since = monotonic_ns();
+        // Wait for a command whose state has been seen.
+        let next = loop {
+            state_rx.drain(|s| {
+                if states.len() == STATE_RING {
+                    states.pop_front();
+                }
+                states.push_back(s);
+            });
+            cmd_rx.drain(|c| {
+                if commands.len() == STATE_RING {
+                    commands.pop_front();
+                }
+                commands.push_back((c, monotonic_ns()));
+            });
+            if timing.schedule == Schedule::Time {
+                // Only the latest command counts; older ones are dropped.
+                while commands.len() > 1 {
+                    commands.pop_front();
+                }
+            }
+            if let Some(&(c, at)) = commands.front() {
+                if let Some(s) = states.iter().find(|s| s.sequence == c.state_sequence) {
+                    commands.pop_front();
+                    break Some((c, at, *s));
+                }
+            }
+            req_rx.drain(|r| stop |= r.request == request::STOP);
+            if stop
+                || termination_requested(&n)
+                || (timing.schedule != Schedule::Time && monotonic_ns() - since > timeout_ns)
+            {
+                break None;
+            }
+            if timing.schedule == Schedule::Time && commands.is_empty() {
+                break None;
+            }
+            cmd_rx.wait(Duration::from_millis(10));
+        };
+        let Some((c, received_ns, s)) = next else {
+            if stop || termination_requested(&n) {
+                return exit_code::STOPPED;
+            }
+            if timing.schedule == Schedule::Time {
+                continue;
+            }
+            return exit_code::PEER_LOST;
+        };
+        let t0 = monotonic_ns();
+        let out = ftdo.step(&input_from(&c, &s), cfg.period_s);
+        let mut e = estimate_sample(&out, &c);
+        e.command_received_ns = received_ns;
+        e.compute_ns = monotonic_ns() - t0;
+        e.publish_stamp_ns = monotonic_ns();
+        est_tx.send(e);
+        done = c.state_sequence + 1;
+        beat_tx.send(Heartbeat {
+            layout_version: LAYOUT_VERSION,
+            process: process_id::OBSERVER,
+            sequence: c.state_sequence,
+            stamp_ns: monotonic_ns(),
+            last_compute_ns: e.compute_ns,
+            last_wake_lateness_ns: lateness,
+            state: if done >= cfg.periods { 2 } else { 1 },
+            rt_flags: rt.flags(),
+        });
+    }
+    exit_code::OK
 }

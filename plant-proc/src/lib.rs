@@ -15,6 +15,7 @@ pub mod config;
 pub mod environment;
 pub mod mmg;
 pub mod plant;
+pub mod process;
 pub mod ship;
 pub mod steering;
 

@@ -1,49 +1,213 @@
-//! plant-proc binary. The fixed-rate iceoryx2 loop is issue 4; for now the shell
-//! checks a ship file and prints its straight-running equilibrium, so a ship file
-//! can be validated from the command line.
+//! plant-proc: the ship as a fixed-rate process. Publishes state k at tick k,
+//! applies command k over period k (held, and counted as a deadline miss, if it has
+//! not arrived by tick k+1; waited for in lockstep), heartbeats every tick.
+//! Also: `plant-proc check --ship FILE` validates a ship file.
 
 use std::path::PathBuf;
+use std::time::Duration;
 
-use anyhow::Context;
-use clap::Parser;
+use clap::{Parser, Subcommand};
+use ipc_types::{
+    exit_code, process_id, request, service, state_flags, Heartbeat, RudderCommand, ShipState,
+    SupervisorRequest, LAYOUT_VERSION,
+};
+use plant_proc::process::{run_period, state_sample, PeriodOutcome, PlantProcessConfig};
 use plant_proc::{MmgModel, Ship};
+use rt_shell::ipc::{node, termination_requested, Endpoints, Link};
+use rt_shell::{monotonic_ns, read_config, sleep_until_ns, CommonArgs, Schedule, TimingArgs};
 
-/// Validate a ship file and print its calm-water equilibrium.
 #[derive(Parser)]
-#[command(version, about)]
-struct Args {
-    /// Ship description (TOML).
-    #[arg(long)]
-    ship: PathBuf,
-    /// Rudder variant (default: the `[rudder]` table).
-    #[arg(long)]
-    rudder_variant: Option<String>,
-    /// Approach speed (m/s); default: the ship's design speed.
-    #[arg(long)]
-    speed_mps: Option<f64>,
-    /// Also print the straight-running speed at these propeller revolutions (rpm).
-    #[arg(long)]
-    rpm: Option<f64>,
+#[command(version, about = "helmsman plant process")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
 }
 
-fn main() -> anyhow::Result<()> {
-    let args = Args::parse();
-    let ship =
-        Ship::load(&args.ship, &[], args.rudder_variant.as_deref()).context("loading the ship")?;
-    let speed = args.speed_mps.unwrap_or(ship.design_speed_mps());
+#[derive(Subcommand)]
+enum Command {
+    /// Run as the plant of a loop (started by `supervisor run`).
+    Run {
+        #[command(flatten)]
+        common: CommonArgs,
+        #[command(flatten)]
+        timing: TimingArgs,
+    },
+    /// Validate a ship file and print its calm-water equilibrium.
+    Check {
+        /// Ship description (TOML).
+        #[arg(long)]
+        ship: PathBuf,
+        /// Rudder variant (default: the `[rudder]` table).
+        #[arg(long)]
+        rudder_variant: Option<String>,
+        /// Approach speed (m/s); default: the ship's design speed.
+        #[arg(long)]
+        speed_mps: Option<f64>,
+        /// Also print the straight-running speed at these revolutions (rpm).
+        #[arg(long)]
+        rpm: Option<f64>,
+    },
+}
+
+fn main() {
+    let code = match Cli::parse().command {
+        Command::Check {
+            ship,
+            rudder_variant,
+            speed_mps,
+            rpm,
+        } => check(&ship, rudder_variant.as_deref(), speed_mps, rpm),
+        Command::Run { common, timing } => run(&common, &timing),
+    };
+    std::process::exit(code);
+}
+
+fn check(
+    path: &std::path::Path,
+    variant: Option<&str>,
+    speed: Option<f64>,
+    rpm: Option<f64>,
+) -> i32 {
+    let ship = match Ship::load(path, &[], variant) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return exit_code::CONFIG;
+        }
+    };
+    let speed = speed.unwrap_or(ship.design_speed_mps());
     let name = ship.name.clone();
     let model = MmgModel::new(ship, 0.1);
-    let rps = model.equilibrium_rps(speed);
     println!(
         "{name}: straight running at {speed:.3} m/s needs {:.2} rpm",
-        rps * 60.0
+        model.equilibrium_rps(speed) * 60.0
     );
-    if let Some(rpm) = args.rpm {
+    if let Some(rpm) = rpm {
         let at = model.equilibrium_speed_mps(rpm / 60.0);
         println!(
             "{name}: at {rpm} rpm it runs straight at {at:.3} m/s ({:.2} kn)",
             at / 0.514444
         );
     }
-    Ok(())
+    exit_code::OK
+}
+
+fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
+    let cfg: PlantProcessConfig = match read_config(&common.config) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("plant-proc: {e}");
+            return exit_code::CONFIG;
+        }
+    };
+    let mut plant = match cfg.build(&common.config) {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("plant-proc: {e}");
+            return exit_code::CONFIG;
+        }
+    };
+    let rt = common.rt.apply();
+    for w in &rt.warnings {
+        eprintln!("plant-proc: warning: {w}");
+    }
+    let links = (|| -> Result<_, rt_shell::IpcError> {
+        let n = node(&common.prefix, "plant")?;
+        let state = Link::<ShipState>::open(&n, service::SHIP_STATE, Endpoints::Send)?;
+        let command = Link::<RudderCommand>::open(&n, service::RUDDER_COMMAND, Endpoints::Receive)?;
+        let beat = Link::<Heartbeat>::open(&n, service::HEARTBEAT, Endpoints::Send)?;
+        let req = Link::<SupervisorRequest>::open(&n, service::SUPERVISOR, Endpoints::Receive)?;
+        Ok((n, state, command, beat, req))
+    })();
+    let (n, state_tx, command_rx, beat_tx, req_rx) = match links {
+        Ok(l) => l,
+        Err(e) => {
+            eprintln!("plant-proc: {e}");
+            return exit_code::IPC;
+        }
+    };
+    let timeout = Duration::from_millis(timing.peer_timeout_ms);
+    let mut held_rad = cfg.initial.rudder_rad;
+    let (mut last, mut misses, mut latency_ns, mut lateness_ns, mut held) =
+        (PeriodOutcome::default(), 0u64, 0u64, 0u64, false);
+    let mut pending: Option<(RudderCommand, u64)> = None;
+    let mut stop = false;
+    let mut integrate_ns = 0u64;
+    for k in 0..=cfg.periods {
+        let t0 = monotonic_ns();
+        let mut s = state_sample(&plant, k, last);
+        if held {
+            s.flags |= state_flags::COMMAND_HELD;
+        }
+        s.deadline_misses = misses;
+        s.command_latency_ns = latency_ns;
+        s.wake_lateness_ns = lateness_ns;
+        s.publish_stamp_ns = monotonic_ns();
+        state_tx.send(s);
+        // Integrating the last period plus building and sending this state.
+        let compute = integrate_ns + (monotonic_ns() - t0);
+        beat_tx.send(Heartbeat {
+            layout_version: LAYOUT_VERSION,
+            process: process_id::PLANT,
+            sequence: k,
+            stamp_ns: monotonic_ns(),
+            last_compute_ns: compute,
+            last_wake_lateness_ns: lateness_ns,
+            state: if k == cfg.periods { 2 } else { 1 },
+            rt_flags: rt.flags(),
+        });
+        req_rx.drain(|r| stop |= r.request == request::STOP);
+        if k == cfg.periods || stop || termination_requested(&n) {
+            break;
+        }
+        // Command k: waited for in lockstep, otherwise whatever arrived by tick k+1.
+        let take = |pending: &mut Option<(RudderCommand, u64)>| {
+            command_rx.drain(|c| {
+                if c.state_sequence == k {
+                    *pending = Some((c, monotonic_ns()));
+                }
+            })
+        };
+        if timing.schedule == Schedule::Lockstep {
+            let since = monotonic_ns();
+            while pending.is_none() {
+                take(&mut pending);
+                if pending.is_some() {
+                    break;
+                }
+                if termination_requested(&n) || monotonic_ns() - since > timeout.as_nanos() as u64 {
+                    eprintln!(
+                        "plant-proc: no command for state {k} within {} ms",
+                        timing.peer_timeout_ms
+                    );
+                    return exit_code::PEER_LOST;
+                }
+                command_rx.wait(Duration::from_millis(10));
+            }
+        }
+        lateness_ns = sleep_until_ns(timing.epoch_ns + (k + 1) * timing.period_ns);
+        if timing.schedule != Schedule::Lockstep {
+            take(&mut pending);
+        }
+        match pending.take() {
+            Some((c, at)) => {
+                held_rad = c.command_rad;
+                latency_ns = at.saturating_sub(c.state_stamp_ns);
+                held = false;
+            }
+            None => {
+                misses += 1;
+                latency_ns = 0;
+                held = true;
+            }
+        }
+        let t1 = monotonic_ns();
+        last = run_period(&mut plant, held_rad, cfg.steps_per_period);
+        integrate_ns = monotonic_ns() - t1;
+    }
+    if stop {
+        exit_code::STOPPED
+    } else {
+        exit_code::OK
+    }
 }

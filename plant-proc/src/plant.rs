@@ -189,6 +189,27 @@ impl Plant {
         )
     }
 
+    /// Accelerations (u_dot, v_dot, r_dot) at the current state and rudder angle:
+    /// exactly the first RK4 stage of the next step.
+    pub fn acceleration_now(&self) -> BodyVelocity {
+        let s = &self.state;
+        let y0: Vec6 = [
+            s.x_m,
+            s.y_m,
+            s.heading_rad,
+            s.velocity.u_mps,
+            s.velocity.v_mps,
+            s.velocity.r_radps,
+        ];
+        self.derivative(
+            s.t_s,
+            self.environment.wind_speed_mps(s.t_s),
+            &y0,
+            s.rudder_rad,
+        )
+        .3
+    }
+
     /// Advances one step with rudder command `command_rad`. The gear moves the
     /// rudder over the step; RK4 sees the rudder interpolated linearly between its
     /// start and end angles, which is exact while the gear runs at a constant rate.

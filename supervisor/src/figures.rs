@@ -298,3 +298,69 @@ pub fn write_all(
     }
     Ok(())
 }
+
+/// The loop-latency percentile distribution on a log axis, with the period drawn.
+pub fn latency_png(
+    path: &Path,
+    rec: &crate::latency::Recorder,
+    period_ms: f64,
+    conditions: &str,
+) -> PlotResult {
+    let root = BitMapBackend::new(path, (1100, 650)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let h = &rec.total;
+    let pts: Vec<(f64, f64)> = h
+        .iter_quantiles(5)
+        .map(|v| {
+            (
+                1.0 / (1.0 - v.quantile_iterated_to()).max(1e-7),
+                v.value_iterated_to() as f64 / 1e3,
+            )
+        })
+        .collect();
+    let period_us = period_ms * 1e3;
+    let y_max = pts.iter().map(|p| p.1).fold(period_us, f64::max) * 2.0;
+    let y_min = pts
+        .iter()
+        .map(|p| p.1)
+        .fold(f64::INFINITY, f64::min)
+        .max(0.1)
+        / 2.0;
+    let x_max = pts.iter().map(|p| p.0).fold(10.0, f64::max) * 1.5;
+    let mut chart = ChartBuilder::on(&root)
+        .margin(15)
+        .caption(
+            format!(
+                "loop latency (state publish -> command at the plant), {conditions}, n = {}",
+                h.len()
+            ),
+            ("sans-serif", 18),
+        )
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d((1.0..x_max).log_scale(), (y_min..y_max).log_scale())?;
+    chart
+        .configure_mesh()
+        .x_desc("1 / (1 - percentile): 10 = p90, 100 = p99, 1000 = p99.9")
+        .y_desc("latency (us)")
+        .draw()?;
+    chart
+        .draw_series(LineSeries::new(pts.iter().copied(), BLUE.stroke_width(2)))?
+        .label("loop latency")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
+    chart
+        .draw_series(LineSeries::new(
+            vec![(1.0, period_us), (x_max, period_us)],
+            RED.stroke_width(2),
+        ))?
+        .label(format!("period {period_ms:.2} ms"))
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}

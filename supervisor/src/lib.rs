@@ -6,12 +6,14 @@
 
 pub mod convergence;
 pub mod figures;
+pub mod latency;
 pub mod manoeuvre;
 pub mod metrics;
 pub mod nomoto;
 pub mod offline;
 pub mod plot;
 pub mod report;
+pub mod run;
 pub mod scenario;
 pub mod sensitivity;
 pub mod simulate;

@@ -146,3 +146,49 @@ pub fn write_csv(path: &Path, log: &[Sample]) -> std::io::Result<()> {
     }
     f.flush()
 }
+
+/// The summary of a `supervisor run` as a table.
+pub fn run_table(s: &crate::run::Summary) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "Loop: {} on {} ({} schedule), {:.2} ms period = {:.0}x real time",
+        s.controller,
+        s.scenario.display(),
+        format!("{:?}", s.schedule).to_lowercase(),
+        s.period_ms,
+        s.realtime_factor
+    );
+    let _ = writeln!(
+        out,
+        "  periods {} of {}, deadline misses {}, faults {}, {}",
+        s.periods_completed,
+        s.periods_planned,
+        s.deadline_misses,
+        s.faults,
+        if s.completed {
+            "completed"
+        } else {
+            "NOT completed"
+        }
+    );
+    let _ = writeln!(
+        out,
+        "  real-time: requested {}, in force {:?}",
+        s.realtime.requested, s.realtime.in_force
+    );
+    let _ = writeln!(
+        out,
+        "{:<26} {:>8} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}",
+        "latency (us)", "n", "p50", "p90", "p99", "p99.9", "p99.99", "max"
+    );
+    for (name, p) in &s.latency {
+        let _ = writeln!(
+            out,
+            "{:<26} {:>8} {:>9.1} {:>9.1} {:>9.1} {:>9.1} {:>9.1} {:>9.1}",
+            name, p.count, p.p50_us, p.p90_us, p.p99_us, p.p99_9_us, p.p99_99_us, p.max_us
+        );
+    }
+    let _ = write!(out, "  wall time {:.1} s", s.wall_s);
+    out
+}

@@ -5,13 +5,18 @@ use std::path::{Path, PathBuf};
 
 use std::collections::BTreeMap;
 
+use control_proc::process::ControllerProcessConfig;
 use control_proc::{
     AdaptiveGain, ControllerConfig, ControllerKind, FuzzyConfig, ReachingLaw, SmcGains,
 };
 use helm_math::{NomotoModel, SlidingSurface, SwitchRule};
+use observer_proc::process::ObserverProcessConfig;
 use observer_proc::FtdoConfig;
 use plant_proc::config::{read_toml_with_overrides, Validator};
-use plant_proc::{ConfigError, EnvironmentConfig, Ship};
+use plant_proc::process::PlantProcessConfig;
+use plant_proc::{
+    BodyVelocity, ConfigError, EnvironmentConfig, IntegrationSettings, PlantState, Ship,
+};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
@@ -138,6 +143,8 @@ pub struct Scenario {
     pub hash: String,
     /// The controller configuration with the selected design model.
     pub control: ControllerConfig,
+    /// The ship file, resolved.
+    pub ship_path: PathBuf,
 }
 
 impl Scenario {
@@ -189,6 +196,7 @@ impl Scenario {
             ship,
             hash,
             control,
+            ship_path,
         })
     }
 
@@ -196,6 +204,64 @@ impl Scenario {
     pub fn plant_steps_per_period(&self) -> usize {
         let t = &self.file.timing;
         (t.control_period_s / t.plant_step_s).round() as usize
+    }
+
+    /// Control periods in `duration_s` of ship time.
+    pub fn periods(&self, duration_s: f64) -> u64 {
+        (duration_s / self.file.timing.control_period_s).round() as u64
+    }
+
+    /// The plant process's configuration for a run of `periods` control periods.
+    pub fn plant_config(&self, periods: u64) -> PlantProcessConfig {
+        let f = &self.file;
+        let i = &f.initial;
+        PlantProcessConfig {
+            ship_file: self.ship_path.clone(),
+            rudder_variant: f.rudder_variant.clone(),
+            environment: f.environment.clone(),
+            integration: IntegrationSettings {
+                step_s: f.timing.plant_step_s,
+                speed_floor_mps: f.timing.speed_floor_mps,
+            },
+            initial: PlantState {
+                t_s: 0.0,
+                x_m: i.x_m,
+                y_m: i.y_m,
+                heading_rad: i.heading_deg.to_radians(),
+                velocity: BodyVelocity {
+                    u_mps: i.u_mps,
+                    v_mps: i.v_mps,
+                    r_radps: i.r_dps.to_radians(),
+                },
+                rudder_rad: i.rudder_deg.to_radians(),
+            },
+            propeller_rps: i.propeller_rpm / 60.0,
+            steps_per_period: self.plant_steps_per_period() as u32,
+            periods,
+        }
+    }
+
+    /// The controller process's configuration.
+    pub fn controller_config(&self, kind: ControllerKind, periods: u64) -> ControllerProcessConfig {
+        ControllerProcessConfig {
+            kind,
+            control: self.control,
+            waypoints_m: self.file.guidance.waypoints_m.clone(),
+            switching: self.file.guidance.switching,
+            rudder_limit_rad: self.ship.file.steering_gear.max_angle_deg.to_radians(),
+            period_s: self.file.timing.control_period_s,
+            periods,
+            initial_delta_hat: self.file.observer.initial_estimate,
+        }
+    }
+
+    /// The observer process's configuration.
+    pub fn observer_config(&self, periods: u64) -> ObserverProcessConfig {
+        ObserverProcessConfig {
+            observer: self.file.observer,
+            period_s: self.file.timing.control_period_s,
+            periods,
+        }
     }
 }
 

@@ -1,15 +1,20 @@
 //! The offline closed loop: plant, controller and observer libraries stepped in
-//! the same order as the lockstep process set (issue 4), one row per control step.
+//! the order of the lockstep process set, exchanging the very samples the
+//! processes exchange (built by the same `process` functions), one row per
+//! control step.
 //!
 //! Order within control period k: the controller reads state k and the estimate
-//! the observer produced at k-1; the observer takes the controller's s increment,
-//! A, B and the applied rudder at k and produces the estimate for k+1; the plant
-//! then runs the period with command k.
+//! the observer produced at k-1; the observer takes command k and state k and
+//! produces the estimate for k+1; the plant then runs the period with command k.
 
-use control_proc::{ControlInput, Controller, ControllerKind};
-use helm_math::Path;
-use observer_proc::{Ftdo, ObserverInput};
-use plant_proc::{BodyVelocity, Environment, IntegrationSettings, MmgModel, Plant, PlantState};
+use control_proc::process as ctl;
+use control_proc::{Controller, ControllerKind};
+use helm_math::{NomotoModel, SlidingSurface};
+use ipc_types::{command_flags, RudderCommand, ShipState};
+use observer_proc::process as obs;
+use observer_proc::Ftdo;
+use plant_proc::process::{self as plant, PeriodOutcome};
+use plant_proc::{Environment, Plant, PlantState};
 use serde::Serialize;
 
 use crate::scenario::Scenario;
@@ -61,6 +66,46 @@ pub struct Row {
     pub along_m: f64,
 }
 
+/// Builds row k from state k, command k, and whether the gear was rate-limited
+/// during period k (reported by state k+1). Shared by `simulate` and `run`.
+pub fn assemble_row(
+    s: &ShipState,
+    c: &RudderCommand,
+    rate_limited: bool,
+    surface: &SlidingSurface,
+    design: &NomotoModel,
+) -> Row {
+    // The truth, from the plant's own derivatives at state k.
+    let e_y_dot = s.u_mps * c.e_psi_rad.sin() + s.v_mps * c.e_psi_rad.cos();
+    let s_dot = surface.lambda1_per_m * e_y_dot
+        + surface.lambda2 * s.r_radps
+        + surface.lambda3_s * s.r_dot_radps2;
+    let delta_true = s_dot - c.a - surface.b_term(design) * s.rudder_rad;
+    Row {
+        t_s: s.t_s,
+        x_m: s.x_m,
+        y_m: s.y_m,
+        psi_deg: helm_math::wrap_pi(s.heading_rad).to_degrees(),
+        u_mps: s.u_mps,
+        v_mps: s.v_mps,
+        r_dps: s.r_radps.to_degrees(),
+        rudder_cmd_deg: c.command_rad.to_degrees(),
+        rudder_deg: s.rudder_rad.to_degrees(),
+        e_y_m: c.e_y_m,
+        e_psi_deg: c.e_psi_rad.to_degrees(),
+        s: c.s,
+        h_hat: c.h_hat,
+        rho_hat: c.rho_hat,
+        delta_hat: c.delta_hat_input,
+        delta_true,
+        segment: c.segment as usize,
+        rudder_demand_deg: c.demand_rad.to_degrees(),
+        saturated: c.flags & command_flags::SATURATED != 0,
+        rate_limited,
+        along_m: c.along_m,
+    }
+}
+
 /// Why a simulation could not start.
 #[derive(Debug, thiserror::Error)]
 pub enum SimulateError {
@@ -81,6 +126,10 @@ pub struct LoopState {
     pub observer: observer_proc::FtdoState,
     /// The estimate waiting for the controller's next step.
     pub delta_hat: f64,
+    /// Step number.
+    pub sequence: u64,
+    /// Outcome of the last period.
+    pub last: (bool, bool),
 }
 
 /// The three libraries wired together for one scenario and controller.
@@ -93,51 +142,47 @@ pub struct ClosedLoop {
     /// The observer.
     pub observer: Ftdo,
     delta_hat: f64,
-    substeps: usize,
+    sequence: u64,
+    last: PeriodOutcome,
+    steps: u32,
     period_s: f64,
-    surface: helm_math::SlidingSurface,
-    design: helm_math::NomotoModel,
+    surface: SlidingSurface,
+    design: NomotoModel,
 }
 
 impl ClosedLoop {
-    /// Builds plant, controller and observer from `scenario`.
+    /// Builds plant, controller and observer from `scenario`'s process configs.
     pub fn new(
         scenario: &Scenario,
         kind: ControllerKind,
         environment: Environment,
     ) -> Result<Self, SimulateError> {
-        let f = &scenario.file;
-        let path = Path::new(&f.guidance.waypoints_m)
+        let pc = scenario.plant_config(0);
+        let cc = scenario.controller_config(kind, 0);
+        let oc = scenario.observer_config(0);
+        let model =
+            plant_proc::MmgModel::new(scenario.ship.clone(), pc.integration.speed_floor_mps);
+        let plant = Plant::new(
+            model,
+            environment,
+            pc.integration,
+            pc.propeller_rps,
+            pc.initial,
+        );
+        let controller = cc
+            .build()
             .map_err(|e| SimulateError::Path(scenario.path.clone(), e.to_string()))?;
-        let model = MmgModel::new(scenario.ship.clone(), f.timing.speed_floor_mps);
-        let i = &f.initial;
-        let state = PlantState {
-            t_s: 0.0,
-            x_m: i.x_m,
-            y_m: i.y_m,
-            heading_rad: i.heading_deg.to_radians(),
-            velocity: BodyVelocity {
-                u_mps: i.u_mps,
-                v_mps: i.v_mps,
-                r_radps: i.r_dps.to_radians(),
-            },
-            rudder_rad: i.rudder_deg.to_radians(),
-        };
-        let settings = IntegrationSettings {
-            step_s: f.timing.plant_step_s,
-            speed_floor_mps: f.timing.speed_floor_mps,
-        };
-        let plant = Plant::new(model, environment, settings, i.propeller_rpm / 60.0, state);
-        let limit = plant.gear().max_angle_rad();
         Ok(ClosedLoop {
-            controller: Controller::new(kind, scenario.control, path, f.guidance.switching, limit),
-            observer: Ftdo::new(f.observer),
-            delta_hat: f.observer.initial_estimate,
-            substeps: scenario.plant_steps_per_period(),
-            period_s: f.timing.control_period_s,
-            surface: scenario.control.surface,
-            design: scenario.control.design_model,
             plant,
+            controller,
+            observer: Ftdo::new(oc.observer),
+            delta_hat: oc.observer.initial_estimate,
+            sequence: 0,
+            last: PeriodOutcome::default(),
+            steps: pc.steps_per_period,
+            period_s: cc.period_s,
+            surface: cc.control.surface,
+            design: cc.control.design_model,
         })
     }
 
@@ -148,6 +193,8 @@ impl ClosedLoop {
             controller: self.controller.state(),
             observer: self.observer.state(),
             delta_hat: self.delta_hat,
+            sequence: self.sequence,
+            last: (self.last.saturated, self.last.rate_limited),
         }
     }
 
@@ -157,75 +204,33 @@ impl ClosedLoop {
         self.controller.set_state(s.controller);
         self.observer.set_state(s.observer);
         self.delta_hat = s.delta_hat;
+        self.sequence = s.sequence;
+        self.last = PeriodOutcome {
+            saturated: s.last.0,
+            rate_limited: s.last.1,
+        };
     }
 
     /// One control period; returns the row for the state at its start.
     pub fn step(&mut self) -> Row {
-        let s0 = *self.plant.state();
-        let (ug, vg) = self.plant.ground_velocity();
-        let input = ControlInput {
-            x_m: s0.x_m,
-            y_m: s0.y_m,
-            heading_rad: s0.heading_rad,
-            u_mps: ug,
-            v_mps: vg,
-            r_radps: s0.velocity.r_radps,
-            delta_hat: self.delta_hat,
-        };
-        let out = self.controller.step(&input, self.period_s);
-        let est = self.observer.step(
-            &ObserverInput {
-                s_increment: out.s_increment,
-                has_increment: out.has_increment,
-                a: out.a,
-                a_previous: out.a_previous,
-                b: out.b,
-                rudder_applied_rad: s0.rudder_rad,
-            },
-            self.period_s,
-        );
-        let mut rate_limited = false;
-        let mut r_dot = 0.0;
-        for k in 0..self.substeps {
-            let rep = self.plant.step(out.command_rad);
-            rate_limited |= rep.gear.rate_limited;
-            if k == 0 {
-                r_dot = rep.acceleration.r_radps;
-            }
-        }
-        // The truth, from the plant's own derivatives at state k.
-        let e = out.errors;
-        let e_y_dot = ug * e.heading_error_rad.sin() + vg * e.heading_error_rad.cos();
-        let surf = &self.surface;
-        let s_dot = surf.lambda1_per_m * e_y_dot
-            + surf.lambda2 * s0.velocity.r_radps
-            + surf.lambda3_s * r_dot;
-        let delta_true = s_dot - out.a - surf.b_term(&self.design) * s0.rudder_rad;
-        let row = Row {
-            t_s: s0.t_s,
-            x_m: s0.x_m,
-            y_m: s0.y_m,
-            psi_deg: helm_math::wrap_pi(s0.heading_rad).to_degrees(),
-            u_mps: ug,
-            v_mps: vg,
-            r_dps: s0.velocity.r_radps.to_degrees(),
-            rudder_cmd_deg: out.command_rad.to_degrees(),
-            rudder_deg: s0.rudder_rad.to_degrees(),
-            e_y_m: e.cross_m,
-            e_psi_deg: e.heading_error_rad.to_degrees(),
-            s: out.s,
-            h_hat: out.h,
-            rho_hat: out.rho,
-            delta_hat: input.delta_hat,
-            delta_true,
-            segment: e.segment,
-            rudder_demand_deg: out.demand_rad.to_degrees(),
-            saturated: out.saturated,
-            rate_limited,
-            along_m: e.along_m,
-        };
-        self.delta_hat = est.delta_hat;
-        row
+        let state = plant::state_sample(&self.plant, self.sequence, self.last);
+        let out = self
+            .controller
+            .step(&ctl::input_from(&state, self.delta_hat), self.period_s);
+        let command = ctl::command_sample(&out, &state, self.delta_hat);
+        let estimate = self
+            .observer
+            .step(&obs::input_from(&command, &state), self.period_s);
+        self.last = plant::run_period(&mut self.plant, command.command_rad, self.steps);
+        self.delta_hat = estimate.delta_hat;
+        self.sequence += 1;
+        assemble_row(
+            &state,
+            &command,
+            self.last.rate_limited,
+            &self.surface,
+            &self.design,
+        )
     }
 }
 
@@ -238,7 +243,7 @@ pub fn run(
     mut progress: impl FnMut(f64),
 ) -> Result<Vec<Row>, SimulateError> {
     let mut lp = ClosedLoop::new(scenario, kind, environment)?;
-    let steps = (scenario.file.duration_s / scenario.file.timing.control_period_s).round() as usize;
+    let steps = scenario.periods(scenario.file.duration_s) as usize;
     let every = (steps / 100).max(1);
     let mut rows = Vec::with_capacity(steps);
     for k in 0..steps {

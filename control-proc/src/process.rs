@@ -1,0 +1,89 @@
+//! The controller as a process: its configuration file and the conversions
+//! between samples and the controller's input and output.
+
+use helm_math::{Path, PathError, SwitchRule};
+use ipc_types::{command_flags, RudderCommand, ShipState, LAYOUT_VERSION};
+use serde::{Deserialize, Serialize};
+
+use crate::{ControlInput, ControlOutput, Controller, ControllerConfig, ControllerKind};
+
+/// Configuration of the controller process.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerProcessConfig {
+    /// Which controller.
+    pub kind: ControllerKind,
+    /// Gains and design model.
+    pub control: ControllerConfig,
+    /// Waypoints [north, east] (m).
+    pub waypoints_m: Vec<[f64; 2]>,
+    /// Switching rule.
+    pub switching: SwitchRule,
+    /// Rudder limit (rad).
+    pub rudder_limit_rad: f64,
+    /// Control period (s).
+    pub period_s: f64,
+    /// Control periods to run.
+    pub periods: u64,
+    /// The estimate to use before the observer's first one (its Delta_hat(0)).
+    pub initial_delta_hat: f64,
+}
+
+impl ControllerProcessConfig {
+    /// Builds the controller.
+    pub fn build(&self) -> Result<Controller, PathError> {
+        Ok(Controller::new(
+            self.kind,
+            self.control,
+            Path::new(&self.waypoints_m)?,
+            self.switching,
+            self.rudder_limit_rad,
+        ))
+    }
+}
+
+/// The controller's input from state sample `s` and the latest estimate.
+pub fn input_from(s: &ShipState, delta_hat: f64) -> ControlInput {
+    ControlInput {
+        x_m: s.x_m,
+        y_m: s.y_m,
+        heading_rad: s.heading_rad,
+        u_mps: s.u_mps,
+        v_mps: s.v_mps,
+        r_radps: s.r_radps,
+        delta_hat,
+    }
+}
+
+/// The command sample answering state `s`; stamps are the shell's.
+pub fn command_sample(out: &ControlOutput, s: &ShipState, delta_hat_input: f64) -> RudderCommand {
+    let mut flags = 0;
+    if out.saturated {
+        flags |= command_flags::SATURATED;
+    }
+    if out.has_increment {
+        flags |= command_flags::HAS_INCREMENT;
+    }
+    RudderCommand {
+        layout_version: LAYOUT_VERSION,
+        flags,
+        state_sequence: s.sequence,
+        state_stamp_ns: s.publish_stamp_ns,
+        segment: out.errors.segment as u64,
+        command_rad: out.command_rad,
+        demand_rad: out.demand_rad,
+        s: out.s,
+        a: out.a,
+        a_previous: out.a_previous,
+        b: out.b,
+        s_increment: out.s_increment,
+        h_hat: out.h,
+        rho_hat: out.rho,
+        delta_hat_used: out.delta_hat_used,
+        delta_hat_input,
+        e_y_m: out.errors.cross_m,
+        e_psi_rad: out.errors.heading_error_rad,
+        along_m: out.errors.along_m,
+        ..RudderCommand::default()
+    }
+}

@@ -1,0 +1,56 @@
+//! Pins the sample layouts: a change to any field breaks these on purpose, so
+//! it cannot slip through without a layout version bump.
+
+use std::mem::{align_of, offset_of, size_of};
+
+use iceoryx2::prelude::ZeroCopySend;
+use ipc_types::*;
+
+#[test]
+fn ship_state_layout() {
+    assert_eq!(size_of::<ShipState>(), 144);
+    assert_eq!(align_of::<ShipState>(), 8);
+    assert_eq!(offset_of!(ShipState, sequence), 8);
+    assert_eq!(offset_of!(ShipState, t_s), 56);
+    assert_eq!(offset_of!(ShipState, rudder_rad), 120);
+    assert_eq!(offset_of!(ShipState, v_water_mps), 136);
+}
+
+#[test]
+fn rudder_command_layout() {
+    assert_eq!(size_of::<RudderCommand>(), 168);
+    assert_eq!(align_of::<RudderCommand>(), 8);
+    assert_eq!(offset_of!(RudderCommand, state_sequence), 8);
+    assert_eq!(offset_of!(RudderCommand, command_rad), 56);
+    assert_eq!(offset_of!(RudderCommand, along_m), 160);
+}
+
+#[test]
+fn observer_and_heartbeat_layout() {
+    assert_eq!(size_of::<ObserverEstimate>(), 72);
+    assert_eq!(offset_of!(ObserverEstimate, delta_hat), 40);
+    assert_eq!(size_of::<Heartbeat>(), 48);
+    assert_eq!(offset_of!(Heartbeat, last_wake_lateness_ns), 32);
+    assert_eq!(offset_of!(Heartbeat, rt_flags), 44);
+    assert_eq!(size_of::<SupervisorRequest>(), 16);
+}
+
+#[test]
+#[allow(unsafe_code)] // ZeroCopySend::type_name is an unsafe fn; reading it is harmless.
+fn type_names_are_pinned_and_versioned() {
+    let names = unsafe {
+        [
+            ShipState::type_name(),
+            RudderCommand::type_name(),
+            ObserverEstimate::type_name(),
+            Heartbeat::type_name(),
+            SupervisorRequest::type_name(),
+        ]
+    };
+    for n in names {
+        assert!(
+            n.starts_with("helmsman::") && n.ends_with(&format!("::v{LAYOUT_VERSION}")),
+            "{n}"
+        );
+    }
+}

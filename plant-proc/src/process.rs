@@ -1,0 +1,102 @@
+//! The plant as a process: its configuration file (written by the supervisor from
+//! a scenario) and the conversion of its state into the [`ipc_types::ShipState`]
+//! sample. The offline closed loop uses the same functions, so both paths produce
+//! the same samples bit for bit.
+
+use std::path::PathBuf;
+
+use ipc_types::{state_flags, ShipState, LAYOUT_VERSION};
+use serde::{Deserialize, Serialize};
+
+use crate::{
+    ConfigError, Environment, EnvironmentConfig, IntegrationSettings, MmgModel, Plant, PlantState,
+    Ship,
+};
+
+/// Configuration of the plant process.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantProcessConfig {
+    /// Ship file.
+    pub ship_file: PathBuf,
+    /// Rudder variant (None = the default rudder).
+    pub rudder_variant: Option<String>,
+    /// Environment.
+    pub environment: EnvironmentConfig,
+    /// Integration settings.
+    pub integration: IntegrationSettings,
+    /// Initial state.
+    pub initial: PlantState,
+    /// Propeller revolutions, held (rev/s).
+    pub propeller_rps: f64,
+    /// Plant steps per control period.
+    pub steps_per_period: u32,
+    /// Control periods to run.
+    pub periods: u64,
+}
+
+impl PlantProcessConfig {
+    /// Builds the plant. `origin` names the file in errors.
+    pub fn build(&self, origin: &std::path::Path) -> Result<Plant, ConfigError> {
+        let ship = Ship::load(&self.ship_file, &[], self.rudder_variant.as_deref())?;
+        let env = Environment::new(&self.environment, &ship, origin)?;
+        let model = MmgModel::new(ship, self.integration.speed_floor_mps);
+        Ok(Plant::new(
+            model,
+            env,
+            self.integration,
+            self.propeller_rps,
+            self.initial,
+        ))
+    }
+}
+
+/// What happened over one control period.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PeriodOutcome {
+    /// The command was beyond the gear's limit.
+    pub saturated: bool,
+    /// The gear was rate-limited in at least one step.
+    pub rate_limited: bool,
+}
+
+/// Runs one control period of `steps` plant steps with `command_rad`.
+pub fn run_period(plant: &mut Plant, command_rad: f64, steps: u32) -> PeriodOutcome {
+    let mut o = PeriodOutcome::default();
+    for _ in 0..steps {
+        let rep = plant.step(command_rad);
+        o.saturated |= rep.gear.saturated;
+        o.rate_limited |= rep.gear.rate_limited;
+    }
+    o
+}
+
+/// The state sample for step `sequence`; stamps and latencies are the shell's.
+pub fn state_sample(plant: &Plant, sequence: u64, last: PeriodOutcome) -> ShipState {
+    let s = plant.state();
+    let (u_g, v_g) = plant.ground_velocity();
+    let mut flags = state_flags::VALID;
+    if last.saturated {
+        flags |= state_flags::RUDDER_SATURATED;
+    }
+    if last.rate_limited {
+        flags |= state_flags::RUDDER_RATE_LIMITED;
+    }
+    ShipState {
+        layout_version: LAYOUT_VERSION,
+        flags,
+        sequence,
+        t_s: s.t_s,
+        x_m: s.x_m,
+        y_m: s.y_m,
+        heading_rad: s.heading_rad,
+        u_mps: u_g,
+        v_mps: v_g,
+        r_radps: s.velocity.r_radps,
+        r_dot_radps2: plant.acceleration_now().r_radps,
+        rudder_rad: s.rudder_rad,
+        u_water_mps: s.velocity.u_mps,
+        v_water_mps: s.velocity.v_mps,
+        ..ShipState::default()
+    }
+}

@@ -1,0 +1,232 @@
+//! iceoryx2 plumbing: a node under a run's prefix, and topics that pair a
+//! publish/subscribe service with an event service of the same name, so a
+//! receiver can sleep until a sample arrives instead of polling.
+
+use std::fmt::Debug;
+use std::time::Duration;
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+
+/// The node type used everywhere.
+pub type IpcNode = Node<ipc::Service>;
+
+/// Samples a subscriber can hold before the oldest is overwritten.
+pub const SUBSCRIBER_BUFFER: usize = 256;
+
+/// An IPC set-up failure, with what was being done.
+#[derive(Debug, thiserror::Error)]
+#[error("{what}: {detail}")]
+pub struct IpcError {
+    /// What was attempted, e.g. `opening service helmsman/ship_state`.
+    pub what: String,
+    /// The iceoryx2 error.
+    pub detail: String,
+}
+
+fn err(what: impl Into<String>, e: impl Debug) -> IpcError {
+    IpcError {
+        what: what.into(),
+        detail: format!("{e:?}"),
+    }
+}
+
+/// Creates a node whose services live under `prefix` (one prefix per run, so
+/// parallel and crashed runs never meet). iceoryx2 handles SIGINT/SIGTERM: check
+/// [`termination_requested`].
+pub fn node(prefix: &str, name: &str) -> Result<IpcNode, IpcError> {
+    // iceoryx2 warns that no config file was loaded on every start; its defaults are
+    // what we want. IOX2_LOG_LEVEL still raises the level.
+    set_log_level_from_env_or(LogLevel::Error);
+    let mut config = Config::global_config().clone();
+    config.global.prefix =
+        FileName::new(prefix.as_bytes()).map_err(|e| err(format!("prefix `{prefix}`"), e))?;
+    let node_name = NodeName::new(name).map_err(|e| err(format!("node name `{name}`"), e))?;
+    NodeBuilder::new()
+        .config(&config)
+        .name(&node_name)
+        .create::<ipc::Service>()
+        .map_err(|e| err(format!("creating node {name}"), e))
+}
+
+/// True once SIGINT or SIGTERM has been received.
+pub fn termination_requested(node: &IpcNode) -> bool {
+    node.wait(Duration::ZERO).is_err()
+}
+
+/// How many publishers a topic allows.
+#[derive(Debug, Clone, Copy)]
+pub struct TopicLimits {
+    /// Publishers (1 for the data topics).
+    pub max_publishers: usize,
+    /// Subscribers.
+    pub max_subscribers: usize,
+}
+
+/// Keeps a created topic's services alive: iceoryx2 removes a service when its
+/// last owner goes, so the supervisor holds these for the whole run.
+pub struct TopicOwner {
+    _pubsub: Box<dyn std::any::Any>,
+    _event: iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
+}
+
+/// Creates the pub/sub and event services of a topic (the supervisor does this,
+/// before any process starts, so the limits are the supervisor's).
+pub fn create_topic<T: Debug + ZeroCopySend + Copy + 'static>(
+    node: &IpcNode,
+    name: &str,
+    limits: TopicLimits,
+) -> Result<TopicOwner, IpcError> {
+    let sname = ServiceName::new(name).map_err(|e| err(format!("service name {name}"), e))?;
+    let pubsub = node
+        .service_builder(&sname)
+        .publish_subscribe::<T>()
+        .max_publishers(limits.max_publishers)
+        .max_subscribers(limits.max_subscribers)
+        .subscriber_max_buffer_size(SUBSCRIBER_BUFFER)
+        .history_size(0)
+        .enable_safe_overflow(true)
+        .create()
+        .map_err(|e| err(format!("creating service {name}"), e))?;
+    let event = node
+        .service_builder(&sname)
+        .event()
+        .max_notifiers(limits.max_publishers.max(1) + 1)
+        .max_listeners(limits.max_subscribers.max(1))
+        .create()
+        .map_err(|e| err(format!("creating event service {name}"), e))?;
+    Ok(TopicOwner {
+        _pubsub: Box::new(pubsub),
+        _event: event,
+    })
+}
+
+/// One end of a topic: publisher + notifier, or subscriber + listener.
+pub struct Link<T: Debug + ZeroCopySend + Copy + 'static> {
+    publisher: Option<Publisher<ipc::Service, T, ()>>,
+    notifier: Option<Notifier<ipc::Service>>,
+    subscriber: Option<Subscriber<ipc::Service, T, ()>>,
+    listener: Option<Listener<ipc::Service>>,
+    name: String,
+}
+
+/// Which end.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Endpoints {
+    /// Publisher and notifier.
+    Send,
+    /// Subscriber and listener.
+    Receive,
+}
+
+impl<T: Debug + ZeroCopySend + Copy + 'static> Link<T> {
+    /// Opens an existing topic (created by the supervisor).
+    pub fn open(node: &IpcNode, name: &str, ends: Endpoints) -> Result<Self, IpcError> {
+        let sname = ServiceName::new(name).map_err(|e| err(format!("service name {name}"), e))?;
+        let ps = node
+            .service_builder(&sname)
+            .publish_subscribe::<T>()
+            .open()
+            .map_err(|e| err(format!("opening service {name}"), e))?;
+        let ev = node
+            .service_builder(&sname)
+            .event()
+            .open()
+            .map_err(|e| err(format!("opening event service {name}"), e))?;
+        let mut link = Link {
+            publisher: None,
+            notifier: None,
+            subscriber: None,
+            listener: None,
+            name: name.to_string(),
+        };
+        match ends {
+            Endpoints::Send => {
+                link.publisher = Some(
+                    ps.publisher_builder()
+                        .create()
+                        .map_err(|e| err(format!("creating a publisher on {name}"), e))?,
+                );
+                link.notifier = Some(
+                    ev.notifier_builder()
+                        .create()
+                        .map_err(|e| err(format!("creating a notifier on {name}"), e))?,
+                );
+            }
+            Endpoints::Receive => {
+                link.subscriber = Some(
+                    ps.subscriber_builder()
+                        .create()
+                        .map_err(|e| err(format!("creating a subscriber on {name}"), e))?,
+                );
+                link.listener = Some(
+                    ev.listener_builder()
+                        .create()
+                        .map_err(|e| err(format!("creating a listener on {name}"), e))?,
+                );
+            }
+        }
+        Ok(link)
+    }
+
+    /// Publishes `value` and wakes the listeners. Returns false if it failed.
+    pub fn send(&self, value: T) -> bool {
+        let Some(p) = &self.publisher else {
+            return false;
+        };
+        let sent = match p.loan_uninit() {
+            Ok(sample) => sample.write_payload(value).send().is_ok(),
+            Err(_) => false,
+        };
+        if let Some(n) = &self.notifier {
+            let _ = n.notify();
+        }
+        sent
+    }
+
+    /// Calls `f` for every sample received since the last call, oldest first.
+    pub fn drain(&self, mut f: impl FnMut(T)) {
+        let Some(s) = &self.subscriber else { return };
+        while let Ok(Some(sample)) = s.receive() {
+            f(*sample);
+        }
+    }
+
+    /// Sleeps until a notification arrives or `timeout` passes (then drains the
+    /// listener, so the next wait blocks again).
+    pub fn wait(&self, timeout: Duration) {
+        if let Some(l) = &self.listener {
+            let _ = l.timed_wait(|_| {}, timeout);
+        }
+    }
+
+    /// The topic's service name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+}
+
+/// Reclaims what dead processes of this run left (after a SIGKILL, say). Call on
+/// a live node before dropping it.
+pub fn cleanup_dead_nodes(node: &IpcNode) {
+    let _ = node.try_cleanup_dead_nodes();
+}
+
+/// Removes the run's global management segment, the one file iceoryx2 leaves per
+/// prefix. Call only after every node of `prefix` is gone: the supervisor does, once
+/// its children have exited and its own node is dropped. Returns whether a segment
+/// was removed.
+#[allow(unsafe_code)]
+pub fn remove_domain_segment(prefix: &str) -> Result<bool, IpcError> {
+    let mut config = Config::global_config().clone();
+    config.global.prefix =
+        FileName::new(prefix.as_bytes()).map_err(|e| err(format!("prefix `{prefix}`"), e))?;
+    // SAFETY: iceoryx2 requires that no other process uses the same domain. The
+    // prefix is unique to one run (pid + clock, see the supervisor) and this is
+    // called after all of that run's processes have exited and its nodes dropped.
+    unsafe { iceoryx2::testing::remove_global_mgmt_segment::<ipc::Service>(&config) }
+        .map_err(|e| err(format!("removing the management segment of {prefix}"), e))
+}

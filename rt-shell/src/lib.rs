@@ -1,0 +1,71 @@
+//! # rt-shell
+//!
+//! The part of a real-time process that is not its algorithm: the iceoryx2 node
+//! under a run's prefix, opening the run's services, the monotonic clock with
+//! absolute-deadline sleeps, and the optional real-time privileges (SCHED_FIFO,
+//! pinning, mlockall, /dev/cpu_dma_latency) that fall back with one warning each.
+//! Used by the three process binaries and by the supervisor; no process library
+//! depends on it.
+
+pub mod clock;
+pub mod ipc;
+pub mod realtime;
+
+pub use clock::{monotonic_ns, sleep_until_ns};
+pub use ipc::{Endpoints, IpcError, Link};
+pub use realtime::{RtOptions, RtReport};
+
+/// Command-line options every process shell takes.
+#[derive(Debug, Clone, clap::Args)]
+pub struct CommonArgs {
+    /// iceoryx2 prefix isolating this run's services (set by the supervisor).
+    #[arg(long)]
+    pub prefix: String,
+    /// The process's own configuration file (TOML, written by the supervisor).
+    #[arg(long)]
+    pub config: std::path::PathBuf,
+    /// Real-time options.
+    #[command(flatten)]
+    pub rt: RtOptions,
+}
+
+/// How the processes are scheduled (issue 4, item 3).
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum Schedule {
+    /// The plant ticks; the controller wakes on the state, the observer on the command.
+    Event,
+    /// Every process wakes at its own offset in the period and takes the latest sample.
+    Time,
+    /// The plant does not advance until command k has arrived (reproduces `simulate`).
+    Lockstep,
+}
+
+/// Timing options every process shell takes (the supervisor passes the same to all).
+#[derive(Debug, Clone, clap::Args)]
+pub struct TimingArgs {
+    /// Schedule.
+    #[arg(long, value_enum)]
+    pub schedule: Schedule,
+    /// Wall-clock period (ns).
+    #[arg(long)]
+    pub period_ns: u64,
+    /// Monotonic time of tick 0 (ns), shared by all processes.
+    #[arg(long)]
+    pub epoch_ns: u64,
+    /// Offset of this process's wake-up inside the period (time schedule) (ns).
+    #[arg(long, default_value_t = 0)]
+    pub offset_ns: u64,
+    /// Give up when a needed sample has not come for this long (ms).
+    #[arg(long, default_value_t = 5000)]
+    pub peer_timeout_ms: u64,
+}
+
+/// Reads a process configuration file (TOML, unknown keys refused).
+pub fn read_config<T: serde::de::DeserializeOwned>(path: &std::path::Path) -> Result<T, String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+}

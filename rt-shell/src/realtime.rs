@@ -1,0 +1,127 @@
+//! Optional real-time privileges. Each is tried when asked for and, when not
+//! permitted, reported with one warning; nothing here is required to run.
+
+use std::io::Write as _;
+
+use serde::Serialize;
+
+/// What to ask for.
+#[derive(Debug, Clone, Default, clap::Args, Serialize)]
+pub struct RtOptions {
+    /// Run under SCHED_FIFO at this priority (1-99).
+    #[arg(long)]
+    pub fifo_priority: Option<u8>,
+    /// Pin to this CPU.
+    #[arg(long)]
+    pub cpu: Option<usize>,
+    /// Lock all current and future memory (mlockall).
+    #[arg(long)]
+    pub mlockall: bool,
+    /// Hold /dev/cpu_dma_latency at 0 while running (idle CPUs poll instead of halting).
+    #[arg(long)]
+    pub dma_latency_zero: bool,
+}
+
+/// What is in force, and the warnings for what is not. Holds the
+/// /dev/cpu_dma_latency file open: dropping it releases the request.
+#[derive(Debug, Default, Serialize)]
+pub struct RtReport {
+    /// SCHED_FIFO priority in force.
+    pub fifo_priority: Option<u8>,
+    /// CPU pinned to.
+    pub cpu: Option<usize>,
+    /// mlockall in force.
+    pub mlockall: bool,
+    /// /dev/cpu_dma_latency held at 0.
+    pub dma_latency_zero: bool,
+    /// One line per privilege asked for and not obtained.
+    pub warnings: Vec<String>,
+    #[serde(skip)]
+    dma_file: Option<std::fs::File>,
+}
+
+impl RtReport {
+    /// The privileges in force as [`ipc_types::rt_flags`] bits.
+    pub fn flags(&self) -> u32 {
+        use ipc_types::rt_flags::*;
+        let mut f = 0;
+        if self.fifo_priority.is_some() {
+            f |= FIFO;
+        }
+        if self.cpu.is_some() {
+            f |= PINNED;
+        }
+        if self.mlockall {
+            f |= MLOCKALL;
+        }
+        if self.dma_latency_zero {
+            f |= DMA_LATENCY_ZERO;
+        }
+        f
+    }
+}
+
+impl RtOptions {
+    /// Applies the options to the calling thread and process.
+    pub fn apply(&self) -> RtReport {
+        let mut r = RtReport::default();
+        if let Some(cpu) = self.cpu {
+            if core_affinity::set_for_current(core_affinity::CoreId { id: cpu }) {
+                r.cpu = Some(cpu);
+            } else {
+                r.warnings
+                    .push(format!("could not pin to CPU {cpu}; running unpinned"));
+            }
+        }
+        if let Some(p) = self.fifo_priority {
+            use thread_priority::unix::{
+                set_thread_priority_and_policy, thread_native_id, RealtimeThreadSchedulePolicy,
+                ThreadSchedulePolicy,
+            };
+            use thread_priority::{ThreadPriority, ThreadPriorityValue};
+            let result = ThreadPriorityValue::try_from(p.clamp(1, 99))
+                .map_err(|e| e.to_string())
+                .and_then(|v| {
+                    set_thread_priority_and_policy(
+                        thread_native_id(),
+                        ThreadPriority::Crossplatform(v),
+                        ThreadSchedulePolicy::Realtime(RealtimeThreadSchedulePolicy::Fifo),
+                    )
+                    .map_err(|e| format!("{e:?}"))
+                });
+            match result {
+                Ok(()) => r.fifo_priority = Some(p),
+                Err(e) => r.warnings.push(format!(
+                    "SCHED_FIFO {p} not permitted ({e}); running under the default scheduler"
+                )),
+            }
+        }
+        if self.mlockall {
+            use nix::sys::mman::{mlockall, MlockAllFlags};
+            match mlockall(MlockAllFlags::MCL_CURRENT | MlockAllFlags::MCL_FUTURE) {
+                Ok(()) => r.mlockall = true,
+                Err(e) => r
+                    .warnings
+                    .push(format!("mlockall not permitted ({e}); memory may be paged")),
+            }
+        }
+        if self.dma_latency_zero {
+            match std::fs::OpenOptions::new()
+                .write(true)
+                .open("/dev/cpu_dma_latency")
+                .and_then(|mut f| {
+                    f.write_all(&0i32.to_ne_bytes())?;
+                    Ok(f)
+                }) {
+                Ok(f) => {
+                    r.dma_file = Some(f);
+                    r.dma_latency_zero = true;
+                }
+                Err(e) => r.warnings.push(format!(
+                    "cannot hold /dev/cpu_dma_latency at 0 ({e}); idle CPUs may halt"
+                )),
+            }
+        }
+        r
+    }
+}

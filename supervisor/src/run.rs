@@ -1,0 +1,836 @@
+//! `supervisor run`: the full loop as real processes over iceoryx2. Creates every
+//! service (one publisher each), spawns plant, controller and observer (found next
+//! to its own executable), watches them, records latencies, acts on faults by
+//! policy, stops them with a ladder, and writes the run's files.
+
+use std::collections::BTreeMap;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Context};
+use control_proc::ControllerKind;
+use ipc_types::{
+    command_flags, request, rt_flags, service, state_flags, Heartbeat, ObserverEstimate,
+    RudderCommand, ShipState, SupervisorRequest, LAYOUT_VERSION,
+};
+use rt_shell::ipc::{create_topic, node, termination_requested, Endpoints, Link, TopicLimits};
+use rt_shell::{monotonic_ns, Schedule};
+use serde::Serialize;
+
+use crate::latency::{self, Recorder};
+use crate::scenario::Scenario;
+use crate::simulate::{assemble_row, Row};
+
+/// What to do about a fault.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Policy {
+    /// Write it to events.jsonl and carry on.
+    Record,
+    /// Stop the loop (the plant's safe state: it holds the last command it had).
+    Stop,
+}
+
+/// Options of a run.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Scenario file.
+    pub scenario: PathBuf,
+    /// Output folder.
+    pub out: PathBuf,
+    /// Schedule.
+    pub schedule: Schedule,
+    /// Wall-clock period (ms); default: control period / real-time factor.
+    pub period_ms: Option<f64>,
+    /// Ship seconds per wall second.
+    pub realtime_factor: f64,
+    /// Ship time to run (s); default: the scenario's duration.
+    pub duration_s: Option<f64>,
+    /// Controller; default: the scenario's.
+    pub controller: Option<ControllerKind>,
+    /// Ask for SCHED_FIFO, pinning, mlockall and cpu_dma_latency.
+    pub rt: bool,
+    /// A process whose heartbeat is older than this is hung (ms).
+    pub heartbeat_timeout_ms: u64,
+    /// Rudder demand beyond the limit for longer than this (ship s) is a fault.
+    pub saturation_fault_s: f64,
+    /// Policy for deadline misses.
+    pub on_deadline_miss: Policy,
+    /// Policy for saturation faults.
+    pub on_saturation: Policy,
+    /// Time given to the processes to start before tick 0 (ms).
+    pub startup_ms: u64,
+    /// Where the process binaries are; default: next to this executable.
+    pub bin_dir: Option<PathBuf>,
+    /// Print the live status line.
+    pub live_status: bool,
+    /// `key=value` scenario overrides.
+    pub overrides: Vec<String>,
+    /// iceoryx2 prefix; default: a fresh one per run.
+    pub prefix: Option<String>,
+}
+
+/// One fault or action, stamped.
+#[derive(Debug, Clone, Serialize)]
+pub struct Event {
+    /// Wall time since the run began (s).
+    pub wall_s: f64,
+    /// Ship time (s), if known.
+    pub ship_s: Option<f64>,
+    /// `deadline_miss`, `saturation_fault`, `hung`, `died`, `interrupted`, `stop_request`, `sigterm`, `sigkill`, `exit`.
+    pub kind: &'static str,
+    /// Which process, if any.
+    pub process: Option<&'static str>,
+    /// Details.
+    pub detail: String,
+    /// What the supervisor did.
+    pub action: &'static str,
+}
+
+/// The run's summary (`summary.json`).
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    /// Scenario file.
+    pub scenario: PathBuf,
+    /// SHA-256 of scenario and ship.
+    pub scenario_hash: String,
+    /// Controller.
+    pub controller: &'static str,
+    /// Schedule.
+    pub schedule: Schedule,
+    /// Wall-clock period (ms).
+    pub period_ms: f64,
+    /// Control period in ship time (s).
+    pub control_period_s: f64,
+    /// Ship seconds per wall second.
+    pub realtime_factor: f64,
+    /// Periods asked for.
+    pub periods_planned: u64,
+    /// Trajectory rows written.
+    pub periods_completed: u64,
+    /// Commands that had not arrived by the next tick.
+    pub deadline_misses: u64,
+    /// Number of fault events.
+    pub faults: usize,
+    /// Whether the run ended as planned.
+    pub completed: bool,
+    /// Wall time of the run (s).
+    pub wall_s: f64,
+    /// Latency percentiles (us).
+    pub latency: BTreeMap<&'static str, latency::Percentiles>,
+    /// Real-time privileges asked for, and in force per process.
+    pub realtime: RealtimeSummary,
+    /// Process exit codes.
+    pub exit_codes: BTreeMap<&'static str, Option<i32>>,
+    /// iceoryx2 prefix of the run.
+    pub prefix: String,
+}
+
+/// Real-time privileges.
+#[derive(Debug, Clone, Serialize)]
+pub struct RealtimeSummary {
+    /// `--rt` was given.
+    pub requested: bool,
+    /// Per process: which of fifo, pinned, mlockall, dma_latency_zero were in force.
+    pub in_force: BTreeMap<&'static str, Vec<&'static str>>,
+}
+
+const NAMES: [&str; 3] = ["plant", "controller", "observer"];
+const BINARIES: [&str; 3] = ["plant-proc", "control-proc", "observer-proc"];
+
+fn rt_names(flags: u32) -> Vec<&'static str> {
+    [
+        (rt_flags::FIFO, "fifo"),
+        (rt_flags::PINNED, "pinned"),
+        (rt_flags::MLOCKALL, "mlockall"),
+        (rt_flags::DMA_LATENCY_ZERO, "dma_latency_zero"),
+    ]
+    .iter()
+    .filter(|(b, _)| flags & b != 0)
+    .map(|(_, n)| *n)
+    .collect()
+}
+
+/// A prefix unique to this run, so parallel and crashed runs never share services.
+pub fn unique_prefix() -> String {
+    format!(
+        "hm{}x{}",
+        std::process::id(),
+        monotonic_ns() % 1_000_000_000_000
+    )
+}
+
+struct Children {
+    procs: Vec<(&'static str, Child, Option<i32>)>,
+}
+
+impl Children {
+    fn poll(&mut self) -> Vec<(&'static str, i32)> {
+        let mut ended = Vec::new();
+        for (name, child, code) in &mut self.procs {
+            if code.is_none() {
+                if let Ok(Some(status)) = child.try_wait() {
+                    let c = status.code().unwrap_or(-1);
+                    *code = Some(c);
+                    ended.push((*name, c));
+                }
+            }
+        }
+        ended
+    }
+
+    fn all_exited(&self) -> bool {
+        self.procs.iter().all(|(_, _, c)| c.is_some())
+    }
+
+    fn signal(&self, sig: nix::sys::signal::Signal) {
+        for (_, child, code) in &self.procs {
+            if code.is_none() {
+                let _ = nix::sys::signal::kill(nix::unistd::Pid::from_raw(child.id() as i32), sig);
+            }
+        }
+    }
+}
+
+/// The state of a run while it is watched.
+struct Watch {
+    started: Instant,
+    events: Vec<Event>,
+    states: BTreeMap<u64, ShipState>,
+    commands: BTreeMap<u64, RudderCommand>,
+    rows: Vec<Row>,
+    next_row: u64,
+    loop_latency: Recorder,
+    hop_state: Recorder,
+    hop_command: Recorder,
+    compute_plant: Recorder,
+    compute_controller: Recorder,
+    compute_observer: Recorder,
+    lateness: [Recorder; 3],
+    last_beat: [Option<Instant>; 3],
+    finished: [bool; 3],
+    rt_in_force: [u32; 3],
+    misses: u64,
+    saturated_since: Option<f64>,
+    saturation_reported: bool,
+    last_interval: f64,
+    in_force: Option<RudderCommand>,
+    policy_stop: Option<&'static str>,
+}
+
+impl Watch {
+    fn event(
+        &mut self,
+        kind: &'static str,
+        process: Option<&'static str>,
+        detail: String,
+        action: &'static str,
+    ) {
+        let ship_s = self.states.values().next_back().map(|s| s.t_s);
+        self.events.push(Event {
+            wall_s: self.started.elapsed().as_secs_f64(),
+            ship_s,
+            kind,
+            process,
+            detail,
+            action,
+        });
+    }
+
+    fn recorders(&self) -> Vec<&Recorder> {
+        let mut v = vec![
+            &self.loop_latency,
+            &self.hop_state,
+            &self.hop_command,
+            &self.compute_plant,
+            &self.compute_controller,
+            &self.compute_observer,
+        ];
+        v.extend(self.lateness.iter());
+        v
+    }
+}
+
+/// Runs the loop; returns the summary (also written to `out/summary.json`).
+pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
+    let scn = Scenario::load_with(&opts.scenario, &opts.overrides)?;
+    let kind = opts.controller.unwrap_or(scn.file.controller);
+    let duration = opts.duration_s.unwrap_or(scn.file.duration_s);
+    anyhow::ensure!(
+        duration > 0.0 && duration.is_finite(),
+        "--duration-s {duration}: expected a positive number of seconds"
+    );
+    anyhow::ensure!(
+        opts.realtime_factor > 0.0 && opts.realtime_factor.is_finite(),
+        "--realtime-factor {}: expected > 0",
+        opts.realtime_factor
+    );
+    let periods = scn.periods(duration);
+    let control_period_s = scn.file.timing.control_period_s;
+    let period_ms = opts
+        .period_ms
+        .unwrap_or(1e3 * control_period_s / opts.realtime_factor);
+    anyhow::ensure!(
+        (0.05..=10_000.0).contains(&period_ms),
+        "--period-ms {period_ms}: expected 0.05 to 10000 ms"
+    );
+    let period_ns = (period_ms * 1e6).round() as u64;
+    let realtime_factor = control_period_s * 1e3 / period_ms;
+
+    let out = &opts.out;
+    let cfg_dir = out.join("config");
+    let lat_dir = out.join("latency");
+    for d in [out, &cfg_dir, &lat_dir] {
+        std::fs::create_dir_all(d).with_context(|| format!("creating {}", d.display()))?;
+    }
+    let write_cfg = |name: &str, text: String| -> anyhow::Result<PathBuf> {
+        let p = cfg_dir.join(format!("{name}.toml"));
+        std::fs::write(&p, text).with_context(|| format!("writing {}", p.display()))?;
+        Ok(p)
+    };
+    let cfg_paths = [
+        write_cfg("plant", toml::to_string(&scn.plant_config(periods))?)?,
+        write_cfg(
+            "controller",
+            toml::to_string(&scn.controller_config(kind, periods))?,
+        )?,
+        write_cfg("observer", toml::to_string(&scn.observer_config(periods))?)?,
+    ];
+    let bin_dir = match &opts.bin_dir {
+        Some(d) => d.clone(),
+        None => std::env::current_exe()?
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_default(),
+    };
+    let binaries: Vec<PathBuf> = BINARIES.iter().map(|b| bin_dir.join(b)).collect();
+    for b in &binaries {
+        if !b.is_file() {
+            bail!("{} not found next to the supervisor; build the process binaries first: cargo build --release --workspace", b.display());
+        }
+    }
+
+    let prefix = opts.prefix.clone().unwrap_or_else(unique_prefix);
+    let n = node(&prefix, "supervisor")?;
+    let one = TopicLimits {
+        max_publishers: 1,
+        max_subscribers: 4,
+    };
+    let owners = [
+        create_topic::<ShipState>(&n, service::SHIP_STATE, one)?,
+        create_topic::<RudderCommand>(&n, service::RUDDER_COMMAND, one)?,
+        create_topic::<ObserverEstimate>(&n, service::OBSERVER_ESTIMATE, one)?,
+        create_topic::<Heartbeat>(
+            &n,
+            service::HEARTBEAT,
+            TopicLimits {
+                max_publishers: 3,
+                max_subscribers: 2,
+            },
+        )?,
+        create_topic::<SupervisorRequest>(
+            &n,
+            service::SUPERVISOR,
+            TopicLimits {
+                max_publishers: 1,
+                max_subscribers: 4,
+            },
+        )?,
+    ];
+    let state_rx = Link::<ShipState>::open(&n, service::SHIP_STATE, Endpoints::Receive)?;
+    let cmd_rx = Link::<RudderCommand>::open(&n, service::RUDDER_COMMAND, Endpoints::Receive)?;
+    let est_rx =
+        Link::<ObserverEstimate>::open(&n, service::OBSERVER_ESTIMATE, Endpoints::Receive)?;
+    let beat_rx = Link::<Heartbeat>::open(&n, service::HEARTBEAT, Endpoints::Receive)?;
+    let req_tx = Link::<SupervisorRequest>::open(&n, service::SUPERVISOR, Endpoints::Send)?;
+
+    let epoch_ns = monotonic_ns() + opts.startup_ms * 1_000_000;
+    let mut children = Children { procs: Vec::new() };
+    for (i, bin) in binaries.iter().enumerate() {
+        let offset = if opts.schedule == Schedule::Time {
+            i as u64 * period_ns / 3
+        } else {
+            0
+        };
+        let mut cmd = Command::new(bin);
+        if i == 0 {
+            cmd.arg("run");
+        }
+        cmd.arg("--prefix")
+            .arg(&prefix)
+            .arg("--config")
+            .arg(&cfg_paths[i]);
+        cmd.arg("--schedule")
+            .arg(format!("{:?}", opts.schedule).to_lowercase());
+        cmd.arg("--period-ns")
+            .arg(period_ns.to_string())
+            .arg("--epoch-ns")
+            .arg(epoch_ns.to_string())
+            .arg("--offset-ns")
+            .arg(offset.to_string());
+        if opts.rt {
+            // Plant and controller share core 0, the observer core 1 (spec: a hop on
+            // one core avoids waking a halted vCPU).
+            cmd.arg("--fifo-priority")
+                .arg("50")
+                .arg("--cpu")
+                .arg(if i == 2 { "1" } else { "0" })
+                .arg("--mlockall")
+                .arg("--dma-latency-zero");
+        }
+        // Own process group: a terminal's Ctrl-C reaches the supervisor only, which
+        // then stops the children by its ladder.
+        std::os::unix::process::CommandExt::process_group(&mut cmd, 0);
+        cmd.stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::inherit());
+        let child = cmd
+            .spawn()
+            .with_context(|| format!("starting {}", bin.display()))?;
+        children.procs.push((NAMES[i], child, None));
+    }
+
+    let mut w = Watch {
+        started: Instant::now(),
+        events: Vec::new(),
+        states: BTreeMap::new(),
+        commands: BTreeMap::new(),
+        rows: Vec::with_capacity(periods as usize),
+        next_row: 0,
+        loop_latency: Recorder::new(
+            "loop",
+            "state publish at the plant to the command's arrival at the plant",
+        ),
+        hop_state: Recorder::new(
+            "hop_state",
+            "state publish to its receipt by the controller",
+        ),
+        hop_command: Recorder::new(
+            "hop_command",
+            "command publish to its receipt by the observer",
+        ),
+        compute_plant: Recorder::new(
+            "compute_plant",
+            "plant: integrating one period and publishing the state",
+        ),
+        compute_controller: Recorder::new("compute_controller", "controller: one control step"),
+        compute_observer: Recorder::new("compute_observer", "observer: one FTDO update"),
+        lateness: [
+            Recorder::new(
+                "wake_lateness_plant",
+                "plant wake-up lateness against its absolute deadline",
+            ),
+            Recorder::new(
+                "wake_lateness_controller",
+                "controller wake-up lateness (time schedule only)",
+            ),
+            Recorder::new(
+                "wake_lateness_observer",
+                "observer wake-up lateness (time schedule only)",
+            ),
+        ],
+        last_beat: [None; 3],
+        finished: [false; 3],
+        rt_in_force: [0; 3],
+        misses: 0,
+        saturated_since: None,
+        saturation_reported: false,
+        last_interval: 0.0,
+        in_force: None,
+        policy_stop: None,
+    };
+    let surface = scn.control.surface;
+    let design = scn.control.design_model;
+    let heartbeat_timeout = Duration::from_millis(opts.heartbeat_timeout_ms);
+    let grace_startup = Duration::from_millis(opts.startup_ms) + heartbeat_timeout;
+    let mut stop_reason: Option<&'static str> = None;
+    let mut last_status = Instant::now();
+    let mut completed = false;
+
+    loop {
+        state_rx.wait(Duration::from_millis(2));
+        drain(
+            &mut w,
+            &state_rx,
+            &cmd_rx,
+            &est_rx,
+            &beat_rx,
+            &surface,
+            &design,
+            control_period_s,
+            opts,
+        );
+        let now_s = w.started.elapsed().as_secs_f64();
+        if now_s - w.last_interval >= 1.0 {
+            let start = w.last_interval;
+            for r in [
+                &mut w.loop_latency,
+                &mut w.hop_state,
+                &mut w.hop_command,
+                &mut w.compute_plant,
+                &mut w.compute_controller,
+                &mut w.compute_observer,
+            ] {
+                r.close_interval(start, now_s);
+            }
+            for r in &mut w.lateness {
+                r.close_interval(start, now_s);
+            }
+            w.last_interval = now_s;
+        }
+        for (name, code) in children.poll() {
+            let i = NAMES.iter().position(|n| *n == name).unwrap_or(0);
+            if code != 0 || !w.finished[i] {
+                w.event(
+                    "died",
+                    Some(name),
+                    format!("exited with code {code} before finishing its run"),
+                    "stop",
+                );
+                stop_reason.get_or_insert("died");
+            } else {
+                w.event("exit", Some(name), "finished its run".into(), "none");
+            }
+        }
+        if w.finished.iter().all(|f| *f) && children.all_exited() {
+            completed = true;
+            break;
+        }
+        if termination_requested(&n) {
+            w.event(
+                "interrupted",
+                None,
+                "SIGINT or SIGTERM received by the supervisor".into(),
+                "stop",
+            );
+            stop_reason.get_or_insert("interrupted");
+        }
+        if w.started.elapsed() > grace_startup {
+            for (i, name) in NAMES.iter().enumerate() {
+                let stale = w.last_beat[i].is_none_or(|t| t.elapsed() > heartbeat_timeout);
+                if stale && !w.finished[i] && children.procs[i].2.is_none() {
+                    w.event(
+                        "hung",
+                        Some(name),
+                        format!("no heartbeat for {} ms", opts.heartbeat_timeout_ms),
+                        "stop",
+                    );
+                    stop_reason.get_or_insert("hung");
+                }
+            }
+        }
+        if w.saturation_reported && opts.on_saturation == Policy::Stop {
+            stop_reason.get_or_insert("saturation_fault");
+        }
+        if let Some(reason) = w.policy_stop {
+            stop_reason.get_or_insert(reason);
+        }
+        if stop_reason.is_some() {
+            break;
+        }
+        if opts.live_status && last_status.elapsed() > Duration::from_millis(250) {
+            last_status = Instant::now();
+            let t = w.states.values().next_back().map_or(0.0, |s| s.t_s);
+            let p99 = w.loop_latency.total.value_at_quantile(0.99) as f64 / 1e3;
+            eprint!("\r  t = {t:7.1} / {:.0} s ship time  {:5.1} %  misses {}  loop p99 {p99:8.1} us   ", duration, 100.0 * w.next_row as f64 / periods as f64, w.misses);
+        }
+    }
+    if opts.live_status {
+        eprintln!();
+    }
+    stop_ladder(&mut w, &mut children, &req_tx);
+    drain(
+        &mut w,
+        &state_rx,
+        &cmd_rx,
+        &est_rx,
+        &beat_rx,
+        &surface,
+        &design,
+        control_period_s,
+        opts,
+    );
+    assemble(&mut w, &surface, &design, true);
+    let now_s = w.started.elapsed().as_secs_f64();
+    let start = w.last_interval;
+    for r in [
+        &mut w.loop_latency,
+        &mut w.hop_state,
+        &mut w.hop_command,
+        &mut w.compute_plant,
+        &mut w.compute_controller,
+        &mut w.compute_observer,
+    ] {
+        r.close_interval(start, now_s);
+    }
+    for r in &mut w.lateness {
+        r.close_interval(start, now_s);
+    }
+
+    // Outputs.
+    crate::offline::write_trajectory(&out.join("trajectory.csv"), &w.rows)
+        .context("writing trajectory.csv")?;
+    for r in w.recorders() {
+        r.write_hgrm(&lat_dir)
+            .with_context(|| format!("writing {}.hgrm", r.name))?;
+    }
+    latency::write_interval_log(&lat_dir.join("intervals.hlog"), &w.recorders())
+        .context("writing intervals.hlog")?;
+    let mut ev = std::io::BufWriter::new(
+        std::fs::File::create(out.join("events.jsonl")).context("creating events.jsonl")?,
+    );
+    for e in &w.events {
+        writeln!(ev, "{}", serde_json::to_string(e)?)?;
+    }
+    ev.flush()?;
+    let mut lat = BTreeMap::new();
+    for r in w.recorders() {
+        lat.insert(r.name, r.percentiles());
+    }
+    let summary = Summary {
+        scenario: opts.scenario.clone(),
+        scenario_hash: scn.hash.clone(),
+        controller: kind.name(),
+        schedule: opts.schedule,
+        period_ms,
+        control_period_s,
+        realtime_factor,
+        periods_planned: periods,
+        periods_completed: w.rows.len() as u64,
+        deadline_misses: w.misses,
+        faults: w
+            .events
+            .iter()
+            .filter(|e| !matches!(e.kind, "exit" | "stop_request" | "sigterm" | "sigkill"))
+            .count(),
+        completed: completed && stop_reason.is_none() && w.rows.len() as u64 == periods,
+        wall_s: w.started.elapsed().as_secs_f64(),
+        latency: lat,
+        realtime: RealtimeSummary {
+            requested: opts.rt,
+            in_force: NAMES
+                .iter()
+                .enumerate()
+                .map(|(i, n)| (*n, rt_names(w.rt_in_force[i])))
+                .collect(),
+        },
+        exit_codes: children.procs.iter().map(|(n, _, c)| (*n, *c)).collect(),
+        prefix: prefix.clone(),
+    };
+    std::fs::write(
+        out.join("summary.json"),
+        serde_json::to_string_pretty(&summary)?,
+    )
+    .context("writing summary.json")?;
+    crate::figures::latency_png(
+        &out.join("latency.png"),
+        &w.loop_latency,
+        period_ms,
+        &format!(
+            "{} schedule, {:.2} ms period",
+            format!("{:?}", opts.schedule).to_lowercase(),
+            period_ms
+        ),
+    )
+    .map_err(|e| anyhow::anyhow!("writing latency.png: {e}"))?;
+    drop((state_rx, cmd_rx, est_rx, beat_rx, req_tx));
+    drop(owners);
+    rt_shell::ipc::cleanup_dead_nodes(&n);
+    drop(n);
+    if children.all_exited() {
+        if let Err(e) = rt_shell::ipc::remove_domain_segment(&prefix) {
+            eprintln!("supervisor: warning: {e}");
+        }
+    }
+    Ok(summary)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn drain(
+    w: &mut Watch,
+    state_rx: &Link<ShipState>,
+    cmd_rx: &Link<RudderCommand>,
+    est_rx: &Link<ObserverEstimate>,
+    beat_rx: &Link<Heartbeat>,
+    surface: &helm_math::SlidingSurface,
+    design: &helm_math::NomotoModel,
+    control_period_s: f64,
+    opts: &RunOptions,
+) {
+    let mut new_states = Vec::new();
+    state_rx.drain(|s| new_states.push(s));
+    for s in new_states {
+        if s.sequence > 0 {
+            if s.flags & state_flags::COMMAND_HELD == 0 {
+                w.loop_latency.record(s.command_latency_ns);
+            }
+            w.lateness[0].record(s.wake_lateness_ns);
+        }
+        if s.deadline_misses > w.misses {
+            let d = s.deadline_misses - w.misses;
+            w.misses = s.deadline_misses;
+            w.event(
+                "deadline_miss",
+                Some("plant"),
+                format!(
+                    "{d} command(s) missing at tick {}; last command held",
+                    s.sequence
+                ),
+                match opts.on_deadline_miss {
+                    Policy::Record => "record",
+                    Policy::Stop => "stop",
+                },
+            );
+            if opts.on_deadline_miss == Policy::Stop {
+                w.policy_stop = Some("deadline_miss");
+            }
+        }
+        w.states.insert(s.sequence, s);
+    }
+    cmd_rx.drain(|c| {
+        w.hop_state
+            .record(c.state_received_ns.saturating_sub(c.state_stamp_ns));
+        w.compute_controller.record(c.compute_ns);
+        // Saturation fault: the demand beyond the limit for longer than allowed.
+        if c.flags & command_flags::SATURATED != 0 {
+            let t = c.state_sequence as f64 * control_period_s;
+            let since = *w.saturated_since.get_or_insert(t);
+            if t - since > opts.saturation_fault_s && !w.saturation_reported {
+                w.saturation_reported = true;
+                let action = match opts.on_saturation {
+                    Policy::Record => "record",
+                    Policy::Stop => "stop",
+                };
+                w.events.push(Event {
+                    wall_s: w.started.elapsed().as_secs_f64(),
+                    ship_s: Some(t),
+                    kind: "saturation_fault",
+                    process: Some("controller"),
+                    detail: format!(
+                        "rudder demand beyond the limit for {:.1} s (limit {} s)",
+                        t - since,
+                        opts.saturation_fault_s
+                    ),
+                    action,
+                });
+            }
+        } else {
+            w.saturated_since = None;
+            w.saturation_reported = false;
+        }
+        w.commands.insert(c.state_sequence, c);
+    });
+    est_rx.drain(|e| {
+        if let Some(c) = w.commands.get(&e.command_sequence) {
+            w.hop_command
+                .record(e.command_received_ns.saturating_sub(c.publish_stamp_ns));
+        }
+        w.compute_observer.record(e.compute_ns);
+    });
+    beat_rx.drain(|b| {
+        let i = (b.process.clamp(1, 3) - 1) as usize;
+        w.last_beat[i] = Some(Instant::now());
+        w.rt_in_force[i] = b.rt_flags;
+        if b.state == 2 {
+            w.finished[i] = true;
+        }
+        if i == 0 && b.sequence > 0 {
+            w.compute_plant.record(b.last_compute_ns);
+        }
+        if i > 0 && b.last_wake_lateness_ns > 0 {
+            w.lateness[i].record(b.last_wake_lateness_ns);
+        }
+    });
+    assemble(w, surface, design, false);
+}
+
+/// Turns received samples into rows. Row k needs state k, the command that answered
+/// it and state k+1 (for the period's rate limit). A step without its own command
+/// (a deadline miss, or a step the time schedule skipped) gets the command that was
+/// in force, once a later command or the end of the run shows it will not come.
+fn assemble(
+    w: &mut Watch,
+    surface: &helm_math::SlidingSurface,
+    design: &helm_math::NomotoModel,
+    finished: bool,
+) {
+    loop {
+        let k = w.next_row;
+        let (Some(s), Some(next)) = (w.states.get(&k), w.states.get(&(k + 1))) else {
+            break;
+        };
+        let command = match w.commands.get(&k) {
+            Some(c) => *c,
+            None => {
+                let later = w.commands.range(k + 1..).next().is_some();
+                match w.in_force {
+                    Some(c) if later || finished => c,
+                    _ => break,
+                }
+            }
+        };
+        let row = assemble_row(
+            s,
+            &command,
+            next.flags & state_flags::RUDDER_RATE_LIMITED != 0,
+            surface,
+            design,
+        );
+        w.rows.push(row);
+        w.in_force = Some(command);
+        w.states.remove(&k);
+        w.commands.remove(&k);
+        w.next_row += 1;
+    }
+}
+
+/// Stop request, grace period, SIGTERM, SIGKILL.
+fn stop_ladder(w: &mut Watch, children: &mut Children, req_tx: &Link<SupervisorRequest>) {
+    let wait_for = |children: &mut Children, w: &mut Watch, limit: Duration| {
+        let t = Instant::now();
+        while !children.all_exited() && t.elapsed() < limit {
+            for (name, code) in children.poll() {
+                w.event(
+                    "exit",
+                    Some(name),
+                    format!("exited with code {code}"),
+                    "none",
+                );
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        children.all_exited()
+    };
+    if children.all_exited() {
+        return;
+    }
+    w.event(
+        "stop_request",
+        None,
+        "asking every process to stop".into(),
+        "request",
+    );
+    req_tx.send(SupervisorRequest {
+        layout_version: LAYOUT_VERSION,
+        request: request::STOP,
+        stamp_ns: monotonic_ns(),
+    });
+    if wait_for(children, w, Duration::from_secs(2)) {
+        return;
+    }
+    w.event("sigterm", None, "grace period over".into(), "SIGTERM");
+    children.signal(nix::sys::signal::Signal::SIGTERM);
+    if wait_for(children, w, Duration::from_secs(2)) {
+        return;
+    }
+    w.event(
+        "sigkill",
+        None,
+        "still running after SIGTERM".into(),
+        "SIGKILL",
+    );
+    children.signal(nix::sys::signal::Signal::SIGKILL);
+    wait_for(children, w, Duration::from_secs(2));
+}

@@ -1,0 +1,253 @@
+#![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on broken fixtures
+//! The real process set: the supervisor binary starts plant-proc, control-proc and
+//! observer-proc over iceoryx2. Every test uses its own iceoryx2 prefix (so they run
+//! in parallel and after a crashed run) and runs its children under a watchdog.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use control_proc::ControllerKind;
+use plant_proc::Environment;
+use supervisor::scenario::Scenario;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn supervisor() -> Command {
+    let exe = Path::new(env!("CARGO_BIN_EXE_supervisor"));
+    for b in ["plant-proc", "control-proc", "observer-proc"] {
+        let p = exe.parent().unwrap().join(b);
+        assert!(
+            p.is_file(),
+            "{} is missing: run the tests with `cargo test --workspace`",
+            p.display()
+        );
+    }
+    let mut c = Command::new(exe);
+    c.current_dir(root());
+    c
+}
+
+fn temp_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("helmsman-test-{}-{tag}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn prefix(tag: &str) -> String {
+    format!("hmt{}{tag}", std::process::id())
+}
+
+/// Waits for `child` at most `limit`, killing it (and failing) past that.
+fn watchdog(mut child: Child, limit: Duration) -> Output {
+    let t = Instant::now();
+    loop {
+        if let Some(_status) = child.try_wait().unwrap() {
+            return child.wait_with_output().unwrap();
+        }
+        if t.elapsed() > limit {
+            let _ = child.kill();
+            let out = child.wait_with_output().unwrap();
+            panic!(
+                "watchdog: killed after {limit:?}\nstderr: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn summary(out: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+}
+
+fn shm_files(prefix: &str) -> Vec<String> {
+    std::fs::read_dir("/dev/shm")
+        .map(|d| {
+            d.filter_map(|e| e.ok())
+                .map(|e| e.file_name().to_string_lossy().to_string())
+                .filter(|n| n.starts_with(prefix))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+#[test]
+fn full_loop_with_a_generous_period_has_no_deadline_misses() {
+    let out = temp_dir("generous");
+    let p = prefix("gen");
+    let child = supervisor()
+        .args([
+            "run",
+            "--schedule",
+            "event",
+            "--period-ms",
+            "40",
+            "--duration-s",
+            "10",
+            "--out",
+        ])
+        .arg(&out)
+        .args(["--prefix", &p])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let o = watchdog(child, Duration::from_secs(60));
+    assert!(
+        o.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let s = summary(&out);
+    assert_eq!(s["deadline_misses"], 0, "{s}");
+    assert_eq!(s["periods_completed"], 100);
+    assert_eq!(s["completed"], true);
+    assert!(s["latency"]["loop"]["count"].as_u64().unwrap() >= 99);
+    for f in [
+        "events.jsonl",
+        "trajectory.csv",
+        "latency/loop.hgrm",
+        "latency/intervals.hlog",
+        "latency.png",
+    ] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    assert!(shm_files(&p).is_empty(), "left behind: {:?}", shm_files(&p));
+}
+
+#[test]
+fn lockstep_equals_offline_bit_for_bit() {
+    let out = temp_dir("lockstep");
+    let p = prefix("lock");
+    let child = supervisor()
+        .args([
+            "run",
+            "--schedule",
+            "lockstep",
+            "--period-ms",
+            "0.5",
+            "--duration-s",
+            "60",
+            "--out",
+        ])
+        .arg(&out)
+        .args(["--prefix", &p])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let o = watchdog(child, Duration::from_secs(120));
+    assert!(
+        o.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    // The same scenario offline, through the same library code.
+    let scn = Scenario::load_with(
+        &root().join("scenarios/paper-retuned.toml"),
+        &["duration_s = 60.0".to_string()],
+    )
+    .unwrap();
+    let env = Environment::new(&scn.file.environment, &scn.ship, &scn.path).unwrap();
+    let rows = supervisor::simulate::run(&scn, ControllerKind::AfsmcFtdo, env, |_| {}).unwrap();
+    let offline = out.join("offline.csv");
+    supervisor::offline::write_trajectory(&offline, &rows).unwrap();
+    let a = std::fs::read(out.join("trajectory.csv")).unwrap();
+    let b = std::fs::read(&offline).unwrap();
+    assert_eq!(rows.len(), 600);
+    assert!(
+        a == b,
+        "multi-process lockstep trajectory differs from the offline one"
+    );
+}
+
+#[test]
+fn a_second_rudder_publisher_is_refused_and_sigint_stops_everything_cleanly() {
+    let out = temp_dir("sigint");
+    let p = prefix("sig");
+    let run = supervisor()
+        .args([
+            "run",
+            "--schedule",
+            "event",
+            "--period-ms",
+            "20",
+            "--duration-s",
+            "3000",
+            "--out",
+        ])
+        .arg(&out)
+        .args(["--prefix", &p])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until the loop is running: the controller's config exists and services are up.
+    let cfg = out.join("config/controller.toml");
+    let t = Instant::now();
+    while !cfg.is_file() && t.elapsed() < Duration::from_secs(20) {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    std::thread::sleep(Duration::from_millis(1500));
+    // A misbehaving second controller on the same run: its publisher must be refused.
+    let exe = Path::new(env!("CARGO_BIN_EXE_supervisor"))
+        .parent()
+        .unwrap()
+        .join("control-proc");
+    let intruder = Command::new(exe)
+        .args(["--prefix", &p, "--config"])
+        .arg(&cfg)
+        .args([
+            "--schedule",
+            "event",
+            "--period-ns",
+            "20000000",
+            "--epoch-ns",
+            "0",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let o = watchdog(intruder, Duration::from_secs(30));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(
+        o.status.code(),
+        Some(ipc_types::exit_code::IPC),
+        "intruder stderr: {err}"
+    );
+    assert!(
+        err.contains("creating a publisher on helmsman/rudder_command"),
+        "{err}"
+    );
+    // SIGINT to the supervisor stops the whole loop and leaves no shared memory.
+    nix::sys::signal::kill(
+        nix::unistd::Pid::from_raw(run.id() as i32),
+        nix::sys::signal::Signal::SIGINT,
+    )
+    .unwrap();
+    let o = watchdog(run, Duration::from_secs(30));
+    assert!(
+        !o.status.success(),
+        "an interrupted run reports that it did not complete"
+    );
+    let s = summary(&out);
+    assert_eq!(s["completed"], false);
+    for (name, code) in s["exit_codes"].as_object().unwrap() {
+        assert_eq!(
+            code,
+            &serde_json::json!(ipc_types::exit_code::STOPPED),
+            "{name} did not stop on request: {s}"
+        );
+    }
+    let events = std::fs::read_to_string(out.join("events.jsonl")).unwrap();
+    assert!(
+        events.contains("\"interrupted\"") && events.contains("\"stop_request\""),
+        "{events}"
+    );
+    assert!(shm_files(&p).is_empty(), "left behind: {:?}", shm_files(&p));
+}
