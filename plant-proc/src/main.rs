@@ -128,11 +128,14 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
     };
     let timeout = Duration::from_millis(timing.peer_timeout_ms);
     let mut held_rad = cfg.initial.rudder_rad;
-    let (mut last, mut misses, mut latency_ns, mut lateness_ns, mut held) =
-        (PeriodOutcome::default(), 0u64, 0u64, 0u64, false);
+    let (mut last, mut misses, mut latency_ns, mut held) =
+        (PeriodOutcome::default(), 0u64, 0u64, false);
     let mut pending: Option<(RudderCommand, u64)> = None;
     let mut stop = false;
     let mut integrate_ns = 0u64;
+    // Tick 0 is the common epoch: every process has had the start-up time to open
+    // its services by then.
+    let mut lateness_ns = sleep_until_ns(timing.epoch_ns);
     for k in 0..=cfg.periods {
         let t0 = monotonic_ns();
         let mut s = state_sample(&plant, k, last);
@@ -185,10 +188,20 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
                 command_rx.wait(Duration::from_millis(10));
             }
         }
-        lateness_ns = sleep_until_ns(timing.epoch_ns + (k + 1) * timing.period_ns);
+        let tick = timing.epoch_ns + (k + 1) * timing.period_ns;
         if timing.schedule != Schedule::Lockstep {
-            take(&mut pending);
+            // Wait on the command's event until the next tick, so its arrival is
+            // stamped when it arrives; the tick itself is kept by the absolute sleep.
+            loop {
+                take(&mut pending);
+                let now = monotonic_ns();
+                if pending.is_some() || now >= tick {
+                    break;
+                }
+                command_rx.wait(Duration::from_nanos(tick - now));
+            }
         }
+        lateness_ns = sleep_until_ns(tick);
         match pending.take() {
             Some((c, at)) => {
                 held_rad = c.command_rad;
