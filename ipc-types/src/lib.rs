@@ -24,6 +24,8 @@ pub mod state_flags {
     pub const COMMAND_HELD: u32 = 8;
     /// The state comes from sensors (the NMEA bridge), not from the simulation.
     pub const FROM_SENSORS: u32 = 16;
+    /// The plant is in a safe state ordered by the supervisor (commands ignored).
+    pub const SAFE_STATE: u32 = 32;
 }
 
 /// Ship state k, published by the plant (or the sensor bridge).
@@ -220,6 +222,10 @@ pub struct SupervisorRequest {
 pub mod request {
     /// Finish the current step and exit.
     pub const STOP: u32 = 1;
+    /// Safe state: the plant puts the rudder midships and ignores commands from now on.
+    pub const SAFE_MIDSHIPS: u32 = 2;
+    /// Safe state: the plant holds the last command it had and ignores new ones.
+    pub const SAFE_HOLD: u32 = 3;
 }
 
 /// Service names, all under one root so a prefix isolates a whole run.

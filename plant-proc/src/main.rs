@@ -132,6 +132,8 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
         (PeriodOutcome::default(), 0u64, 0u64, false);
     let mut pending: Option<(RudderCommand, u64)> = None;
     let mut stop = false;
+    // A safe state ordered by the supervisor: the rudder angle to command from then on.
+    let mut safe: Option<f64> = None;
     let mut integrate_ns = 0u64;
     // Tick 0 is the common epoch: every process has had the start-up time to open
     // its services by then.
@@ -141,6 +143,9 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
         let mut s = state_sample(&plant, k, last);
         if held {
             s.flags |= state_flags::COMMAND_HELD;
+        }
+        if safe.is_some() {
+            s.flags |= state_flags::SAFE_STATE;
         }
         s.deadline_misses = misses;
         s.command_latency_ns = latency_ns;
@@ -159,7 +164,12 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
             state: if k == cfg.periods { 2 } else { 1 },
             rt_flags: rt.flags(),
         });
-        req_rx.drain(|r| stop |= r.request == request::STOP);
+        req_rx.drain(|r| match r.request {
+            request::STOP => stop = true,
+            request::SAFE_MIDSHIPS => safe = Some(0.0),
+            request::SAFE_HOLD => safe = Some(safe.unwrap_or(held_rad)),
+            _ => {}
+        });
         if k == cfg.periods || stop || termination_requested(&n) {
             break;
         }
@@ -215,7 +225,7 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
             }
         }
         let t1 = monotonic_ns();
-        last = run_period(&mut plant, held_rad, cfg.steps_per_period);
+        last = run_period(&mut plant, safe.unwrap_or(held_rad), cfg.steps_per_period);
         integrate_ns = monotonic_ns() - t1;
     }
     if stop {

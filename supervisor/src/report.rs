@@ -182,7 +182,7 @@ pub fn run_table(s: &crate::run::Summary) -> String {
         "{:<26} {:>8} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}",
         "latency (us)", "n", "p50", "p90", "p99", "p99.9", "p99.99", "max"
     );
-    for (name, p) in &s.latency {
+    for (name, p) in s.latency.iter().filter(|(_, p)| p.count > 0) {
         let _ = writeln!(
             out,
             "{:<26} {:>8} {:>9.1} {:>9.1} {:>9.1} {:>9.1} {:>9.1} {:>9.1}",

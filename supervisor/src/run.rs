@@ -29,8 +29,31 @@ use crate::simulate::{assemble_row, Row};
 pub enum Policy {
     /// Write it to events.jsonl and carry on.
     Record,
-    /// Stop the loop (the plant's safe state: it holds the last command it had).
+    /// Safe state: the plant puts the rudder midships and ignores commands; the loop goes on.
+    SafeMidships,
+    /// Safe state: the plant holds the last command it had and ignores new ones.
+    SafeHold,
+    /// Stop the loop.
     Stop,
+}
+
+impl Policy {
+    fn action(self) -> &'static str {
+        match self {
+            Policy::Record => "record",
+            Policy::SafeMidships => "safe-midships",
+            Policy::SafeHold => "safe-hold",
+            Policy::Stop => "stop",
+        }
+    }
+
+    fn request(self) -> Option<u32> {
+        match self {
+            Policy::SafeMidships => Some(request::SAFE_MIDSHIPS),
+            Policy::SafeHold => Some(request::SAFE_HOLD),
+            _ => None,
+        }
+    }
 }
 
 /// Options of a run.
@@ -218,6 +241,8 @@ struct Watch {
     last_interval: f64,
     in_force: Option<RudderCommand>,
     policy_stop: Option<&'static str>,
+    safe_request: Option<u32>,
+    safe_sent: bool,
 }
 
 impl Watch {
@@ -440,6 +465,8 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
         last_interval: 0.0,
         in_force: None,
         policy_stop: None,
+        safe_request: None,
+        safe_sent: false,
     };
     let surface = scn.control.surface;
     let design = scn.control.design_model;
@@ -526,6 +553,25 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
         }
         if let Some(reason) = w.policy_stop {
             stop_reason.get_or_insert(reason);
+        }
+        if let (Some(req), false) = (w.safe_request, w.safe_sent) {
+            w.safe_sent = true;
+            req_tx.send(SupervisorRequest {
+                layout_version: LAYOUT_VERSION,
+                request: req,
+                stamp_ns: monotonic_ns(),
+            });
+            let what = if req == request::SAFE_MIDSHIPS {
+                "rudder midships"
+            } else {
+                "hold the last command"
+            };
+            w.event(
+                "safe_state",
+                Some("plant"),
+                format!("ordered the plant to {what}; commands are ignored from now on"),
+                "request",
+            );
         }
         if stop_reason.is_some() {
             break;
@@ -678,14 +724,12 @@ fn drain(
                     "{d} command(s) missing at tick {}; last command held",
                     s.sequence
                 ),
-                match opts.on_deadline_miss {
-                    Policy::Record => "record",
-                    Policy::Stop => "stop",
-                },
+                opts.on_deadline_miss.action(),
             );
             if opts.on_deadline_miss == Policy::Stop {
                 w.policy_stop = Some("deadline_miss");
             }
+            w.safe_request = w.safe_request.or(opts.on_deadline_miss.request());
         }
         w.states.insert(s.sequence, s);
     }
@@ -699,10 +743,8 @@ fn drain(
             let since = *w.saturated_since.get_or_insert(t);
             if t - since > opts.saturation_fault_s && !w.saturation_reported {
                 w.saturation_reported = true;
-                let action = match opts.on_saturation {
-                    Policy::Record => "record",
-                    Policy::Stop => "stop",
-                };
+                let action = opts.on_saturation.action();
+                w.safe_request = w.safe_request.or(opts.on_saturation.request());
                 w.events.push(Event {
                     wall_s: w.started.elapsed().as_secs_f64(),
                     ship_s: Some(t),

@@ -251,3 +251,58 @@ fn a_second_rudder_publisher_is_refused_and_sigint_stops_everything_cleanly() {
     );
     assert!(shm_files(&p).is_empty(), "left behind: {:?}", shm_files(&p));
 }
+
+#[test]
+fn a_saturation_fault_puts_the_plant_in_the_safe_state() {
+    let out = temp_dir("safe");
+    let p = prefix("safe");
+    // The retuned run saturates from the start (285 m off the path): a 20 s limit trips.
+    let child = supervisor()
+        .args([
+            "run",
+            "--schedule",
+            "lockstep",
+            "--period-ms",
+            "0.5",
+            "--duration-s",
+            "80",
+            "--saturation-fault-s",
+            "20",
+            "--on-saturation",
+            "safe-midships",
+            "--out",
+        ])
+        .arg(&out)
+        .args(["--prefix", &p])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let o = watchdog(child, Duration::from_secs(60));
+    assert!(
+        o.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let events = std::fs::read_to_string(out.join("events.jsonl")).unwrap();
+    assert!(
+        events.contains("\"saturation_fault\"") && events.contains("\"safe_state\""),
+        "{events}"
+    );
+    // From 35 deg the gear needs 15 s at 2.32 deg/s: midships well before 40 s.
+    let text = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    let mut checked = 0;
+    for line in text.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let (t, rudder): (f64, f64) = (f[0].parse().unwrap(), f[8].parse().unwrap());
+        if t > 40.0 {
+            assert!(
+                rudder.abs() < 1e-9,
+                "rudder {rudder} deg at {t} s in the safe state"
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > 300);
+    assert!(shm_files(&p).is_empty());
+}
