@@ -13,19 +13,9 @@ use ipc_types::{
 use rt_shell::ipc::{node, termination_requested, Endpoints, Link};
 use rt_shell::{monotonic_ns, read_config, sleep_until_ns, CommonArgs, Schedule, TimingArgs};
 
-/// helmsman controller process (started by `supervisor run`).
-#[derive(Parser)]
-#[command(version, about)]
-struct Cli {
-    #[command(flatten)]
-    common: CommonArgs,
-    #[command(flatten)]
-    timing: TimingArgs,
-}
-
 fn main() {
-    let cli = Cli::parse();
-    std::process::exit(run(&cli.common, &cli.timing));
+    let args = rt_shell::ProcessArgs::parse();
+    std::process::exit(run(&args.common, &args.timing));
 }
 
 fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {

@@ -15,19 +15,9 @@ use observer_proc::Ftdo;
 use rt_shell::ipc::{node, termination_requested, Endpoints, Link};
 use rt_shell::{monotonic_ns, read_config, sleep_until_ns, CommonArgs, Schedule, TimingArgs};
 
-/// helmsman observer process (started by `supervisor run`).
-#[derive(Parser)]
-#[command(version, about)]
-struct Cli {
-    #[command(flatten)]
-    common: CommonArgs,
-    #[command(flatten)]
-    timing: TimingArgs,
-}
-
 fn main() {
-    let cli = Cli::parse();
-    std::process::exit(run(&cli.common, &cli.timing));
+    let args = rt_shell::ProcessArgs::parse();
+    std::process::exit(run(&args.common, &args.timing));
 }
 
 /// States kept to match commands to the state they answered.

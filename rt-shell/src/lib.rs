@@ -29,6 +29,22 @@ pub struct CommonArgs {
     pub rt: RtOptions,
 }
 
+/// The command line of the controller and observer shells (the plant's is
+/// `plant-proc run` with the same options).
+#[derive(Debug, Clone, clap::Parser)]
+#[command(
+    version,
+    about = "a helmsman loop process, started by `supervisor run`"
+)]
+pub struct ProcessArgs {
+    /// Prefix, configuration and real-time options.
+    #[command(flatten)]
+    pub common: CommonArgs,
+    /// Schedule and timing.
+    #[command(flatten)]
+    pub timing: TimingArgs,
+}
+
 /// How the processes are scheduled (issue 4, item 3).
 #[derive(
     Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize,

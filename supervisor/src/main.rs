@@ -5,9 +5,9 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand, ValueEnum};
-use control_proc::ControllerKind;
 use plant_proc::Ship;
 use supervisor::manoeuvre::{self, ManoeuvreSetup, Side};
+use supervisor::offline::ControllerChoice;
 use supervisor::scenario::Scenario;
 use supervisor::{metrics, nomoto, offline, plot, report, sensitivity, validation};
 
@@ -64,78 +64,10 @@ enum Kind {
     Zigzag,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
-enum ControllerChoice {
-    Smc,
-    Afsmc,
-    AfsmcFtdo,
-    All,
-}
-
-impl ControllerChoice {
-    fn kinds(self) -> Vec<ControllerKind> {
-        match self {
-            ControllerChoice::Smc => vec![ControllerKind::Smc],
-            ControllerChoice::Afsmc => vec![ControllerKind::Afsmc],
-            ControllerChoice::AfsmcFtdo => vec![ControllerKind::AfsmcFtdo],
-            ControllerChoice::All => ControllerKind::ALL.to_vec(),
-        }
-    }
-}
-
 #[derive(Subcommand)]
 enum Command {
     /// Run the full loop as real processes over iceoryx2 (the main job).
-    Run {
-        /// Scenario file.
-        #[arg(long, default_value = "scenarios/paper-retuned.toml")]
-        scenario: PathBuf,
-        /// Output folder.
-        #[arg(long, default_value = "out/run")]
-        out: PathBuf,
-        /// Schedule: event-triggered, time-triggered, or lockstep (= `simulate`).
-        #[arg(long, value_enum, default_value_t = rt_shell::Schedule::Event)]
-        schedule: rt_shell::Schedule,
-        /// Wall-clock period (ms); default: the control period / --realtime-factor.
-        #[arg(long)]
-        period_ms: Option<f64>,
-        /// Ship seconds per wall second.
-        #[arg(long, default_value_t = 50.0)]
-        realtime_factor: f64,
-        /// Ship time to run (s); default: the scenario's duration.
-        #[arg(long)]
-        duration_s: Option<f64>,
-        /// Controller; default: the scenario's `controller`.
-        #[arg(long, value_enum)]
-        controller: Option<ControllerChoice>,
-        /// Ask for SCHED_FIFO, core pinning, mlockall and /dev/cpu_dma_latency = 0.
-        #[arg(long)]
-        rt: bool,
-        /// A process silent for this long is hung (ms).
-        #[arg(long, default_value_t = 2000)]
-        heartbeat_timeout_ms: u64,
-        /// Rudder demand beyond the limit for longer than this is a fault (ship s).
-        #[arg(long, default_value_t = 120.0)]
-        saturation_fault_s: f64,
-        /// What to do on a deadline miss.
-        #[arg(long, value_enum, default_value_t = supervisor::run::Policy::Record)]
-        on_deadline_miss: supervisor::run::Policy,
-        /// What to do on a saturation fault.
-        #[arg(long, value_enum, default_value_t = supervisor::run::Policy::Record)]
-        on_saturation: supervisor::run::Policy,
-        /// Start-up time before tick 0 (ms).
-        #[arg(long, default_value_t = 500)]
-        startup_ms: u64,
-        /// Folder with plant-proc, control-proc, observer-proc (default: next to this program).
-        #[arg(long)]
-        bin_dir: Option<PathBuf>,
-        /// Override a scenario value (repeatable).
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        overrides: Vec<String>,
-        /// iceoryx2 prefix (default: fresh per run; tests set it to find the run).
-        #[arg(long, hide = true)]
-        prefix: Option<String>,
-    },
+    Run(supervisor::run::RunOptions),
     /// Run a standard manoeuvre (turning circle or zig-zag) in calm water.
     Manoeuvre {
         #[command(flatten)]
@@ -295,50 +227,9 @@ fn main() -> anyhow::Result<()> {
                 println!("{}", report::nomoto_table(&fit));
             }
         }
-        Command::Run {
-            scenario,
-            out,
-            schedule,
-            period_ms,
-            realtime_factor,
-            duration_s,
-            controller,
-            rt,
-            heartbeat_timeout_ms,
-            saturation_fault_s,
-            on_deadline_miss,
-            on_saturation,
-            startup_ms,
-            bin_dir,
-            overrides,
-            prefix,
-        } => {
-            let controller = match controller {
-                None => None,
-                Some(ControllerChoice::All) => {
-                    anyhow::bail!("--controller all: the loop runs one controller")
-                }
-                Some(c) => c.kinds().first().copied(),
-            };
-            let opts = supervisor::run::RunOptions {
-                scenario,
-                out: out.clone(),
-                schedule,
-                period_ms,
-                realtime_factor,
-                duration_s,
-                controller,
-                rt,
-                heartbeat_timeout_ms,
-                saturation_fault_s,
-                on_deadline_miss,
-                on_saturation,
-                startup_ms,
-                bin_dir,
-                live_status: std::io::IsTerminal::is_terminal(&std::io::stderr()),
-                overrides,
-                prefix,
-            };
+        Command::Run(mut opts) => {
+            opts.live_status = std::io::IsTerminal::is_terminal(&std::io::stderr());
+            let out = opts.out.clone();
             let s = supervisor::run::run(&opts)?;
             println!("{}", supervisor::report::run_table(&s));
             println!("wrote {}/summary.json, events.jsonl, trajectory.csv, latency/*.hgrm, latency/intervals.hlog, latency.png", out.display());

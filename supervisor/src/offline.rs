@@ -11,6 +11,31 @@ use crate::metrics::{self, Metrics};
 use crate::scenario::Scenario;
 use crate::simulate::{self, Row};
 
+/// Which controller(s) a command runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ControllerChoice {
+    /// Plain SMC.
+    Smc,
+    /// AF-SMC.
+    Afsmc,
+    /// AF-SMC + FTDO.
+    AfsmcFtdo,
+    /// All three.
+    All,
+}
+
+impl ControllerChoice {
+    /// The controllers chosen.
+    pub fn kinds(self) -> Vec<ControllerKind> {
+        match self {
+            ControllerChoice::Smc => vec![ControllerKind::Smc],
+            ControllerChoice::Afsmc => vec![ControllerKind::Afsmc],
+            ControllerChoice::AfsmcFtdo => vec![ControllerKind::AfsmcFtdo],
+            ControllerChoice::All => ControllerKind::ALL.to_vec(),
+        }
+    }
+}
+
 /// Column order of `trajectory.csv`.
 pub const CSV_HEADER: &str = "t_s,x_m,y_m,psi_deg,u_mps,v_mps,r_dps,rudder_cmd_deg,rudder_deg,e_y_m,e_psi_deg,s,h_hat,rho_hat,delta_hat,delta_true,segment,rudder_demand_deg,saturated,rate_limited";
 

@@ -10,7 +10,6 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context};
-use control_proc::ControllerKind;
 use ipc_types::{
     command_flags, request, rt_flags, service, state_flags, Heartbeat, ObserverEstimate,
     RudderCommand, ShipState, SupervisorRequest, LAYOUT_VERSION,
@@ -56,42 +55,59 @@ impl Policy {
     }
 }
 
-/// Options of a run.
-#[derive(Debug, Clone)]
+/// Options of a run (also its command-line arguments).
+#[derive(Debug, Clone, clap::Args)]
 pub struct RunOptions {
     /// Scenario file.
+    #[arg(long, default_value = "scenarios/paper-retuned.toml")]
     pub scenario: PathBuf,
     /// Output folder.
+    #[arg(long, default_value = "out/run")]
     pub out: PathBuf,
-    /// Schedule.
+    /// Schedule: event-triggered, time-triggered, or lockstep (= `simulate`).
+    #[arg(long, value_enum, default_value_t = Schedule::Event)]
     pub schedule: Schedule,
-    /// Wall-clock period (ms); default: control period / real-time factor.
+    /// Wall-clock period (ms); default: the control period / --realtime-factor.
+    #[arg(long)]
     pub period_ms: Option<f64>,
     /// Ship seconds per wall second.
+    #[arg(long, default_value_t = 50.0)]
     pub realtime_factor: f64,
     /// Ship time to run (s); default: the scenario's duration.
+    #[arg(long)]
     pub duration_s: Option<f64>,
-    /// Controller; default: the scenario's.
-    pub controller: Option<ControllerKind>,
-    /// Ask for SCHED_FIFO, pinning, mlockall and cpu_dma_latency.
+    /// Controller; default: the scenario's `controller`.
+    #[arg(long, value_enum)]
+    pub controller: Option<crate::offline::ControllerChoice>,
+    /// Ask for SCHED_FIFO, core pinning, mlockall and /dev/cpu_dma_latency = 0.
+    #[arg(long)]
     pub rt: bool,
-    /// A process whose heartbeat is older than this is hung (ms).
+    /// A process silent for this long is hung (ms).
+    #[arg(long, default_value_t = 2000)]
     pub heartbeat_timeout_ms: u64,
-    /// Rudder demand beyond the limit for longer than this (ship s) is a fault.
+    /// Rudder demand beyond the limit for longer than this is a fault (ship s).
+    #[arg(long, default_value_t = 120.0)]
     pub saturation_fault_s: f64,
-    /// Policy for deadline misses.
+    /// What to do on a deadline miss.
+    #[arg(long, value_enum, default_value_t = Policy::Record)]
     pub on_deadline_miss: Policy,
-    /// Policy for saturation faults.
+    /// What to do on a saturation fault.
+    #[arg(long, value_enum, default_value_t = Policy::Record)]
     pub on_saturation: Policy,
-    /// Time given to the processes to start before tick 0 (ms).
+    /// Start-up time before tick 0 (ms).
+    #[arg(long, default_value_t = 500)]
     pub startup_ms: u64,
-    /// Where the process binaries are; default: next to this executable.
+    /// Folder with plant-proc, control-proc, observer-proc (default: next to this program).
+    #[arg(long)]
     pub bin_dir: Option<PathBuf>,
-    /// Print the live status line.
+    /// Print the live status line (set when stderr is a terminal).
+    #[arg(skip)]
     pub live_status: bool,
-    /// `key=value` scenario overrides.
+    /// Override a scenario value (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
     pub overrides: Vec<String>,
-    /// iceoryx2 prefix; default: a fresh one per run.
+    /// iceoryx2 prefix (default: fresh per run; tests set it to find the run).
+    #[arg(long, hide = true)]
     pub prefix: Option<String>,
 }
 
@@ -264,6 +280,25 @@ impl Watch {
         });
     }
 
+    /// Closes the current latency interval of every recorder.
+    fn close_intervals(&mut self, now_s: f64) {
+        let start = self.last_interval;
+        for r in [
+            &mut self.loop_latency,
+            &mut self.hop_state,
+            &mut self.hop_command,
+            &mut self.compute_plant,
+            &mut self.compute_controller,
+            &mut self.compute_observer,
+        ]
+        .into_iter()
+        .chain(self.lateness.iter_mut())
+        {
+            r.close_interval(start, now_s);
+        }
+        self.last_interval = now_s;
+    }
+
     fn recorders(&self) -> Vec<&Recorder> {
         let mut v = vec![
             &self.loop_latency,
@@ -281,7 +316,11 @@ impl Watch {
 /// Runs the loop; returns the summary (also written to `out/summary.json`).
 pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
     let scn = Scenario::load_with(&opts.scenario, &opts.overrides)?;
-    let kind = opts.controller.unwrap_or(scn.file.controller);
+    let kind = match opts.controller.map(|c| c.kinds()) {
+        None => scn.file.controller,
+        Some(k) if k.len() == 1 => k[0],
+        Some(_) => bail!("--controller all: the loop runs one controller"),
+    };
     let duration = opts.duration_s.unwrap_or(scn.file.duration_s);
     anyhow::ensure!(
         duration > 0.0 && duration.is_finite(),
@@ -491,21 +530,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
         );
         let now_s = w.started.elapsed().as_secs_f64();
         if now_s - w.last_interval >= 1.0 {
-            let start = w.last_interval;
-            for r in [
-                &mut w.loop_latency,
-                &mut w.hop_state,
-                &mut w.hop_command,
-                &mut w.compute_plant,
-                &mut w.compute_controller,
-                &mut w.compute_observer,
-            ] {
-                r.close_interval(start, now_s);
-            }
-            for r in &mut w.lateness {
-                r.close_interval(start, now_s);
-            }
-            w.last_interval = now_s;
+            w.close_intervals(now_s);
         }
         for (name, code) in children.poll() {
             let i = NAMES.iter().position(|n| *n == name).unwrap_or(0);
@@ -599,21 +624,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
         opts,
     );
     assemble(&mut w, &surface, &design, true);
-    let now_s = w.started.elapsed().as_secs_f64();
-    let start = w.last_interval;
-    for r in [
-        &mut w.loop_latency,
-        &mut w.hop_state,
-        &mut w.hop_command,
-        &mut w.compute_plant,
-        &mut w.compute_controller,
-        &mut w.compute_observer,
-    ] {
-        r.close_interval(start, now_s);
-    }
-    for r in &mut w.lateness {
-        r.close_interval(start, now_s);
-    }
+    w.close_intervals(w.started.elapsed().as_secs_f64());
 
     // Outputs.
     crate::offline::write_trajectory(&out.join("trajectory.csv"), &w.rows)

@@ -60,6 +60,20 @@ fn watchdog(mut child: Child, limit: Duration) -> Output {
     }
 }
 
+/// Starts `supervisor run` with `args`, writing into `out` under `prefix`.
+fn start_run(args: &[&str], out: &Path, prefix: &str) -> Child {
+    supervisor()
+        .arg("run")
+        .args(args)
+        .arg("--out")
+        .arg(out)
+        .args(["--prefix", prefix])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
 fn summary(out: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
 }
@@ -79,23 +93,18 @@ fn shm_files(prefix: &str) -> Vec<String> {
 fn full_loop_with_a_generous_period_has_no_deadline_misses() {
     let out = temp_dir("generous");
     let p = prefix("gen");
-    let child = supervisor()
-        .args([
-            "run",
+    let child = start_run(
+        &[
             "--schedule",
             "event",
             "--period-ms",
             "40",
             "--duration-s",
             "10",
-            "--out",
-        ])
-        .arg(&out)
-        .args(["--prefix", &p])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+        ],
+        &out,
+        &p,
+    );
     let o = watchdog(child, Duration::from_secs(60));
     assert!(
         o.status.success(),
@@ -123,23 +132,18 @@ fn full_loop_with_a_generous_period_has_no_deadline_misses() {
 fn lockstep_equals_offline_bit_for_bit() {
     let out = temp_dir("lockstep");
     let p = prefix("lock");
-    let child = supervisor()
-        .args([
-            "run",
+    let child = start_run(
+        &[
             "--schedule",
             "lockstep",
             "--period-ms",
             "0.5",
             "--duration-s",
             "60",
-            "--out",
-        ])
-        .arg(&out)
-        .args(["--prefix", &p])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+        ],
+        &out,
+        &p,
+    );
     let o = watchdog(child, Duration::from_secs(120));
     assert!(
         o.status.success(),
@@ -169,23 +173,18 @@ fn lockstep_equals_offline_bit_for_bit() {
 fn a_second_rudder_publisher_is_refused_and_sigint_stops_everything_cleanly() {
     let out = temp_dir("sigint");
     let p = prefix("sig");
-    let run = supervisor()
-        .args([
-            "run",
+    let run = start_run(
+        &[
             "--schedule",
             "event",
             "--period-ms",
             "20",
             "--duration-s",
             "3000",
-            "--out",
-        ])
-        .arg(&out)
-        .args(["--prefix", &p])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+        ],
+        &out,
+        &p,
+    );
     // Wait until the loop is running: the controller's config exists and services are up.
     let cfg = out.join("config/controller.toml");
     let t = Instant::now();
@@ -257,9 +256,8 @@ fn a_saturation_fault_puts_the_plant_in_the_safe_state() {
     let out = temp_dir("safe");
     let p = prefix("safe");
     // The retuned run saturates from the start (285 m off the path): a 20 s limit trips.
-    let child = supervisor()
-        .args([
-            "run",
+    let child = start_run(
+        &[
             "--schedule",
             "lockstep",
             "--period-ms",
@@ -270,14 +268,10 @@ fn a_saturation_fault_puts_the_plant_in_the_safe_state() {
             "20",
             "--on-saturation",
             "safe-midships",
-            "--out",
-        ])
-        .arg(&out)
-        .args(["--prefix", &p])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+        ],
+        &out,
+        &p,
+    );
     let o = watchdog(child, Duration::from_secs(60));
     assert!(
         o.status.success(),
