@@ -158,6 +158,8 @@ pub struct ControlOutput {
     pub rho: f64,
     /// Delta_hat subtracted (0 unless AF-SMC+FTDO).
     pub delta_hat_used: f64,
+    /// h_hat after this step's adaptation (= h for SMC).
+    pub h_next: f64,
 }
 
 /// A controller: fixed configuration plus a `Copy` state.
@@ -311,6 +313,11 @@ impl Controller {
             h,
             rho,
             delta_hat_used,
+            h_next: if self.kind == ControllerKind::Smc {
+                h
+            } else {
+                st.h_hat
+            },
         }
     }
 }

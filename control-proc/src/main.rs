@@ -65,7 +65,7 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
     let mut stop = false;
     // The next state sequence to answer: the loop follows the plant's sequence, so
     // a state skipped after a late wake-up does not leave the count behind.
-    let mut next = 0u64;
+    let mut next = cfg.start_sequence;
     let mut tick = 0u64;
     while next < cfg.periods {
         let since = monotonic_ns();
@@ -85,6 +85,7 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
                 break None;
             }
             if timing.schedule != Schedule::Time {
+                waiting(&cmd_tx, &beat_tx, next, rt.flags());
                 state_rx.wait(Duration::from_millis(10));
             }
         };
@@ -116,6 +117,7 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
                 );
                 return exit_code::PEER_LOST;
             }
+            waiting(&cmd_tx, &beat_tx, next, rt.flags());
             est_rx.wait(Duration::from_millis(10));
         }
         let t0 = monotonic_ns();
@@ -138,4 +140,20 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
         });
     }
     exit_code::OK
+}
+
+/// While waiting on a peer: keep the heartbeat (waiting is not being hung) and hand
+/// the last command to a restarted observer.
+fn waiting(cmd_tx: &Link<RudderCommand>, beat_tx: &Link<Heartbeat>, sequence: u64, rt_flags: u32) {
+    cmd_tx.refresh();
+    beat_tx.send(Heartbeat {
+        layout_version: LAYOUT_VERSION,
+        process: process_id::CONTROLLER,
+        sequence,
+        stamp_ns: monotonic_ns(),
+        last_compute_ns: 0,
+        last_wake_lateness_ns: 0,
+        state: 3,
+        rt_flags,
+    });
 }

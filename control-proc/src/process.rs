@@ -5,7 +5,9 @@ use helm_math::{Path, PathError, SwitchRule};
 use ipc_types::{command_flags, RudderCommand, ShipState, LAYOUT_VERSION};
 use serde::{Deserialize, Serialize};
 
-use crate::{ControlInput, ControlOutput, Controller, ControllerConfig, ControllerKind};
+use crate::{
+    ControlInput, ControlOutput, Controller, ControllerConfig, ControllerKind, ControllerState,
+};
 
 /// Configuration of the controller process.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -27,18 +29,40 @@ pub struct ControllerProcessConfig {
     pub periods: u64,
     /// The estimate to use before the observer's first one (its Delta_hat(0)).
     pub initial_delta_hat: f64,
+    /// First state sequence to answer (0, or where a restarted controller resumes).
+    #[serde(default)]
+    pub start_sequence: u64,
+    /// State to resume from after a restart.
+    #[serde(default)]
+    pub resume: Option<ControllerState>,
 }
 
 impl ControllerProcessConfig {
     /// Builds the controller.
     pub fn build(&self) -> Result<Controller, PathError> {
-        Ok(Controller::new(
+        let mut c = Controller::new(
             self.kind,
             self.control,
             Path::new(&self.waypoints_m)?,
             self.switching,
             self.rudder_limit_rad,
-        ))
+        );
+        if let Some(s) = self.resume {
+            c.set_state(s);
+        }
+        Ok(c)
+    }
+
+    /// The controller's state after answering state `s` with command `c`, rebuilt
+    /// from the two samples: what a restarted controller resumes from.
+    pub fn state_after(s: &ShipState, c: &RudderCommand) -> ControllerState {
+        ControllerState {
+            segment: c.segment as usize,
+            h_hat: c.h_hat_next,
+            has_previous: true,
+            previous: [s.x_m, s.y_m, s.heading_rad, s.r_radps, s.u_mps, s.v_mps],
+            steps: s.sequence + 1,
+        }
     }
 }
 
@@ -84,6 +108,7 @@ pub fn command_sample(out: &ControlOutput, s: &ShipState, delta_hat_input: f64) 
         e_y_m: out.errors.cross_m,
         e_psi_rad: out.errors.heading_error_rad,
         along_m: out.errors.along_m,
+        h_hat_next: out.h_next,
         ..RudderCommand::default()
     }
 }

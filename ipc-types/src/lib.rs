@@ -10,7 +10,7 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of the sample layouts; bump it, and the type names, on any change.
-pub const LAYOUT_VERSION: u32 = 1;
+pub const LAYOUT_VERSION: u32 = 2;
 
 /// Bit flags of [`ShipState::flags`].
 pub mod state_flags {
@@ -30,7 +30,7 @@ pub mod state_flags {
 
 /// Ship state k, published by the plant (or the sensor bridge).
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
-#[type_name("helmsman::ShipState::v1")]
+#[type_name("helmsman::ShipState::v2")]
 #[repr(C)]
 pub struct ShipState {
     /// Always [`LAYOUT_VERSION`].
@@ -76,7 +76,7 @@ pub struct ShipState {
 
 /// Rudder command k, published by the controller in answer to state k.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
-#[type_name("helmsman::RudderCommand::v1")]
+#[type_name("helmsman::RudderCommand::v2")]
 #[repr(C)]
 pub struct RudderCommand {
     /// Always [`LAYOUT_VERSION`].
@@ -123,6 +123,8 @@ pub struct RudderCommand {
     pub e_psi_rad: f64,
     /// Along-track distance on the active segment (m).
     pub along_m: f64,
+    /// h_hat after this step's adaptation, so a restarted controller resumes exactly.
+    pub h_hat_next: f64,
 }
 
 /// Flags of [`RudderCommand::flags`].
@@ -135,7 +137,7 @@ pub mod command_flags {
 
 /// Observer estimate after command k, for the controller's step k+1.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
-#[type_name("helmsman::ObserverEstimate::v1")]
+#[type_name("helmsman::ObserverEstimate::v2")]
 #[repr(C)]
 pub struct ObserverEstimate {
     /// Always [`LAYOUT_VERSION`].
@@ -172,7 +174,7 @@ pub mod process_id {
 
 /// Heartbeat, one per loop iteration of every process.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
-#[type_name("helmsman::Heartbeat::v1")]
+#[type_name("helmsman::Heartbeat::v2")]
 #[repr(C)]
 pub struct Heartbeat {
     /// Always [`LAYOUT_VERSION`].
@@ -187,7 +189,8 @@ pub struct Heartbeat {
     pub last_compute_ns: u64,
     /// How late the last wake-up was against its absolute deadline (ns).
     pub last_wake_lateness_ns: u64,
-    /// 1 while running, 2 when the process has finished its run.
+    /// 1 after a step, 2 when the process has finished its run, 3 while it waits on
+    /// a peer (no step, so no compute time).
     pub state: u32,
     /// Real-time privileges in force: [`rt_flags`].
     pub rt_flags: u32,
@@ -207,7 +210,7 @@ pub mod rt_flags {
 
 /// A request from the supervisor to every process.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
-#[type_name("helmsman::SupervisorRequest::v1")]
+#[type_name("helmsman::SupervisorRequest::v2")]
 #[repr(C)]
 pub struct SupervisorRequest {
     /// Always [`LAYOUT_VERSION`].

@@ -32,6 +32,9 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
         }
     };
     let mut ftdo = Ftdo::new(cfg.observer);
+    if let Some(state) = cfg.resume {
+        ftdo.set_state(state);
+    }
     let rt = common.rt.apply();
     for w in &rt.warnings {
         eprintln!("observer-proc: warning: {w}");
@@ -56,7 +59,7 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
     let mut states: VecDeque<ShipState> = VecDeque::with_capacity(STATE_RING);
     let mut commands: VecDeque<(RudderCommand, u64)> = VecDeque::with_capacity(STATE_RING);
     let mut stop = false;
-    let mut done = 0u64;
+    let mut done = cfg.start_sequence;
     let mut lateness = 0u64;
     let mut k = 0u64;
     while done < cfg.periods {
@@ -101,6 +104,18 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
             if timing.schedule == Schedule::Time && commands.is_empty() {
                 break None;
             }
+            // Waiting is not being hung; a restarted controller gets the last estimate.
+            est_tx.refresh();
+            beat_tx.send(Heartbeat {
+                layout_version: LAYOUT_VERSION,
+                process: process_id::OBSERVER,
+                sequence: done,
+                stamp_ns: monotonic_ns(),
+                last_compute_ns: 0,
+                last_wake_lateness_ns: 0,
+                state: 3,
+                rt_flags: rt.flags(),
+            });
             cmd_rx.wait(Duration::from_millis(10));
         };
         let Some((c, received_ns, s)) = next else {

@@ -4,7 +4,7 @@
 use ipc_types::{command_flags, ObserverEstimate, RudderCommand, ShipState, LAYOUT_VERSION};
 use serde::{Deserialize, Serialize};
 
-use crate::{FtdoConfig, ObserverInput, ObserverOutput};
+use crate::{FtdoConfig, FtdoState, ObserverInput, ObserverOutput};
 
 /// Configuration of the observer process.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -16,6 +16,25 @@ pub struct ObserverProcessConfig {
     pub period_s: f64,
     /// Control periods to run.
     pub periods: u64,
+    /// First command sequence to consume (0, or where a restart resumes).
+    #[serde(default)]
+    pub start_sequence: u64,
+    /// State to resume from after a restart.
+    #[serde(default)]
+    pub resume: Option<FtdoState>,
+}
+
+/// The observer's state after consuming command k, rebuilt from its estimate k and
+/// state k: what a restarted observer resumes from.
+pub fn state_after(e: &ObserverEstimate, s: &ShipState) -> FtdoState {
+    FtdoState {
+        z: e.z,
+        delta_hat: e.delta_hat,
+        w: e.w,
+        rudder_previous_rad: s.rudder_rad,
+        has_previous: true,
+        q: e.q,
+    }
 }
 
 /// The observer's input from command k and state k (for the applied rudder).

@@ -138,7 +138,7 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
     // Tick 0 is the common epoch: every process has had the start-up time to open
     // its services by then.
     let mut lateness_ns = sleep_until_ns(timing.epoch_ns);
-    for k in 0..=cfg.periods {
+    for k in cfg.start_sequence..=cfg.periods {
         let t0 = monotonic_ns();
         let mut s = state_sample(&plant, k, last);
         if held {
@@ -188,6 +188,19 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
                 if pending.is_some() {
                     break;
                 }
+                // Waiting on a peer is not being hung: keep the heartbeat, and let a
+                // restarted controller see this state.
+                state_tx.refresh();
+                beat_tx.send(Heartbeat {
+                    layout_version: LAYOUT_VERSION,
+                    process: process_id::PLANT,
+                    sequence: k,
+                    stamp_ns: monotonic_ns(),
+                    last_compute_ns: 0,
+                    last_wake_lateness_ns: 0,
+                    state: 3,
+                    rt_flags: rt.flags(),
+                });
                 if termination_requested(&n) || monotonic_ns() - since > timeout.as_nanos() as u64 {
                     eprintln!(
                         "plant-proc: no command for state {k} within {} ms",

@@ -33,6 +33,25 @@ pub struct PlantProcessConfig {
     pub steps_per_period: u32,
     /// Control periods to run.
     pub periods: u64,
+    /// Sequence of `initial` (0, or the state a restarted plant resumes from).
+    #[serde(default)]
+    pub start_sequence: u64,
+}
+
+/// The plant state in a state sample: what a restarted plant resumes from.
+pub fn state_from_sample(s: &ShipState) -> PlantState {
+    PlantState {
+        t_s: s.t_s,
+        x_m: s.x_m,
+        y_m: s.y_m,
+        heading_rad: s.heading_rad,
+        velocity: crate::BodyVelocity {
+            u_mps: s.u_water_mps,
+            v_mps: s.v_water_mps,
+            r_radps: s.r_radps,
+        },
+        rudder_rad: s.rudder_rad,
+    }
 }
 
 impl PlantProcessConfig {

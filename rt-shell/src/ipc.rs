@@ -64,6 +64,9 @@ pub struct TopicLimits {
     pub max_publishers: usize,
     /// Subscribers.
     pub max_subscribers: usize,
+    /// Samples a new subscriber receives on connecting (1 lets a restarted process
+    /// see the last state or command at once).
+    pub history: usize,
 }
 
 /// Keeps a created topic's services alive: iceoryx2 removes a service when its
@@ -87,7 +90,7 @@ pub fn create_topic<T: Debug + ZeroCopySend + Copy + 'static>(
         .max_publishers(limits.max_publishers)
         .max_subscribers(limits.max_subscribers)
         .subscriber_max_buffer_size(SUBSCRIBER_BUFFER)
-        .history_size(0)
+        .history_size(limits.history)
         .enable_safe_overflow(true)
         .create()
         .map_err(|e| err(format!("creating service {name}"), e))?;
@@ -185,6 +188,16 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Link<T> {
             let _ = n.notify();
         }
         sent
+    }
+
+    /// Connects subscribers that appeared since the last send and hands them the
+    /// history (iceoryx2 does this only on send): call while waiting, so a
+    /// restarted peer gets the last sample at once.
+    pub fn refresh(&self) {
+        use iceoryx2::port::update_connections::UpdateConnections;
+        if let Some(p) = &self.publisher {
+            let _ = p.update_connections();
+        }
     }
 
     /// Calls `f` for every sample received since the last call, oldest first.

@@ -94,6 +94,10 @@ pub struct RunOptions {
     /// What to do on a saturation fault.
     #[arg(long, value_enum, default_value_t = Policy::Record)]
     pub on_saturation: Policy,
+    /// Restart a dead or hung process up to this many times in a run (0 = stop the
+    /// loop instead). The restarted process resumes from the state in the samples.
+    #[arg(long, default_value_t = 0)]
+    pub max_restarts: u32,
     /// Start-up time before tick 0 (ms).
     #[arg(long, default_value_t = 500)]
     pub startup_ms: u64,
@@ -259,6 +263,9 @@ struct Watch {
     policy_stop: Option<&'static str>,
     safe_request: Option<u32>,
     safe_sent: bool,
+    recent_states: BTreeMap<u64, ShipState>,
+    last_command: Option<RudderCommand>,
+    last_estimate: Option<ObserverEstimate>,
 }
 
 impl Watch {
@@ -381,6 +388,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
     let one = TopicLimits {
         max_publishers: 1,
         max_subscribers: 4,
+        history: 1,
     };
     let owners = [
         create_topic::<ShipState>(&n, service::SHIP_STATE, one)?,
@@ -392,6 +400,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
             TopicLimits {
                 max_publishers: 3,
                 max_subscribers: 2,
+                history: 0,
             },
         )?,
         create_topic::<SupervisorRequest>(
@@ -400,6 +409,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
             TopicLimits {
                 max_publishers: 1,
                 max_subscribers: 4,
+                history: 0,
             },
         )?,
     ];
@@ -411,21 +421,17 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
     let req_tx = Link::<SupervisorRequest>::open(&n, service::SUPERVISOR, Endpoints::Send)?;
 
     let epoch_ns = monotonic_ns() + opts.startup_ms * 1_000_000;
-    let mut children = Children { procs: Vec::new() };
-    for (i, bin) in binaries.iter().enumerate() {
+    let spawn = |i: usize, config: &Path| -> anyhow::Result<Child> {
         let offset = if opts.schedule == Schedule::Time {
             i as u64 * period_ns / 3
         } else {
             0
         };
-        let mut cmd = Command::new(bin);
+        let mut cmd = Command::new(&binaries[i]);
         if i == 0 {
             cmd.arg("run");
         }
-        cmd.arg("--prefix")
-            .arg(&prefix)
-            .arg("--config")
-            .arg(&cfg_paths[i]);
+        cmd.arg("--prefix").arg(&prefix).arg("--config").arg(config);
         cmd.arg("--schedule")
             .arg(format!("{:?}", opts.schedule).to_lowercase());
         cmd.arg("--period-ns")
@@ -450,11 +456,14 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
         cmd.stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::inherit());
-        let child = cmd
-            .spawn()
-            .with_context(|| format!("starting {}", bin.display()))?;
-        children.procs.push((NAMES[i], child, None));
+        cmd.spawn()
+            .with_context(|| format!("starting {}", binaries[i].display()))
+    };
+    let mut children = Children { procs: Vec::new() };
+    for (i, cfg) in cfg_paths.iter().enumerate() {
+        children.procs.push((NAMES[i], spawn(i, cfg)?, None));
     }
+    let mut restarts = 0u32;
 
     let mut w = Watch {
         started: Instant::now(),
@@ -506,6 +515,9 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
         policy_stop: None,
         safe_request: None,
         safe_sent: false,
+        recent_states: BTreeMap::new(),
+        last_command: None,
+        last_estimate: None,
     };
     let surface = scn.control.surface;
     let design = scn.control.design_model;
@@ -535,13 +547,30 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
         for (name, code) in children.poll() {
             let i = NAMES.iter().position(|n| *n == name).unwrap_or(0);
             if code != 0 || !w.finished[i] {
+                let restart = restarts < opts.max_restarts;
                 w.event(
                     "died",
                     Some(name),
                     format!("exited with code {code} before finishing its run"),
-                    "stop",
+                    if restart { "restart" } else { "stop" },
                 );
-                stop_reason.get_or_insert("died");
+                if restart {
+                    restarts += 1;
+                    restart_process(
+                        &mut w,
+                        &mut children,
+                        i,
+                        &n,
+                        &scn,
+                        kind,
+                        periods,
+                        &cfg_dir,
+                        restarts,
+                        &spawn,
+                    )?;
+                } else {
+                    stop_reason.get_or_insert("died");
+                }
             } else {
                 w.event("exit", Some(name), "finished its run".into(), "none");
             }
@@ -563,13 +592,30 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
             for (i, name) in NAMES.iter().enumerate() {
                 let stale = w.last_beat[i].is_none_or(|t| t.elapsed() > heartbeat_timeout);
                 if stale && !w.finished[i] && children.procs[i].2.is_none() {
+                    let restart = restarts < opts.max_restarts;
                     w.event(
                         "hung",
                         Some(name),
                         format!("no heartbeat for {} ms", opts.heartbeat_timeout_ms),
-                        "stop",
+                        if restart { "restart" } else { "stop" },
                     );
-                    stop_reason.get_or_insert("hung");
+                    if restart {
+                        restarts += 1;
+                        restart_process(
+                            &mut w,
+                            &mut children,
+                            i,
+                            &n,
+                            &scn,
+                            kind,
+                            periods,
+                            &cfg_dir,
+                            restarts,
+                            &spawn,
+                        )?;
+                    } else {
+                        stop_reason.get_or_insert("hung");
+                    }
                 }
             }
         }
@@ -743,6 +789,10 @@ fn drain(
             w.safe_request = w.safe_request.or(opts.on_deadline_miss.request());
         }
         w.states.insert(s.sequence, s);
+        w.recent_states.insert(s.sequence, s);
+        while w.recent_states.len() > 256 {
+            w.recent_states.pop_first();
+        }
     }
     cmd_rx.drain(|c| {
         w.hop_state
@@ -774,8 +824,10 @@ fn drain(
             w.saturation_reported = false;
         }
         w.commands.insert(c.state_sequence, c);
+        w.last_command = Some(c);
     });
     est_rx.drain(|e| {
+        w.last_estimate = Some(e);
         if let Some(c) = w.commands.get(&e.command_sequence) {
             w.hop_command
                 .record(e.command_received_ns.saturating_sub(c.publish_stamp_ns));
@@ -789,10 +841,11 @@ fn drain(
         if b.state == 2 {
             w.finished[i] = true;
         }
-        if i == 0 && b.sequence > 0 {
+        let stepped = b.state != 3;
+        if i == 0 && b.sequence > 0 && stepped {
             w.compute_plant.record(b.last_compute_ns);
         }
-        if i > 0 && b.last_wake_lateness_ns > 0 {
+        if i > 0 && stepped && b.last_wake_lateness_ns > 0 {
             w.lateness[i].record(b.last_wake_lateness_ns);
         }
     });
@@ -837,6 +890,76 @@ fn assemble(
         w.commands.remove(&k);
         w.next_row += 1;
     }
+}
+
+/// Restarts process `i` from the state in the last samples it and its peers
+/// published (killing it first if it is hung).
+#[allow(clippy::too_many_arguments)]
+fn restart_process(
+    w: &mut Watch,
+    children: &mut Children,
+    i: usize,
+    node: &rt_shell::ipc::IpcNode,
+    scn: &Scenario,
+    kind: control_proc::ControllerKind,
+    periods: u64,
+    cfg_dir: &Path,
+    attempt: u32,
+    spawn: &dyn Fn(usize, &Path) -> anyhow::Result<Child>,
+) -> anyhow::Result<()> {
+    let (_, child, code) = &mut children.procs[i];
+    if code.is_none() {
+        let _ = child.kill();
+        *code = child.wait().ok().and_then(|s| s.code()).or(Some(-9));
+    }
+    // The dead process still holds its publisher slot until its node is reclaimed.
+    rt_shell::ipc::cleanup_dead_nodes(node);
+    let text = match i {
+        0 => {
+            let mut cfg = scn.plant_config(periods);
+            if let Some(s) = w.recent_states.values().next_back() {
+                cfg.initial = plant_proc::process::state_from_sample(s);
+                cfg.start_sequence = s.sequence;
+            }
+            toml::to_string(&cfg)?
+        }
+        1 => {
+            let mut cfg = scn.controller_config(kind, periods);
+            if let Some(c) = w.last_command {
+                if let Some(s) = w.recent_states.get(&c.state_sequence) {
+                    cfg.resume = Some(control_proc::process::ControllerProcessConfig::state_after(
+                        s, &c,
+                    ));
+                    cfg.start_sequence = c.state_sequence + 1;
+                }
+            }
+            if let Some(e) = w.last_estimate {
+                cfg.initial_delta_hat = e.delta_hat;
+            }
+            toml::to_string(&cfg)?
+        }
+        _ => {
+            let mut cfg = scn.observer_config(periods);
+            if let Some(e) = w.last_estimate {
+                if let Some(s) = w.recent_states.get(&e.command_sequence) {
+                    cfg.resume = Some(observer_proc::process::state_after(&e, s));
+                    cfg.start_sequence = e.command_sequence + 1;
+                }
+            }
+            toml::to_string(&cfg)?
+        }
+    };
+    let path = cfg_dir.join(format!("{}-restart{attempt}.toml", NAMES[i]));
+    std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
+    children.procs[i] = (NAMES[i], spawn(i, &path)?, None);
+    w.last_beat[i] = Some(Instant::now());
+    w.event(
+        "restart",
+        Some(NAMES[i]),
+        format!("restart {attempt} from {}", path.display()),
+        "restarted",
+    );
+    Ok(())
 }
 
 /// Stop request, grace period, SIGTERM, SIGKILL.

@@ -238,6 +238,7 @@ impl Scenario {
             propeller_rps: i.propeller_rpm / 60.0,
             steps_per_period: self.plant_steps_per_period() as u32,
             periods,
+            start_sequence: 0,
         }
     }
 
@@ -252,6 +253,8 @@ impl Scenario {
             period_s: self.file.timing.control_period_s,
             periods,
             initial_delta_hat: self.file.observer.initial_estimate,
+            start_sequence: 0,
+            resume: None,
         }
     }
 
@@ -261,6 +264,8 @@ impl Scenario {
             observer: self.file.observer,
             period_s: self.file.timing.control_period_s,
             periods,
+            start_sequence: 0,
+            resume: None,
         }
     }
 }

@@ -300,3 +300,89 @@ fn a_saturation_fault_puts_the_plant_in_the_safe_state() {
     assert!(checked > 300);
     assert!(shm_files(&p).is_empty());
 }
+
+/// The pid of this run's process `binary`, found by its prefix on the command line.
+fn find_process(binary: &str, prefix: &str) -> Option<i32> {
+    std::fs::read_dir("/proc")
+        .ok()?
+        .filter_map(|e| e.ok())
+        .find_map(|e| {
+            let pid: i32 = e.file_name().to_string_lossy().parse().ok()?;
+            let cmd = std::fs::read(e.path().join("cmdline")).ok()?;
+            let cmd = String::from_utf8_lossy(&cmd);
+            (cmd.contains(binary) && cmd.contains(prefix)).then_some(pid)
+        })
+}
+
+#[test]
+fn a_killed_controller_is_restarted_and_resumes_from_its_samples() {
+    let out = temp_dir("restart");
+    let p = prefix("rst");
+    let run = start_run(
+        &[
+            "--schedule",
+            "lockstep",
+            "--period-ms",
+            "2",
+            "--duration-s",
+            "200",
+            "--max-restarts",
+            "1",
+        ],
+        &out,
+        &p,
+    );
+    // Kill the controller once the loop is well under way.
+    let t = Instant::now();
+    let pid = loop {
+        if let Some(pid) = find_process("control-proc", &p) {
+            break pid;
+        }
+        assert!(
+            t.elapsed() < Duration::from_secs(20),
+            "controller never started"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    std::thread::sleep(Duration::from_millis(1500));
+    nix::sys::signal::kill(
+        nix::unistd::Pid::from_raw(pid),
+        nix::sys::signal::Signal::SIGKILL,
+    )
+    .unwrap();
+    let o = watchdog(run, Duration::from_secs(90));
+    assert!(
+        o.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let events = std::fs::read_to_string(out.join("events.jsonl")).unwrap();
+    assert!(
+        events.contains("\"died\"") && events.contains("\"restart\""),
+        "{events}"
+    );
+    let s = summary(&out);
+    assert_eq!(s["periods_completed"], 2000, "{s}");
+    // Resumed from the samples: the track stays with the uninterrupted offline run.
+    let scn = Scenario::load_with(
+        &root().join("scenarios/paper-retuned.toml"),
+        &["duration_s = 200.0".to_string()],
+    )
+    .unwrap();
+    let env = Environment::new(&scn.file.environment, &scn.ship, &scn.path).unwrap();
+    let rows = supervisor::simulate::run(&scn, ControllerKind::AfsmcFtdo, env, |_| {}).unwrap();
+    let text = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    let last: Vec<f64> = text
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .take(3)
+        .map(|x| x.parse().unwrap())
+        .collect();
+    let offline = rows.last().unwrap();
+    let dist = (last[1] - offline.x_m).hypot(last[2] - offline.y_m);
+    eprintln!("after the restart the final position is {dist} m from the offline run");
+    assert!(dist < 5.0, "{dist} m from the offline run");
+    assert!(shm_files(&p).is_empty(), "left behind: {:?}", shm_files(&p));
+}
