@@ -1,4 +1,5 @@
 //! # bench
 //!
-//! Benchmarks: criterion benches of the step functions (`benches/`), and later
-//! the transport latency binaries (issue 4).
+//! Criterion benchmarks (`benches/`): one plant step with the full environment,
+//! one control step of each controller, one FTDO update, and the whole offline
+//! paper scenario for all three controllers. `cargo bench -p bench`.

@@ -45,7 +45,7 @@ pub struct ProcessArgs {
     pub timing: TimingArgs,
 }
 
-/// How the processes are scheduled (issue 4, item 3).
+/// How the processes are scheduled.
 #[derive(
     Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize,
 )]

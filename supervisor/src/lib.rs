@@ -1,6 +1,6 @@
 //! # supervisor
 //!
-//! Launches and watches the real-time loop (issue 4), and hosts the offline tools
+//! Launches and watches the real-time loop (`run`), and hosts the offline tools
 //! that link the process libraries directly: standard manoeuvres, Nomoto
 //! identification and the coefficient sensitivity study.
 
