@@ -440,15 +440,22 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
             .arg(epoch_ns.to_string())
             .arg("--offset-ns")
             .arg(offset.to_string());
-        if opts.rt {
+        // --rt asks for everything; otherwise the scenario's [realtime] table.
+        let r = scn.file.realtime;
+        let fifo = if opts.rt { Some(50) } else { r.fifo_priority };
+        if let Some(p) = fifo {
+            cmd.arg("--fifo-priority").arg(p.to_string());
+        }
+        if opts.rt || r.pin {
             // Plant and controller share core 0, the observer core 1 (spec: a hop on
             // one core avoids waking a halted vCPU).
-            cmd.arg("--fifo-priority")
-                .arg("50")
-                .arg("--cpu")
-                .arg(if i == 2 { "1" } else { "0" })
-                .arg("--mlockall")
-                .arg("--dma-latency-zero");
+            cmd.arg("--cpu").arg(if i == 2 { "1" } else { "0" });
+        }
+        if opts.rt || r.mlockall {
+            cmd.arg("--mlockall");
+        }
+        if opts.rt || r.dma_latency_zero {
+            cmd.arg("--dma-latency-zero");
         }
         // Own process group: a terminal's Ctrl-C reaches the supervisor only, which
         // then stops the children by its ladder.
@@ -712,7 +719,11 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
         wall_s: w.started.elapsed().as_secs_f64(),
         latency: lat,
         realtime: RealtimeSummary {
-            requested: opts.rt,
+            requested: opts.rt
+                || scn.file.realtime.fifo_priority.is_some()
+                || scn.file.realtime.pin
+                || scn.file.realtime.mlockall
+                || scn.file.realtime.dma_latency_zero,
             in_force: NAMES
                 .iter()
                 .enumerate()

@@ -56,6 +56,27 @@ pub struct ScenarioFile {
     /// Wind, waves, current.
     #[serde(default)]
     pub environment: EnvironmentConfig,
+    /// Real-time privileges for `supervisor run` (`--rt` asks for all of them).
+    #[serde(default)]
+    pub realtime: RealtimeConfig,
+}
+
+/// Real-time privileges the processes ask for (each falls back with a warning).
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RealtimeConfig {
+    /// SCHED_FIFO priority (1-99); none = the default scheduler.
+    #[serde(default)]
+    pub fifo_priority: Option<u8>,
+    /// Pin plant and controller to CPU 0 and the observer to CPU 1.
+    #[serde(default)]
+    pub pin: bool,
+    /// mlockall.
+    #[serde(default)]
+    pub mlockall: bool,
+    /// Hold /dev/cpu_dma_latency at 0.
+    #[serde(default)]
+    pub dma_latency_zero: bool,
 }
 
 /// Controller gains (the design model is chosen by name, see `design_model`).
