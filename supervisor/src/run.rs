@@ -196,6 +196,51 @@ fn rt_names(flags: u32) -> Vec<&'static str> {
     .collect()
 }
 
+/// When started by `cargo run -p supervisor`, cargo built only the supervisor; build
+/// the three process binaries too, with the same profile, so they exist and are
+/// current. (`cargo run` replaces itself with the program on Unix, so its lock is
+/// free.) Nothing happens when the supervisor was not started by cargo.
+fn build_siblings_if_run_by_cargo(bin_dir: &Path) -> anyhow::Result<()> {
+    let (Ok(cargo), Ok(manifest)) = (std::env::var("CARGO"), std::env::var("CARGO_MANIFEST_DIR"))
+    else {
+        return Ok(());
+    };
+    let workspace = Path::new(&manifest).join("../Cargo.toml");
+    if !workspace.is_file() {
+        return Ok(());
+    }
+    let profile = bin_dir
+        .file_name()
+        .and_then(|n| n.to_str())
+        .unwrap_or("debug");
+    let mut cmd = Command::new(cargo);
+    cmd.arg("build").arg("--manifest-path").arg(&workspace);
+    match profile {
+        "debug" => {}
+        "release" => {
+            cmd.arg("--release");
+        }
+        other => {
+            cmd.arg("--profile").arg(other);
+        }
+    }
+    for b in BINARIES {
+        cmd.arg("-p").arg(b);
+    }
+    eprintln!(
+        "supervisor: building the process binaries ({})",
+        BINARIES.join(", ")
+    );
+    let status = cmd
+        .stdin(Stdio::null())
+        .status()
+        .context("running cargo build for the process binaries")?;
+    if !status.success() {
+        bail!("cargo build of {} failed", BINARIES.join(", "));
+    }
+    Ok(())
+}
+
 /// A prefix unique to this run, so parallel and crashed runs never share services.
 pub fn unique_prefix() -> String {
     format!(
@@ -376,10 +421,13 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
             .map(Path::to_path_buf)
             .unwrap_or_default(),
     };
+    if opts.bin_dir.is_none() {
+        build_siblings_if_run_by_cargo(&bin_dir)?;
+    }
     let binaries: Vec<PathBuf> = BINARIES.iter().map(|b| bin_dir.join(b)).collect();
     for b in &binaries {
         if !b.is_file() {
-            bail!("{} not found next to the supervisor; build the process binaries first: cargo build --release --workspace", b.display());
+            bail!("{} not found next to the supervisor; build the process binaries: cargo build --release --workspace (or start the supervisor with cargo run, which builds them)", b.display());
         }
     }
 

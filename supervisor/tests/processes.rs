@@ -62,8 +62,16 @@ fn watchdog(mut child: Child, limit: Duration) -> Output {
 
 /// Starts `supervisor run` with `args`, writing into `out` under `prefix`.
 fn start_run(args: &[&str], out: &Path, prefix: &str) -> Child {
+    let bin_dir = Path::new(env!("CARGO_BIN_EXE_supervisor"))
+        .parent()
+        .unwrap()
+        .to_path_buf();
     supervisor()
         .arg("run")
+        // Explicit: the test harness sets CARGO, which would otherwise make the
+        // supervisor run a nested cargo build.
+        .arg("--bin-dir")
+        .arg(bin_dir)
         .args(args)
         .arg("--out")
         .arg(out)
