@@ -210,9 +210,15 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Link<T> {
 
     /// Sleeps until a notification arrives or `timeout` passes (then drains the
     /// listener, so the next wait blocks again).
+    ///
+    /// iceoryx2 0.10's `Listener::timed_wait` blocked about 8 ms whatever timeout
+    /// it was given (measured here: 100 us -> 8.3 ms), which made the plant
+    /// oversleep its tick whenever a command was late. So this waits on the
+    /// listener's socket with `ppoll`, which honours a nanosecond timeout.
     pub fn wait(&self, timeout: Duration) {
-        if let Some(l) = &self.listener {
-            let _ = l.timed_wait(|_| {}, timeout);
+        let Some(l) = &self.listener else { return };
+        if poll_readable(l, timeout) {
+            let _ = l.try_wait(|_| {});
         }
     }
 
@@ -242,4 +248,18 @@ pub fn remove_domain_segment(prefix: &str) -> Result<bool, IpcError> {
     // called after all of that run's processes have exited and its nodes dropped.
     unsafe { iceoryx2::testing::remove_global_mgmt_segment::<ipc::Service>(&config) }
         .map_err(|e| err(format!("removing the management segment of {prefix}"), e))
+}
+
+/// Whether the listener's descriptor became readable within `timeout`.
+#[allow(unsafe_code)]
+fn poll_readable(l: &Listener<ipc::Service>, timeout: Duration) -> bool {
+    use std::os::fd::BorrowedFd;
+
+    use nix::poll::{ppoll, PollFd, PollFlags};
+    use nix::sys::time::TimeSpec;
+    // SAFETY: the descriptor belongs to `l`, which outlives this call; it is only
+    // borrowed for the duration of ppoll and never closed here.
+    let fd = unsafe { BorrowedFd::borrow_raw(l.file_descriptor().native_handle()) };
+    let mut fds = [PollFd::new(fd, PollFlags::POLLIN)];
+    matches!(ppoll(&mut fds, Some(TimeSpec::from_duration(timeout)), None), Ok(n) if n > 0)
 }
