@@ -599,33 +599,16 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
         if now_s - w.last_interval >= 1.0 {
             w.close_intervals(now_s);
         }
+        // Dead and hung processes, handled together below.
+        let mut faults: Vec<(usize, &'static str, String)> = Vec::new();
         for (name, code) in children.poll() {
             let i = NAMES.iter().position(|n| *n == name).unwrap_or(0);
             if code != 0 || !w.finished[i] {
-                let restart = restarts < opts.max_restarts;
-                w.event(
+                faults.push((
+                    i,
                     "died",
-                    Some(name),
                     format!("exited with code {code} before finishing its run"),
-                    if restart { "restart" } else { "stop" },
-                );
-                if restart {
-                    restarts += 1;
-                    restart_process(
-                        &mut w,
-                        &mut children,
-                        i,
-                        &n,
-                        &scn,
-                        kind,
-                        periods,
-                        &cfg_dir,
-                        restarts,
-                        &spawn,
-                    )?;
-                } else {
-                    stop_reason.get_or_insert("died");
-                }
+                ));
             } else {
                 w.event("exit", Some(name), "finished its run".into(), "none");
             }
@@ -644,34 +627,41 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
             stop_reason.get_or_insert("interrupted");
         }
         if w.started.elapsed() > grace_startup {
-            for (i, name) in NAMES.iter().enumerate() {
+            for i in 0..NAMES.len() {
                 let stale = w.last_beat[i].is_none_or(|t| t.elapsed() > heartbeat_timeout);
                 if stale && !w.finished[i] && children.procs[i].2.is_none() {
-                    let restart = restarts < opts.max_restarts;
-                    w.event(
+                    faults.push((
+                        i,
                         "hung",
-                        Some(name),
                         format!("no heartbeat for {} ms", opts.heartbeat_timeout_ms),
-                        if restart { "restart" } else { "stop" },
-                    );
-                    if restart {
-                        restarts += 1;
-                        restart_process(
-                            &mut w,
-                            &mut children,
-                            i,
-                            &n,
-                            &scn,
-                            kind,
-                            periods,
-                            &cfg_dir,
-                            restarts,
-                            &spawn,
-                        )?;
-                    } else {
-                        stop_reason.get_or_insert("hung");
-                    }
+                    ));
                 }
+            }
+        }
+        for (i, fault, detail) in faults {
+            let restart = restarts < opts.max_restarts;
+            w.event(
+                fault,
+                Some(NAMES[i]),
+                detail,
+                if restart { "restart" } else { "stop" },
+            );
+            if restart {
+                restarts += 1;
+                restart_process(
+                    &mut w,
+                    &mut children,
+                    i,
+                    &n,
+                    &scn,
+                    kind,
+                    periods,
+                    &cfg_dir,
+                    restarts,
+                    &spawn,
+                )?;
+            } else {
+                stop_reason.get_or_insert(fault);
             }
         }
         if w.saturation_reported && opts.on_saturation == Policy::Stop {
