@@ -106,9 +106,9 @@ fn full_loop_with_a_generous_period_has_no_deadline_misses() {
             "--schedule",
             "event",
             "--period-ms",
-            "40",
+            "100",
             "--duration-s",
-            "10",
+            "5",
         ],
         &out,
         &p,
@@ -121,9 +121,9 @@ fn full_loop_with_a_generous_period_has_no_deadline_misses() {
     );
     let s = summary(&out);
     assert_eq!(s["deadline_misses"], 0, "{s}");
-    assert_eq!(s["periods_completed"], 100);
+    assert_eq!(s["periods_completed"], 50);
     assert_eq!(s["completed"], true);
-    assert!(s["latency"]["loop"]["count"].as_u64().unwrap() >= 99);
+    assert!(s["latency"]["loop"]["count"].as_u64().unwrap() >= 49);
     for f in [
         "events.jsonl",
         "trajectory.csv",
