@@ -7,10 +7,10 @@ use std::time::Duration;
 use clap::Parser;
 use control_proc::process::{command_sample, input_from, ControllerProcessConfig};
 use ipc_types::{
-    exit_code, process_id, request, service, Heartbeat, ObserverEstimate, RudderCommand, ShipState,
-    SupervisorRequest, LAYOUT_VERSION,
+    exit_code, process_id, request, service, ObserverEstimate, RudderCommand, ShipState,
+    SupervisorRequest,
 };
-use rt_shell::ipc::{node, termination_requested, Endpoints, Link};
+use rt_shell::ipc::{node, termination_requested, Endpoints, Heartbeats, Link};
 use rt_shell::{monotonic_ns, read_config, sleep_until_ns, CommonArgs, Schedule, TimingArgs};
 
 fn main() {
@@ -46,7 +46,7 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
         let est =
             Link::<ObserverEstimate>::open(&n, service::OBSERVER_ESTIMATE, Endpoints::Receive)?;
         let cmd = Link::<RudderCommand>::open(&n, service::RUDDER_COMMAND, Endpoints::Send)?;
-        let beat = Link::<Heartbeat>::open(&n, service::HEARTBEAT, Endpoints::Send)?;
+        let beat = Heartbeats::open(&n, process_id::CONTROLLER, rt.flags())?;
         let req = Link::<SupervisorRequest>::open(&n, service::SUPERVISOR, Endpoints::Receive)?;
         Ok((n, state, est, cmd, beat, req))
     })();
@@ -85,7 +85,7 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
                 break None;
             }
             if timing.schedule != Schedule::Time {
-                waiting(&cmd_tx, &beat_tx, next, rt.flags());
+                waiting(&cmd_tx, &beat_tx, next);
                 state_rx.wait(Duration::from_millis(10));
             }
         };
@@ -117,7 +117,7 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
                 );
                 return exit_code::PEER_LOST;
             }
-            waiting(&cmd_tx, &beat_tx, next, rt.flags());
+            waiting(&cmd_tx, &beat_tx, next);
             est_rx.wait(Duration::from_millis(10));
         }
         let t0 = monotonic_ns();
@@ -128,32 +128,14 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
         c.publish_stamp_ns = monotonic_ns();
         cmd_tx.send(c);
         next = state.sequence + 1;
-        beat_tx.send(Heartbeat {
-            layout_version: LAYOUT_VERSION,
-            process: process_id::CONTROLLER,
-            sequence: state.sequence,
-            stamp_ns: monotonic_ns(),
-            last_compute_ns: c.compute_ns,
-            last_wake_lateness_ns: lateness,
-            state: if next >= cfg.periods { 2 } else { 1 },
-            rt_flags: rt.flags(),
-        });
+        beat_tx.stepped(state.sequence, c.compute_ns, lateness, next >= cfg.periods);
     }
     exit_code::OK
 }
 
 /// While waiting on a peer: keep the heartbeat (waiting is not being hung) and hand
 /// the last command to a restarted observer.
-fn waiting(cmd_tx: &Link<RudderCommand>, beat_tx: &Link<Heartbeat>, sequence: u64, rt_flags: u32) {
+fn waiting(cmd_tx: &Link<RudderCommand>, beat_tx: &Heartbeats, sequence: u64) {
     cmd_tx.refresh();
-    beat_tx.send(Heartbeat {
-        layout_version: LAYOUT_VERSION,
-        process: process_id::CONTROLLER,
-        sequence,
-        stamp_ns: monotonic_ns(),
-        last_compute_ns: 0,
-        last_wake_lateness_ns: 0,
-        state: 3,
-        rt_flags,
-    });
+    beat_tx.waiting(sequence);
 }

@@ -189,11 +189,20 @@ pub struct Heartbeat {
     pub last_compute_ns: u64,
     /// How late the last wake-up was against its absolute deadline (ns).
     pub last_wake_lateness_ns: u64,
-    /// 1 after a step, 2 when the process has finished its run, 3 while it waits on
-    /// a peer (no step, so no compute time).
+    /// [`heartbeat_state`].
     pub state: u32,
     /// Real-time privileges in force: [`rt_flags`].
     pub rt_flags: u32,
+}
+
+/// Values of [`Heartbeat::state`].
+pub mod heartbeat_state {
+    /// The process has just taken a step (compute time and lateness are valid).
+    pub const STEPPED: u32 = 1;
+    /// The process has finished its run.
+    pub const FINISHED: u32 = 2;
+    /// The process is waiting on a peer (no step, so no compute time).
+    pub const WAITING: u32 = 3;
 }
 
 /// Bits of [`Heartbeat::rt_flags`].

@@ -7,12 +7,12 @@ use std::time::Duration;
 
 use clap::Parser;
 use ipc_types::{
-    exit_code, process_id, request, service, Heartbeat, ObserverEstimate, RudderCommand, ShipState,
-    SupervisorRequest, LAYOUT_VERSION,
+    exit_code, process_id, request, service, ObserverEstimate, RudderCommand, ShipState,
+    SupervisorRequest,
 };
 use observer_proc::process::{estimate_sample, input_from, ObserverProcessConfig};
 use observer_proc::Ftdo;
-use rt_shell::ipc::{node, termination_requested, Endpoints, Link};
+use rt_shell::ipc::{node, termination_requested, Endpoints, Heartbeats, Link};
 use rt_shell::{monotonic_ns, read_config, sleep_until_ns, CommonArgs, Schedule, TimingArgs};
 
 fn main() {
@@ -44,7 +44,7 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
         let state = Link::<ShipState>::open(&n, service::SHIP_STATE, Endpoints::Receive)?;
         let cmd = Link::<RudderCommand>::open(&n, service::RUDDER_COMMAND, Endpoints::Receive)?;
         let est = Link::<ObserverEstimate>::open(&n, service::OBSERVER_ESTIMATE, Endpoints::Send)?;
-        let beat = Link::<Heartbeat>::open(&n, service::HEARTBEAT, Endpoints::Send)?;
+        let beat = Heartbeats::open(&n, process_id::OBSERVER, rt.flags())?;
         let req = Link::<SupervisorRequest>::open(&n, service::SUPERVISOR, Endpoints::Receive)?;
         Ok((n, state, cmd, est, beat, req))
     })();
@@ -106,16 +106,7 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
             }
             // Waiting is not being hung; a restarted controller gets the last estimate.
             est_tx.refresh();
-            beat_tx.send(Heartbeat {
-                layout_version: LAYOUT_VERSION,
-                process: process_id::OBSERVER,
-                sequence: done,
-                stamp_ns: monotonic_ns(),
-                last_compute_ns: 0,
-                last_wake_lateness_ns: 0,
-                state: 3,
-                rt_flags: rt.flags(),
-            });
+            beat_tx.waiting(done);
             cmd_rx.wait(Duration::from_millis(10));
         };
         let Some((c, received_ns, s)) = next else {
@@ -135,16 +126,12 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
         e.publish_stamp_ns = monotonic_ns();
         est_tx.send(e);
         done = c.state_sequence + 1;
-        beat_tx.send(Heartbeat {
-            layout_version: LAYOUT_VERSION,
-            process: process_id::OBSERVER,
-            sequence: c.state_sequence,
-            stamp_ns: monotonic_ns(),
-            last_compute_ns: e.compute_ns,
-            last_wake_lateness_ns: lateness,
-            state: if done >= cfg.periods { 2 } else { 1 },
-            rt_flags: rt.flags(),
-        });
+        beat_tx.stepped(
+            c.state_sequence,
+            e.compute_ns,
+            lateness,
+            done >= cfg.periods,
+        );
     }
     exit_code::OK
 }

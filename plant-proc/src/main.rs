@@ -8,12 +8,12 @@ use std::time::Duration;
 
 use clap::{Parser, Subcommand};
 use ipc_types::{
-    exit_code, process_id, request, service, state_flags, Heartbeat, RudderCommand, ShipState,
-    SupervisorRequest, LAYOUT_VERSION,
+    exit_code, process_id, request, service, state_flags, RudderCommand, ShipState,
+    SupervisorRequest,
 };
 use plant_proc::process::{run_period, state_sample, PeriodOutcome, PlantProcessConfig};
 use plant_proc::{MmgModel, Ship};
-use rt_shell::ipc::{node, termination_requested, Endpoints, Link};
+use rt_shell::ipc::{node, termination_requested, Endpoints, Heartbeats, Link};
 use rt_shell::{monotonic_ns, read_config, sleep_until_ns, CommonArgs, Schedule, TimingArgs};
 
 #[derive(Parser)]
@@ -115,7 +115,7 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
         let n = node(&common.prefix, "plant")?;
         let state = Link::<ShipState>::open(&n, service::SHIP_STATE, Endpoints::Send)?;
         let command = Link::<RudderCommand>::open(&n, service::RUDDER_COMMAND, Endpoints::Receive)?;
-        let beat = Link::<Heartbeat>::open(&n, service::HEARTBEAT, Endpoints::Send)?;
+        let beat = Heartbeats::open(&n, process_id::PLANT, rt.flags())?;
         let req = Link::<SupervisorRequest>::open(&n, service::SUPERVISOR, Endpoints::Receive)?;
         Ok((n, state, command, beat, req))
     })();
@@ -154,16 +154,7 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
         state_tx.send(s);
         // Integrating the last period plus building and sending this state.
         let compute = integrate_ns + (monotonic_ns() - t0);
-        beat_tx.send(Heartbeat {
-            layout_version: LAYOUT_VERSION,
-            process: process_id::PLANT,
-            sequence: k,
-            stamp_ns: monotonic_ns(),
-            last_compute_ns: compute,
-            last_wake_lateness_ns: lateness_ns,
-            state: if k == cfg.periods { 2 } else { 1 },
-            rt_flags: rt.flags(),
-        });
+        beat_tx.stepped(k, compute, lateness_ns, k == cfg.periods);
         req_rx.drain(|r| match r.request {
             request::STOP => stop = true,
             request::SAFE_MIDSHIPS => safe = Some(0.0),
@@ -191,16 +182,7 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
                 // Waiting on a peer is not being hung: keep the heartbeat, and let a
                 // restarted controller see this state.
                 state_tx.refresh();
-                beat_tx.send(Heartbeat {
-                    layout_version: LAYOUT_VERSION,
-                    process: process_id::PLANT,
-                    sequence: k,
-                    stamp_ns: monotonic_ns(),
-                    last_compute_ns: 0,
-                    last_wake_lateness_ns: 0,
-                    state: 3,
-                    rt_flags: rt.flags(),
-                });
+                beat_tx.waiting(k);
                 if termination_requested(&n) || monotonic_ns() - since > timeout.as_nanos() as u64 {
                     eprintln!(
                         "plant-proc: no command for state {k} within {} ms",

@@ -263,3 +263,51 @@ fn poll_readable(l: &Listener<ipc::Service>, timeout: Duration) -> bool {
     let mut fds = [PollFd::new(fd, PollFlags::POLLIN)];
     matches!(ppoll(&mut fds, Some(TimeSpec::from_duration(timeout)), None), Ok(n) if n > 0)
 }
+
+/// A process's heartbeat sender: one place that fills in the sample.
+pub struct Heartbeats {
+    link: Link<ipc_types::Heartbeat>,
+    process: u32,
+    rt_flags: u32,
+}
+
+impl Heartbeats {
+    /// Opens the heartbeat topic for `process` ([`ipc_types::process_id`]), reporting
+    /// the real-time privileges `rt_flags` in force.
+    pub fn open(node: &IpcNode, process: u32, rt_flags: u32) -> Result<Self, IpcError> {
+        Ok(Heartbeats {
+            link: Link::open(node, ipc_types::service::HEARTBEAT, Endpoints::Send)?,
+            process,
+            rt_flags,
+        })
+    }
+
+    fn send(&self, sequence: u64, compute_ns: u64, lateness_ns: u64, state: u32) {
+        self.link.send(ipc_types::Heartbeat {
+            layout_version: ipc_types::LAYOUT_VERSION,
+            process: self.process,
+            sequence,
+            stamp_ns: crate::monotonic_ns(),
+            last_compute_ns: compute_ns,
+            last_wake_lateness_ns: lateness_ns,
+            state,
+            rt_flags: self.rt_flags,
+        });
+    }
+
+    /// After step `sequence`; `finished` when it was the run's last.
+    pub fn stepped(&self, sequence: u64, compute_ns: u64, lateness_ns: u64, finished: bool) {
+        use ipc_types::heartbeat_state::{FINISHED, STEPPED};
+        self.send(
+            sequence,
+            compute_ns,
+            lateness_ns,
+            if finished { FINISHED } else { STEPPED },
+        );
+    }
+
+    /// While waiting on a peer: waiting is not being hung.
+    pub fn waiting(&self, sequence: u64) {
+        self.send(sequence, 0, 0, ipc_types::heartbeat_state::WAITING);
+    }
+}

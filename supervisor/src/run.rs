@@ -887,10 +887,10 @@ fn drain(
         let i = (b.process.clamp(1, 3) - 1) as usize;
         w.last_beat[i] = Some(Instant::now());
         w.rt_in_force[i] = b.rt_flags;
-        if b.state == 2 {
+        if b.state == ipc_types::heartbeat_state::FINISHED {
             w.finished[i] = true;
         }
-        let stepped = b.state != 3;
+        let stepped = b.state != ipc_types::heartbeat_state::WAITING;
         if i == 0 && b.sequence > 0 && stepped {
             w.compute_plant.record(b.last_compute_ns);
         }
