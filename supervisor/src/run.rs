@@ -286,7 +286,10 @@ impl Children {
 struct Watch {
     started: Instant,
     events: Vec<Event>,
+    /// States by sequence: those not yet in a row, and the last `KEEP_BEHIND_ROWS`
+    /// before them (a restart resumes from them).
     states: BTreeMap<u64, ShipState>,
+    /// Commands by the state sequence they answer, kept like `states`.
     commands: BTreeMap<u64, RudderCommand>,
     rows: Vec<Row>,
     next_row: u64,
@@ -308,8 +311,6 @@ struct Watch {
     policy_stop: Option<&'static str>,
     safe_request: Option<u32>,
     safe_sent: bool,
-    recent_states: BTreeMap<u64, ShipState>,
-    last_command: Option<RudderCommand>,
     last_estimate: Option<ObserverEstimate>,
 }
 
@@ -570,8 +571,6 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
         policy_stop: None,
         safe_request: None,
         safe_sent: false,
-        recent_states: BTreeMap::new(),
-        last_command: None,
         last_estimate: None,
     };
     let surface = scn.control.surface;
@@ -811,9 +810,7 @@ fn drain(
     control_period_s: f64,
     opts: &RunOptions,
 ) {
-    let mut new_states = Vec::new();
-    state_rx.drain(|s| new_states.push(s));
-    for s in new_states {
+    state_rx.drain(|s| {
         if s.sequence > 0 {
             if s.flags & state_flags::COMMAND_HELD == 0 {
                 w.loop_latency.record(s.command_latency_ns);
@@ -838,11 +835,7 @@ fn drain(
             w.safe_request = w.safe_request.or(opts.on_deadline_miss.request());
         }
         w.states.insert(s.sequence, s);
-        w.recent_states.insert(s.sequence, s);
-        while w.recent_states.len() > 256 {
-            w.recent_states.pop_first();
-        }
-    }
+    });
     cmd_rx.drain(|c| {
         w.hop_state
             .record(c.state_received_ns.saturating_sub(c.state_stamp_ns));
@@ -873,7 +866,6 @@ fn drain(
             w.saturation_reported = false;
         }
         w.commands.insert(c.state_sequence, c);
-        w.last_command = Some(c);
     });
     est_rx.drain(|e| {
         w.last_estimate = Some(e);
@@ -935,11 +927,28 @@ fn assemble(
         );
         w.rows.push(row);
         w.in_force = Some(command);
-        w.states.remove(&k);
-        w.commands.remove(&k);
         w.next_row += 1;
     }
+    // Samples behind the rows stay for a while: a restart resumes from them.
+    let keep_from = w.next_row.saturating_sub(KEEP_BEHIND_ROWS);
+    while w
+        .states
+        .first_key_value()
+        .is_some_and(|(k, _)| *k < keep_from)
+    {
+        w.states.pop_first();
+    }
+    while w
+        .commands
+        .first_key_value()
+        .is_some_and(|(k, _)| *k < keep_from)
+    {
+        w.commands.pop_first();
+    }
 }
+
+/// Samples kept behind the last assembled row, for restarts.
+const KEEP_BEHIND_ROWS: u64 = 256;
 
 /// Restarts process `i` from the state in the last samples it and its peers
 /// published (killing it first if it is hung).
@@ -966,7 +975,7 @@ fn restart_process(
     let text = match i {
         0 => {
             let mut cfg = scn.plant_config(periods);
-            if let Some(s) = w.recent_states.values().next_back() {
+            if let Some(s) = w.states.values().next_back() {
                 cfg.initial = plant_proc::process::state_from_sample(s);
                 cfg.start_sequence = s.sequence;
             }
@@ -974,8 +983,8 @@ fn restart_process(
         }
         1 => {
             let mut cfg = scn.controller_config(kind, periods);
-            if let Some(c) = w.last_command {
-                if let Some(s) = w.recent_states.get(&c.state_sequence) {
+            if let Some(c) = w.commands.values().next_back().copied() {
+                if let Some(s) = w.states.get(&c.state_sequence) {
                     cfg.resume = Some(control_proc::process::ControllerProcessConfig::state_after(
                         s, &c,
                     ));
@@ -990,7 +999,7 @@ fn restart_process(
         _ => {
             let mut cfg = scn.observer_config(periods);
             if let Some(e) = w.last_estimate {
-                if let Some(s) = w.recent_states.get(&e.command_sequence) {
+                if let Some(s) = w.states.get(&e.command_sequence) {
                     cfg.resume = Some(observer_proc::process::state_after(&e, s));
                     cfg.start_sequence = e.command_sequence + 1;
                 }
