@@ -82,6 +82,28 @@ fn start_run(args: &[&str], out: &Path, prefix: &str) -> Child {
         .unwrap()
 }
 
+/// Waits for `child` under the watchdog and requires a successful exit.
+fn finish_ok(child: Child, limit: Duration) -> Output {
+    let o = watchdog(child, limit);
+    assert!(
+        o.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
+/// The retuned scenario run offline for `duration_s`, through the same library code.
+fn offline_rows(duration_s: f64) -> Vec<supervisor::simulate::Row> {
+    let scn = Scenario::load_with(
+        &root().join("scenarios/paper-retuned.toml"),
+        &[format!("duration_s = {duration_s:?}")],
+    )
+    .unwrap();
+    let env = Environment::new(&scn.file.environment, &scn.ship, &scn.path).unwrap();
+    supervisor::simulate::run(&scn, ControllerKind::AfsmcFtdo, env, |_| {}).unwrap()
+}
+
 fn summary(out: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
 }
@@ -113,12 +135,7 @@ fn full_loop_with_a_generous_period_has_no_deadline_misses() {
         &out,
         &p,
     );
-    let o = watchdog(child, Duration::from_secs(60));
-    assert!(
-        o.status.success(),
-        "stderr: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    finish_ok(child, Duration::from_secs(60));
     let s = summary(&out);
     assert_eq!(s["deadline_misses"], 0, "{s}");
     assert_eq!(s["periods_completed"], 50);
@@ -152,20 +169,8 @@ fn lockstep_equals_offline_bit_for_bit() {
         &out,
         &p,
     );
-    let o = watchdog(child, Duration::from_secs(120));
-    assert!(
-        o.status.success(),
-        "stderr: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    // The same scenario offline, through the same library code.
-    let scn = Scenario::load_with(
-        &root().join("scenarios/paper-retuned.toml"),
-        &["duration_s = 60.0".to_string()],
-    )
-    .unwrap();
-    let env = Environment::new(&scn.file.environment, &scn.ship, &scn.path).unwrap();
-    let rows = supervisor::simulate::run(&scn, ControllerKind::AfsmcFtdo, env, |_| {}).unwrap();
+    finish_ok(child, Duration::from_secs(120));
+    let rows = offline_rows(60.0);
     let offline = out.join("offline.csv");
     supervisor::offline::write_trajectory(&offline, &rows).unwrap();
     let a = std::fs::read(out.join("trajectory.csv")).unwrap();
@@ -280,12 +285,7 @@ fn a_saturation_fault_puts_the_plant_in_the_safe_state() {
         &out,
         &p,
     );
-    let o = watchdog(child, Duration::from_secs(60));
-    assert!(
-        o.status.success(),
-        "stderr: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    finish_ok(child, Duration::from_secs(60));
     let events = std::fs::read_to_string(out.join("events.jsonl")).unwrap();
     assert!(
         events.contains("\"saturation_fault\"") && events.contains("\"safe_state\""),
@@ -358,12 +358,7 @@ fn a_killed_controller_is_restarted_and_resumes_from_its_samples() {
         nix::sys::signal::Signal::SIGKILL,
     )
     .unwrap();
-    let o = watchdog(run, Duration::from_secs(90));
-    assert!(
-        o.status.success(),
-        "stderr: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    finish_ok(run, Duration::from_secs(90));
     let events = std::fs::read_to_string(out.join("events.jsonl")).unwrap();
     assert!(
         events.contains("\"died\"") && events.contains("\"restart\""),
@@ -372,13 +367,7 @@ fn a_killed_controller_is_restarted_and_resumes_from_its_samples() {
     let s = summary(&out);
     assert_eq!(s["periods_completed"], 2000, "{s}");
     // Resumed from the samples: the track stays with the uninterrupted offline run.
-    let scn = Scenario::load_with(
-        &root().join("scenarios/paper-retuned.toml"),
-        &["duration_s = 200.0".to_string()],
-    )
-    .unwrap();
-    let env = Environment::new(&scn.file.environment, &scn.ship, &scn.path).unwrap();
-    let rows = supervisor::simulate::run(&scn, ControllerKind::AfsmcFtdo, env, |_| {}).unwrap();
+    let rows = offline_rows(200.0);
     let text = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
     let last: Vec<f64> = text
         .lines()
