@@ -10,8 +10,8 @@ use std::path::Path;
 use control_proc::ControllerKind;
 use criterion::{criterion_group, criterion_main, Criterion};
 use plant_proc::Environment;
-use supervisor::scenario::Scenario;
-use supervisor::simulate;
+use scenario::closed_loop;
+use scenario::Scenario;
 
 fn bench(c: &mut Criterion) {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/paper-retuned.toml");
@@ -24,7 +24,8 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             for kind in ControllerKind::ALL {
                 black_box(
-                    simulate::run(&s, kind, env.clone(), |_| {}).unwrap_or_else(|e| panic!("{e}")),
+                    closed_loop::simulate(&s, kind, env.clone(), |_| {})
+                        .unwrap_or_else(|e| panic!("{e}")),
                 );
             }
         })

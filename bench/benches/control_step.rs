@@ -9,7 +9,7 @@ use std::path::Path;
 use control_proc::{ControlInput, Controller, ControllerKind};
 use criterion::{criterion_group, criterion_main, Criterion};
 use observer_proc::{Ftdo, ObserverInput};
-use supervisor::scenario::Scenario;
+use scenario::Scenario;
 
 fn scenario() -> Scenario {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/paper-retuned.toml");
@@ -42,7 +42,7 @@ fn bench(c: &mut Criterion) {
                     r_radps: 0.001 * (0.02 * t).cos(),
                     delta_hat: 1e-3,
                 };
-                if k % 1000 == 0 {
+                if k.is_multiple_of(1000) {
                     ctl.set_state(Default::default());
                 }
                 black_box(ctl.step(black_box(&input), 0.1))

@@ -52,7 +52,7 @@ fn bench(c: &mut Criterion) {
             b.iter(|| {
                 k = k.wrapping_add(1);
                 // Restart every 10,000 steps so the ship stays in its normal envelope.
-                if k % 10_000 == 0 {
+                if k.is_multiple_of(10_000) {
                     p.set_state(start);
                 }
                 black_box(p.step(black_box(0.05)))

@@ -136,8 +136,6 @@ pub struct ControlOutput {
     pub saturated: bool,
     /// Path errors on the active segment.
     pub errors: PathErrors,
-    /// The segment changed in this step.
-    pub switched: bool,
     /// s (rad).
     pub s: f64,
     /// A (rad/s).
@@ -200,11 +198,6 @@ impl Controller {
         }
     }
 
-    /// Which controller this is.
-    pub fn kind(&self) -> ControllerKind {
-        self.kind
-    }
-
     /// The state (to save).
     pub fn state(&self) -> ControllerState {
         self.state
@@ -215,11 +208,6 @@ impl Controller {
         self.state = state;
     }
 
-    /// The path.
-    pub fn path(&self) -> &Path {
-        &self.path
-    }
-
     /// One control step of length `dt_s`.
     pub fn step(&mut self, input: &ControlInput, dt_s: f64) -> ControlOutput {
         let c = &self.config;
@@ -227,7 +215,6 @@ impl Controller {
         let segment = self
             .path
             .advance(st.segment, self.switching, input.x_m, input.y_m);
-        let switched = segment != st.segment && st.steps > 0;
         st.segment = segment;
         let e = self
             .path
@@ -303,7 +290,6 @@ impl Controller {
             demand_rad: demand,
             saturated: demand.abs() > self.rudder_limit_rad,
             errors: e,
-            switched,
             s,
             a,
             b,

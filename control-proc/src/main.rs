@@ -6,57 +6,80 @@ use std::time::Duration;
 
 use clap::Parser;
 use control_proc::process::{command_sample, input_from, ControllerProcessConfig};
+use control_proc::Controller;
 use ipc_types::{
     exit_code, process_id, request, service, ObserverEstimate, RudderCommand, ShipState,
     SupervisorRequest,
 };
-use rt_shell::ipc::{node, termination_requested, Endpoints, Heartbeats, Link};
-use rt_shell::{monotonic_ns, read_config, sleep_until_ns, CommonArgs, Schedule, TimingArgs};
+use rt_shell::ipc::{termination_requested, Heartbeats, Receiver, Sender};
+use rt_shell::Schedule;
+use rt_shell::{monotonic_ns, sleep_until_ns, ShellSpec, StartupError, TimingArgs};
+
+const SPEC: ShellSpec = ShellSpec {
+    program: "control-proc",
+    node: "controller",
+    heartbeat_id: process_id::CONTROLLER,
+};
+
+struct Links {
+    state_rx: Receiver<ShipState>,
+    est_rx: Receiver<ObserverEstimate>,
+    cmd_tx: Sender<RudderCommand>,
+    req_rx: Receiver<SupervisorRequest>,
+}
 
 fn main() {
     let args = rt_shell::ProcessArgs::parse();
-    std::process::exit(run(&args.common, &args.timing));
+    rt_shell::exit_with(SPEC.program, run(&args));
 }
 
-fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
-    let cfg: ControllerProcessConfig = match read_config(&common.config) {
-        Ok(c) => c,
-        Err(e) => {
-            eprintln!("control-proc: {e}");
-            return exit_code::CONFIG;
-        }
-    };
-    let mut ctl = match cfg.build() {
-        Ok(c) => c,
-        Err(e) => {
-            eprintln!(
-                "control-proc: {}: waypoints_m: {e}",
-                common.config.display()
-            );
-            return exit_code::CONFIG;
-        }
-    };
-    let rt = common.rt.apply();
-    for w in &rt.warnings {
-        eprintln!("control-proc: warning: {w}");
-    }
-    let links = (|| -> Result<_, rt_shell::IpcError> {
-        let n = node(&common.prefix, "controller")?;
-        let state = Link::<ShipState>::open(&n, service::SHIP_STATE, Endpoints::Receive)?;
-        let est =
-            Link::<ObserverEstimate>::open(&n, service::OBSERVER_ESTIMATE, Endpoints::Receive)?;
-        let cmd = Link::<RudderCommand>::open(&n, service::RUDDER_COMMAND, Endpoints::Send)?;
-        let beat = Heartbeats::open(&n, process_id::CONTROLLER, rt.flags())?;
-        let req = Link::<SupervisorRequest>::open(&n, service::SUPERVISOR, Endpoints::Receive)?;
-        Ok((n, state, est, cmd, beat, req))
-    })();
-    let (n, state_rx, est_rx, cmd_tx, beat_tx, req_rx) = match links {
-        Ok(l) => l,
-        Err(e) => {
-            eprintln!("control-proc: {e}");
-            return exit_code::IPC;
-        }
-    };
+fn run(args: &rt_shell::ProcessArgs) -> Result<i32, StartupError> {
+    let shell = rt_shell::start(
+        &SPEC,
+        &args.common,
+        |cfg: &ControllerProcessConfig, _| cfg.build().map_err(|e| format!("waypoints_m: {e}")),
+        |n| {
+            Ok(Links {
+                state_rx: Receiver::open(n, service::SHIP_STATE)?,
+                est_rx: Receiver::open(n, service::OBSERVER_ESTIMATE)?,
+                cmd_tx: Sender::open(n, service::RUDDER_COMMAND)?,
+                req_rx: Receiver::open(n, service::SUPERVISOR)?,
+            })
+        },
+    )?;
+    let rt_shell::Started {
+        config: cfg,
+        algorithm: mut ctl,
+        links,
+        node: n,
+        heartbeats: beat_tx,
+        realtime: _realtime,
+    } = shell;
+    Ok(control_loop(
+        &cfg,
+        &mut ctl,
+        &links,
+        &n,
+        &beat_tx,
+        &args.timing,
+    ))
+}
+
+/// Answers state k with command k until the run's last period.
+fn control_loop(
+    cfg: &ControllerProcessConfig,
+    ctl: &mut Controller,
+    links: &Links,
+    n: &rt_shell::ipc::IpcNode,
+    beat_tx: &Heartbeats,
+    timing: &TimingArgs,
+) -> i32 {
+    let Links {
+        state_rx,
+        est_rx,
+        cmd_tx,
+        req_rx,
+    } = links;
     let timeout_ns = timing.peer_timeout_ms * 1_000_000;
     let mut delta_hat = cfg.initial_delta_hat;
     let mut estimate_seq: Option<u64> = None;
@@ -81,11 +104,11 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
                 _ => {}
             }
             req_rx.drain(|r| stop |= r.request == request::STOP);
-            if stop || termination_requested(&n) || monotonic_ns() - since > timeout_ns {
+            if stop || termination_requested(n) || monotonic_ns() - since > timeout_ns {
                 break None;
             }
             if timing.schedule != Schedule::Time {
-                waiting(&cmd_tx, &beat_tx, next);
+                waiting(cmd_tx, beat_tx, next);
                 state_rx.wait(Duration::from_millis(10));
             }
         };
@@ -110,14 +133,14 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
             if !needed || estimate_seq.is_some_and(|q| q + 1 >= state.sequence) {
                 break;
             }
-            if termination_requested(&n) || monotonic_ns() - since > timeout_ns {
+            if termination_requested(n) || monotonic_ns() - since > timeout_ns {
                 eprintln!(
                     "control-proc: no estimate for step {} within {} ms",
                     state.sequence, timing.peer_timeout_ms
                 );
                 return exit_code::PEER_LOST;
             }
-            waiting(&cmd_tx, &beat_tx, next);
+            waiting(cmd_tx, beat_tx, next);
             est_rx.wait(Duration::from_millis(10));
         }
         let t0 = monotonic_ns();
@@ -135,7 +158,7 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
 
 /// While waiting on a peer: keep the heartbeat (waiting is not being hung) and hand
 /// the last command to a restarted observer.
-fn waiting(cmd_tx: &Link<RudderCommand>, beat_tx: &Heartbeats, sequence: u64) {
+fn waiting(cmd_tx: &Sender<RudderCommand>, beat_tx: &Heartbeats, sequence: u64) {
     cmd_tx.refresh();
     beat_tx.waiting(sequence);
 }

@@ -7,10 +7,11 @@
 //! layout is refused when it opens the service (iceoryx2 compares name, size and
 //! alignment). `tests/layout.rs` pins sizes, alignments and offsets.
 
+#[cfg(feature = "zero-copy")]
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of the sample layouts; bump it, and the type names, on any change.
-pub const LAYOUT_VERSION: u32 = 2;
+pub const LAYOUT_VERSION: u32 = 3;
 
 /// Bit flags of [`ShipState::flags`].
 pub mod state_flags {
@@ -29,8 +30,12 @@ pub mod state_flags {
 }
 
 /// Ship state k, published by the plant (or the sensor bridge).
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
-#[type_name("helmsman::ShipState::v2")]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[cfg_attr(
+    feature = "zero-copy",
+    derive(ZeroCopySend),
+    type_name("helmsman::ShipState::v3")
+)]
 #[repr(C)]
 pub struct ShipState {
     /// Always [`LAYOUT_VERSION`].
@@ -41,8 +46,6 @@ pub struct ShipState {
     pub sequence: u64,
     /// Monotonic clock at publication (ns).
     pub publish_stamp_ns: u64,
-    /// Sequence of the command applied over the period that ended here.
-    pub applied_command_sequence: u64,
     /// Commands that had not arrived in time so far.
     pub deadline_misses: u64,
     /// Arrival at the plant of the command applied over the last period minus the
@@ -75,8 +78,12 @@ pub struct ShipState {
 }
 
 /// Rudder command k, published by the controller in answer to state k.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
-#[type_name("helmsman::RudderCommand::v2")]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[cfg_attr(
+    feature = "zero-copy",
+    derive(ZeroCopySend),
+    type_name("helmsman::RudderCommand::v3")
+)]
 #[repr(C)]
 pub struct RudderCommand {
     /// Always [`LAYOUT_VERSION`].
@@ -136,8 +143,12 @@ pub mod command_flags {
 }
 
 /// Observer estimate after command k, for the controller's step k+1.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
-#[type_name("helmsman::ObserverEstimate::v2")]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[cfg_attr(
+    feature = "zero-copy",
+    derive(ZeroCopySend),
+    type_name("helmsman::ObserverEstimate::v3")
+)]
 #[repr(C)]
 pub struct ObserverEstimate {
     /// Always [`LAYOUT_VERSION`].
@@ -173,8 +184,12 @@ pub mod process_id {
 }
 
 /// Heartbeat, one per loop iteration of every process.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
-#[type_name("helmsman::Heartbeat::v2")]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[cfg_attr(
+    feature = "zero-copy",
+    derive(ZeroCopySend),
+    type_name("helmsman::Heartbeat::v3")
+)]
 #[repr(C)]
 pub struct Heartbeat {
     /// Always [`LAYOUT_VERSION`].
@@ -218,8 +233,12 @@ pub mod rt_flags {
 }
 
 /// A request from the supervisor to every process.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
-#[type_name("helmsman::SupervisorRequest::v2")]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[cfg_attr(
+    feature = "zero-copy",
+    derive(ZeroCopySend),
+    type_name("helmsman::SupervisorRequest::v3")
+)]
 #[repr(C)]
 pub struct SupervisorRequest {
     /// Always [`LAYOUT_VERSION`].

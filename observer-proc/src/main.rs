@@ -12,49 +12,83 @@ use ipc_types::{
 };
 use observer_proc::process::{estimate_sample, input_from, ObserverProcessConfig};
 use observer_proc::Ftdo;
-use rt_shell::ipc::{node, termination_requested, Endpoints, Heartbeats, Link};
-use rt_shell::{monotonic_ns, read_config, sleep_until_ns, CommonArgs, Schedule, TimingArgs};
+use rt_shell::ipc::{termination_requested, Heartbeats, IpcNode, Receiver, Sender};
+use rt_shell::{monotonic_ns, sleep_until_ns, Schedule, ShellSpec, StartupError, TimingArgs};
 
-fn main() {
-    let args = rt_shell::ProcessArgs::parse();
-    std::process::exit(run(&args.common, &args.timing));
-}
+const SPEC: ShellSpec = ShellSpec {
+    program: "observer-proc",
+    node: "observer",
+    heartbeat_id: process_id::OBSERVER,
+};
 
 /// States kept to match commands to the state they answered.
 const STATE_RING: usize = 64;
 
-fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
-    let cfg: ObserverProcessConfig = match read_config(&common.config) {
-        Ok(c) => c,
-        Err(e) => {
-            eprintln!("observer-proc: {e}");
-            return exit_code::CONFIG;
-        }
-    };
-    let mut ftdo = Ftdo::new(cfg.observer);
-    if let Some(state) = cfg.resume {
-        ftdo.set_state(state);
-    }
-    let rt = common.rt.apply();
-    for w in &rt.warnings {
-        eprintln!("observer-proc: warning: {w}");
-    }
-    let links = (|| -> Result<_, rt_shell::IpcError> {
-        let n = node(&common.prefix, "observer")?;
-        let state = Link::<ShipState>::open(&n, service::SHIP_STATE, Endpoints::Receive)?;
-        let cmd = Link::<RudderCommand>::open(&n, service::RUDDER_COMMAND, Endpoints::Receive)?;
-        let est = Link::<ObserverEstimate>::open(&n, service::OBSERVER_ESTIMATE, Endpoints::Send)?;
-        let beat = Heartbeats::open(&n, process_id::OBSERVER, rt.flags())?;
-        let req = Link::<SupervisorRequest>::open(&n, service::SUPERVISOR, Endpoints::Receive)?;
-        Ok((n, state, cmd, est, beat, req))
-    })();
-    let (n, state_rx, cmd_rx, est_tx, beat_tx, req_rx) = match links {
-        Ok(l) => l,
-        Err(e) => {
-            eprintln!("observer-proc: {e}");
-            return exit_code::IPC;
-        }
-    };
+struct Links {
+    state_rx: Receiver<ShipState>,
+    cmd_rx: Receiver<RudderCommand>,
+    est_tx: Sender<ObserverEstimate>,
+    req_rx: Receiver<SupervisorRequest>,
+}
+
+fn main() {
+    let args = rt_shell::ProcessArgs::parse();
+    rt_shell::exit_with(SPEC.program, run(&args));
+}
+
+fn run(args: &rt_shell::ProcessArgs) -> Result<i32, StartupError> {
+    let shell = rt_shell::start(
+        &SPEC,
+        &args.common,
+        |cfg: &ObserverProcessConfig, _| {
+            let mut ftdo = Ftdo::new(cfg.observer);
+            if let Some(state) = cfg.resume {
+                ftdo.set_state(state);
+            }
+            Ok::<_, String>(ftdo)
+        },
+        |n| {
+            Ok(Links {
+                state_rx: Receiver::open(n, service::SHIP_STATE)?,
+                cmd_rx: Receiver::open(n, service::RUDDER_COMMAND)?,
+                est_tx: Sender::open(n, service::OBSERVER_ESTIMATE)?,
+                req_rx: Receiver::open(n, service::SUPERVISOR)?,
+            })
+        },
+    )?;
+    let rt_shell::Started {
+        config: cfg,
+        algorithm: mut ftdo,
+        links,
+        node: n,
+        heartbeats: beat_tx,
+        realtime: _realtime,
+    } = shell;
+    Ok(observer_loop(
+        &cfg,
+        &mut ftdo,
+        &links,
+        &n,
+        &beat_tx,
+        &args.timing,
+    ))
+}
+
+/// Updates on command k (with state k's applied rudder) until the run's end.
+fn observer_loop(
+    cfg: &ObserverProcessConfig,
+    ftdo: &mut Ftdo,
+    links: &Links,
+    n: &IpcNode,
+    beat_tx: &Heartbeats,
+    timing: &TimingArgs,
+) -> i32 {
+    let Links {
+        state_rx,
+        cmd_rx,
+        est_tx,
+        req_rx,
+    } = links;
     let timeout_ns = timing.peer_timeout_ms * 1_000_000;
     let mut states: VecDeque<ShipState> = VecDeque::with_capacity(STATE_RING);
     let mut commands: VecDeque<(RudderCommand, u64)> = VecDeque::with_capacity(STATE_RING);
@@ -96,7 +130,7 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
             }
             req_rx.drain(|r| stop |= r.request == request::STOP);
             if stop
-                || termination_requested(&n)
+                || termination_requested(n)
                 || (timing.schedule != Schedule::Time && monotonic_ns() - since > timeout_ns)
             {
                 break None;
@@ -110,7 +144,7 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
             cmd_rx.wait(Duration::from_millis(10));
         };
         let Some((c, received_ns, s)) = next else {
-            if stop || termination_requested(&n) {
+            if stop || termination_requested(n) {
                 return exit_code::STOPPED;
             }
             if timing.schedule == Schedule::Time {

@@ -11,7 +11,6 @@
 //! midship, x forward, y starboard; heading and yaw rate positive clockwise; a
 //! positive rudder angle turns the ship to starboard.
 
-pub mod config;
 pub mod environment;
 pub mod mmg;
 pub mod plant;
@@ -19,8 +18,8 @@ pub mod process;
 pub mod ship;
 pub mod steering;
 
-pub use config::ConfigError;
 pub use environment::{Environment, EnvironmentConfig};
+pub use helm_config::ConfigError;
 pub use mmg::{BodyVelocity, Forces, MmgModel};
 pub use plant::{IntegrationSettings, Plant, PlantState, StepReport};
 pub use ship::Ship;

@@ -12,9 +12,24 @@ use ipc_types::{
     SupervisorRequest,
 };
 use plant_proc::process::{run_period, state_sample, PeriodOutcome, PlantProcessConfig};
+use plant_proc::Plant;
 use plant_proc::{MmgModel, Ship};
-use rt_shell::ipc::{node, termination_requested, Endpoints, Heartbeats, Link};
-use rt_shell::{monotonic_ns, read_config, sleep_until_ns, CommonArgs, Schedule, TimingArgs};
+use rt_shell::ipc::{termination_requested, Heartbeats, IpcNode, Receiver, Sender};
+use rt_shell::{
+    monotonic_ns, sleep_until_ns, CommonArgs, Schedule, ShellSpec, StartupError, TimingArgs,
+};
+
+const SPEC: ShellSpec = ShellSpec {
+    program: "plant-proc",
+    node: "plant",
+    heartbeat_id: process_id::PLANT,
+};
+
+struct Links {
+    state_tx: Sender<ShipState>,
+    command_rx: Receiver<RudderCommand>,
+    req_rx: Receiver<SupervisorRequest>,
+}
 
 #[derive(Parser)]
 #[command(version, about = "helmsman plant process")]
@@ -50,16 +65,15 @@ enum Command {
 }
 
 fn main() {
-    let code = match Cli::parse().command {
+    match Cli::parse().command {
         Command::Check {
             ship,
             rudder_variant,
             speed_mps,
             rpm,
-        } => check(&ship, rudder_variant.as_deref(), speed_mps, rpm),
-        Command::Run { common, timing } => run(&common, &timing),
-    };
-    std::process::exit(code);
+        } => std::process::exit(check(&ship, rudder_variant.as_deref(), speed_mps, rpm)),
+        Command::Run { common, timing } => rt_shell::exit_with(SPEC.program, run(&common, &timing)),
+    }
 }
 
 fn check(
@@ -92,40 +106,44 @@ fn check(
     exit_code::OK
 }
 
-fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
-    let cfg: PlantProcessConfig = match read_config(&common.config) {
-        Ok(c) => c,
-        Err(e) => {
-            eprintln!("plant-proc: {e}");
-            return exit_code::CONFIG;
-        }
-    };
-    let mut plant = match cfg.build(&common.config) {
-        Ok(p) => p,
-        Err(e) => {
-            eprintln!("plant-proc: {e}");
-            return exit_code::CONFIG;
-        }
-    };
-    let rt = common.rt.apply();
-    for w in &rt.warnings {
-        eprintln!("plant-proc: warning: {w}");
-    }
-    let links = (|| -> Result<_, rt_shell::IpcError> {
-        let n = node(&common.prefix, "plant")?;
-        let state = Link::<ShipState>::open(&n, service::SHIP_STATE, Endpoints::Send)?;
-        let command = Link::<RudderCommand>::open(&n, service::RUDDER_COMMAND, Endpoints::Receive)?;
-        let beat = Heartbeats::open(&n, process_id::PLANT, rt.flags())?;
-        let req = Link::<SupervisorRequest>::open(&n, service::SUPERVISOR, Endpoints::Receive)?;
-        Ok((n, state, command, beat, req))
-    })();
-    let (n, state_tx, command_rx, beat_tx, req_rx) = match links {
-        Ok(l) => l,
-        Err(e) => {
-            eprintln!("plant-proc: {e}");
-            return exit_code::IPC;
-        }
-    };
+fn run(common: &CommonArgs, timing: &TimingArgs) -> Result<i32, StartupError> {
+    let shell = rt_shell::start(
+        &SPEC,
+        common,
+        |cfg: &PlantProcessConfig, path| cfg.build(path),
+        |n| {
+            Ok(Links {
+                state_tx: Sender::open(n, service::SHIP_STATE)?,
+                command_rx: Receiver::open(n, service::RUDDER_COMMAND)?,
+                req_rx: Receiver::open(n, service::SUPERVISOR)?,
+            })
+        },
+    )?;
+    let rt_shell::Started {
+        config: cfg,
+        algorithm: mut plant,
+        links,
+        node: n,
+        heartbeats: beat_tx,
+        realtime: _realtime,
+    } = shell;
+    Ok(plant_loop(&cfg, &mut plant, &links, &n, &beat_tx, timing))
+}
+
+/// Publishes state k at tick k and runs period k on command k, to the run's end.
+fn plant_loop(
+    cfg: &PlantProcessConfig,
+    plant: &mut Plant,
+    links: &Links,
+    n: &IpcNode,
+    beat_tx: &Heartbeats,
+    timing: &TimingArgs,
+) -> i32 {
+    let Links {
+        state_tx,
+        command_rx,
+        req_rx,
+    } = links;
     let timeout = Duration::from_millis(timing.peer_timeout_ms);
     let mut held_rad = cfg.initial.rudder_rad;
     let (mut last, mut misses, mut latency_ns, mut held) =
@@ -140,7 +158,7 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
     let mut lateness_ns = sleep_until_ns(timing.epoch_ns);
     for k in cfg.start_sequence..=cfg.periods {
         let t0 = monotonic_ns();
-        let mut s = state_sample(&plant, k, last);
+        let mut s = state_sample(plant, k, last);
         if held {
             s.flags |= state_flags::COMMAND_HELD;
         }
@@ -161,7 +179,7 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
             request::SAFE_HOLD => safe = Some(safe.unwrap_or(held_rad)),
             _ => {}
         });
-        if k == cfg.periods || stop || termination_requested(&n) {
+        if k == cfg.periods || stop || termination_requested(n) {
             break;
         }
         // Command k: waited for in lockstep, otherwise whatever arrived by tick k+1.
@@ -183,7 +201,7 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
                 // restarted controller see this state.
                 state_tx.refresh();
                 beat_tx.waiting(k);
-                if termination_requested(&n) || monotonic_ns() - since > timeout.as_nanos() as u64 {
+                if termination_requested(n) || monotonic_ns() - since > timeout.as_nanos() as u64 {
                     eprintln!(
                         "plant-proc: no command for state {k} within {} ms",
                         timing.peer_timeout_ms
@@ -220,7 +238,7 @@ fn run(common: &CommonArgs, timing: &TimingArgs) -> i32 {
             }
         }
         let t1 = monotonic_ns();
-        last = run_period(&mut plant, safe.unwrap_or(held_rad), cfg.steps_per_period);
+        last = run_period(plant, safe.unwrap_or(held_rad), cfg.steps_per_period);
         integrate_ns = monotonic_ns() - t1;
     }
     if stop {

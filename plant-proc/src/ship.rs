@@ -10,7 +10,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::{read_toml_with_overrides, ConfigError, Validator};
+use helm_config::{read_toml_with_overrides, ConfigError, Validator};
 
 /// A ship file as written (`scenarios/ships/*.toml`).
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -379,6 +379,11 @@ fn validate(v: &Validator, f: &ShipFile) -> Result<(), ConfigError> {
     v.range("propeller.wake_c2_beta_pos", pr.wake_c2_beta_pos, 0.0, 5.0)?;
     v.range("propeller.wake_c2_beta_neg", pr.wake_c2_beta_neg, 0.0, 5.0)?;
     validate_rudder(v, "rudder", &f.rudder, pr)?;
+    validate_gear_and_windage(v, f)
+}
+
+/// The steering gear and windage tables of [`validate`].
+fn validate_gear_and_windage(v: &Validator, f: &ShipFile) -> Result<(), ConfigError> {
     let g = &f.steering_gear;
     v.positive("steering_gear.max_angle_deg", g.max_angle_deg, 90.0)?;
     v.positive("steering_gear.max_rate_dps", g.max_rate_dps, 90.0)?;

@@ -17,20 +17,22 @@ pub type IpcNode = Node<ipc::Service>;
 /// Samples a subscriber can hold before the oldest is overwritten.
 pub const SUBSCRIBER_BUFFER: usize = 256;
 
-/// An IPC set-up failure, with what was being done.
+/// An IPC set-up failure: what was being done, with iceoryx2's own typed error as
+/// the source.
 #[derive(Debug, thiserror::Error)]
-#[error("{what}: {detail}")]
+#[error("{what}: {source}")]
 pub struct IpcError {
     /// What was attempted, e.g. `opening service helmsman/ship_state`.
     pub what: String,
     /// The iceoryx2 error.
-    pub detail: String,
+    #[source]
+    pub source: Box<dyn std::error::Error + Send + Sync>,
 }
 
-fn err(what: impl Into<String>, e: impl Debug) -> IpcError {
+fn err(what: impl Into<String>, e: impl std::error::Error + Send + Sync + 'static) -> IpcError {
     IpcError {
         what: what.into(),
-        detail: format!("{e:?}"),
+        source: Box::new(e),
     }
 }
 
@@ -107,86 +109,60 @@ pub fn create_topic<T: Debug + ZeroCopySend + Copy + 'static>(
     })
 }
 
-/// One end of a topic: publisher + notifier, or subscriber + listener.
-pub struct Link<T: Debug + ZeroCopySend + Copy + 'static> {
-    publisher: Option<Publisher<ipc::Service, T, ()>>,
-    notifier: Option<Notifier<ipc::Service>>,
-    subscriber: Option<Subscriber<ipc::Service, T, ()>>,
-    listener: Option<Listener<ipc::Service>>,
-    name: String,
+/// Opens the pub/sub and event services of an existing topic.
+fn open_services<T: Debug + ZeroCopySend + Copy + 'static>(
+    node: &IpcNode,
+    name: &str,
+) -> Result<(PubSubFactory<T>, EventFactory), IpcError> {
+    let sname = ServiceName::new(name).map_err(|e| err(format!("service name {name}"), e))?;
+    let ps = node
+        .service_builder(&sname)
+        .publish_subscribe::<T>()
+        .open()
+        .map_err(|e| err(format!("opening service {name}"), e))?;
+    let ev = node
+        .service_builder(&sname)
+        .event()
+        .open()
+        .map_err(|e| err(format!("opening event service {name}"), e))?;
+    Ok((ps, ev))
 }
 
-/// Which end.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Endpoints {
-    /// Publisher and notifier.
-    Send,
-    /// Subscriber and listener.
-    Receive,
+type PubSubFactory<T> =
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>;
+type EventFactory = iceoryx2::service::port_factory::event::PortFactory<ipc::Service>;
+
+/// The sending end of a topic: a publisher and a notifier that wakes the
+/// receivers.
+pub struct Sender<T: Debug + ZeroCopySend + Copy + 'static> {
+    publisher: Publisher<ipc::Service, T, ()>,
+    notifier: Notifier<ipc::Service>,
 }
 
-impl<T: Debug + ZeroCopySend + Copy + 'static> Link<T> {
-    /// Opens an existing topic (created by the supervisor).
-    pub fn open(node: &IpcNode, name: &str, ends: Endpoints) -> Result<Self, IpcError> {
-        let sname = ServiceName::new(name).map_err(|e| err(format!("service name {name}"), e))?;
-        let ps = node
-            .service_builder(&sname)
-            .publish_subscribe::<T>()
-            .open()
-            .map_err(|e| err(format!("opening service {name}"), e))?;
-        let ev = node
-            .service_builder(&sname)
-            .event()
-            .open()
-            .map_err(|e| err(format!("opening event service {name}"), e))?;
-        let mut link = Link {
-            publisher: None,
-            notifier: None,
-            subscriber: None,
-            listener: None,
-            name: name.to_string(),
-        };
-        match ends {
-            Endpoints::Send => {
-                link.publisher = Some(
-                    ps.publisher_builder()
-                        .create()
-                        .map_err(|e| err(format!("creating a publisher on {name}"), e))?,
-                );
-                link.notifier = Some(
-                    ev.notifier_builder()
-                        .create()
-                        .map_err(|e| err(format!("creating a notifier on {name}"), e))?,
-                );
-            }
-            Endpoints::Receive => {
-                link.subscriber = Some(
-                    ps.subscriber_builder()
-                        .create()
-                        .map_err(|e| err(format!("creating a subscriber on {name}"), e))?,
-                );
-                link.listener = Some(
-                    ev.listener_builder()
-                        .create()
-                        .map_err(|e| err(format!("creating a listener on {name}"), e))?,
-                );
-            }
-        }
-        Ok(link)
+impl<T: Debug + ZeroCopySend + Copy + 'static> Sender<T> {
+    /// Opens the sending end of an existing topic (created by the supervisor).
+    /// Fails when the topic already has its publishers.
+    pub fn open(node: &IpcNode, name: &str) -> Result<Self, IpcError> {
+        let (ps, ev) = open_services::<T>(node, name)?;
+        Ok(Sender {
+            publisher: ps
+                .publisher_builder()
+                .create()
+                .map_err(|e| err(format!("creating a publisher on {name}"), e))?,
+            notifier: ev
+                .notifier_builder()
+                .create()
+                .map_err(|e| err(format!("creating a notifier on {name}"), e))?,
+        })
     }
 
-    /// Publishes `value` and wakes the listeners. Returns false if it failed.
+    /// Publishes `value` and wakes the receivers. Returns false if it failed.
     pub fn send(&self, value: T) -> bool {
-        let Some(p) = &self.publisher else {
-            return false;
-        };
-        let sent = match p.loan_uninit() {
+        let sent = match self.publisher.loan_uninit() {
             Ok(sample) => sample.write_payload(value).send().is_ok(),
             Err(_) => false,
         };
-        if let Some(n) = &self.notifier {
-            let _ = n.notify();
-        }
+        let _ = self.notifier.notify();
         sent
     }
 
@@ -195,15 +171,35 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Link<T> {
     /// restarted peer gets the last sample at once.
     pub fn refresh(&self) {
         use iceoryx2::port::update_connections::UpdateConnections;
-        if let Some(p) = &self.publisher {
-            let _ = p.update_connections();
-        }
+        let _ = self.publisher.update_connections();
+    }
+}
+
+/// The receiving end of a topic: a subscriber and a listener to sleep on.
+pub struct Receiver<T: Debug + ZeroCopySend + Copy + 'static> {
+    subscriber: Subscriber<ipc::Service, T, ()>,
+    listener: Listener<ipc::Service>,
+}
+
+impl<T: Debug + ZeroCopySend + Copy + 'static> Receiver<T> {
+    /// Opens the receiving end of an existing topic (created by the supervisor).
+    pub fn open(node: &IpcNode, name: &str) -> Result<Self, IpcError> {
+        let (ps, ev) = open_services::<T>(node, name)?;
+        Ok(Receiver {
+            subscriber: ps
+                .subscriber_builder()
+                .create()
+                .map_err(|e| err(format!("creating a subscriber on {name}"), e))?,
+            listener: ev
+                .listener_builder()
+                .create()
+                .map_err(|e| err(format!("creating a listener on {name}"), e))?,
+        })
     }
 
     /// Calls `f` for every sample received since the last call, oldest first.
     pub fn drain(&self, mut f: impl FnMut(T)) {
-        let Some(s) = &self.subscriber else { return };
-        while let Ok(Some(sample)) = s.receive() {
+        while let Ok(Some(sample)) = self.subscriber.receive() {
             f(*sample);
         }
     }
@@ -216,15 +212,9 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Link<T> {
     /// oversleep its tick whenever a command was late. So this waits on the
     /// listener's socket with `ppoll`, which honours a nanosecond timeout.
     pub fn wait(&self, timeout: Duration) {
-        let Some(l) = &self.listener else { return };
-        if poll_readable(l, timeout) {
-            let _ = l.try_wait(|_| {});
+        if poll_readable(&self.listener, timeout) {
+            let _ = self.listener.try_wait(|_| {});
         }
-    }
-
-    /// The topic's service name.
-    pub fn name(&self) -> &str {
-        &self.name
     }
 }
 
@@ -266,7 +256,7 @@ fn poll_readable(l: &Listener<ipc::Service>, timeout: Duration) -> bool {
 
 /// A process's heartbeat sender: one place that fills in the sample.
 pub struct Heartbeats {
-    link: Link<ipc_types::Heartbeat>,
+    link: Sender<ipc_types::Heartbeat>,
     process: u32,
     rt_flags: u32,
 }
@@ -276,7 +266,7 @@ impl Heartbeats {
     /// the real-time privileges `rt_flags` in force.
     pub fn open(node: &IpcNode, process: u32, rt_flags: u32) -> Result<Self, IpcError> {
         Ok(Heartbeats {
-            link: Link::open(node, ipc_types::service::HEARTBEAT, Endpoints::Send)?,
+            link: Sender::open(node, ipc_types::service::HEARTBEAT)?,
             process,
             rt_flags,
         })

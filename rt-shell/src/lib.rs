@@ -10,10 +10,12 @@
 pub mod clock;
 pub mod ipc;
 pub mod realtime;
+pub mod startup;
 
 pub use clock::{monotonic_ns, sleep_until_ns};
-pub use ipc::{Endpoints, IpcError, Link};
+pub use ipc::{IpcError, Receiver, Sender};
 pub use realtime::{RtOptions, RtReport};
+pub use startup::{exit_with, start, ShellSpec, Started, StartupError};
 
 /// Command-line options every process shell takes.
 #[derive(Debug, Clone, clap::Args)]
@@ -77,11 +79,4 @@ pub struct TimingArgs {
     /// Give up when a needed sample has not come for this long (ms).
     #[arg(long, default_value_t = 5000)]
     pub peer_timeout_ms: u64,
-}
-
-/// Reads a process configuration file (TOML, unknown keys refused).
-pub fn read_config<T: serde::de::DeserializeOwned>(path: &std::path::Path) -> Result<T, String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
-    toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
 }

@@ -1,20 +1,31 @@
 //! # supervisor
 //!
-//! Launches and watches the real-time loop (`run`), and hosts the offline tools
-//! that link the process libraries directly: standard manoeuvres, Nomoto
-//! identification and the coefficient sensitivity study.
+//! The helmsman command line and the runtime behind `supervisor run`: launching,
+//! watching and stopping the loop's processes, deciding about faults, recording
+//! latencies and writing the run's files ([`run`]). The offline commands are the
+//! [`studies`] crate's; the runtime never reaches into it (checked by the test
+//! `the_runtime_does_not_reach_the_studies`).
 
-pub mod convergence;
-pub mod figures;
-pub mod latency;
-pub mod manoeuvre;
-pub mod metrics;
-pub mod nomoto;
-pub mod offline;
-pub mod plot;
-pub mod report;
 pub mod run;
-pub mod scenario;
-pub mod sensitivity;
-pub mod simulate;
-pub mod validation;
+
+#[cfg(test)]
+mod tests {
+    /// The runtime must not depend on the offline studies: a crate boundary cannot
+    /// say so inside one package, so this reads the runtime's sources.
+    #[test]
+    fn the_runtime_does_not_reach_the_studies() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/run");
+        let mut read = 0;
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            let text = std::fs::read_to_string(&path).unwrap();
+            assert!(
+                !text.contains("studies::") && !text.contains("use studies"),
+                "{} uses the studies crate",
+                path.display()
+            );
+            read += 1;
+        }
+        assert!(read >= 8, "read only {read} runtime files");
+    }
+}

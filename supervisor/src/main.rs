@@ -1,15 +1,40 @@
-//! `supervisor`: the helmsman command line. Offline tools (manoeuvres, Nomoto
-//! identification, sensitivity) link the plant library directly.
+//! `supervisor`: the helmsman command line: `run` (the real-time loop) and the
+//! offline studies, one short function per subcommand.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use clap::{Parser, Subcommand, ValueEnum};
+use control_proc::ControllerKind;
 use plant_proc::Ship;
-use supervisor::manoeuvre::{self, ManoeuvreSetup, Side};
-use supervisor::offline::ControllerChoice;
-use supervisor::scenario::Scenario;
-use supervisor::{metrics, nomoto, offline, plot, report, sensitivity, validation};
+use scenario::Scenario;
+use studies::paper::{convergence, metrics, simulate};
+use studies::ship::manoeuvre::{self, ManoeuvreSetup, Side};
+use studies::ship::{figure, nomoto, report, sensitivity, validation};
+
+/// Which controller(s) `simulate` runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum ControllerChoice {
+    /// Plain SMC.
+    Smc,
+    /// AF-SMC.
+    Afsmc,
+    /// AF-SMC + FTDO.
+    AfsmcFtdo,
+    /// All three.
+    All,
+}
+
+impl ControllerChoice {
+    fn kinds(self) -> Vec<ControllerKind> {
+        match self {
+            ControllerChoice::Smc => vec![ControllerKind::Smc],
+            ControllerChoice::Afsmc => vec![ControllerKind::Afsmc],
+            ControllerChoice::AfsmcFtdo => vec![ControllerKind::AfsmcFtdo],
+            ControllerChoice::All => ControllerKind::ALL.to_vec(),
+        }
+    }
+}
 
 #[derive(Parser)]
 #[command(version, about = "helmsman supervisor and offline tools")]
@@ -158,6 +183,7 @@ enum Command {
 
 fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
+        Command::Run(opts) => run(opts),
         Command::Manoeuvre {
             ship,
             kind,
@@ -165,162 +191,199 @@ fn main() -> anyhow::Result<()> {
             check_deg,
             side,
             json,
-            plot: plot_path,
+            plot,
             csv,
         } => {
-            anyhow::ensure!(
-                rudder_deg > 0.0 && rudder_deg <= 35.0,
-                "--rudder-deg {rudder_deg}: expected (0, 35]"
-            );
-            let (ship, setup) = ship.load()?;
-            let (text, log, title) = match kind {
-                Kind::Turning => {
-                    let r = manoeuvre::turning(&ship, &setup, rudder_deg, side)?;
-                    let text = if json {
-                        serde_json::to_string_pretty(&r)?
-                    } else {
-                        report::turning_table(&r)
-                    };
-                    (
-                        text,
-                        r.log,
-                        format!("{} - {rudder_deg} deg turn to {side:?}", ship.name),
-                    )
-                }
-                Kind::Zigzag => {
-                    let check = check_deg.unwrap_or(rudder_deg);
-                    let r = manoeuvre::zigzag(&ship, &setup, rudder_deg, check, side)?;
-                    let text = if json {
-                        serde_json::to_string_pretty(&r)?
-                    } else {
-                        report::zigzag_table(&r)
-                    };
-                    (
-                        text,
-                        r.log,
-                        format!(
-                            "{} - {rudder_deg}/{check} zig-zag, {side:?} first",
-                            ship.name
-                        ),
-                    )
-                }
+            let m = ManoeuvreArgs {
+                kind,
+                rudder_deg,
+                check_deg,
+                side,
+                json,
+                plot,
+                csv,
             };
-            println!("{text}");
-            if let Some(path) = csv {
-                report::write_csv(&path, &log)
-                    .with_context(|| format!("writing {}", path.display()))?;
-            }
-            if let Some(path) = plot_path {
-                plot::manoeuvre(&path, &title, &log, ship.length_m())
-                    .map_err(|e| anyhow::anyhow!("writing {}: {e}", path.display()))?;
-                if !json {
-                    println!("plot written to {}", path.display());
-                }
-            }
+            manoeuvre_cmd(&ship, &m)
         }
-        Command::IdentifyNomoto { ship, json } => {
-            let (ship, setup) = ship.load()?;
-            let fit = nomoto::identify(&ship, &setup)?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&fit)?);
-            } else {
-                println!("{}", report::nomoto_table(&fit));
-            }
-        }
-        Command::Run(mut opts) => {
-            opts.live_status = std::io::IsTerminal::is_terminal(&std::io::stderr());
-            let out = opts.out.clone();
-            let s = supervisor::run::run(&opts)?;
-            println!("{}", supervisor::report::run_table(&s));
-            println!("wrote {}/summary.json, events.jsonl, trajectory.csv, latency/*.hgrm, latency/intervals.hlog, latency.png", out.display());
-            if !s.completed {
-                std::process::exit(1);
-            }
-        }
+        Command::IdentifyNomoto { ship, json } => identify_nomoto(&ship, json),
         Command::Simulate {
             scenario,
             controller,
             out,
             overrides,
-        } => {
-            let scn = Scenario::load_with(&scenario, &overrides)?;
-            let kinds = controller.kinds();
-            let bar = indicatif::ProgressBar::new(1000 * kinds.len() as u64);
-            bar.set_style(
-                indicatif::ProgressStyle::with_template(
-                    "{prefix:>12} [{bar:40}] {percent:>3}% {elapsed}",
-                )
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-                .progress_chars("=> "),
-            );
-            let index: std::collections::HashMap<&str, u64> = kinds
-                .iter()
-                .enumerate()
-                .map(|(i, k)| (k.name(), i as u64))
-                .collect();
-            let all = offline::simulate_all(&scn, &kinds, &out, |name, f| {
-                bar.set_prefix(name.to_string());
-                bar.set_position(
-                    1000 * index.get(name).copied().unwrap_or(0) + (1000.0 * f) as u64,
-                );
-            })?;
-            bar.finish_and_clear();
-            println!("{}", metrics::markdown(&scn, &all));
-            println!(
-                "wrote {}/{{{}}}/trajectory.csv, metrics.json, metrics.md, fig06..fig12 PNGs",
-                out.display(),
-                kinds.iter().map(|k| k.name()).collect::<Vec<_>>().join(",")
-            );
-        }
+        } => simulate_cmd(&scenario, controller, &out, &overrides),
         Command::FtdoConvergence {
             scenario,
             tolerance,
-            plot: plot_path,
-        } => {
-            let scn = Scenario::load(&scenario)?;
-            let rows = supervisor::convergence::run(
-                scn.file.observer,
-                scn.file.timing.control_period_s,
-                tolerance,
-            );
-            println!("{}", supervisor::convergence::markdown(&rows, tolerance));
-            if let Some(p) = plot_path {
-                supervisor::convergence::plot(&p, &rows)
-                    .map_err(|e| anyhow::anyhow!("writing {}: {e}", p.display()))?;
-                println!("plot written to {}", p.display());
-            }
-        }
+            plot,
+        } => ftdo_convergence(&scenario, tolerance, plot.as_deref()),
         Command::Validate {
             ship,
             reference,
             json,
-        } => {
-            let (ship, setup) = ship.load()?;
-            let reference = validation::Reference::load(&reference)?;
-            let rows = validation::compare(&ship, &setup, &reference)?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&rows)?);
+        } => validate(&ship, &reference, json),
+        Command::Sensitivity { ship, study, json } => sensitivity_cmd(&ship, &study, json),
+    }
+}
+
+/// The loop; the exit code says why it stopped (README, "Exit codes").
+fn run(mut opts: supervisor::run::RunOptions) -> anyhow::Result<()> {
+    opts.live_status = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let s = supervisor::run::run(&opts)?;
+    println!("{}", supervisor::run::outputs::table(&s));
+    println!(
+        "wrote {}/summary.json, events.jsonl, trajectory.csv, latency/*.hgrm, latency/intervals.hlog, latency.png",
+        opts.out.display()
+    );
+    let code = s.stop_reason.exit_code();
+    if code != 0 {
+        std::process::exit(code);
+    }
+    Ok(())
+}
+
+struct ManoeuvreArgs {
+    kind: Kind,
+    rudder_deg: f64,
+    check_deg: Option<f64>,
+    side: Side,
+    json: bool,
+    plot: Option<PathBuf>,
+    csv: Option<PathBuf>,
+}
+
+fn manoeuvre_cmd(ship: &ShipArgs, m: &ManoeuvreArgs) -> anyhow::Result<()> {
+    let rudder_deg = m.rudder_deg;
+    anyhow::ensure!(
+        rudder_deg > 0.0 && rudder_deg <= 35.0,
+        "--rudder-deg {rudder_deg}: expected (0, 35]"
+    );
+    let (ship, setup) = ship.load()?;
+    let side = m.side;
+    let (text, log, title) = match m.kind {
+        Kind::Turning => {
+            let r = manoeuvre::turning(&ship, &setup, rudder_deg, side)?;
+            let text = if m.json {
+                serde_json::to_string_pretty(&r)?
             } else {
-                println!("{}", validation::markdown(&rows));
-            }
+                report::turning_table(&r)
+            };
+            let title = format!("{} - {rudder_deg} deg turn to {side:?}", ship.name);
+            (text, r.log, title)
         }
-        Command::Sensitivity { ship, study, json } => {
-            let study_def = sensitivity::Study::load(&study)?;
-            let rows = sensitivity::run(
-                &ship.ship,
-                ship.rudder_variant.as_deref(),
-                ship.step_s,
-                &study_def,
-                |i, n, name| {
-                    eprintln!("[{i}/{n}] {name}");
-                },
-            )?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&rows)?);
+        Kind::Zigzag => {
+            let check = m.check_deg.unwrap_or(rudder_deg);
+            let r = manoeuvre::zigzag(&ship, &setup, rudder_deg, check, side)?;
+            let text = if m.json {
+                serde_json::to_string_pretty(&r)?
             } else {
-                println!("{}", sensitivity::markdown(&rows));
-            }
+                report::zigzag_table(&r)
+            };
+            let title = format!(
+                "{} - {rudder_deg}/{check} zig-zag, {side:?} first",
+                ship.name
+            );
+            (text, r.log, title)
         }
+    };
+    println!("{text}");
+    if let Some(path) = &m.csv {
+        report::write_csv(path, &log).with_context(|| format!("writing {}", path.display()))?;
+    }
+    if let Some(path) = &m.plot {
+        figure::manoeuvre(path, &title, &log, ship.length_m())
+            .with_context(|| format!("writing {}", path.display()))?;
+        if !m.json {
+            println!("plot written to {}", path.display());
+        }
+    }
+    Ok(())
+}
+
+fn identify_nomoto(ship: &ShipArgs, json: bool) -> anyhow::Result<()> {
+    let (ship, setup) = ship.load()?;
+    let fit = nomoto::identify(&ship, &setup)?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&fit)?);
+    } else {
+        println!("{}", report::nomoto_table(&fit));
+    }
+    Ok(())
+}
+
+fn simulate_cmd(
+    scenario: &Path,
+    controller: ControllerChoice,
+    out: &Path,
+    overrides: &[String],
+) -> anyhow::Result<()> {
+    let scn = Scenario::load_with(scenario, overrides)?;
+    let kinds = controller.kinds();
+    let bar = indicatif::ProgressBar::new(1000 * kinds.len() as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{prefix:>12} [{bar:40}] {percent:>3}% {elapsed}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    let index: std::collections::HashMap<&str, u64> = kinds
+        .iter()
+        .enumerate()
+        .map(|(i, k)| (k.name(), i as u64))
+        .collect();
+    let all = simulate::simulate_all(&scn, &kinds, out, |name, f| {
+        bar.set_prefix(name.to_string());
+        bar.set_position(1000 * index.get(name).copied().unwrap_or(0) + (1000.0 * f) as u64);
+    })?;
+    bar.finish_and_clear();
+    println!("{}", metrics::markdown(&scn, &all));
+    println!(
+        "wrote {}/{{{}}}/trajectory.csv, metrics.json, metrics.md, fig06..fig12 PNGs",
+        out.display(),
+        kinds.iter().map(|k| k.name()).collect::<Vec<_>>().join(",")
+    );
+    Ok(())
+}
+
+fn ftdo_convergence(scenario: &Path, tolerance: f64, plot: Option<&Path>) -> anyhow::Result<()> {
+    let scn = Scenario::load(scenario)?;
+    let rows = convergence::run(
+        scn.file.observer,
+        scn.file.timing.control_period_s,
+        tolerance,
+    );
+    println!("{}", convergence::markdown(&rows, tolerance));
+    if let Some(p) = plot {
+        convergence::plot(p, &rows).with_context(|| format!("writing {}", p.display()))?;
+        println!("plot written to {}", p.display());
+    }
+    Ok(())
+}
+
+fn validate(ship: &ShipArgs, reference: &Path, json: bool) -> anyhow::Result<()> {
+    let (ship, setup) = ship.load()?;
+    let reference = validation::Reference::load(reference)?;
+    let rows = validation::compare(&ship, &setup, &reference)?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&rows)?);
+    } else {
+        println!("{}", validation::markdown(&rows));
+    }
+    Ok(())
+}
+
+fn sensitivity_cmd(ship: &ShipArgs, study: &Path, json: bool) -> anyhow::Result<()> {
+    let study_def = sensitivity::Study::load(study)?;
+    let rows = sensitivity::run(
+        &ship.ship,
+        ship.rudder_variant.as_deref(),
+        ship.step_s,
+        &study_def,
+        |i, n, name| eprintln!("[{i}/{n}] {name}"),
+    )?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&rows)?);
+    } else {
+        println!("{}", sensitivity::markdown(&rows));
     }
     Ok(())
 }

@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use control_proc::ControllerKind;
 use plant_proc::Environment;
-use supervisor::scenario::Scenario;
+use scenario::Scenario;
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
@@ -94,14 +94,14 @@ fn finish_ok(child: Child, limit: Duration) -> Output {
 }
 
 /// The retuned scenario run offline for `duration_s`, through the same library code.
-fn offline_rows(duration_s: f64) -> Vec<supervisor::simulate::Row> {
+fn offline_rows(duration_s: f64) -> Vec<scenario::Row> {
     let scn = Scenario::load_with(
         &root().join("scenarios/paper-retuned.toml"),
         &[format!("duration_s = {duration_s:?}")],
     )
     .unwrap();
     let env = Environment::new(&scn.file.environment, &scn.ship, &scn.path).unwrap();
-    supervisor::simulate::run(&scn, ControllerKind::AfsmcFtdo, env, |_| {}).unwrap()
+    scenario::closed_loop::simulate(&scn, ControllerKind::AfsmcFtdo, env, |_| {}).unwrap()
 }
 
 fn summary(out: &Path) -> serde_json::Value {
@@ -172,7 +172,7 @@ fn lockstep_equals_offline_bit_for_bit() {
     finish_ok(child, Duration::from_secs(120));
     let rows = offline_rows(60.0);
     let offline = out.join("offline.csv");
-    supervisor::offline::write_trajectory(&offline, &rows).unwrap();
+    scenario::trajectory::write_csv(&offline, &rows).unwrap();
     let a = std::fs::read(out.join("trajectory.csv")).unwrap();
     let b = std::fs::read(&offline).unwrap();
     assert_eq!(rows.len(), 600);
@@ -243,12 +243,14 @@ fn a_second_rudder_publisher_is_refused_and_sigint_stops_everything_cleanly() {
     )
     .unwrap();
     let o = watchdog(run, Duration::from_secs(30));
-    assert!(
-        !o.status.success(),
-        "an interrupted run reports that it did not complete"
+    assert_eq!(
+        o.status.code(),
+        Some(130),
+        "an interrupted run exits with its own code"
     );
     let s = summary(&out);
     assert_eq!(s["completed"], false);
+    assert_eq!(s["stop_reason"]["reason"], "interrupted", "{s}");
     for (name, code) in s["exit_codes"].as_object().unwrap() {
         assert_eq!(
             code,

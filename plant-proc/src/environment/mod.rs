@@ -14,10 +14,10 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::config::{ConfigError, Validator};
 use crate::mmg::Forces;
 use crate::ship::Ship;
 pub use current::Current;
+use helm_config::{ConfigError, Validator};
 pub use waves::Waves;
 pub use wind::{Wind, WindLoads};
 
@@ -257,35 +257,7 @@ impl Environment {
                     .speed_mps
                     .or(sea.map(|s| s.wind_speed_mps))
                     .ok_or_else(|| missing("environment.wind.speed_mps"))?;
-                v.range("environment.wind.speed_mps", speed, 0.0, 80.0)?;
-                v.finite("environment.wind.direction_from_deg", w.direction_from_deg)?;
-                v.range(
-                    "environment.wind.gust_components",
-                    w.gust_components as f64,
-                    0.0,
-                    1000.0,
-                )?;
-                v.positive(
-                    "environment.wind.gust_freq_min_hz",
-                    w.gust_freq_min_hz,
-                    10.0,
-                )?;
-                v.range(
-                    "environment.wind.gust_freq_max_hz",
-                    w.gust_freq_max_hz,
-                    w.gust_freq_min_hz,
-                    10.0,
-                )?;
-                v.positive(
-                    "environment.wind.gust_surface_drag_coefficient",
-                    w.gust_surface_drag_coefficient,
-                    0.1,
-                )?;
-                v.positive(
-                    "environment.wind.gust_length_scale_m",
-                    w.gust_length_scale_m,
-                    1e5,
-                )?;
+                check_wind(&v, w, speed)?;
                 Some(Wind::new(w, speed, &ship.file.windage, p.beam_m, &mut rng))
             }
             _ => None,
@@ -300,34 +272,7 @@ impl Environment {
                     .peak_period_s
                     .or(sea.map(|s| s.peak_period_s))
                     .ok_or_else(|| missing("environment.waves.peak_period_s"))?;
-                v.range("environment.waves.significant_height_m", hs, 0.0, 20.0)?;
-                v.positive("environment.waves.peak_period_s", tp, 30.0)?;
-                v.range("environment.waves.jonswap_gamma", w.jonswap_gamma, 1.0, 7.0)?;
-                v.finite("environment.waves.direction_from_deg", w.direction_from_deg)?;
-                v.range(
-                    "environment.waves.components",
-                    w.components as f64,
-                    1.0,
-                    1000.0,
-                )?;
-                v.positive("environment.waves.omega_min_radps", w.omega_min_radps, 10.0)?;
-                v.range(
-                    "environment.waves.omega_max_radps",
-                    w.omega_max_radps,
-                    w.omega_min_radps,
-                    10.0,
-                )?;
-                v.positive(
-                    "environment.waves.lambda_over_l_min",
-                    w.lambda_over_l_min,
-                    10.0,
-                )?;
-                v.range(
-                    "environment.waves.lambda_over_l_max",
-                    w.lambda_over_l_max,
-                    w.lambda_over_l_min,
-                    10.0,
-                )?;
+                check_waves(&v, w, hs, tp)?;
                 Some(Waves::new(
                     w,
                     hs,
@@ -391,4 +336,71 @@ impl Environment {
                 .unwrap_or_default(),
         }
     }
+}
+
+/// Range checks of an enabled wind table, with its resolved mean speed.
+fn check_wind(v: &Validator, w: &WindConfig, speed: f64) -> Result<(), ConfigError> {
+    v.range("environment.wind.speed_mps", speed, 0.0, 80.0)?;
+    v.finite("environment.wind.direction_from_deg", w.direction_from_deg)?;
+    v.range(
+        "environment.wind.gust_components",
+        w.gust_components as f64,
+        0.0,
+        1000.0,
+    )?;
+    v.positive(
+        "environment.wind.gust_freq_min_hz",
+        w.gust_freq_min_hz,
+        10.0,
+    )?;
+    v.range(
+        "environment.wind.gust_freq_max_hz",
+        w.gust_freq_max_hz,
+        w.gust_freq_min_hz,
+        10.0,
+    )?;
+    v.positive(
+        "environment.wind.gust_surface_drag_coefficient",
+        w.gust_surface_drag_coefficient,
+        0.1,
+    )?;
+    v.positive(
+        "environment.wind.gust_length_scale_m",
+        w.gust_length_scale_m,
+        1e5,
+    )?;
+    Ok(())
+}
+
+/// Range checks of an enabled waves table, with its resolved height and period.
+fn check_waves(v: &Validator, w: &WavesConfig, hs: f64, tp: f64) -> Result<(), ConfigError> {
+    v.range("environment.waves.significant_height_m", hs, 0.0, 20.0)?;
+    v.positive("environment.waves.peak_period_s", tp, 30.0)?;
+    v.range("environment.waves.jonswap_gamma", w.jonswap_gamma, 1.0, 7.0)?;
+    v.finite("environment.waves.direction_from_deg", w.direction_from_deg)?;
+    v.range(
+        "environment.waves.components",
+        w.components as f64,
+        1.0,
+        1000.0,
+    )?;
+    v.positive("environment.waves.omega_min_radps", w.omega_min_radps, 10.0)?;
+    v.range(
+        "environment.waves.omega_max_radps",
+        w.omega_max_radps,
+        w.omega_min_radps,
+        10.0,
+    )?;
+    v.positive(
+        "environment.waves.lambda_over_l_min",
+        w.lambda_over_l_min,
+        10.0,
+    )?;
+    v.range(
+        "environment.waves.lambda_over_l_max",
+        w.lambda_over_l_max,
+        w.lambda_over_l_min,
+        10.0,
+    )?;
+    Ok(())
 }

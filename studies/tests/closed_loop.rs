@@ -6,9 +6,9 @@ use std::path::{Path, PathBuf};
 
 use control_proc::ControllerKind;
 use plant_proc::Environment;
-use supervisor::metrics;
-use supervisor::scenario::Scenario;
-use supervisor::simulate::{self, ClosedLoop};
+use scenario::closed_loop::{self, ClosedLoop};
+use scenario::Scenario;
+use studies::paper::metrics;
 
 fn scenario_path(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -25,8 +25,8 @@ fn env(s: &Scenario) -> Environment {
     Environment::new(&s.file.environment, &s.ship, &s.path).unwrap_or_else(|e| panic!("{e}"))
 }
 
-fn run(s: &Scenario, kind: ControllerKind) -> Vec<simulate::Row> {
-    simulate::run(s, kind, env(s), |_| {}).unwrap_or_else(|e| panic!("{e}"))
+fn run(s: &Scenario, kind: ControllerKind) -> Vec<scenario::Row> {
+    closed_loop::simulate(s, kind, env(s), |_| {}).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Calm water, starting on a long straight segment at the equilibrium speed.
@@ -102,10 +102,10 @@ fn h_hat_stays_inside_its_projection_bounds() {
         for kind in [ControllerKind::Afsmc, ControllerKind::AfsmcFtdo] {
             for r in run(&s, kind) {
                 assert!(
-                    r.h_hat >= a.h_min && r.h_hat <= a.h_max,
+                    r.h_hat_radps >= a.h_min && r.h_hat_radps <= a.h_max,
                     "{name} {}: {}",
                     kind.name(),
-                    r.h_hat
+                    r.h_hat_radps
                 );
             }
         }
@@ -156,8 +156,8 @@ fn a_saved_loop_state_resumes_bit_for_bit() {
     for _ in 0..3000 {
         let (ra, rb) = (a.step(), b.step());
         assert_eq!(ra.x_m.to_bits(), rb.x_m.to_bits());
-        assert_eq!(ra.delta_hat.to_bits(), rb.delta_hat.to_bits());
-        assert_eq!(ra.h_hat.to_bits(), rb.h_hat.to_bits());
+        assert_eq!(ra.delta_hat_radps.to_bits(), rb.delta_hat_radps.to_bits());
+        assert_eq!(ra.h_hat_radps.to_bits(), rb.h_hat_radps.to_bits());
     }
 }
 

@@ -1,11 +1,14 @@
-//! Human-readable tables and CSV output for the offline tools.
+//! What a manoeuvre or an identification reports: tables for a terminal and the
+//! manoeuvre's time series as CSV.
 
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::Path;
 
-use crate::manoeuvre::{Assumptions, Sample, TurningResult, ZigzagResult};
-use crate::nomoto::NomotoIdentification;
+use helm_report::Table;
+
+use crate::ship::manoeuvre::{Assumptions, Sample, TurningResult, ZigzagResult};
+use crate::ship::nomoto::NomotoIdentification;
 
 fn assumptions_lines(out: &mut String, a: &Assumptions) {
     let _ = writeln!(
@@ -103,18 +106,27 @@ pub fn nomoto_table(n: &NomotoIdentification) -> String {
         "First-order Nomoto fit  T r_dot + r = K (delta + delta_0), {} at {:.3} m/s",
         n.ship, n.speed_mps
     );
-    let _ = writeln!(
-        s,
-        "{:<10} {:>10} {:>9} {:>7} {:>7} {:>11} {:>12}",
-        "record", "K (1/s)", "T (s)", "K'", "T'", "d0 (deg)", "rms (deg/s)"
-    );
+    let mut t = Table::new([
+        "record",
+        "K (1/s)",
+        "T (s)",
+        "K'",
+        "T'",
+        "d0 (deg)",
+        "rms (deg/s)",
+    ]);
     for f in n.fits.iter().chain(std::iter::once(&n.combined)) {
-        let _ = writeln!(
-            s,
-            "{:<10} {:>10.5} {:>9.1} {:>7.3} {:>7.3} {:>11.3} {:>12.5}",
-            f.record, f.k_per_s, f.t_s, f.k_nd, f.t_nd, f.rudder_offset_deg, f.residual_rms_dps
-        );
+        t.row([
+            f.record.to_string(),
+            format!("{:.5}", f.k_per_s),
+            format!("{:.1}", f.t_s),
+            format!("{:.3}", f.k_nd),
+            format!("{:.3}", f.t_nd),
+            format!("{:.3}", f.rudder_offset_deg),
+            format!("{:.5}", f.residual_rms_dps),
+        ]);
     }
+    let _ = writeln!(s, "{}", t.text());
     let _ = write!(
         s,
         "design model (combined fit): K = {:.5} 1/s, T = {:.1} s",
@@ -145,50 +157,4 @@ pub fn write_csv(path: &Path, log: &[Sample]) -> std::io::Result<()> {
         )?;
     }
     f.flush()
-}
-
-/// The summary of a `supervisor run` as a table.
-pub fn run_table(s: &crate::run::Summary) -> String {
-    let mut out = String::new();
-    let _ = writeln!(
-        out,
-        "Loop: {} on {} ({} schedule), {:.2} ms period = {:.0}x real time",
-        s.controller,
-        s.scenario.display(),
-        format!("{:?}", s.schedule).to_lowercase(),
-        s.period_ms,
-        s.realtime_factor
-    );
-    let _ = writeln!(
-        out,
-        "  periods {} of {}, deadline misses {}, faults {}, {}",
-        s.periods_completed,
-        s.periods_planned,
-        s.deadline_misses,
-        s.faults,
-        if s.completed {
-            "completed"
-        } else {
-            "NOT completed"
-        }
-    );
-    let _ = writeln!(
-        out,
-        "  real-time: requested {}, in force {:?}",
-        s.realtime.requested, s.realtime.in_force
-    );
-    let _ = writeln!(
-        out,
-        "{:<26} {:>8} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}",
-        "latency (us)", "n", "p50", "p90", "p99", "p99.9", "p99.99", "max"
-    );
-    for (name, p) in s.latency.iter().filter(|(_, p)| p.count > 0) {
-        let _ = writeln!(
-            out,
-            "{:<26} {:>8} {:>9.1} {:>9.1} {:>9.1} {:>9.1} {:>9.1} {:>9.1}",
-            name, p.count, p.p50_us, p.p90_us, p.p99_us, p.p99_9_us, p.p99_99_us, p.max_us
-        );
-    }
-    let _ = write!(out, "  wall time {:.1} s", s.wall_s);
-    out
 }

@@ -1,24 +1,13 @@
-//! PNG figures (plotters, bitmap backend).
+//! The manoeuvre figure: track, and heading and rudder against time.
 
 use std::path::Path;
 
 use plotters::prelude::*;
 
-use crate::manoeuvre::Sample;
+use crate::ship::manoeuvre::Sample;
 
-/// Errors while drawing.
-pub type PlotResult = Result<(), Box<dyn std::error::Error + Send + Sync>>;
-
-fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-        (lo.min(v), hi.max(v))
-    });
-    if lo.is_finite() && hi > lo {
-        (lo, hi)
-    } else {
-        (lo.min(0.0) - 1.0, hi.max(0.0) + 1.0)
-    }
-}
+use helm_report::figure::range_or_unit as range;
+use helm_report::PlotResult;
 
 /// Track (East/North in ship lengths, equal scale) and heading/rudder against time.
 pub fn manoeuvre(path: &Path, title: &str, log: &[Sample], length_m: f64) -> PlotResult {

@@ -2,10 +2,11 @@
 
 use std::fmt::Write as _;
 
+use helm_report::Table;
 use serde::Serialize;
 
-use crate::scenario::Scenario;
-use crate::simulate::Row;
+use scenario::Row;
+use scenario::Scenario;
 
 /// Errors around one interior waypoint.
 #[derive(Debug, Clone, Serialize)]
@@ -120,10 +121,10 @@ pub fn compute(scenario: &Scenario, controller: &str, rows: &[Row]) -> Metrics {
             r.v_mps,
             r.r_dps,
             r.rudder_deg,
-            r.s,
-            r.h_hat,
-            r.delta_hat,
-            r.delta_true,
+            r.s_rad,
+            r.h_hat_radps,
+            r.delta_hat_radps,
+            r.delta_true_radps,
         ]
         .iter()
         .all(|x| x.is_finite())
@@ -143,17 +144,17 @@ pub fn compute(scenario: &Scenario, controller: &str, rows: &[Row]) -> Metrics {
         mean_abs_rudder_rate_dps: tv / duration.max(dt),
         time_saturated_s: rows.iter().filter(|r| r.saturated).count() as f64 * dt,
         time_rate_limited_s: rows.iter().filter(|r| r.rate_limited).count() as f64 * dt,
-        ftdo_rms_error: rms(rows.iter().map(|r| r.delta_hat - r.delta_true)),
+        ftdo_rms_error: rms(rows.iter().map(|r| r.delta_hat_radps - r.delta_true_radps)),
         ftdo_rms_error_after_100s: rms(rows
             .iter()
             .filter(|r| r.t_s >= 100.0)
-            .map(|r| r.delta_hat - r.delta_true)),
-        delta_true_rms: rms(rows.iter().map(|r| r.delta_true)),
+            .map(|r| r.delta_hat_radps - r.delta_true_radps)),
+        delta_true_rms: rms(rows.iter().map(|r| r.delta_true_radps)),
         time_to_last_waypoint_s: rows
             .iter()
             .find(|r| r.segment == last_seg && r.along_m >= last_len)
             .map(|r| r.t_s),
-        max_h_hat: rows.iter().map(|r| r.h_hat).fold(0.0, f64::max),
+        max_h_hat: rows.iter().map(|r| r.h_hat_radps).fold(0.0, f64::max),
         max_distance_from_path_m: match helm_math::Path::new(wps) {
             Ok(path) => rows
                 .iter()
@@ -181,21 +182,10 @@ pub fn markdown(scenario: &Scenario, all: &[Metrics]) -> String {
         scenario.path.display(),
         &scenario.hash[..16]
     );
-    let _ = write!(s, "| metric |");
-    for m in all {
-        let _ = write!(s, " {} |", m.controller);
-    }
-    let _ = write!(s, "\n|---|");
-    for _ in all {
-        let _ = write!(s, "---|");
-    }
-    let _ = writeln!(s);
+    let mut table =
+        Table::new(std::iter::once("metric").chain(all.iter().map(|m| m.controller.as_str())));
     let mut row = |name: &str, f: &dyn Fn(&Metrics) -> String| {
-        let _ = write!(s, "| {name} |");
-        for m in all {
-            let _ = write!(s, " {} |", f(m));
-        }
-        let _ = writeln!(s);
+        table.row(std::iter::once(name.to_string()).chain(all.iter().map(f)));
     };
     row("RMS e_y (m)", &|m| format!("{:.1}", m.rms_e_y_m));
     row("max abs e_y (m)", &|m| format!("{:.1}", m.max_abs_e_y_m));
@@ -247,5 +237,5 @@ pub fn markdown(scenario: &Scenario, all: &[Metrics]) -> String {
     row("time to last waypoint (s)", &|m| {
         opt(m.time_to_last_waypoint_s, 0)
     });
-    s
+    s + &table.markdown()
 }

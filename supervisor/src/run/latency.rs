@@ -9,6 +9,8 @@ use hdrhistogram::serialization::V2DeflateSerializer;
 use hdrhistogram::Histogram;
 use serde::Serialize;
 
+use crate::run::process::PerProcess;
+
 /// Highest value recorded (ns): 10 s. Larger values saturate there.
 const HIGHEST_NS: u64 = 10_000_000_000;
 
@@ -148,4 +150,92 @@ pub fn write_interval_log(path: &Path, recorders: &[&Recorder]) -> std::io::Resu
         }
     }
     std::fs::write(path, out)
+}
+
+/// Every latency the supervisor records in a run.
+pub struct Latencies {
+    /// State publish at the plant to the command's arrival at the plant.
+    pub loop_latency: Recorder,
+    /// State publish to its receipt by the controller.
+    pub hop_state: Recorder,
+    /// Command publish to its receipt by the observer.
+    pub hop_command: Recorder,
+    /// Each process's compute time per step.
+    pub compute: PerProcess<Recorder>,
+    /// Each process's wake-up lateness against its absolute deadline.
+    pub lateness: PerProcess<Recorder>,
+}
+
+impl Latencies {
+    /// Empty recorders with their names and descriptions.
+    pub fn new() -> Self {
+        Latencies {
+            loop_latency: Recorder::new(
+                "loop",
+                "state publish at the plant to the command's arrival at the plant",
+            ),
+            hop_state: Recorder::new(
+                "hop_state",
+                "state publish to its receipt by the controller",
+            ),
+            hop_command: Recorder::new(
+                "hop_command",
+                "command publish to its receipt by the observer",
+            ),
+            compute: PerProcess([
+                Recorder::new(
+                    "compute_plant",
+                    "plant: integrating one period and publishing the state",
+                ),
+                Recorder::new("compute_controller", "controller: one control step"),
+                Recorder::new("compute_observer", "observer: one FTDO update"),
+            ]),
+            lateness: PerProcess([
+                Recorder::new(
+                    "wake_lateness_plant",
+                    "plant wake-up lateness against its absolute deadline",
+                ),
+                Recorder::new(
+                    "wake_lateness_controller",
+                    "controller wake-up lateness (time schedule only)",
+                ),
+                Recorder::new(
+                    "wake_lateness_observer",
+                    "observer wake-up lateness (time schedule only)",
+                ),
+            ]),
+        }
+    }
+
+    /// Every recorder, in the order of the files and the summary.
+    pub fn all(&self) -> Vec<&Recorder> {
+        let mut v = vec![&self.loop_latency, &self.hop_state, &self.hop_command];
+        v.extend(self.compute.0.iter());
+        v.extend(self.lateness.0.iter());
+        v
+    }
+
+    /// Closes the current interval [start, end) of every recorder.
+    pub fn close_intervals(&mut self, start_s: f64, end_s: f64) {
+        let Latencies {
+            loop_latency,
+            hop_state,
+            hop_command,
+            compute,
+            lateness,
+        } = self;
+        for r in [loop_latency, hop_state, hop_command]
+            .into_iter()
+            .chain(compute.0.iter_mut())
+            .chain(lateness.0.iter_mut())
+        {
+            r.close_interval(start_s, end_s);
+        }
+    }
+}
+
+impl Default for Latencies {
+    fn default() -> Self {
+        Self::new()
+    }
 }

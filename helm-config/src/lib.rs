@@ -1,4 +1,9 @@
-//! Configuration errors: every one names the file, the key and what was expected.
+//! # helm-config
+//!
+//! The one TOML reader of the workspace: ship files, scenarios, studies and the
+//! process configurations the supervisor writes all go through [`read_toml`] or
+//! [`read_toml_with_overrides`], and every failure is one [`ConfigError`] that names
+//! the file, the key and what was expected.
 
 use std::path::PathBuf;
 

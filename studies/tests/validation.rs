@@ -5,8 +5,8 @@
 use std::path::Path;
 
 use plant_proc::Ship;
-use supervisor::manoeuvre::{turning, zigzag, ManoeuvreSetup, Side};
-use supervisor::validation::Reference;
+use studies::ship::manoeuvre::{turning, zigzag, ManoeuvreSetup, Side};
+use studies::ship::validation::Reference;
 
 fn kvlcc2() -> (Ship, ManoeuvreSetup) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/ships/kvlcc2.toml");

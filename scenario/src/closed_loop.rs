@@ -10,101 +10,13 @@
 use control_proc::process as ctl;
 use control_proc::{Controller, ControllerKind};
 use helm_math::{NomotoModel, SlidingSurface};
-use ipc_types::{command_flags, RudderCommand, ShipState};
 use observer_proc::process as obs;
 use observer_proc::Ftdo;
 use plant_proc::process::{self as plant, PeriodOutcome};
 use plant_proc::{Environment, Plant, PlantState};
-use serde::Serialize;
 
-use crate::scenario::Scenario;
-
-/// One control step, as written to `trajectory.csv`.
-#[derive(Debug, Clone, Copy, Serialize)]
-pub struct Row {
-    /// Time (s).
-    pub t_s: f64,
-    /// North (m).
-    pub x_m: f64,
-    /// East (m).
-    pub y_m: f64,
-    /// Heading wrapped to (-180, 180] (deg).
-    pub psi_deg: f64,
-    /// Surge over ground (m/s).
-    pub u_mps: f64,
-    /// Sway over ground (m/s).
-    pub v_mps: f64,
-    /// Yaw rate (deg/s).
-    pub r_dps: f64,
-    /// Rudder command after saturation (deg).
-    pub rudder_cmd_deg: f64,
-    /// Rudder angle applied (deg).
-    pub rudder_deg: f64,
-    /// Cross-track error (m).
-    pub e_y_m: f64,
-    /// Heading error (deg).
-    pub e_psi_deg: f64,
-    /// Sliding variable (rad).
-    pub s: f64,
-    /// h (fixed for SMC) (rad/s).
-    pub h_hat: f64,
-    /// rho (fixed for SMC) (rad/s).
-    pub rho_hat: f64,
-    /// Observer estimate available at this step (rad/s); subtracted only by afsmc-ftdo.
-    pub delta_hat: f64,
-    /// The plant's true matched uncertainty s_dot - A - B delta_applied (rad/s).
-    pub delta_true: f64,
-    /// Active segment (0 = WP1 -> WP2).
-    pub segment: usize,
-    /// Unsaturated rudder demand (deg).
-    pub rudder_demand_deg: f64,
-    /// The demand was beyond the rudder limit.
-    pub saturated: bool,
-    /// The gear's rate limit acted during the period.
-    pub rate_limited: bool,
-    /// Along-track distance on the active segment (m).
-    pub along_m: f64,
-}
-
-/// Builds row k from state k, command k, and whether the gear was rate-limited
-/// during period k (reported by state k+1). Shared by `simulate` and `run`.
-pub fn assemble_row(
-    s: &ShipState,
-    c: &RudderCommand,
-    rate_limited: bool,
-    surface: &SlidingSurface,
-    design: &NomotoModel,
-) -> Row {
-    // The truth, from the plant's own derivatives at state k.
-    let e_y_dot = s.u_mps * c.e_psi_rad.sin() + s.v_mps * c.e_psi_rad.cos();
-    let s_dot = surface.lambda1_per_m * e_y_dot
-        + surface.lambda2 * s.r_radps
-        + surface.lambda3_s * s.r_dot_radps2;
-    let delta_true = s_dot - c.a - surface.b_term(design) * s.rudder_rad;
-    Row {
-        t_s: s.t_s,
-        x_m: s.x_m,
-        y_m: s.y_m,
-        psi_deg: helm_math::wrap_pi(s.heading_rad).to_degrees(),
-        u_mps: s.u_mps,
-        v_mps: s.v_mps,
-        r_dps: s.r_radps.to_degrees(),
-        rudder_cmd_deg: c.command_rad.to_degrees(),
-        rudder_deg: s.rudder_rad.to_degrees(),
-        e_y_m: c.e_y_m,
-        e_psi_deg: c.e_psi_rad.to_degrees(),
-        s: c.s,
-        h_hat: c.h_hat,
-        rho_hat: c.rho_hat,
-        delta_hat: c.delta_hat_input,
-        delta_true,
-        segment: c.segment as usize,
-        rudder_demand_deg: c.demand_rad.to_degrees(),
-        saturated: c.flags & command_flags::SATURATED != 0,
-        rate_limited,
-        along_m: c.along_m,
-    }
-}
+use crate::trajectory::{assemble_row, Row};
+use crate::Scenario;
 
 /// Why a simulation could not start.
 #[derive(Debug, thiserror::Error)]
@@ -128,8 +40,8 @@ pub struct LoopState {
     pub delta_hat: f64,
     /// Step number.
     pub sequence: u64,
-    /// Outcome of the last period.
-    pub last: (bool, bool),
+    /// Outcome of the last period (reported by the next state sample).
+    pub last: PeriodOutcome,
 }
 
 /// The three libraries wired together for one scenario and controller.
@@ -194,7 +106,7 @@ impl ClosedLoop {
             observer: self.observer.state(),
             delta_hat: self.delta_hat,
             sequence: self.sequence,
-            last: (self.last.saturated, self.last.rate_limited),
+            last: self.last,
         }
     }
 
@@ -205,10 +117,7 @@ impl ClosedLoop {
         self.observer.set_state(s.observer);
         self.delta_hat = s.delta_hat;
         self.sequence = s.sequence;
-        self.last = PeriodOutcome {
-            saturated: s.last.0,
-            rate_limited: s.last.1,
-        };
+        self.last = s.last;
     }
 
     /// One control period; returns the row for the state at its start.
@@ -234,9 +143,9 @@ impl ClosedLoop {
     }
 }
 
-/// Runs `scenario` with controller `kind` for its duration; `progress(fraction)` is
-/// called every 1 % of the run.
-pub fn run(
+/// Sails `scenario` with controller `kind` for its whole duration and returns one
+/// row per control period; `progress(fraction)` is called every 1 % of the run.
+pub fn simulate(
     scenario: &Scenario,
     kind: ControllerKind,
     environment: Environment,

@@ -1,14 +1,15 @@
 //! Comparison of our manoeuvres with reference free-running tests (the MARIN
 //! SIMMAN 2008 KVLCC2 data in `scenarios/reference/`).
 
-use std::fmt::Write as _;
 use std::path::Path;
 
-use plant_proc::config::read_toml;
-use plant_proc::{ConfigError, Ship};
+use helm_config::read_toml;
+use helm_config::ConfigError;
+use helm_report::Table;
+use plant_proc::Ship;
 use serde::{Deserialize, Serialize};
 
-use crate::manoeuvre::{self, ManoeuvreError, ManoeuvreSetup, Side};
+use crate::ship::manoeuvre::{self, ManoeuvreError, ManoeuvreSetup, Side};
 
 /// Reference results of one test campaign.
 #[derive(Debug, Clone, Deserialize)]
@@ -151,22 +152,21 @@ pub fn compare(
 
 /// The comparison as a Markdown table.
 pub fn markdown(rows: &[Comparison]) -> String {
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "| manoeuvre | quantity | helmsman | MARIN EFD | difference |"
-    );
-    let _ = writeln!(s, "|---|---|---|---|---|");
+    let mut t = Table::new([
+        "manoeuvre",
+        "quantity",
+        "helmsman",
+        "MARIN EFD",
+        "difference",
+    ]);
     for r in rows {
-        let _ = writeln!(
-            s,
-            "| {} | {} | {:.3} | {} | {:+.3} |",
-            r.manoeuvre,
-            r.quantity,
-            r.ours,
-            r.reference_text,
-            r.ours - r.reference
-        );
+        t.row([
+            r.manoeuvre.to_string(),
+            r.quantity.to_string(),
+            format!("{:.3}", r.ours),
+            r.reference_text.to_string(),
+            format!("{:+.3}", r.ours - r.reference),
+        ]);
     }
-    s
+    t.markdown()
 }

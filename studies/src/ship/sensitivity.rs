@@ -1,14 +1,15 @@
 //! Sensitivity of the manoeuvre indices to the coefficients the sources disagree on
 //! (spec ship-model.md 1.10 item 5). A study file lists variants as overrides.
 
-use std::fmt::Write as _;
 use std::path::Path;
 
-use plant_proc::config::read_toml;
-use plant_proc::{ConfigError, Ship};
+use helm_config::read_toml;
+use helm_config::ConfigError;
+use helm_report::Table;
+use plant_proc::Ship;
 use serde::{Deserialize, Serialize};
 
-use crate::manoeuvre::{self, ManoeuvreError, ManoeuvreSetup, Side};
+use crate::ship::manoeuvre::{self, ManoeuvreError, ManoeuvreSetup, Side};
 
 /// A study: named variants, each a list of `key=value` ship overrides.
 #[derive(Debug, Clone, Deserialize)]
@@ -121,24 +122,32 @@ pub fn run(
 
 /// The rows as a Markdown table.
 pub fn markdown(rows: &[Row]) -> String {
-    let mut s = String::new();
-    let _ = writeln!(s, "| variant | source | advance stbd / port (L) | tactical diam. stbd / port (L) | 10/10 stbd 1st / 2nd (deg) | 20/20 stbd 1st / 2nd (deg) |");
-    let _ = writeln!(s, "|---|---|---|---|---|---|");
+    let mut t = Table::new([
+        "variant",
+        "source",
+        "advance stbd / port (L)",
+        "tactical diam. stbd / port (L)",
+        "10/10 stbd 1st / 2nd (deg)",
+        "20/20 stbd 1st / 2nd (deg)",
+    ]);
     for r in rows {
-        let _ = writeln!(
-            s,
-            "| {} | {} | {:.2} / {:.2} | {:.2} / {:.2} | {:.1} / {:.1} | {:.1} / {:.1} |",
-            r.name,
-            r.source,
-            r.advance_stbd_l,
-            r.advance_port_l,
-            r.tactical_diameter_stbd_l,
-            r.tactical_diameter_port_l,
-            r.zz10_overshoots_deg[0],
-            r.zz10_overshoots_deg[1],
-            r.zz20_overshoots_deg[0],
-            r.zz20_overshoots_deg[1]
-        );
+        t.row([
+            r.name.clone(),
+            r.source.clone(),
+            format!("{:.2} / {:.2}", r.advance_stbd_l, r.advance_port_l),
+            format!(
+                "{:.2} / {:.2}",
+                r.tactical_diameter_stbd_l, r.tactical_diameter_port_l
+            ),
+            format!(
+                "{:.1} / {:.1}",
+                r.zz10_overshoots_deg[0], r.zz10_overshoots_deg[1]
+            ),
+            format!(
+                "{:.1} / {:.1}",
+                r.zz20_overshoots_deg[0], r.zz20_overshoots_deg[1]
+            ),
+        ]);
     }
-    s
+    t.markdown()
 }

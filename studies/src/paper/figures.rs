@@ -5,8 +5,9 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::plot::PlotResult;
-use crate::simulate::Row;
+use helm_report::figure::padded_bounds;
+use helm_report::PlotResult;
+use scenario::Row;
 
 /// One panel of a time-series figure: title, y label, the value to plot.
 type Panel<'a> = (&'a str, &'a str, &'a dyn Fn(&Row) -> f64);
@@ -22,16 +23,7 @@ const COLOURS: [RGBColor; 4] = [
 ];
 
 fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (lo, hi) = values
-        .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-            (a.min(v), b.max(v))
-        });
-    if !lo.is_finite() {
-        return (-1.0, 1.0);
-    }
-    let pad = ((hi - lo) * 0.05).max(1e-9);
-    (lo - pad, hi + pad)
+    padded_bounds(values)
 }
 
 /// One time-series panel: every run's `value` against time.
@@ -171,57 +163,7 @@ pub fn write_all(
     waypoints: &[[f64; 2]],
     zoom_m: f64,
 ) -> PlotResult {
-    // Fig. 6: the path, whole and zoomed at each interior waypoint.
-    {
-        let file = dir.join("fig06_path.png");
-        let root = BitMapBackend::new(&file, (1500, 900)).into_drawing_area();
-        root.fill(&WHITE)?;
-        let root = root.titled(
-            &format!("Fig. 6  path following - {scenario_name}"),
-            ("sans-serif", 24),
-        )?;
-        let (main, side) = root.split_horizontally(950);
-        let (e0, e1) = bounds(
-            runs.iter()
-                .flat_map(|(_, r)| r.iter().map(|x| x.y_m))
-                .chain(waypoints.iter().map(|w| w[1])),
-        );
-        let (n0, n1) = bounds(
-            runs.iter()
-                .flat_map(|(_, r)| r.iter().map(|x| x.x_m))
-                .chain(waypoints.iter().map(|w| w[0])),
-        );
-        let half = 0.5 * (e1 - e0).max(n1 - n0);
-        let (ce, cn) = (0.5 * (e0 + e1), 0.5 * (n0 + n1));
-        track(
-            &main,
-            "track",
-            runs,
-            waypoints,
-            (ce - half, ce + half),
-            (cn - half, cn + half),
-            true,
-        )?;
-        let interior: Vec<[f64; 2]> = waypoints
-            .iter()
-            .skip(1)
-            .take(waypoints.len().saturating_sub(2))
-            .copied()
-            .collect();
-        let zooms = side.split_evenly((interior.len().max(1), 1));
-        for (k, (area, w)) in zooms.iter().zip(&interior).enumerate() {
-            track(
-                area,
-                &format!("zoom at WP{}", k + 2),
-                runs,
-                waypoints,
-                (w[1] - zoom_m, w[1] + zoom_m),
-                (w[0] - zoom_m, w[0] + zoom_m),
-                false,
-            )?;
-        }
-        root.present()?;
-    }
+    path_figure(dir, scenario_name, runs, waypoints, zoom_m)?;
     series_figure(
         &dir.join("fig07_cross_track.png"),
         &format!("Fig. 7  cross-track error - {scenario_name}"),
@@ -265,102 +207,97 @@ pub fn write_all(
         &format!("Fig. 11  h_hat and rho_hat - {scenario_name}"),
         &[
             ("h (adaptive h_hat; fixed for SMC)", "rad/s", &|r: &Row| {
-                r.h_hat
+                r.h_hat_radps
             }),
             ("rho (fuzzy rho_hat; fixed for SMC)", "rad/s", &|r: &Row| {
-                r.rho_hat
+                r.rho_hat_radps
             }),
         ],
         runs,
     )?;
-    // Fig. 12: the estimate of the run that uses it, against the truth.
-    {
-        let file = dir.join("fig12_observer.png");
-        let root = BitMapBackend::new(&file, (1200, 800)).into_drawing_area();
-        root.fill(&WHITE)?;
-        let root = root.titled(
-            &format!("Fig. 12  FTDO estimate against the true Delta - {scenario_name}"),
-            ("sans-serif", 24),
+    observer_figure(dir, scenario_name, runs)
+}
+
+/// Fig. 6: the path, whole and zoomed at each interior waypoint.
+fn path_figure(
+    dir: &Path,
+    scenario_name: &str,
+    runs: &[Run],
+    waypoints: &[[f64; 2]],
+    zoom_m: f64,
+) -> PlotResult {
+    let file = dir.join("fig06_path.png");
+    let root = BitMapBackend::new(&file, (1500, 900)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let root = root.titled(
+        &format!("Fig. 6  path following - {scenario_name}"),
+        ("sans-serif", 24),
+    )?;
+    let (main, side) = root.split_horizontally(950);
+    let (e0, e1) = bounds(
+        runs.iter()
+            .flat_map(|(_, r)| r.iter().map(|x| x.y_m))
+            .chain(waypoints.iter().map(|w| w[1])),
+    );
+    let (n0, n1) = bounds(
+        runs.iter()
+            .flat_map(|(_, r)| r.iter().map(|x| x.x_m))
+            .chain(waypoints.iter().map(|w| w[0])),
+    );
+    let half = 0.5 * (e1 - e0).max(n1 - n0);
+    let (ce, cn) = (0.5 * (e0 + e1), 0.5 * (n0 + n1));
+    track(
+        &main,
+        "track",
+        runs,
+        waypoints,
+        (ce - half, ce + half),
+        (cn - half, cn + half),
+        true,
+    )?;
+    let interior: Vec<[f64; 2]> = waypoints
+        .iter()
+        .skip(1)
+        .take(waypoints.len().saturating_sub(2))
+        .copied()
+        .collect();
+    let zooms = side.split_evenly((interior.len().max(1), 1));
+    for (k, (area, w)) in zooms.iter().zip(&interior).enumerate() {
+        track(
+            area,
+            &format!("zoom at WP{}", k + 2),
+            runs,
+            waypoints,
+            (w[1] - zoom_m, w[1] + zoom_m),
+            (w[0] - zoom_m, w[0] + zoom_m),
+            false,
         )?;
-        let areas = root.split_evenly((runs.len().max(1), 1));
-        for ((name, rows), area) in runs.iter().zip(areas.iter()) {
-            let truth: Vec<(f64, f64)> = rows.iter().map(|r| (r.t_s, r.delta_true)).collect();
-            panel(
-                area,
-                &format!("{name}: Delta_hat (colour) and true Delta (black)"),
-                "rad/s",
-                &[(name, rows)],
-                &|r: &Row| r.delta_hat,
-                &[("true Delta", truth)],
-            )?;
-        }
-        root.present()?;
     }
+    root.present()?;
     Ok(())
 }
 
-/// The loop-latency percentile distribution on a log axis, with the period drawn.
-pub fn latency_png(
-    path: &Path,
-    rec: &crate::latency::Recorder,
-    period_ms: f64,
-    conditions: &str,
-) -> PlotResult {
-    let root = BitMapBackend::new(path, (1100, 650)).into_drawing_area();
+/// Fig. 12: the estimate of the run that uses it, against the truth.
+fn observer_figure(dir: &Path, scenario_name: &str, runs: &[Run]) -> PlotResult {
+    let file = dir.join("fig12_observer.png");
+    let root = BitMapBackend::new(&file, (1200, 800)).into_drawing_area();
     root.fill(&WHITE)?;
-    let h = &rec.total;
-    let pts: Vec<(f64, f64)> = h
-        .iter_quantiles(5)
-        .map(|v| {
-            (
-                1.0 / (1.0 - v.quantile_iterated_to()).max(1e-7),
-                v.value_iterated_to() as f64 / 1e3,
-            )
-        })
-        .collect();
-    let period_us = period_ms * 1e3;
-    let y_max = pts.iter().map(|p| p.1).fold(period_us, f64::max) * 2.0;
-    let y_min = pts
-        .iter()
-        .map(|p| p.1)
-        .fold(f64::INFINITY, f64::min)
-        .max(0.1)
-        / 2.0;
-    let x_max = pts.iter().map(|p| p.0).fold(10.0, f64::max) * 1.5;
-    let mut chart = ChartBuilder::on(&root)
-        .margin(15)
-        .caption(
-            format!(
-                "loop latency (state publish -> command at the plant), {conditions}, n = {}",
-                h.len()
-            ),
-            ("sans-serif", 18),
-        )
-        .x_label_area_size(45)
-        .y_label_area_size(70)
-        .build_cartesian_2d((1.0..x_max).log_scale(), (y_min..y_max).log_scale())?;
-    chart
-        .configure_mesh()
-        .x_desc("1 / (1 - percentile): 10 = p90, 100 = p99, 1000 = p99.9")
-        .y_desc("latency (us)")
-        .draw()?;
-    chart
-        .draw_series(LineSeries::new(pts.iter().copied(), BLUE.stroke_width(2)))?
-        .label("loop latency")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
-    chart
-        .draw_series(LineSeries::new(
-            vec![(1.0, period_us), (x_max, period_us)],
-            RED.stroke_width(2),
-        ))?
-        .label(format!("period {period_ms:.2} ms"))
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
+    let root = root.titled(
+        &format!("Fig. 12  FTDO estimate against the true Delta - {scenario_name}"),
+        ("sans-serif", 24),
+    )?;
+    let areas = root.split_evenly((runs.len().max(1), 1));
+    for ((name, rows), area) in runs.iter().zip(areas.iter()) {
+        let truth: Vec<(f64, f64)> = rows.iter().map(|r| (r.t_s, r.delta_true_radps)).collect();
+        panel(
+            area,
+            &format!("{name}: Delta_hat (colour) and true Delta (black)"),
+            "rad/s",
+            &[(name, rows)],
+            &|r: &Row| r.delta_hat_radps,
+            &[("true Delta", truth)],
+        )?;
+    }
     root.present()?;
     Ok(())
 }

@@ -7,7 +7,7 @@ use observer_proc::convergence::{Experiment, Settling};
 use observer_proc::FtdoConfig;
 use plotters::prelude::*;
 
-use crate::plot::PlotResult;
+use helm_report::{PlotResult, Table};
 
 /// Initial errors tried (rad/s), both signs.
 pub const ERRORS: [f64; 9] = [1e-3, 1e-2, 1e-1, 1.0, 1e1, 1e2, 1e3, 1e4, 1e6];
@@ -38,11 +38,15 @@ pub fn markdown(rows: &[(f64, Settling, Settling)], tolerance: f64) -> String {
         s.time_s
             .map_or("did not settle".to_string(), |t| format!("{t:.1}"))
     };
-    let mut out = String::from("| initial error (rad/s) | settling time, constant Delta (s) | settling time, varying Delta (s) |\n|---|---|---|\n");
+    let mut t = Table::new([
+        "initial error (rad/s)",
+        "settling time, constant Delta (s)",
+        "settling time, varying Delta (s)",
+    ]);
     for (e0, c, v) in rows {
-        out += &format!("| {e0:e} | {} | {} |\n", f(c), f(v));
+        t.row([format!("{e0:e}"), f(c), f(v)]);
     }
-    out + &format!("\nsettled = |Delta_hat - Delta| stays below {tolerance:e} rad/s\n")
+    t.markdown() + &format!("\nsettled = |Delta_hat - Delta| stays below {tolerance:e} rad/s\n")
 }
 
 /// Settling time against initial error on a log axis.

@@ -5,7 +5,7 @@ use nalgebra::{Matrix3, Vector3};
 use plant_proc::Ship;
 use serde::Serialize;
 
-use crate::manoeuvre::{self, ManoeuvreError, ManoeuvreSetup, Sample, Side};
+use crate::ship::manoeuvre::{self, ManoeuvreError, ManoeuvreSetup, Sample, Side};
 
 /// One fit.
 #[derive(Debug, Clone, Serialize)]

@@ -1,0 +1,12 @@
+//! # helm-report
+//!
+//! What the tools show a person, in one place: PNG figures drawn with plotters
+//! ([`figure`]), with one error type, [`PlotError`]; and tables ([`Table`]), as
+//! GitHub Markdown for the README and reports or as aligned text for a terminal.
+//! Used by the offline studies and by the runtime's outputs alike.
+
+pub mod figure;
+pub mod table;
+
+pub use figure::{PlotError, PlotResult};
+pub use table::Table;

@@ -1,0 +1,143 @@
+//! The scenario file as written (`scenarios/*.toml`): ship, initial state, path,
+//! every gain, environment and timing of one closed-loop run. Every table refuses
+//! unknown keys.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use control_proc::{AdaptiveGain, ControllerKind, FuzzyConfig, ReachingLaw, SmcGains};
+use helm_math::{NomotoModel, SlidingSurface, SwitchRule};
+use observer_proc::FtdoConfig;
+use plant_proc::EnvironmentConfig;
+use serde::{Deserialize, Serialize};
+
+/// A scenario file as written.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// Short name.
+    pub name: String,
+    /// What the scenario is for.
+    pub description: String,
+    /// Ship file, relative to the scenario file.
+    pub ship: PathBuf,
+    /// Rudder variant of the ship (default: its `[rudder]`).
+    #[serde(default)]
+    pub rudder_variant: Option<String>,
+    /// Controller that `supervisor run` uses.
+    pub controller: ControllerKind,
+    /// Simulated duration (s).
+    pub duration_s: f64,
+    /// Time steps.
+    pub timing: Timing,
+    /// Initial state.
+    pub initial: Initial,
+    /// Path and switching rule.
+    pub guidance: Guidance,
+    /// Name of the design model in use, a key of `design_models`.
+    pub design_model: String,
+    /// Nomoto design models by name (`identified` from the plant, `paper`, ...).
+    pub design_models: BTreeMap<String, NomotoModel>,
+    /// Controller gains.
+    pub control: ControlSection,
+    /// Observer gains.
+    pub observer: FtdoConfig,
+    /// How the metrics are computed.
+    pub metrics: MetricsConfig,
+    /// Wind, waves, current.
+    #[serde(default)]
+    pub environment: EnvironmentConfig,
+    /// Real-time privileges for `supervisor run` (`--rt` asks for all of them).
+    #[serde(default)]
+    pub realtime: RealtimeConfig,
+}
+
+/// Real-time privileges the processes ask for (each falls back with a warning).
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RealtimeConfig {
+    /// SCHED_FIFO priority (1-99); none = the default scheduler.
+    #[serde(default)]
+    pub fifo_priority: Option<u8>,
+    /// Pin plant and controller to CPU 0 and the observer to CPU 1.
+    #[serde(default)]
+    pub pin: bool,
+    /// mlockall.
+    #[serde(default)]
+    pub mlockall: bool,
+    /// Hold /dev/cpu_dma_latency at 0.
+    #[serde(default)]
+    pub dma_latency_zero: bool,
+}
+
+/// Controller gains (the design model is chosen by name, see `design_model`).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControlSection {
+    /// Sliding surface.
+    pub surface: SlidingSurface,
+    /// Reaching law.
+    pub reaching: ReachingLaw,
+    /// SMC gains.
+    pub smc: SmcGains,
+    /// Adaptive gain.
+    pub adaptive: AdaptiveGain,
+    /// Fuzzy smoothing gain.
+    pub fuzzy: FuzzyConfig,
+}
+
+/// Time steps.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Timing {
+    /// Plant RK4 step (s).
+    pub plant_step_s: f64,
+    /// Control period (s), a whole multiple of the plant step.
+    pub control_period_s: f64,
+    /// U -> 0 guard of the plant (m/s).
+    pub speed_floor_mps: f64,
+}
+
+/// Initial state and propulsion.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Initial {
+    /// North (m).
+    pub x_m: f64,
+    /// East (m).
+    pub y_m: f64,
+    /// Heading (deg).
+    pub heading_deg: f64,
+    /// Surge through the water (m/s).
+    pub u_mps: f64,
+    /// Sway through the water (m/s).
+    pub v_mps: f64,
+    /// Yaw rate (deg/s).
+    pub r_dps: f64,
+    /// Rudder angle (deg).
+    pub rudder_deg: f64,
+    /// Propeller revolutions, held constant (rpm).
+    pub propeller_rpm: f64,
+}
+
+/// Path.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Guidance {
+    /// Waypoints [north, east] (m).
+    pub waypoints_m: Vec<[f64; 2]>,
+    /// Segment switching rule.
+    pub switching: SwitchRule,
+}
+
+/// Metric definitions.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MetricsConfig {
+    /// Radius around each interior waypoint for the turn metrics (m).
+    pub turn_window_m: f64,
+    /// |e_y| band that counts as settled onto the first segment (m).
+    pub settle_band_m: f64,
+    /// Half-width of the corridor the tests hold the retuned runs to (m).
+    pub corridor_m: f64,
+}

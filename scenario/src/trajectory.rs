@@ -1,0 +1,134 @@
+//! One row per control step: what `trajectory.csv` holds, built from the samples
+//! the processes exchange, by `simulate` and `run` alike (that is why lockstep
+//! equals offline byte for byte), and its CSV writer.
+
+use std::io::Write as _;
+use std::path::Path;
+
+use helm_math::{NomotoModel, SlidingSurface};
+use ipc_types::{command_flags, RudderCommand, ShipState};
+use serde::Serialize;
+
+/// One control step, as written to `trajectory.csv`.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Row {
+    /// Time (s).
+    pub t_s: f64,
+    /// North (m).
+    pub x_m: f64,
+    /// East (m).
+    pub y_m: f64,
+    /// Heading wrapped to (-180, 180] (deg).
+    pub psi_deg: f64,
+    /// Surge over ground (m/s).
+    pub u_mps: f64,
+    /// Sway over ground (m/s).
+    pub v_mps: f64,
+    /// Yaw rate (deg/s).
+    pub r_dps: f64,
+    /// Rudder command after saturation (deg).
+    pub rudder_cmd_deg: f64,
+    /// Rudder angle applied (deg).
+    pub rudder_deg: f64,
+    /// Cross-track error (m).
+    pub e_y_m: f64,
+    /// Heading error (deg).
+    pub e_psi_deg: f64,
+    /// Sliding variable (rad).
+    pub s_rad: f64,
+    /// h (fixed for SMC) (rad/s).
+    pub h_hat_radps: f64,
+    /// rho (fixed for SMC) (rad/s).
+    pub rho_hat_radps: f64,
+    /// Observer estimate available at this step (rad/s); subtracted only by afsmc-ftdo.
+    pub delta_hat_radps: f64,
+    /// The plant's true matched uncertainty s_dot - A - B delta_applied (rad/s).
+    pub delta_true_radps: f64,
+    /// Active segment (0 = WP1 -> WP2).
+    pub segment: usize,
+    /// Unsaturated rudder demand (deg).
+    pub rudder_demand_deg: f64,
+    /// The demand was beyond the rudder limit.
+    pub saturated: bool,
+    /// The gear's rate limit acted during the period.
+    pub rate_limited: bool,
+    /// Along-track distance on the active segment (m).
+    pub along_m: f64,
+}
+
+/// Builds row k from state k, command k, and whether the gear was rate-limited
+/// during period k (reported by state k+1). Shared by `simulate` and `run`.
+pub fn assemble_row(
+    s: &ShipState,
+    c: &RudderCommand,
+    rate_limited: bool,
+    surface: &SlidingSurface,
+    design: &NomotoModel,
+) -> Row {
+    // The truth, from the plant's own derivatives at state k.
+    let e_y_dot = s.u_mps * c.e_psi_rad.sin() + s.v_mps * c.e_psi_rad.cos();
+    let s_dot = surface.lambda1_per_m * e_y_dot
+        + surface.lambda2 * s.r_radps
+        + surface.lambda3_s * s.r_dot_radps2;
+    let delta_true = s_dot - c.a - surface.b_term(design) * s.rudder_rad;
+    Row {
+        t_s: s.t_s,
+        x_m: s.x_m,
+        y_m: s.y_m,
+        psi_deg: helm_math::wrap_pi(s.heading_rad).to_degrees(),
+        u_mps: s.u_mps,
+        v_mps: s.v_mps,
+        r_dps: s.r_radps.to_degrees(),
+        rudder_cmd_deg: c.command_rad.to_degrees(),
+        rudder_deg: s.rudder_rad.to_degrees(),
+        e_y_m: c.e_y_m,
+        e_psi_deg: c.e_psi_rad.to_degrees(),
+        s_rad: c.s,
+        h_hat_radps: c.h_hat,
+        rho_hat_radps: c.rho_hat,
+        delta_hat_radps: c.delta_hat_input,
+        delta_true_radps: delta_true,
+        segment: c.segment as usize,
+        rudder_demand_deg: c.demand_rad.to_degrees(),
+        saturated: c.flags & command_flags::SATURATED != 0,
+        rate_limited,
+        along_m: c.along_m,
+    }
+}
+
+/// Column order of `trajectory.csv`; every name carries its unit (README,
+/// "The trajectory file").
+pub const CSV_HEADER: &str = "t_s,x_m,y_m,psi_deg,u_mps,v_mps,r_dps,rudder_cmd_deg,rudder_deg,e_y_m,e_psi_deg,s_rad,h_hat_radps,rho_hat_radps,delta_hat_radps,delta_true_radps,segment,rudder_demand_deg,saturated,rate_limited";
+
+/// Writes rows as CSV at full precision, so two runs compare bit for bit.
+pub fn write_csv(path: &Path, rows: &[Row]) -> std::io::Result<()> {
+    let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
+    writeln!(f, "{CSV_HEADER}")?;
+    for r in rows {
+        writeln!(
+            f,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            r.t_s,
+            r.x_m,
+            r.y_m,
+            r.psi_deg,
+            r.u_mps,
+            r.v_mps,
+            r.r_dps,
+            r.rudder_cmd_deg,
+            r.rudder_deg,
+            r.e_y_m,
+            r.e_psi_deg,
+            r.s_rad,
+            r.h_hat_radps,
+            r.rho_hat_radps,
+            r.delta_hat_radps,
+            r.delta_true_radps,
+            r.segment,
+            r.rudder_demand_deg,
+            u8::from(r.saturated),
+            u8::from(r.rate_limited)
+        )?;
+    }
+    f.flush()
+}

@@ -1,0 +1,14 @@
+//! # studies
+//!
+//! The offline studies, by subject. They link the process libraries and the
+//! [`scenario`] crate directly and never the runtime: the crate builds without
+//! iceoryx2.
+//!
+//! - [`ship`]: the plant on its own: standard manoeuvres, validation against
+//!   free-running tests, the coefficient sensitivity study, Nomoto identification.
+//! - [`paper`]: the closed loop of Li, Bao & Guo (2025): every controller on one
+//!   scenario, the paper's metrics and figures 6-12, and the observer's settling
+//!   time against its initial error.
+
+pub mod paper;
+pub mod ship;

@@ -1,0 +1,64 @@
+//! `supervisor simulate`: every requested controller on one scenario, with the
+//! trajectory CSVs, the metrics and the figures written into one folder.
+
+use std::path::{Path, PathBuf};
+
+use control_proc::ControllerKind;
+use plant_proc::Environment;
+
+use scenario::closed_loop::simulate;
+use scenario::trajectory::write_csv;
+use scenario::{Row, Scenario};
+
+use crate::paper::metrics::{self, Metrics};
+
+/// Runs `kinds` on `scenario`, writes `out/<controller>/trajectory.csv`,
+/// `out/metrics.json`, `out/metrics.md` and the figures; returns the metrics.
+/// `progress(controller, fraction)` reports how far each run is.
+pub fn simulate_all(
+    scenario: &Scenario,
+    kinds: &[ControllerKind],
+    out: &Path,
+    mut progress: impl FnMut(&str, f64),
+) -> anyhow::Result<Vec<Metrics>> {
+    use anyhow::Context;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let env = Environment::new(&scenario.file.environment, &scenario.ship, &scenario.path)?;
+    let mut runs: Vec<(ControllerKind, Vec<Row>)> = Vec::new();
+    for &kind in kinds {
+        let rows = simulate(scenario, kind, env.clone(), |f| progress(kind.name(), f))?;
+        let dir: PathBuf = out.join(kind.name());
+        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+        let csv = dir.join("trajectory.csv");
+        write_csv(&csv, &rows).with_context(|| format!("writing {}", csv.display()))?;
+        runs.push((kind, rows));
+    }
+    let all: Vec<Metrics> = runs
+        .iter()
+        .map(|(k, rows)| metrics::compute(scenario, k.name(), rows))
+        .collect();
+    let json = serde_json::json!({
+        "scenario": scenario.file.name,
+        "scenario_file": scenario.path,
+        "scenario_hash": scenario.hash,
+        "switching_rule": scenario.file.guidance.switching,
+        "controllers": all,
+    });
+    std::fs::write(
+        out.join("metrics.json"),
+        serde_json::to_string_pretty(&json)?,
+    )
+    .context("writing metrics.json")?;
+    std::fs::write(out.join("metrics.md"), metrics::markdown(scenario, &all))
+        .context("writing metrics.md")?;
+    let named: Vec<(&str, &[Row])> = runs.iter().map(|(k, r)| (k.name(), r.as_slice())).collect();
+    crate::paper::figures::write_all(
+        out,
+        &scenario.file.name,
+        &named,
+        &scenario.file.guidance.waypoints_m,
+        scenario.file.metrics.turn_window_m,
+    )
+    .with_context(|| format!("drawing the figures in {}", out.display()))?;
+    Ok(all)
+}

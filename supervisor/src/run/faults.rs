@@ -1,0 +1,300 @@
+//! Faults and what the supervisor does about them: the event record, and the one
+//! place where a fault becomes a decision (record, safe state, restart, stop).
+
+use serde::Serialize;
+
+use crate::run::options::{Policy, RunOptions};
+use crate::run::process::Process;
+
+/// What happened, as written to `events.jsonl`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EventKind {
+    /// A command had not arrived by the plant's next tick.
+    DeadlineMiss,
+    /// The rudder demand stayed beyond the limit for too long.
+    SaturationFault,
+    /// A process stopped sending heartbeats.
+    Hung,
+    /// A process exited before finishing its run.
+    Died,
+    /// The supervisor received SIGINT or SIGTERM.
+    Interrupted,
+    /// A process was restarted.
+    Restart,
+    /// The plant was ordered into a safe state.
+    SafeState,
+    /// The stop ladder asked every process to stop.
+    StopRequest,
+    /// The stop ladder sent SIGTERM.
+    Sigterm,
+    /// The stop ladder sent SIGKILL.
+    Sigkill,
+    /// A process exited.
+    Exit,
+}
+
+impl EventKind {
+    /// Whether this event is a fault (the rest are the supervisor's own actions).
+    pub fn is_fault(self) -> bool {
+        matches!(
+            self,
+            EventKind::DeadlineMiss
+                | EventKind::SaturationFault
+                | EventKind::Hung
+                | EventKind::Died
+                | EventKind::Interrupted
+                | EventKind::Restart
+                | EventKind::SafeState
+        )
+    }
+}
+
+/// What the supervisor did, as written to `events.jsonl`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Action {
+    /// Nothing.
+    #[serde(rename = "none")]
+    None,
+    /// Recorded only.
+    #[serde(rename = "record")]
+    Record,
+    /// Ordered the rudder midships.
+    #[serde(rename = "safe-midships")]
+    SafeMidships,
+    /// Ordered the last command held.
+    #[serde(rename = "safe-hold")]
+    SafeHold,
+    /// Decided to restart the process.
+    #[serde(rename = "restart")]
+    Restart,
+    /// The process was started again.
+    #[serde(rename = "restarted")]
+    Restarted,
+    /// Decided to stop the loop.
+    #[serde(rename = "stop")]
+    Stop,
+    /// Sent a request to the processes.
+    #[serde(rename = "request")]
+    Request,
+    /// Sent SIGTERM.
+    #[serde(rename = "SIGTERM")]
+    Sigterm,
+    /// Sent SIGKILL.
+    #[serde(rename = "SIGKILL")]
+    Sigkill,
+}
+
+/// One fault or action, stamped.
+#[derive(Debug, Clone, Serialize)]
+pub struct Event {
+    /// Wall time since the run began (s).
+    pub wall_s: f64,
+    /// Ship time (s), if known.
+    pub ship_s: Option<f64>,
+    /// What happened.
+    pub kind: EventKind,
+    /// Which process, if any.
+    pub process: Option<Process>,
+    /// Details.
+    pub detail: String,
+    /// What the supervisor did.
+    pub action: Action,
+}
+
+/// The safe states the plant can be ordered into.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SafeState {
+    /// Rudder midships, commands ignored.
+    Midships,
+    /// The last command held, new ones ignored.
+    HoldLast,
+}
+
+impl SafeState {
+    /// The request sample's value.
+    pub fn request(self) -> u32 {
+        match self {
+            SafeState::Midships => ipc_types::request::SAFE_MIDSHIPS,
+            SafeState::HoldLast => ipc_types::request::SAFE_HOLD,
+        }
+    }
+
+    /// The order in words.
+    pub fn describe(self) -> &'static str {
+        match self {
+            SafeState::Midships => "rudder midships",
+            SafeState::HoldLast => "hold the last command",
+        }
+    }
+}
+
+/// A fault the supervisor must decide about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Fault {
+    /// Commands missing at the plant's tick.
+    DeadlineMiss,
+    /// Rudder demand beyond the limit for too long.
+    Saturation,
+    /// A process exited before its end.
+    Died(Process),
+    /// A process fell silent.
+    Hung(Process),
+}
+
+impl Fault {
+    /// The event that records it.
+    pub fn event_kind(self) -> EventKind {
+        match self {
+            Fault::DeadlineMiss => EventKind::DeadlineMiss,
+            Fault::Saturation => EventKind::SaturationFault,
+            Fault::Died(_) => EventKind::Died,
+            Fault::Hung(_) => EventKind::Hung,
+        }
+    }
+}
+
+/// Why a run stopped; each reason has its own exit code.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case", tag = "reason")]
+pub enum StopReason {
+    /// Every process finished its run and every period has its row.
+    Finished,
+    /// A policy (`--on-deadline-miss stop`, `--on-saturation stop`) stopped it.
+    Policy {
+        /// The fault the policy answered.
+        fault: Fault,
+    },
+    /// A process died or hung and no restart was left.
+    ProcessFault {
+        /// The fault.
+        fault: Fault,
+    },
+    /// SIGINT or SIGTERM reached the supervisor.
+    Interrupted,
+    /// Every process ended, but not every period has a row.
+    Incomplete,
+}
+
+impl StopReason {
+    /// The supervisor's exit code for this reason (README, "Exit codes").
+    pub fn exit_code(self) -> i32 {
+        match self {
+            StopReason::Finished => 0,
+            StopReason::Policy { .. } => 3,
+            StopReason::ProcessFault { .. } => 4,
+            StopReason::Incomplete => 5,
+            StopReason::Interrupted => 130,
+        }
+    }
+}
+
+/// What to do about a fault.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Decision {
+    /// Write it down and carry on.
+    Record,
+    /// Order the plant into a safe state and carry on.
+    SafeState(SafeState),
+    /// Start the process again from the state in the samples.
+    Restart(Process),
+    /// Stop the loop.
+    Stop(StopReason),
+}
+
+impl Decision {
+    /// The action recorded with the fault's event.
+    pub fn action(self) -> Action {
+        match self {
+            Decision::Record => Action::Record,
+            Decision::SafeState(SafeState::Midships) => Action::SafeMidships,
+            Decision::SafeState(SafeState::HoldLast) => Action::SafeHold,
+            Decision::Restart(_) => Action::Restart,
+            Decision::Stop(_) => Action::Stop,
+        }
+    }
+}
+
+/// The one place a fault becomes a decision: the policies for misses and
+/// saturation, restarts while `restarts_used < --max-restarts` for dead or hung
+/// processes, a stop otherwise.
+pub fn decide(fault: Fault, opts: &RunOptions, restarts_used: u32) -> Decision {
+    let by_policy = |policy: Policy| match policy {
+        Policy::Record => Decision::Record,
+        Policy::SafeMidships => Decision::SafeState(SafeState::Midships),
+        Policy::SafeHold => Decision::SafeState(SafeState::HoldLast),
+        Policy::Stop => Decision::Stop(StopReason::Policy { fault }),
+    };
+    match fault {
+        Fault::DeadlineMiss => by_policy(opts.on_deadline_miss),
+        Fault::Saturation => by_policy(opts.on_saturation),
+        Fault::Died(p) | Fault::Hung(p) if restarts_used < opts.max_restarts => {
+            Decision::Restart(p)
+        }
+        Fault::Died(_) | Fault::Hung(_) => Decision::Stop(StopReason::ProcessFault { fault }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        run: RunOptions,
+    }
+
+    fn opts(args: &[&str]) -> RunOptions {
+        Cli::parse_from(std::iter::once("run").chain(args.iter().copied())).run
+    }
+
+    #[test]
+    fn misses_follow_their_policy() {
+        let o = opts(&["--on-deadline-miss", "safe-hold"]);
+        assert_eq!(
+            decide(Fault::DeadlineMiss, &o, 0),
+            Decision::SafeState(SafeState::HoldLast)
+        );
+        assert_eq!(decide(Fault::Saturation, &o, 0), Decision::Record);
+        let o = opts(&["--on-saturation", "stop"]);
+        assert_eq!(
+            decide(Fault::Saturation, &o, 0),
+            Decision::Stop(StopReason::Policy {
+                fault: Fault::Saturation
+            })
+        );
+    }
+
+    #[test]
+    fn dead_processes_restart_until_the_limit_then_stop_the_loop() {
+        let o = opts(&["--max-restarts", "1"]);
+        let died = Fault::Died(Process::Controller);
+        assert_eq!(decide(died, &o, 0), Decision::Restart(Process::Controller));
+        assert_eq!(
+            decide(died, &o, 1),
+            Decision::Stop(StopReason::ProcessFault { fault: died })
+        );
+    }
+
+    #[test]
+    fn every_stop_reason_has_its_own_exit_code() {
+        let f = Fault::Hung(Process::Plant);
+        let codes = [
+            StopReason::Finished,
+            StopReason::Policy { fault: f },
+            StopReason::ProcessFault { fault: f },
+            StopReason::Interrupted,
+            StopReason::Incomplete,
+        ]
+        .map(StopReason::exit_code);
+        let mut unique = codes.to_vec();
+        unique.sort_unstable();
+        unique.dedup();
+        assert_eq!(unique.len(), codes.len());
+        assert_eq!(StopReason::Finished.exit_code(), 0);
+    }
+}

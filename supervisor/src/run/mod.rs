@@ -1,0 +1,376 @@
+//! `supervisor run`: the full loop as real processes over iceoryx2. Creates every
+//! service (one publisher each), starts plant, controller and observer, watches
+//! them, records latencies, decides about faults by policy, stops them with a
+//! ladder, and writes the run's files.
+//!
+//! - [`options`]: the command line and the policies;
+//! - [`process`]: the processes as a type;
+//! - [`launch`]: binaries, services, spawning, restart configurations;
+//! - [`watch`]: samples, rows, latencies and health while the loop runs;
+//! - [`faults`]: events, and the one place a fault becomes a decision;
+//! - [`stop`]: the stop ladder;
+//! - [`latency`]: HdrHistogram recorders and their files;
+//! - [`outputs`]: the summary and the files of the run.
+
+pub mod faults;
+pub mod latency;
+pub mod launch;
+pub mod options;
+pub mod outputs;
+pub mod process;
+pub mod stop;
+pub mod watch;
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use anyhow::Context;
+use control_proc::ControllerKind;
+use ipc_types::service;
+use rt_shell::ipc::{node, termination_requested, IpcNode, Receiver, Sender};
+use rt_shell::monotonic_ns;
+use scenario::Scenario;
+
+pub use faults::StopReason;
+pub use options::{Policy, RunOptions};
+pub use outputs::Summary;
+
+use faults::{decide, Action, Decision, EventKind, Fault};
+use launch::{Children, ConfigSource, Launcher, Privileges};
+use process::{PerProcess, Process};
+use watch::{Found, Inputs, Rules, Watch};
+
+/// A run's inputs, checked before anything is started.
+struct Plan {
+    scenario: Scenario,
+    controller: ControllerKind,
+    duration_s: f64,
+    periods: u64,
+    control_period_s: f64,
+    period_ms: f64,
+}
+
+fn plan(opts: &RunOptions) -> anyhow::Result<Plan> {
+    let scenario = Scenario::load_with(&opts.scenario, &opts.overrides)?;
+    let controller = opts.controller.unwrap_or(scenario.file.controller);
+    let duration_s = opts.duration_s.unwrap_or(scenario.file.duration_s);
+    anyhow::ensure!(
+        duration_s > 0.0 && duration_s.is_finite(),
+        "--duration-s {duration_s}: expected a positive number of seconds"
+    );
+    anyhow::ensure!(
+        opts.realtime_factor > 0.0 && opts.realtime_factor.is_finite(),
+        "--realtime-factor {}: expected > 0",
+        opts.realtime_factor
+    );
+    let control_period_s = scenario.file.timing.control_period_s;
+    let period_ms = opts
+        .period_ms
+        .unwrap_or(1e3 * control_period_s / opts.realtime_factor);
+    anyhow::ensure!(
+        (0.05..=10_000.0).contains(&period_ms),
+        "--period-ms {period_ms}: expected 0.05 to 10000 ms"
+    );
+    Ok(Plan {
+        periods: scenario.periods(duration_s),
+        scenario,
+        controller,
+        duration_s,
+        control_period_s,
+        period_ms,
+    })
+}
+
+/// `--rt` asks for everything; otherwise the scenario's `[realtime]` table.
+fn privileges(opts: &RunOptions, scn: &Scenario) -> Privileges {
+    let r = scn.file.realtime;
+    Privileges {
+        fifo_priority: if opts.rt { Some(50) } else { r.fifo_priority },
+        pin: opts.rt || r.pin,
+        mlockall: opts.rt || r.mlockall,
+        dma_latency_zero: opts.rt || r.dma_latency_zero,
+    }
+}
+
+/// A loop being watched: its processes and its ends of the services.
+struct Running<'a> {
+    opts: &'a RunOptions,
+    source: ConfigSource<'a>,
+    launcher: Launcher,
+    cfg_dir: PathBuf,
+    children: Children,
+    inputs: Inputs,
+    requests: Sender<ipc_types::SupervisorRequest>,
+    node: IpcNode,
+    restarts: u32,
+    safe_ordered: bool,
+}
+
+/// Runs the loop; returns the summary (also written to `out/summary.json`).
+pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
+    let plan = plan(opts)?;
+    let out = &opts.out;
+    let cfg_dir = out.join("config");
+    for d in [out.clone(), cfg_dir.clone(), out.join("latency")] {
+        std::fs::create_dir_all(&d).with_context(|| format!("creating {}", d.display()))?;
+    }
+    let source = ConfigSource {
+        scenario: &plan.scenario,
+        controller: plan.controller,
+        periods: plan.periods,
+    };
+    let mut configs = PerProcess::<PathBuf>::default();
+    for p in Process::ALL {
+        configs[p] = write_config(&cfg_dir, p.name(), &source.fresh(p)?)?;
+    }
+    let binaries = launch::binaries(opts.bin_dir.as_deref())?;
+    let prefix = opts.prefix.clone().unwrap_or_else(launch::unique_prefix);
+    let node = node(&prefix, "supervisor")?;
+    let services = launch::create_services(&node)?;
+    let inputs = Inputs {
+        states: Receiver::open(&node, service::SHIP_STATE)?,
+        commands: Receiver::open(&node, service::RUDDER_COMMAND)?,
+        estimates: Receiver::open(&node, service::OBSERVER_ESTIMATE)?,
+        heartbeats: Receiver::open(&node, service::HEARTBEAT)?,
+    };
+    let requests = Sender::open(&node, service::SUPERVISOR)?;
+    let launcher = Launcher {
+        binaries,
+        prefix: prefix.clone(),
+        schedule: opts.schedule,
+        period_ns: (plan.period_ms * 1e6).round() as u64,
+        epoch_ns: monotonic_ns() + opts.startup_ms * 1_000_000,
+        privileges: privileges(opts, &plan.scenario),
+    };
+    let mut children = Children::default();
+    for p in Process::ALL {
+        children.0[p].child = Some(launcher.spawn(p, &configs[p])?);
+    }
+    let rules = Rules {
+        control_period_s: plan.control_period_s,
+        saturation_fault_s: opts.saturation_fault_s,
+        surface: plan.scenario.control.surface,
+        design: plan.scenario.control.design_model,
+    };
+    let mut w = Watch::new(rules, plan.periods);
+    let mut r = Running {
+        opts,
+        source,
+        launcher,
+        cfg_dir,
+        children,
+        inputs,
+        requests,
+        node,
+        restarts: 0,
+        safe_ordered: false,
+    };
+    let reason = r.watch(&mut w, &plan)?;
+    let reason = r.finish(&mut w, reason, plan.periods);
+    let facts = outputs::RunFacts {
+        scenario: &opts.scenario,
+        scenario_hash: &plan.scenario.hash,
+        controller: plan.controller.name(),
+        schedule: opts.schedule,
+        period_ms: plan.period_ms,
+        control_period_s: plan.control_period_s,
+        periods_planned: plan.periods,
+        rt_requested: privileges(opts, &plan.scenario) != Privileges::default(),
+        prefix: &prefix,
+    };
+    let summary = outputs::summary(&facts, &w, reason, r.children.exit_codes().0);
+    outputs::write_all(out, &w, &summary)?;
+    let all_exited = r.children.all_exited();
+    rt_shell::ipc::cleanup_dead_nodes(&r.node);
+    drop(r);
+    drop(services);
+    if all_exited {
+        if let Err(e) = rt_shell::ipc::remove_domain_segment(&prefix) {
+            eprintln!("supervisor: warning: {e}");
+        }
+    }
+    Ok(summary)
+}
+
+fn write_config(dir: &Path, name: &str, text: &str) -> anyhow::Result<PathBuf> {
+    let p = dir.join(format!("{name}.toml"));
+    std::fs::write(&p, text).with_context(|| format!("writing {}", p.display()))?;
+    Ok(p)
+}
+
+impl Running<'_> {
+    /// Watches until every process has finished or something stops the loop.
+    fn watch(&mut self, w: &mut Watch, plan: &Plan) -> anyhow::Result<StopReason> {
+        let heartbeat_timeout = Duration::from_millis(self.opts.heartbeat_timeout_ms);
+        let grace_startup = Duration::from_millis(self.opts.startup_ms) + heartbeat_timeout;
+        let mut last_status = Instant::now();
+        loop {
+            self.inputs.states.wait(Duration::from_millis(2));
+            w.drain(&self.inputs);
+            w.close_interval(false);
+            self.find_exits(w);
+            if Process::ALL.iter().all(|p| w.health[*p].finished) && self.children.all_exited() {
+                return Ok(StopReason::Finished);
+            }
+            if w.started.elapsed() > grace_startup {
+                self.find_hung(w, heartbeat_timeout);
+            }
+            let mut reason = self.decide_all(w)?;
+            if termination_requested(&self.node) {
+                w.event(
+                    EventKind::Interrupted,
+                    None,
+                    "SIGINT or SIGTERM received by the supervisor".into(),
+                    Action::Stop,
+                );
+                reason.get_or_insert(StopReason::Interrupted);
+            }
+            if let Some(r) = reason {
+                return Ok(r);
+            }
+            if self.opts.live_status && last_status.elapsed() > Duration::from_millis(250) {
+                last_status = Instant::now();
+                status_line(w, plan);
+            }
+        }
+    }
+
+    fn find_exits(&mut self, w: &mut Watch) {
+        for (p, code) in self.children.poll() {
+            if code != 0 || !w.health[p].finished {
+                w.found.push(Found {
+                    fault: Fault::Died(p),
+                    ship_s: w.ship_s(),
+                    detail: format!("exited with code {code} before finishing its run"),
+                });
+            } else {
+                w.event(
+                    EventKind::Exit,
+                    Some(p),
+                    "finished its run".into(),
+                    Action::None,
+                );
+            }
+        }
+    }
+
+    fn find_hung(&mut self, w: &mut Watch, timeout: Duration) {
+        for p in Process::ALL {
+            let h = w.health[p];
+            let stale = h.last_beat.is_none_or(|t| t.elapsed() > timeout);
+            if stale && !h.finished && self.children.running(p) {
+                w.found.push(Found {
+                    fault: Fault::Hung(p),
+                    ship_s: w.ship_s(),
+                    detail: format!("no heartbeat for {} ms", self.opts.heartbeat_timeout_ms),
+                });
+            }
+        }
+    }
+
+    /// Decides about every fault found, records each with its action, and acts.
+    fn decide_all(&mut self, w: &mut Watch) -> anyhow::Result<Option<StopReason>> {
+        let mut reason = None;
+        for f in std::mem::take(&mut w.found) {
+            let decision = decide(f.fault, self.opts, self.restarts);
+            record(w, &f, decision.action());
+            match decision {
+                Decision::Record => {}
+                Decision::SafeState(s) if !self.safe_ordered => {
+                    self.safe_ordered = true;
+                    stop::send_request(&self.requests, s.request());
+                    w.event(
+                        EventKind::SafeState,
+                        Some(Process::Plant),
+                        format!(
+                            "ordered the plant to {}; commands are ignored from now on",
+                            s.describe()
+                        ),
+                        Action::Request,
+                    );
+                }
+                Decision::SafeState(_) => {}
+                Decision::Restart(p) => {
+                    self.restarts += 1;
+                    self.restart(w, p)?;
+                }
+                Decision::Stop(r) => {
+                    reason.get_or_insert(r);
+                }
+            }
+        }
+        Ok(reason)
+    }
+
+    /// Restarts `p` from the state in the last samples it and its peers published
+    /// (killing it first if it is hung).
+    fn restart(&mut self, w: &mut Watch, p: Process) -> anyhow::Result<()> {
+        self.children.kill(p);
+        // The dead process still holds its publisher slot until its node is reclaimed.
+        rt_shell::ipc::cleanup_dead_nodes(&self.node);
+        let attempt = self.restarts;
+        let text = self.source.resume(p, &w.samples)?;
+        let path = write_config(
+            &self.cfg_dir,
+            &format!("{}-restart{attempt}", p.name()),
+            &text,
+        )?;
+        self.children.0[p].child = Some(self.launcher.spawn(p, &path)?);
+        self.children.0[p].code = None;
+        w.health[p].last_beat = Some(Instant::now());
+        w.event(
+            EventKind::Restart,
+            Some(p),
+            format!("restart {attempt} from {}", path.display()),
+            Action::Restarted,
+        );
+        Ok(())
+    }
+
+    /// Stops what still runs, takes the last samples, and settles the reason.
+    fn finish(&mut self, w: &mut Watch, reason: StopReason, periods: u64) -> StopReason {
+        if self.opts.live_status {
+            eprintln!();
+        }
+        stop::stop_ladder(w, &mut self.children, &self.requests);
+        w.drain(&self.inputs);
+        // Faults in the last samples are recorded; there is nothing left to act on.
+        for f in std::mem::take(&mut w.found) {
+            let action = decide(f.fault, self.opts, self.restarts).action();
+            record(w, &f, action);
+        }
+        w.assemble(true);
+        w.close_interval(true);
+        if reason == StopReason::Finished && w.samples.rows.len() as u64 != periods {
+            StopReason::Incomplete
+        } else {
+            reason
+        }
+    }
+}
+
+fn record(w: &mut Watch, f: &Found, action: Action) {
+    let process = match f.fault {
+        Fault::DeadlineMiss => Some(Process::Plant),
+        Fault::Saturation => Some(Process::Controller),
+        Fault::Died(p) | Fault::Hung(p) => Some(p),
+    };
+    w.events.push(faults::Event {
+        wall_s: w.wall_s(),
+        ship_s: f.ship_s,
+        kind: f.fault.event_kind(),
+        process,
+        detail: f.detail.clone(),
+        action,
+    });
+}
+
+fn status_line(w: &Watch, plan: &Plan) {
+    let t = w.ship_s().unwrap_or(0.0);
+    let p99 = w.latency.loop_latency.total.value_at_quantile(0.99) as f64 / 1e3;
+    let done = 100.0 * w.samples.next_row as f64 / plan.periods.max(1) as f64;
+    eprint!(
+        "\r  t = {t:7.1} / {:.0} s ship time  {done:5.1} %  misses {}  loop p99 {p99:8.1} us   ",
+        plan.duration_s, w.misses
+    );
+}

@@ -1,0 +1,125 @@
+//! The options of `supervisor run` (its command-line arguments) and the fault
+//! policies they choose.
+
+use std::path::PathBuf;
+
+use control_proc::ControllerKind;
+use rt_shell::Schedule;
+use serde::Serialize;
+
+use crate::run::faults::SafeState;
+
+/// What to do about a fault.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Policy {
+    /// Write it to events.jsonl and carry on.
+    Record,
+    /// Safe state: the plant puts the rudder midships and ignores commands; the loop goes on.
+    SafeMidships,
+    /// Safe state: the plant holds the last command it had and ignores new ones.
+    SafeHold,
+    /// Stop the loop.
+    Stop,
+}
+
+impl Policy {
+    /// The safe state this policy orders, if it orders one.
+    pub fn safe_state(self) -> Option<SafeState> {
+        match self {
+            Policy::SafeMidships => Some(SafeState::Midships),
+            Policy::SafeHold => Some(SafeState::HoldLast),
+            Policy::Record | Policy::Stop => None,
+        }
+    }
+}
+
+/// Options of a run (also its command-line arguments).
+#[derive(Debug, Clone, clap::Args)]
+pub struct RunOptions {
+    /// Scenario file.
+    #[arg(long, default_value = "scenarios/paper-retuned.toml")]
+    pub scenario: PathBuf,
+    /// Output folder.
+    #[arg(long, default_value = "out/run")]
+    pub out: PathBuf,
+    /// Schedule: event-triggered, time-triggered, or lockstep (= `simulate`).
+    #[arg(long, value_enum, default_value_t = Schedule::Event)]
+    pub schedule: Schedule,
+    /// Wall-clock period (ms); default: the control period / --realtime-factor.
+    #[arg(long)]
+    pub period_ms: Option<f64>,
+    /// Ship seconds per wall second.
+    #[arg(long, default_value_t = 50.0)]
+    pub realtime_factor: f64,
+    /// Ship time to run (s); default: the scenario's duration.
+    #[arg(long)]
+    pub duration_s: Option<f64>,
+    /// Controller (one: the loop runs one); default: the scenario's `controller`.
+    #[arg(long, value_parser = parse_controller)]
+    pub controller: Option<ControllerKind>,
+    /// Ask for SCHED_FIFO, core pinning, mlockall and /dev/cpu_dma_latency = 0.
+    #[arg(long)]
+    pub rt: bool,
+    /// A process silent for this long is hung (ms).
+    #[arg(long, default_value_t = 2000)]
+    pub heartbeat_timeout_ms: u64,
+    /// Rudder demand beyond the limit for longer than this is a fault (ship s).
+    #[arg(long, default_value_t = 120.0)]
+    pub saturation_fault_s: f64,
+    /// What to do on a deadline miss.
+    #[arg(long, value_enum, default_value_t = Policy::Record)]
+    pub on_deadline_miss: Policy,
+    /// What to do on a saturation fault.
+    #[arg(long, value_enum, default_value_t = Policy::Record)]
+    pub on_saturation: Policy,
+    /// Restart a dead or hung process up to this many times in a run (0 = stop the
+    /// loop instead). The restarted process resumes from the state in the samples.
+    #[arg(long, default_value_t = 0)]
+    pub max_restarts: u32,
+    /// Start-up time before tick 0 (ms).
+    #[arg(long, default_value_t = 500)]
+    pub startup_ms: u64,
+    /// Folder with plant-proc, control-proc, observer-proc (default: next to this program).
+    #[arg(long)]
+    pub bin_dir: Option<PathBuf>,
+    /// Print the live status line (set when stderr is a terminal).
+    #[arg(skip)]
+    pub live_status: bool,
+    /// Override a scenario value (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
+    /// iceoryx2 prefix (default: fresh per run; tests set it to find the run).
+    #[arg(long, hide = true)]
+    pub prefix: Option<String>,
+}
+
+/// Parses a controller name as the scenario files spell it; `all` is refused here,
+/// because a loop runs one controller.
+fn parse_controller(text: &str) -> Result<ControllerKind, String> {
+    ControllerKind::ALL
+        .into_iter()
+        .find(|k| k.name() == text)
+        .ok_or_else(|| {
+            let names: Vec<_> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
+            format!(
+                "expected one of {} (the loop runs one controller)",
+                names.join(", ")
+            )
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn run_accepts_one_controller_and_names_the_choices_otherwise() {
+        assert_eq!(
+            parse_controller("afsmc-ftdo"),
+            Ok(ControllerKind::AfsmcFtdo)
+        );
+        let e = parse_controller("all").unwrap_err();
+        assert!(e.contains("smc, afsmc, afsmc-ftdo"), "{e}");
+    }
+}

@@ -1,0 +1,246 @@
+//! What a run leaves behind: `summary.json`, `events.jsonl`, `trajectory.csv`,
+//! the latency files and `latency.png`, and the summary as a table.
+
+use std::collections::BTreeMap;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use helm_report::figure::PercentilePlot;
+use helm_report::Table;
+use ipc_types::rt_flags;
+use rt_shell::Schedule;
+use serde::Serialize;
+
+use crate::run::faults::StopReason;
+use crate::run::latency;
+use crate::run::process::Process;
+use crate::run::watch::Watch;
+
+/// The run's summary (`summary.json`).
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    /// Scenario file.
+    pub scenario: PathBuf,
+    /// SHA-256 of scenario and ship.
+    pub scenario_hash: String,
+    /// Controller.
+    pub controller: &'static str,
+    /// Schedule.
+    pub schedule: Schedule,
+    /// Wall-clock period (ms).
+    pub period_ms: f64,
+    /// Control period in ship time (s).
+    pub control_period_s: f64,
+    /// Ship seconds per wall second.
+    pub realtime_factor: f64,
+    /// Periods asked for.
+    pub periods_planned: u64,
+    /// Trajectory rows written.
+    pub periods_completed: u64,
+    /// Commands that had not arrived by the next tick.
+    pub deadline_misses: u64,
+    /// Number of fault events.
+    pub faults: usize,
+    /// Whether the run ended as planned.
+    pub completed: bool,
+    /// Why it stopped (its exit code follows from it).
+    pub stop_reason: StopReason,
+    /// Wall time of the run (s).
+    pub wall_s: f64,
+    /// Latency percentiles (us).
+    pub latency: BTreeMap<&'static str, latency::Percentiles>,
+    /// Real-time privileges asked for, and in force per process.
+    pub realtime: RealtimeSummary,
+    /// Process exit codes.
+    pub exit_codes: BTreeMap<&'static str, Option<i32>>,
+    /// iceoryx2 prefix of the run.
+    pub prefix: String,
+}
+
+/// Real-time privileges.
+#[derive(Debug, Clone, Serialize)]
+pub struct RealtimeSummary {
+    /// `--rt` was given.
+    pub requested: bool,
+    /// Per process: which of fifo, pinned, mlockall, dma_latency_zero were in force.
+    pub in_force: BTreeMap<&'static str, Vec<&'static str>>,
+}
+
+fn rt_names(flags: u32) -> Vec<&'static str> {
+    [
+        (rt_flags::FIFO, "fifo"),
+        (rt_flags::PINNED, "pinned"),
+        (rt_flags::MLOCKALL, "mlockall"),
+        (rt_flags::DMA_LATENCY_ZERO, "dma_latency_zero"),
+    ]
+    .iter()
+    .filter(|(b, _)| flags & b != 0)
+    .map(|(_, n)| *n)
+    .collect()
+}
+
+/// What the summary is made of besides the watch.
+pub struct RunFacts<'a> {
+    /// The scenario file.
+    pub scenario: &'a Path,
+    /// Its hash.
+    pub scenario_hash: &'a str,
+    /// The controller.
+    pub controller: &'static str,
+    /// The schedule.
+    pub schedule: Schedule,
+    /// Wall-clock period (ms).
+    pub period_ms: f64,
+    /// Control period (ship s).
+    pub control_period_s: f64,
+    /// Periods planned.
+    pub periods_planned: u64,
+    /// Real-time privileges were asked for.
+    pub rt_requested: bool,
+    /// The run's prefix.
+    pub prefix: &'a str,
+}
+
+/// Builds the summary of a watched run.
+pub fn summary(
+    f: &RunFacts,
+    w: &Watch,
+    reason: StopReason,
+    exit_codes: [Option<i32>; 3],
+) -> Summary {
+    let latency = w
+        .latency
+        .all()
+        .into_iter()
+        .map(|r| (r.name, r.percentiles()))
+        .collect();
+    Summary {
+        scenario: f.scenario.to_path_buf(),
+        scenario_hash: f.scenario_hash.to_string(),
+        controller: f.controller,
+        schedule: f.schedule,
+        period_ms: f.period_ms,
+        control_period_s: f.control_period_s,
+        realtime_factor: f.control_period_s * 1e3 / f.period_ms,
+        periods_planned: f.periods_planned,
+        periods_completed: w.samples.rows.len() as u64,
+        deadline_misses: w.misses,
+        faults: w.events.iter().filter(|e| e.kind.is_fault()).count(),
+        completed: reason == StopReason::Finished,
+        stop_reason: reason,
+        wall_s: w.wall_s(),
+        latency,
+        realtime: RealtimeSummary {
+            requested: f.rt_requested,
+            in_force: w
+                .health
+                .iter()
+                .map(|(p, h)| (p.name(), rt_names(h.rt_flags)))
+                .collect(),
+        },
+        exit_codes: Process::ALL
+            .iter()
+            .zip(exit_codes)
+            .map(|(p, c)| (p.name(), c))
+            .collect(),
+        prefix: f.prefix.to_string(),
+    }
+}
+
+/// Writes every file of the run into `out`.
+pub fn write_all(out: &Path, w: &Watch, s: &Summary) -> anyhow::Result<()> {
+    let lat_dir = out.join("latency");
+    scenario::trajectory::write_csv(&out.join("trajectory.csv"), &w.samples.rows)
+        .context("writing trajectory.csv")?;
+    let recorders = w.latency.all();
+    for r in &recorders {
+        r.write_hgrm(&lat_dir)
+            .with_context(|| format!("writing {}.hgrm", r.name))?;
+    }
+    latency::write_interval_log(&lat_dir.join("intervals.hlog"), &recorders)
+        .context("writing intervals.hlog")?;
+    let path = out.join("events.jsonl");
+    let mut ev = std::io::BufWriter::new(
+        std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
+    );
+    for e in &w.events {
+        writeln!(ev, "{}", serde_json::to_string(e)?)?;
+    }
+    ev.flush()?;
+    std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(s)?)
+        .context("writing summary.json")?;
+    let schedule = format!("{:?}", s.schedule).to_lowercase();
+    let h = &w.latency.loop_latency.total;
+    PercentilePlot {
+        histogram: h,
+        label: "loop latency",
+        caption: format!(
+            "loop latency (state publish -> command at the plant), {schedule} schedule, {:.2} ms period, n = {}",
+            s.period_ms,
+            h.len()
+        ),
+        limit_us: (s.period_ms * 1e3, format!("period {:.2} ms", s.period_ms)),
+    }
+    .write(&out.join("latency.png"))
+    .context("writing latency.png")?;
+    Ok(())
+}
+
+/// The summary as a table for the terminal.
+pub fn table(s: &Summary) -> String {
+    let status = if s.completed {
+        "completed".to_string()
+    } else {
+        format!("NOT completed ({})", reason_words(s.stop_reason))
+    };
+    let mut t = Table::new([
+        "latency (us)",
+        "n",
+        "p50",
+        "p90",
+        "p99",
+        "p99.9",
+        "p99.99",
+        "max",
+    ]);
+    for (name, p) in s.latency.iter().filter(|(_, p)| p.count > 0) {
+        let us = |x: f64| format!("{x:.1}");
+        t.row([
+            name.to_string(),
+            p.count.to_string(),
+            us(p.p50_us),
+            us(p.p90_us),
+            us(p.p99_us),
+            us(p.p99_9_us),
+            us(p.p99_99_us),
+            us(p.max_us),
+        ]);
+    }
+    format!(
+        "Loop: {} on {} ({} schedule), {:.2} ms period = {:.0}x real time\n  periods {} of {}, deadline misses {}, faults {}, {status}\n  real-time: requested {}, in force {:?}\n{}\n  wall time {:.1} s",
+        s.controller,
+        s.scenario.display(),
+        format!("{:?}", s.schedule).to_lowercase(),
+        s.period_ms,
+        s.realtime_factor,
+        s.periods_completed,
+        s.periods_planned,
+        s.deadline_misses,
+        s.faults,
+        s.realtime.requested,
+        s.realtime.in_force,
+        t.text(),
+        s.wall_s
+    )
+}
+
+fn reason_words(r: StopReason) -> String {
+    match r {
+        StopReason::Finished => "finished".into(),
+        StopReason::Policy { fault } => format!("stopped by policy on {fault:?}"),
+        StopReason::ProcessFault { fault } => format!("process fault: {fault:?}"),
+        StopReason::Interrupted => "interrupted".into(),
+        StopReason::Incomplete => "incomplete: some periods have no row".into(),
+    }
+}
