@@ -37,7 +37,7 @@ pub fn known_part(t_s: f64) -> f64 {
 
 impl Experiment {
     /// Runs from `initial_error` on the disturbance `delta(t)`.
-    pub fn run(&self, delta: impl Fn(f64) -> f64, initial_error: f64) -> Settling {
+    pub fn settle(&self, delta: impl Fn(f64) -> f64, initial_error: f64) -> Settling {
         let mut config = self.config;
         config.initial_estimate = delta(0.0) - initial_error;
         let mut obs = Ftdo::new(config);

@@ -40,7 +40,7 @@ fn converges_on_a_constant_disturbance_within_60_s_for_errors_up_to_1e4() {
     let e = experiment(Discretisation::SubstepsTrapezoidal);
     for e0 in ERRORS {
         for sign in [1.0, -1.0] {
-            let r = e.run(|_| 2e-3, sign * e0);
+            let r = e.settle(|_| 2e-3, sign * e0);
             let t = r
                 .time_s
                 .unwrap_or_else(|| panic!("did not settle from {}: {r:?}", sign * e0));
@@ -53,7 +53,7 @@ fn converges_on_a_constant_disturbance_within_60_s_for_errors_up_to_1e4() {
 fn converges_on_a_slowly_varying_disturbance() {
     let e = experiment(Discretisation::SubstepsTrapezoidal);
     for e0 in ERRORS {
-        let r = e.run(|t| 2e-3 * (0.01 * t).sin() + 1e-3, e0);
+        let r = e.settle(|t| 2e-3 * (0.01 * t).sin() + 1e-3, e0);
         let t = r
             .time_s
             .unwrap_or_else(|| panic!("did not settle from {e0}: {r:?}"));
@@ -67,7 +67,7 @@ fn converges_on_a_slowly_varying_disturbance() {
 #[test]
 fn settling_time_grows_with_the_initial_error() {
     let e = experiment(Discretisation::SubstepsTrapezoidal);
-    let t = |e0: f64| e.run(|_| 2e-3, e0).time_s.unwrap_or(f64::INFINITY);
+    let t = |e0: f64| e.settle(|_| 2e-3, e0).time_s.unwrap_or(f64::INFINITY);
     let (small, large) = (t(1e-2), t(1e4));
     assert!(large > small + 10.0, "1e-2: {small} s, 1e4: {large} s");
 }
@@ -77,9 +77,9 @@ fn settling_time_grows_with_the_initial_error() {
 #[test]
 fn plain_euler_at_the_control_rate_does_not_settle() {
     let euler = experiment(Discretisation::Euler);
-    let r = euler.run(|_| 2e-3, 1e-1);
+    let r = euler.settle(|_| 2e-3, 1e-1);
     assert!(r.time_s.is_none(), "{r:?}");
-    let sub = experiment(Discretisation::SubstepsTrapezoidal).run(|_| 2e-3, 1e-1);
+    let sub = experiment(Discretisation::SubstepsTrapezoidal).settle(|_| 2e-3, 1e-1);
     assert!(
         sub.final_error < 0.1 * r.final_error,
         "sub-stepped {} vs Euler {}",

@@ -15,7 +15,8 @@ pub fn monotonic_ns() -> u64 {
 }
 
 /// Sleeps until the absolute monotonic time `deadline_ns`; returns how late the
-/// wake-up was (ns), 0 if the deadline had already passed.
+/// wake-up was (ns). A deadline already past returns at once, and its lateness is
+/// how long ago it was: a missed tick shows in the lateness, not as 0.
 pub fn sleep_until_ns(deadline_ns: u64) -> u64 {
     let ts = TimeSpec::new(
         (deadline_ns / 1_000_000_000) as i64,
@@ -28,4 +29,30 @@ pub fn sleep_until_ns(deadline_ns: u64) -> u64 {
         &ts,
     ) {}
     monotonic_ns().saturating_sub(deadline_ns)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_clock_never_goes_back() {
+        let a = monotonic_ns();
+        let b = monotonic_ns();
+        assert!(a > 0 && b >= a);
+    }
+
+    #[test]
+    fn a_past_deadline_returns_at_once_with_its_whole_lateness() {
+        let now = monotonic_ns();
+        let late = sleep_until_ns(now - 5_000_000);
+        assert!(late >= 5_000_000, "{late}");
+    }
+
+    #[test]
+    fn a_future_deadline_is_not_woken_early() {
+        let deadline = monotonic_ns() + 2_000_000;
+        sleep_until_ns(deadline);
+        assert!(monotonic_ns() >= deadline);
+    }
 }

@@ -125,3 +125,27 @@ impl RtOptions {
         r
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn flags_name_exactly_the_privileges_in_force() {
+        use ipc_types::rt_flags::*;
+        assert_eq!(RtReport::default().flags(), 0);
+        let r = RtReport {
+            fifo_priority: Some(50),
+            mlockall: true,
+            ..RtReport::default()
+        };
+        assert_eq!(r.flags(), FIFO | MLOCKALL);
+    }
+
+    #[test]
+    fn asking_for_nothing_changes_nothing_and_warns_of_nothing() {
+        let r = RtOptions::default().apply();
+        assert_eq!(r.flags(), 0);
+        assert!(r.warnings.is_empty(), "{:?}", r.warnings);
+    }
+}

@@ -346,7 +346,7 @@ fn simulate_cmd(
 
 fn ftdo_convergence(scenario: &Path, tolerance: f64, plot: Option<&Path>) -> anyhow::Result<()> {
     let scn = Scenario::load(scenario)?;
-    let rows = convergence::run(
+    let rows = convergence::settling_table(
         scn.file.observer,
         scn.file.timing.control_period_s,
         tolerance,
@@ -373,7 +373,7 @@ fn validate(ship: &ShipArgs, reference: &Path, json: bool) -> anyhow::Result<()>
 
 fn sensitivity_cmd(ship: &ShipArgs, study: &Path, json: bool) -> anyhow::Result<()> {
     let study_def = sensitivity::Study::load(study)?;
-    let rows = sensitivity::run(
+    let rows = sensitivity::study(
         &ship.ship,
         ship.rudder_variant.as_deref(),
         ship.step_s,

@@ -13,7 +13,11 @@ use helm_report::{PlotResult, Table};
 pub const ERRORS: [f64; 9] = [1e-3, 1e-2, 1e-1, 1.0, 1e1, 1e2, 1e3, 1e4, 1e6];
 
 /// Rows for a constant (2e-3 rad/s) and a slowly varying disturbance.
-pub fn run(config: FtdoConfig, dt_s: f64, tolerance: f64) -> Vec<(f64, Settling, Settling)> {
+pub fn settling_table(
+    config: FtdoConfig,
+    dt_s: f64,
+    tolerance: f64,
+) -> Vec<(f64, Settling, Settling)> {
     let e = Experiment {
         config,
         dt_s,
@@ -25,8 +29,8 @@ pub fn run(config: FtdoConfig, dt_s: f64, tolerance: f64) -> Vec<(f64, Settling,
         .map(|&e0| {
             (
                 e0,
-                e.run(|_| 2e-3, e0),
-                e.run(|t| 2e-3 * (0.01 * t).sin() + 1e-3, e0),
+                e.settle(|_| 2e-3, e0),
+                e.settle(|t| 2e-3 * (0.01 * t).sin() + 1e-3, e0),
             )
         })
         .collect()

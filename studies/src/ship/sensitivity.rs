@@ -81,7 +81,7 @@ pub enum StudyError {
 }
 
 /// Runs every variant; `progress(i, n, name)` is called before each.
-pub fn run(
+pub fn study(
     ship_path: &Path,
     rudder_variant: Option<&str>,
     step_s: f64,
