@@ -7,8 +7,6 @@ use control_proc::ControllerKind;
 use rt_shell::Schedule;
 use serde::Serialize;
 
-use crate::run::faults::SafeState;
-
 /// What to do about a fault.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
@@ -21,17 +19,6 @@ pub enum Policy {
     SafeHold,
     /// Stop the loop.
     Stop,
-}
-
-impl Policy {
-    /// The safe state this policy orders, if it orders one.
-    pub fn safe_state(self) -> Option<SafeState> {
-        match self {
-            Policy::SafeMidships => Some(SafeState::Midships),
-            Policy::SafeHold => Some(SafeState::HoldLast),
-            Policy::Record | Policy::Stop => None,
-        }
-    }
 }
 
 /// Options of a run (also its command-line arguments).
