@@ -11,7 +11,10 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of the sample layouts; bump it, and the type names, on any change.
-pub const LAYOUT_VERSION: u32 = 3;
+pub const LAYOUT_VERSION: u32 = 4;
+
+/// [`ShipState::late_command_sequence`] when no late command arrived.
+pub const NO_LATE_COMMAND: u64 = u64::MAX;
 
 /// Bit flags of [`ShipState::flags`].
 pub mod state_flags {
@@ -34,7 +37,7 @@ pub mod state_flags {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::ShipState::v3")
+    type_name("helmsman::ShipState::v4")
 )]
 #[repr(C)]
 pub struct ShipState {
@@ -53,6 +56,12 @@ pub struct ShipState {
     pub command_latency_ns: u64,
     /// Wake-up lateness of the plant's last tick against its absolute deadline (ns).
     pub wake_lateness_ns: u64,
+    /// A command that arrived after its deadline during the last period: the
+    /// sequence of the state it answered ([`NO_LATE_COMMAND`] if none came).
+    pub late_command_sequence: u64,
+    /// That late command's arrival at the plant minus the publish stamp of its state
+    /// (ns): the loop latency of the period that missed it.
+    pub late_command_latency_ns: u64,
     /// Ship time (s).
     pub t_s: f64,
     /// North (m).
@@ -82,7 +91,7 @@ pub struct ShipState {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::RudderCommand::v3")
+    type_name("helmsman::RudderCommand::v4")
 )]
 #[repr(C)]
 pub struct RudderCommand {
@@ -147,7 +156,7 @@ pub mod command_flags {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::ObserverEstimate::v3")
+    type_name("helmsman::ObserverEstimate::v4")
 )]
 #[repr(C)]
 pub struct ObserverEstimate {
@@ -188,7 +197,7 @@ pub mod process_id {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::Heartbeat::v3")
+    type_name("helmsman::Heartbeat::v4")
 )]
 #[repr(C)]
 pub struct Heartbeat {
@@ -237,7 +246,7 @@ pub mod rt_flags {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::SupervisorRequest::v3")
+    type_name("helmsman::SupervisorRequest::v4")
 )]
 #[repr(C)]
 pub struct SupervisorRequest {

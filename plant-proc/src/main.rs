@@ -144,11 +144,10 @@ fn plant_loop(
         command_rx,
         req_rx,
     } = links;
-    let timeout = Duration::from_millis(timing.peer_timeout_ms);
     let mut held_rad = cfg.initial.rudder_rad;
     let (mut last, mut misses, mut latency_ns, mut held) =
         (PeriodOutcome::default(), 0u64, 0u64, false);
-    let mut pending: Option<(RudderCommand, u64)> = None;
+    let mut inbox = Inbox::default();
     let mut stop = false;
     // A safe state ordered by the supervisor: the rudder angle to command from then on.
     let mut safe: Option<f64> = None;
@@ -168,6 +167,10 @@ fn plant_loop(
         s.deadline_misses = misses;
         s.command_latency_ns = latency_ns;
         s.wake_lateness_ns = lateness_ns;
+        if let Some((seq, latency)) = inbox.late.take() {
+            s.late_command_sequence = seq;
+            s.late_command_latency_ns = latency;
+        }
         s.publish_stamp_ns = monotonic_ns();
         state_tx.send(s);
         // Integrating the last period plus building and sending this state.
@@ -183,49 +186,27 @@ fn plant_loop(
             break;
         }
         // Command k: waited for in lockstep, otherwise whatever arrived by tick k+1.
-        let take = |pending: &mut Option<(RudderCommand, u64)>| {
-            command_rx.drain(|c| {
-                if c.state_sequence == k {
-                    *pending = Some((c, monotonic_ns()));
-                }
-            })
-        };
-        if timing.schedule == Schedule::Lockstep {
-            let since = monotonic_ns();
-            while pending.is_none() {
-                take(&mut pending);
-                if pending.is_some() {
-                    break;
-                }
-                // Waiting on a peer is not being hung: keep the heartbeat, and let a
-                // restarted controller see this state.
-                state_tx.refresh();
-                beat_tx.waiting(k);
-                if termination_requested(n) || monotonic_ns() - since > timeout.as_nanos() as u64 {
-                    eprintln!(
-                        "plant-proc: no command for state {k} within {} ms",
-                        timing.peer_timeout_ms
-                    );
-                    return exit_code::PEER_LOST;
-                }
-                command_rx.wait(Duration::from_millis(10));
-            }
-        }
         let tick = timing.epoch_ns + (k + 1) * timing.period_ns;
-        if timing.schedule != Schedule::Lockstep {
-            // Wait on the command's event until the next tick, so its arrival is
-            // stamped when it arrives; the tick itself is kept by the absolute sleep.
-            loop {
-                take(&mut pending);
-                let now = monotonic_ns();
-                if pending.is_some() || now >= tick {
-                    break;
-                }
-                command_rx.wait(Duration::from_nanos(tick - now));
+        if timing.schedule == Schedule::Lockstep {
+            if let Err(code) = inbox.wait_lockstep(
+                command_rx,
+                k,
+                || {
+                    // Waiting on a peer is not being hung: keep the heartbeat, and let a
+                    // restarted controller see this state.
+                    state_tx.refresh();
+                    beat_tx.waiting(k);
+                    termination_requested(n)
+                },
+                timing,
+            ) {
+                return code;
             }
+        } else {
+            inbox.wait_until(command_rx, k, tick);
         }
         lateness_ns = sleep_until_ns(tick);
-        match pending.take() {
+        match inbox.pending.take() {
             Some((c, at)) => {
                 held_rad = c.command_rad;
                 latency_ns = at.saturating_sub(c.state_stamp_ns);
@@ -245,5 +226,69 @@ fn plant_loop(
         exit_code::STOPPED
     } else {
         exit_code::OK
+    }
+}
+
+/// The commands the plant has received for the current period.
+#[derive(Default)]
+struct Inbox {
+    /// Command k and its arrival (ns).
+    pending: Option<(RudderCommand, u64)>,
+    /// A command for an earlier state that came after its deadline: its sequence
+    /// and latency (ns), reported with the next state so the missed period has its
+    /// true value in the loop histogram.
+    late: Option<(u64, u64)>,
+}
+
+impl Inbox {
+    fn take(&mut self, rx: &Receiver<RudderCommand>, k: u64) {
+        rx.drain(|c| {
+            let at = monotonic_ns();
+            if c.state_sequence == k {
+                self.pending = Some((c, at));
+            } else if c.state_sequence < k {
+                self.late = Some((c.state_sequence, at.saturating_sub(c.state_stamp_ns)));
+            }
+        });
+    }
+
+    /// Waits on the command's event until the next tick, so its arrival is stamped
+    /// when it arrives; the tick itself is kept by the absolute sleep after.
+    fn wait_until(&mut self, rx: &Receiver<RudderCommand>, k: u64, tick_ns: u64) {
+        loop {
+            self.take(rx, k);
+            let now = monotonic_ns();
+            if self.pending.is_some() || now >= tick_ns {
+                return;
+            }
+            rx.wait(Duration::from_nanos(tick_ns - now));
+        }
+    }
+
+    /// Waits for command k however long it takes, up to the peer timeout;
+    /// `waiting` keeps the heartbeat and says whether to give up.
+    fn wait_lockstep(
+        &mut self,
+        rx: &Receiver<RudderCommand>,
+        k: u64,
+        mut waiting: impl FnMut() -> bool,
+        timing: &TimingArgs,
+    ) -> Result<(), i32> {
+        let since = monotonic_ns();
+        loop {
+            self.take(rx, k);
+            if self.pending.is_some() {
+                return Ok(());
+            }
+            let interrupted = waiting();
+            if interrupted || monotonic_ns() - since > timing.peer_timeout_ms * 1_000_000 {
+                eprintln!(
+                    "plant-proc: no command for state {k} within {} ms",
+                    timing.peer_timeout_ms
+                );
+                return Err(exit_code::PEER_LOST);
+            }
+            rx.wait(Duration::from_millis(10));
+        }
     }
 }

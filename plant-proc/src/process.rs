@@ -116,6 +116,7 @@ pub fn state_sample(plant: &Plant, sequence: u64, last: PeriodOutcome) -> ShipSt
         rudder_rad: s.rudder_rad,
         u_water_mps: s.velocity.u_mps,
         v_water_mps: s.velocity.v_mps,
+        late_command_sequence: ipc_types::NO_LATE_COMMAND,
         ..ShipState::default()
     }
 }

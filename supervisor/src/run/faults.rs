@@ -34,22 +34,6 @@ pub enum EventKind {
     Exit,
 }
 
-impl EventKind {
-    /// Whether this event is a fault (the rest are the supervisor's own actions).
-    pub fn is_fault(self) -> bool {
-        matches!(
-            self,
-            EventKind::DeadlineMiss
-                | EventKind::SaturationFault
-                | EventKind::Hung
-                | EventKind::Died
-                | EventKind::Interrupted
-                | EventKind::Restart
-                | EventKind::SafeState
-        )
-    }
-}
-
 /// What the supervisor did, as written to `events.jsonl`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub enum Action {

@@ -93,42 +93,71 @@ impl Recorder {
         }
     }
 
-    /// Writes `dir/<name>.hgrm`: the percentile distribution in HdrHistogram's text
-    /// format (values in microseconds).
+    /// Writes `dir/<name>.hgrm`: the percentile distribution exactly as
+    /// HdrHistogram's `outputPercentileDistribution` prints it (values in
+    /// microseconds, cumulative TotalCount, 5 ticks per half-distance, the three
+    /// footer lines), so HdrHistogram's own plotters read it.
     pub fn write_hgrm(&self, dir: &Path) -> std::io::Result<()> {
-        let mut f = std::io::BufWriter::new(std::fs::File::create(
-            dir.join(format!("{}.hgrm", self.name)),
-        )?);
-        writeln!(f, "# {} (microseconds)", self.description)?;
-        writeln!(
-            f,
-            "{:>12} {:>14} {:>10} {:>14}",
-            "Value", "Percentile", "TotalCount", "1/(1-Percentile)"
-        )?;
-        for v in self.total.iter_quantiles(5) {
-            let p = v.quantile_iterated_to();
-            let inv = if p < 1.0 {
-                1.0 / (1.0 - p)
-            } else {
-                f64::INFINITY
-            };
-            writeln!(
-                f,
-                "{:>12.3} {:>14.12} {:>10} {:>14.2}",
-                v.value_iterated_to() as f64 / 1e3,
-                p,
-                v.count_since_last_iteration(),
-                inv
-            )?;
-        }
-        let p = self.percentiles();
-        writeln!(f, "#[Max = {:.3}, Total count = {}]", p.max_us, p.count)?;
+        let path = dir.join(format!("{}.hgrm", self.name));
+        let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
+        f.write_all(percentile_distribution(&self.total, 1e3).as_bytes())?;
         f.flush()
     }
 }
 
+/// HdrHistogram's percentile distribution text of `h`, values divided by `scale`.
+pub fn percentile_distribution(h: &Histogram<u64>, scale: f64) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::new();
+    let _ = write!(
+        s,
+        "{:>12} {:>14} {:>10} {:>14}\n\n",
+        "Value", "Percentile", "TotalCount", "1/(1-Percentile)"
+    );
+    let mut cumulative = 0u64;
+    for v in h.iter_quantiles(5) {
+        cumulative += v.count_since_last_iteration();
+        let value = v.value_iterated_to() as f64 / scale;
+        let p = v.quantile_iterated_to();
+        if p < 1.0 {
+            let _ = writeln!(
+                s,
+                "{value:12.3} {p:2.12} {cumulative:10} {:14.2}",
+                1.0 / (1.0 - p)
+            );
+        } else {
+            let _ = writeln!(s, "{value:12.3} {p:2.12} {cumulative:10}");
+        }
+    }
+    // HdrHistogram's sub-bucket count: the power of two above 2 * 10^digits.
+    let sub_buckets = (2.0 * 10f64.powi(i32::from(h.sigfig())))
+        .log2()
+        .ceil()
+        .exp2();
+    let _ = writeln!(
+        s,
+        "#[Mean    = {:12.3}, StdDeviation   = {:12.3}]",
+        h.mean() / scale,
+        h.stdev() / scale
+    );
+    let _ = writeln!(
+        s,
+        "#[Max     = {:12.3}, Total count    = {:12}]",
+        h.max() as f64 / scale,
+        h.len()
+    );
+    let _ = writeln!(
+        s,
+        "#[Buckets = {:12}, SubBuckets     = {:12}]",
+        h.buckets(),
+        sub_buckets
+    );
+    s
+}
+
 /// Writes every recorder's intervals into one HdrHistogram interval log (values
-/// in ns, tagged by recorder name).
+/// in ns, tagged by recorder name), in time order: all tags of an interval before
+/// the next interval, so a reader that stops at a time has every tag up to it.
 pub fn write_interval_log(path: &Path, recorders: &[&Recorder]) -> std::io::Result<()> {
     let mut out = Vec::new();
     {
@@ -136,14 +165,21 @@ pub fn write_interval_log(path: &Path, recorders: &[&Recorder]) -> std::io::Resu
         let mut builder = IntervalLogWriterBuilder::new();
         builder.add_comment("helmsman loop latencies, values in nanoseconds");
         let mut log = builder.begin_log_with(&mut out, &mut ser)?;
-        for r in recorders {
-            for (start, end, h) in &r.intervals {
-                let tag = Tag::new(r.name);
+        let n = recorders
+            .iter()
+            .map(|r| r.intervals.len())
+            .max()
+            .unwrap_or(0);
+        for i in 0..n {
+            for r in recorders {
+                let Some((start, end, h)) = r.intervals.get(i) else {
+                    continue;
+                };
                 log.write_histogram(
                     h,
                     std::time::Duration::from_secs_f64(*start),
                     std::time::Duration::from_secs_f64((end - start).max(0.0)),
-                    tag,
+                    Tag::new(r.name),
                 )
                 .map_err(|e| std::io::Error::other(format!("{e:?}")))?;
             }
@@ -237,5 +273,41 @@ impl Latencies {
 impl Default for Latencies {
     fn default() -> Self {
         Self::new()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_percentile_distribution_counts_cumulatively_and_ends_with_the_footer() {
+        let mut r = Recorder::new("t", "test");
+        for v in 1..=1000u64 {
+            r.record(v * 1000);
+        }
+        let text = percentile_distribution(&r.total, 1e3);
+        let rows: Vec<Vec<&str>> = text
+            .lines()
+            .skip(2)
+            .take_while(|l| !l.starts_with('#'))
+            .map(|l| l.split_whitespace().collect())
+            .collect();
+        let last = rows.last().unwrap();
+        assert_eq!(last.len(), 3, "the 100 % row has no 1/(1-p) column");
+        assert_eq!(last[1], "1.000000000000");
+        assert_eq!(last[2], "1000");
+        let footer: Vec<&str> = text.lines().filter(|l| l.starts_with("#[")).collect();
+        assert_eq!(footer.len(), 3);
+        assert!(
+            footer[1].starts_with("#[Max     =     1000.447"),
+            "{}",
+            footer[1]
+        );
+        assert!(
+            footer[2].ends_with("SubBuckets     =         2048]"),
+            "{}",
+            footer[2]
+        );
     }
 }

@@ -10,11 +10,13 @@
 //! - [`faults`]: events, and the one place a fault becomes a decision;
 //! - [`stop`]: the stop ladder;
 //! - [`latency`]: HdrHistogram recorders and their files;
-//! - [`outputs`]: the summary and the files of the run.
+//! - [`outputs`]: the summary and the files of the run;
+//! - [`machine`]: what the run was measured on.
 
 pub mod faults;
 pub mod latency;
 pub mod launch;
+pub mod machine;
 pub mod options;
 pub mod outputs;
 pub mod process;
@@ -109,6 +111,7 @@ struct Running<'a> {
 /// Runs the loop; returns the summary (also written to `out/summary.json`).
 pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
     let plan = plan(opts)?;
+    let machine = machine::Machine::at_start();
     let out = &opts.out;
     let cfg_dir = out.join("config");
     for d in [out.clone(), cfg_dir.clone(), out.join("latency")] {
@@ -178,7 +181,8 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
         rt_requested: privileges(opts, &plan.scenario) != Privileges::default(),
         prefix: &prefix,
     };
-    let summary = outputs::summary(&facts, &w, reason, r.children.exit_codes().0);
+    let exit_codes = r.children.exit_codes().0;
+    let summary = outputs::summary(&facts, &w, reason, exit_codes, machine.at_end());
     outputs::write_all(out, &w, &summary)?;
     let all_exited = r.children.all_exited();
     rt_shell::ipc::cleanup_dead_nodes(&r.node);
@@ -339,6 +343,7 @@ impl Running<'_> {
             let action = decide(f.fault, self.opts, self.restarts).action();
             record(w, &f, action);
         }
+        w.resolve_missed_at_end();
         w.assemble(true);
         w.close_interval(true);
         if reason == StopReason::Finished && w.samples.rows.len() as u64 != periods {

@@ -12,9 +12,11 @@ use ipc_types::rt_flags;
 use rt_shell::Schedule;
 use serde::Serialize;
 
-use crate::run::faults::StopReason;
+use crate::run::faults::{EventKind, StopReason};
 use crate::run::latency;
+use crate::run::machine::Machine;
 use crate::run::process::Process;
+use crate::run::watch::MissedPeriods;
 use crate::run::watch::Watch;
 
 /// The run's summary (`summary.json`).
@@ -40,18 +42,23 @@ pub struct Summary {
     pub periods_completed: u64,
     /// Commands that had not arrived by the next tick.
     pub deadline_misses: u64,
-    /// Number of fault events.
-    pub faults: usize,
+    /// How the missed periods are in the loop histogram (every one is).
+    pub missed_periods: MissedPeriods,
+    /// Faults by kind.
+    pub faults: FaultCounts,
     /// Whether the run ended as planned.
     pub completed: bool,
     /// Why it stopped (its exit code follows from it).
     pub stop_reason: StopReason,
     /// Wall time of the run (s).
     pub wall_s: f64,
-    /// Latency percentiles (us).
-    pub latency: BTreeMap<&'static str, latency::Percentiles>,
+    /// Latency percentiles (us); null for a quantity nothing measured in this run
+    /// (the wake-up lateness of a process that does not wake on a timer).
+    pub latency: BTreeMap<&'static str, Option<latency::Percentiles>>,
     /// Real-time privileges asked for, and in force per process.
     pub realtime: RealtimeSummary,
+    /// The machine measured on.
+    pub machine: Machine,
     /// Process exit codes.
     pub exit_codes: BTreeMap<&'static str, Option<i32>>,
     /// iceoryx2 prefix of the run.
@@ -102,18 +109,66 @@ pub struct RunFacts<'a> {
     pub prefix: &'a str,
 }
 
+/// Fault events of a run, by kind.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct FaultCounts {
+    /// Deadline-miss events (each may cover several missed periods).
+    pub deadline_miss_events: usize,
+    /// Saturation faults.
+    pub saturation: usize,
+    /// Processes that died before their end.
+    pub died: usize,
+    /// Processes that fell silent.
+    pub hung: usize,
+    /// Restarts.
+    pub restarts: usize,
+    /// Safe states ordered.
+    pub safe_states: usize,
+    /// SIGINT or SIGTERM to the supervisor.
+    pub interrupted: usize,
+}
+
+impl FaultCounts {
+    fn of(events: &[crate::run::faults::Event]) -> Self {
+        let mut c = FaultCounts::default();
+        for e in events {
+            let slot = match e.kind {
+                EventKind::DeadlineMiss => &mut c.deadline_miss_events,
+                EventKind::SaturationFault => &mut c.saturation,
+                EventKind::Died => &mut c.died,
+                EventKind::Hung => &mut c.hung,
+                EventKind::Restart => &mut c.restarts,
+                EventKind::SafeState => &mut c.safe_states,
+                EventKind::Interrupted => &mut c.interrupted,
+                EventKind::StopRequest
+                | EventKind::Sigterm
+                | EventKind::Sigkill
+                | EventKind::Exit => continue,
+            };
+            *slot += 1;
+        }
+        c
+    }
+
+    /// Process faults: died or hung.
+    pub fn process(&self) -> usize {
+        self.died + self.hung
+    }
+}
+
 /// Builds the summary of a watched run.
 pub fn summary(
     f: &RunFacts,
     w: &Watch,
     reason: StopReason,
     exit_codes: [Option<i32>; 3],
+    machine: Machine,
 ) -> Summary {
     let latency = w
         .latency
         .all()
         .into_iter()
-        .map(|r| (r.name, r.percentiles()))
+        .map(|r| (r.name, (!r.total.is_empty()).then(|| r.percentiles())))
         .collect();
     Summary {
         scenario: f.scenario.to_path_buf(),
@@ -126,7 +181,8 @@ pub fn summary(
         periods_planned: f.periods_planned,
         periods_completed: w.samples.rows.len() as u64,
         deadline_misses: w.misses,
-        faults: w.events.iter().filter(|e| e.kind.is_fault()).count(),
+        missed_periods: w.missed,
+        faults: FaultCounts::of(&w.events),
         completed: reason == StopReason::Finished,
         stop_reason: reason,
         wall_s: w.wall_s(),
@@ -144,6 +200,7 @@ pub fn summary(
             .zip(exit_codes)
             .map(|(p, c)| (p.name(), c))
             .collect(),
+        machine,
         prefix: f.prefix.to_string(),
     }
 }
@@ -154,7 +211,7 @@ pub fn write_all(out: &Path, w: &Watch, s: &Summary) -> anyhow::Result<()> {
     scenario::trajectory::write_csv(&out.join("trajectory.csv"), &w.samples.rows)
         .context("writing trajectory.csv")?;
     let recorders = w.latency.all();
-    for r in &recorders {
+    for r in recorders.iter().filter(|r| !r.total.is_empty()) {
         r.write_hgrm(&lat_dir)
             .with_context(|| format!("writing {}.hgrm", r.name))?;
     }
@@ -176,9 +233,10 @@ pub fn write_all(out: &Path, w: &Watch, s: &Summary) -> anyhow::Result<()> {
         histogram: h,
         label: "loop latency",
         caption: format!(
-            "loop latency (state publish -> command at the plant), {schedule} schedule, {:.2} ms period, n = {}",
+            "loop latency (state publish -> command at the plant), {schedule} schedule, {:.2} ms period, n = {}, {} deadline misses (all in the distribution)",
             s.period_ms,
-            h.len()
+            h.len(),
+            s.deadline_misses
         ),
         limit_us: (s.period_ms * 1e3, format!("period {:.2} ms", s.period_ms)),
     }
@@ -204,7 +262,7 @@ pub fn table(s: &Summary) -> String {
         "p99.99",
         "max",
     ]);
-    for (name, p) in s.latency.iter().filter(|(_, p)| p.count > 0) {
+    for (name, p) in s.latency.iter().filter_map(|(n, p)| Some((n, p.as_ref()?))) {
         let us = |x: f64| format!("{x:.1}");
         t.row([
             name.to_string(),
@@ -218,7 +276,7 @@ pub fn table(s: &Summary) -> String {
         ]);
     }
     format!(
-        "Loop: {} on {} ({} schedule), {:.2} ms period = {:.0}x real time\n  periods {} of {}, deadline misses {}, faults {}, {status}\n  real-time: requested {}, in force {:?}\n{}\n  wall time {:.1} s",
+        "Loop: {} on {} ({} schedule), {:.2} ms period = {:.0}x real time\n  periods {} of {}, {status}\n  deadline misses {} (in the loop histogram: {} at their late arrival, {} never arrived, at their hold time)\n  faults: saturation {}, process {} (died {}, hung {}), restarts {}, safe states {}\n  real-time: requested {}, in force {:?}\n{}\n  wall time {:.1} s",
         s.controller,
         s.scenario.display(),
         format!("{:?}", s.schedule).to_lowercase(),
@@ -227,7 +285,14 @@ pub fn table(s: &Summary) -> String {
         s.periods_completed,
         s.periods_planned,
         s.deadline_misses,
-        s.faults,
+        s.missed_periods.late,
+        s.missed_periods.never_arrived,
+        s.faults.saturation,
+        s.faults.process(),
+        s.faults.died,
+        s.faults.hung,
+        s.faults.restarts,
+        s.faults.safe_states,
         s.realtime.requested,
         s.realtime.in_force,
         t.text(),

@@ -8,7 +8,7 @@ use std::time::Instant;
 use helm_math::{NomotoModel, SlidingSurface};
 use ipc_types::{
     command_flags, heartbeat_state, state_flags, Heartbeat, ObserverEstimate, RudderCommand,
-    ShipState,
+    ShipState, NO_LATE_COMMAND,
 };
 use rt_shell::ipc::Receiver;
 use scenario::{assemble_row, Row};
@@ -74,6 +74,39 @@ pub struct Health {
     pub rt_flags: u32,
 }
 
+/// How the periods that missed their deadline entered the loop histogram.
+#[derive(Debug, Clone, Copy, Default, serde::Serialize)]
+pub struct MissedPeriods {
+    /// At the late command's true arrival.
+    pub late: u64,
+    /// At the hold time: the command never came.
+    pub never_arrived: u64,
+}
+
+/// What the plant steered on before any command came: its initial rudder, held.
+/// The controller's quantities are unknown, so they are NaN in the row, not made up.
+fn held_before_any_command(state: &ShipState) -> RudderCommand {
+    RudderCommand {
+        layout_version: ipc_types::LAYOUT_VERSION,
+        state_sequence: state.sequence,
+        command_rad: state.rudder_rad,
+        demand_rad: state.rudder_rad,
+        s: f64::NAN,
+        a: f64::NAN,
+        a_previous: f64::NAN,
+        b: f64::NAN,
+        s_increment: f64::NAN,
+        h_hat: f64::NAN,
+        rho_hat: f64::NAN,
+        delta_hat_used: f64::NAN,
+        delta_hat_input: f64::NAN,
+        e_y_m: f64::NAN,
+        e_psi_rad: f64::NAN,
+        along_m: f64::NAN,
+        ..RudderCommand::default()
+    }
+}
+
 /// A fault found in the samples, waiting for its decision.
 #[derive(Debug, Clone)]
 pub struct Found {
@@ -101,6 +134,11 @@ pub struct Watch {
     pub misses: u64,
     /// Faults found in the samples since the last decision.
     pub found: Vec<Found>,
+    /// How the missed periods entered the loop histogram.
+    pub missed: MissedPeriods,
+    /// Missed periods not yet in the loop histogram: state sequence -> its
+    /// publish stamp (ns).
+    unresolved: BTreeMap<u64, u64>,
     rules: Rules,
     saturated_since_s: Option<f64>,
     saturation_reported: bool,
@@ -121,6 +159,8 @@ impl Watch {
             health: PerProcess::default(),
             misses: 0,
             found: Vec::new(),
+            missed: MissedPeriods::default(),
+            unresolved: BTreeMap::new(),
             rules,
             saturated_since_s: None,
             saturation_reported: false,
@@ -176,9 +216,7 @@ impl Watch {
 
     fn take_state(&mut self, s: ShipState) {
         if s.sequence > 0 {
-            if s.flags & state_flags::COMMAND_HELD == 0 {
-                self.latency.loop_latency.record(s.command_latency_ns);
-            }
+            self.record_loop_latency(&s);
             self.latency.lateness[Process::Plant].record(s.wake_lateness_ns);
         }
         if s.deadline_misses > self.misses {
@@ -194,6 +232,62 @@ impl Watch {
             });
         }
         self.samples.states.insert(s.sequence, s);
+    }
+
+    /// Every period enters the loop histogram once: on time, at its command's
+    /// arrival; a missed one when its late command arrives, or, if it never does,
+    /// at its hold time (state k's publish to the tick from which the plant had a
+    /// fresh command again). Leaving misses out would hide exactly the periods
+    /// that broke the deadline.
+    fn record_loop_latency(&mut self, s: &ShipState) {
+        let previous = s.sequence - 1;
+        let stamp_of = |states: &BTreeMap<u64, ShipState>, k: u64| {
+            states
+                .get(&k)
+                .map_or(s.publish_stamp_ns, |x| x.publish_stamp_ns)
+        };
+        let fresh = s.flags & state_flags::COMMAND_HELD == 0;
+        if fresh {
+            self.latency.loop_latency.record(s.command_latency_ns);
+        } else {
+            let stamp = stamp_of(&self.samples.states, previous);
+            self.unresolved.insert(previous, stamp);
+        }
+        if s.late_command_sequence != NO_LATE_COMMAND
+            && self.unresolved.remove(&s.late_command_sequence).is_some()
+        {
+            self.latency.loop_latency.record(s.late_command_latency_ns);
+            self.missed.late += 1;
+        }
+        if fresh {
+            // A command later than any still missing has been applied: those never
+            // came (commands arrive in order).
+            let fresh_from = stamp_of(&self.samples.states, previous);
+            let rest = self.unresolved.split_off(&previous);
+            for (_, stamp) in std::mem::replace(&mut self.unresolved, rest) {
+                self.latency
+                    .loop_latency
+                    .record(fresh_from.saturating_sub(stamp));
+                self.missed.never_arrived += 1;
+            }
+        }
+    }
+
+    /// At the end: missed periods whose command never came are held to the end.
+    pub fn resolve_missed_at_end(&mut self) {
+        let Some(last) = self
+            .samples
+            .states
+            .values()
+            .next_back()
+            .map(|s| s.publish_stamp_ns)
+        else {
+            return;
+        };
+        for (_, stamp) in std::mem::take(&mut self.unresolved) {
+            self.latency.loop_latency.record(last.saturating_sub(stamp));
+            self.missed.never_arrived += 1;
+        }
     }
 
     fn take_command(&mut self, c: RudderCommand) {
@@ -272,10 +366,10 @@ impl Watch {
                 Some(c) => *c,
                 None => {
                     let later = s.commands.range(k + 1..).next().is_some();
-                    match s.in_force {
-                        Some(c) if later || finished => c,
-                        _ => break,
+                    if !(later || finished) {
+                        break;
                     }
+                    s.in_force.unwrap_or_else(|| held_before_any_command(state))
                 }
             };
             let rate_limited = next.flags & state_flags::RUDDER_RATE_LIMITED != 0;
@@ -294,5 +388,112 @@ impl Watch {
         let keep_from = s.next_row.saturating_sub(KEEP_BEHIND_ROWS);
         s.states = s.states.split_off(&keep_from);
         s.commands = s.commands.split_off(&keep_from);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const PERIOD_NS: u64 = 2_000_000;
+
+    fn watch() -> Watch {
+        Watch::new(
+            Rules {
+                control_period_s: 0.1,
+                saturation_fault_s: 120.0,
+                surface: SlidingSurface {
+                    lambda1_per_m: 0.01,
+                    lambda2: 1.0,
+                    lambda3_s: 50.0,
+                },
+                design: NomotoModel {
+                    k_per_s: 0.03,
+                    t_s: 60.0,
+                },
+            },
+            16,
+        )
+    }
+
+    /// State k published at k periods, answered in `latency_ns` unless `held`.
+    fn state(k: u64, held: bool, latency_ns: u64) -> ShipState {
+        ShipState {
+            sequence: k,
+            t_s: 0.1 * k as f64,
+            publish_stamp_ns: 1_000_000_000 + k * PERIOD_NS,
+            flags: if held { state_flags::COMMAND_HELD } else { 0 },
+            command_latency_ns: if held { 0 } else { latency_ns },
+            late_command_sequence: NO_LATE_COMMAND,
+            ..ShipState::default()
+        }
+    }
+
+    fn command(k: u64) -> RudderCommand {
+        RudderCommand {
+            state_sequence: k,
+            ..RudderCommand::default()
+        }
+    }
+
+    #[test]
+    fn a_late_command_enters_the_loop_histogram_at_its_true_latency() {
+        let mut w = watch();
+        w.take_state(state(0, false, 0));
+        w.take_state(state(1, true, 0));
+        let mut s2 = state(2, false, 100_000);
+        s2.late_command_sequence = 0;
+        s2.late_command_latency_ns = 5_000_000;
+        w.take_state(s2);
+        let h = &w.latency.loop_latency.total;
+        assert_eq!(h.len(), 2, "one value per period, the missed one included");
+        assert!(h.max() >= 4_990_000, "max {}", h.max());
+        assert_eq!((w.missed.late, w.missed.never_arrived), (1, 0));
+    }
+
+    #[test]
+    fn a_command_that_never_came_enters_at_its_hold_time() {
+        let mut w = watch();
+        w.take_state(state(0, false, 0));
+        w.take_state(state(1, true, 0));
+        w.take_state(state(2, true, 0));
+        w.take_state(state(3, false, 100_000));
+        let h = &w.latency.loop_latency.total;
+        assert_eq!(h.len(), 3);
+        assert_eq!((w.missed.late, w.missed.never_arrived), (0, 2));
+        // Period 0 was held until tick 2, when the plant had a fresh command again.
+        assert!(
+            h.max() >= 2 * PERIOD_NS - PERIOD_NS / 100,
+            "max {}",
+            h.max()
+        );
+        // Period 1 was held for one period; period 2 was on time.
+        assert_eq!(h.count_between(PERIOD_NS - PERIOD_NS / 100, u64::MAX), 2);
+        assert!(h.min() < PERIOD_NS);
+    }
+
+    #[test]
+    fn misses_still_open_at_the_end_are_held_to_the_end() {
+        let mut w = watch();
+        for k in 0..3 {
+            w.take_state(state(k, k > 0, 0));
+        }
+        w.resolve_missed_at_end();
+        assert_eq!(w.latency.loop_latency.total.len(), 2);
+        assert_eq!(w.missed.never_arrived, 2);
+    }
+
+    #[test]
+    fn a_first_command_that_never_came_still_gives_a_row_with_unknown_errors() {
+        let mut w = watch();
+        for k in 0..3 {
+            w.take_state(state(k, k == 1, 50_000));
+        }
+        w.take_command(command(1));
+        w.assemble(false);
+        let rows = &w.samples.rows;
+        assert_eq!(rows.len(), 2, "rows 0 and 1 (row 2 waits for state 3)");
+        assert!(rows[0].e_y_m.is_nan() && rows[0].s_rad.is_nan());
+        assert!(rows[1].e_y_m.is_finite());
     }
 }

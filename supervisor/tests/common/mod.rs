@@ -1,0 +1,119 @@
+#![allow(dead_code, clippy::expect_used, clippy::unwrap_used)] // shared by several test files
+//! Helpers for the tests that run the real process set: each test has its own
+//! iceoryx2 prefix and output folder, and every child runs under a watchdog.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use control_proc::ControllerKind;
+use plant_proc::Environment;
+use scenario::Scenario;
+
+pub fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+pub fn supervisor() -> Command {
+    let exe = Path::new(env!("CARGO_BIN_EXE_supervisor"));
+    for b in ["plant-proc", "control-proc", "observer-proc"] {
+        let p = exe.parent().unwrap().join(b);
+        assert!(
+            p.is_file(),
+            "{} is missing: run the tests with `cargo test --workspace`",
+            p.display()
+        );
+    }
+    let mut c = Command::new(exe);
+    c.current_dir(root());
+    c
+}
+
+pub fn temp_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("helmsman-test-{}-{tag}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+pub fn prefix(tag: &str) -> String {
+    format!("hmt{}{tag}", std::process::id())
+}
+
+/// Waits for `child` at most `limit`, killing it (and failing) past that.
+pub fn watchdog(mut child: Child, limit: Duration) -> Output {
+    let t = Instant::now();
+    loop {
+        if let Some(_status) = child.try_wait().unwrap() {
+            return child.wait_with_output().unwrap();
+        }
+        if t.elapsed() > limit {
+            let _ = child.kill();
+            let out = child.wait_with_output().unwrap();
+            panic!(
+                "watchdog: killed after {limit:?}\nstderr: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// Starts `supervisor run` with `args`, writing into `out` under `prefix`.
+pub fn start_run(args: &[&str], out: &Path, prefix: &str) -> Child {
+    let bin_dir = Path::new(env!("CARGO_BIN_EXE_supervisor"))
+        .parent()
+        .unwrap()
+        .to_path_buf();
+    supervisor()
+        .arg("run")
+        // Explicit: the test harness sets CARGO, which would otherwise make the
+        // supervisor run a nested cargo build.
+        .arg("--bin-dir")
+        .arg(bin_dir)
+        .args(args)
+        .arg("--out")
+        .arg(out)
+        .args(["--prefix", prefix])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// Waits for `child` under the watchdog and requires a successful exit.
+pub fn finish_ok(child: Child, limit: Duration) -> Output {
+    let o = watchdog(child, limit);
+    assert!(
+        o.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
+/// The retuned scenario run offline for `duration_s`, through the same library code.
+pub fn offline_rows(duration_s: f64) -> Vec<scenario::Row> {
+    let scn = Scenario::load_with(
+        &root().join("scenarios/paper-retuned.toml"),
+        &[format!("duration_s = {duration_s:?}")],
+    )
+    .unwrap();
+    let env = Environment::new(&scn.file.environment, &scn.ship, &scn.path).unwrap();
+    scenario::closed_loop::simulate(&scn, ControllerKind::AfsmcFtdo, env, |_| {}).unwrap()
+}
+
+pub fn summary(out: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+}
+
+pub fn shm_files(prefix: &str) -> Vec<String> {
+    std::fs::read_dir("/dev/shm")
+        .map(|d| {
+            d.filter_map(|e| e.ok())
+                .map(|e| e.file_name().to_string_lossy().to_string())
+                .filter(|n| n.starts_with(prefix))
+                .collect()
+        })
+        .unwrap_or_default()
+}
