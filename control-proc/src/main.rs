@@ -109,7 +109,7 @@ fn control_loop(
             }
             if timing.schedule != Schedule::Time {
                 waiting(cmd_tx, beat_tx, next);
-                state_rx.wait(Duration::from_millis(10));
+                state_rx.wait_with(timing.wait_mode(), Duration::from_millis(10));
             }
         };
         let Some((state, received_ns)) = state else {
@@ -141,7 +141,7 @@ fn control_loop(
                 return exit_code::PEER_LOST;
             }
             waiting(cmd_tx, beat_tx, next);
-            est_rx.wait(Duration::from_millis(10));
+            est_rx.wait_with(timing.wait_mode(), Duration::from_millis(10));
         }
         let t0 = monotonic_ns();
         let out = ctl.step(&input_from(&state, delta_hat), cfg.period_s);

@@ -48,18 +48,38 @@ pub fn range_or_unit(values: impl Iterator<Item = f64>) -> (f64, f64) {
     }
 }
 
-/// A histogram of nanoseconds drawn as its percentile distribution (latency in
-/// us against 1/(1-percentile), both log-scaled), with a horizontal limit line
-/// such as the period.
+/// Histograms of nanoseconds drawn as percentile distributions (latency in us
+/// against 1/(1-percentile), both log-scaled, as HdrHistogram's plotter draws
+/// them), with an optional horizontal limit line such as the period.
 pub struct PercentilePlot<'a> {
-    /// The values, in nanoseconds.
-    pub histogram: &'a Histogram<u64>,
-    /// Legend entry of the distribution.
-    pub label: &'a str,
+    /// Each distribution with its legend entry.
+    pub series: Vec<(String, &'a Histogram<u64>)>,
     /// The figure's caption.
     pub caption: String,
     /// The limit line (us) and its legend entry.
-    pub limit_us: (f64, String),
+    pub limit_us: Option<(f64, String)>,
+}
+
+const SERIES_COLOURS: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(23, 190, 207),
+];
+
+fn quantile_points(h: &Histogram<u64>) -> Vec<(f64, f64)> {
+    h.iter_quantiles(5)
+        .map(|v| {
+            (
+                1.0 / (1.0 - v.quantile_iterated_to()).max(1e-7),
+                v.value_iterated_to() as f64 / 1e3,
+            )
+        })
+        .collect()
 }
 
 impl PercentilePlot<'_> {
@@ -67,20 +87,21 @@ impl PercentilePlot<'_> {
     pub fn write(&self, path: &Path) -> PlotResult {
         let root = BitMapBackend::new(path, (1100, 650)).into_drawing_area();
         root.fill(&WHITE)?;
-        let pts: Vec<(f64, f64)> = self
-            .histogram
-            .iter_quantiles(5)
-            .map(|v| {
-                (
-                    1.0 / (1.0 - v.quantile_iterated_to()).max(1e-7),
-                    v.value_iterated_to() as f64 / 1e3,
-                )
-            })
+        let curves: Vec<Vec<(f64, f64)>> = self
+            .series
+            .iter()
+            .map(|(_, h)| quantile_points(h))
             .collect();
-        let (limit_us, limit_label) = (self.limit_us.0, self.limit_us.1.as_str());
-        let y_max = pts.iter().map(|p| p.1).fold(limit_us, f64::max) * 2.0;
-        let y_min = pts.iter().map(|p| p.1).fold(limit_us, f64::min).max(0.1) / 2.0;
-        let x_max = pts.iter().map(|p| p.0).fold(10.0, f64::max) * 1.5;
+        let values = || curves.iter().flatten().map(|p| p.1);
+        let limit = self.limit_us.as_ref().map(|l| l.0);
+        let y_max = values().chain(limit).fold(1.0, f64::max) * 2.0;
+        let y_min = values().chain(limit).fold(f64::INFINITY, f64::min);
+        let y_min = if y_min.is_finite() {
+            y_min.max(0.1) / 2.0
+        } else {
+            0.1
+        };
+        let x_max = curves.iter().flatten().map(|p| p.0).fold(10.0, f64::max) * 1.5;
         let mut chart = ChartBuilder::on(&root)
             .margin(15)
             .caption(&self.caption, ("sans-serif", 18))
@@ -92,17 +113,24 @@ impl PercentilePlot<'_> {
             .x_desc("1 / (1 - percentile): 10 = p90, 100 = p99, 1000 = p99.9")
             .y_desc("latency (us)")
             .draw()?;
-        chart
-            .draw_series(LineSeries::new(pts.iter().copied(), BLUE.stroke_width(2)))?
-            .label(self.label)
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
-        chart
-            .draw_series(LineSeries::new(
-                vec![(1.0, limit_us), (x_max, limit_us)],
-                RED.stroke_width(2),
-            ))?
-            .label(limit_label)
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
+        for (i, ((label, _), pts)) in self.series.iter().zip(&curves).enumerate() {
+            let colour = SERIES_COLOURS[i % SERIES_COLOURS.len()];
+            chart
+                .draw_series(LineSeries::new(pts.iter().copied(), colour.stroke_width(2)))?
+                .label(label.as_str())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                });
+        }
+        if let Some((limit_us, label)) = &self.limit_us {
+            chart
+                .draw_series(LineSeries::new(
+                    vec![(1.0, *limit_us), (x_max, *limit_us)],
+                    RED.stroke_width(2),
+                ))?
+                .label(label.as_str())
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
+        }
         chart
             .configure_series_labels()
             .position(SeriesLabelPosition::UpperLeft)
@@ -130,10 +158,9 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let h = Histogram::<u64>::new_with_bounds(1, 10_000_000_000, 3).unwrap();
         let plot = PercentilePlot {
-            histogram: &h,
-            label: "loop",
+            series: vec![("loop".into(), &h)],
             caption: "empty".into(),
-            limit_us: (2000.0, "period".into()),
+            limit_us: Some((2000.0, "period".into())),
         };
         plot.write(&dir.join("empty.png")).unwrap();
         assert!(dir.join("empty.png").is_file());

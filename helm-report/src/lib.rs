@@ -6,6 +6,7 @@
 //! Used by the offline studies and by the runtime's outputs alike.
 
 pub mod figure;
+pub mod hgrm;
 pub mod table;
 
 pub use figure::{PlotError, PlotResult};

@@ -141,7 +141,7 @@ fn observer_loop(
             // Waiting is not being hung; a restarted controller gets the last estimate.
             est_tx.refresh();
             beat_tx.waiting(done);
-            cmd_rx.wait(Duration::from_millis(10));
+            cmd_rx.wait_with(timing.wait_mode(), Duration::from_millis(10));
         };
         let Some((c, received_ns, s)) = next else {
             if stop || termination_requested(n) {

@@ -14,7 +14,7 @@ use ipc_types::{
 use plant_proc::process::{run_period, state_sample, PeriodOutcome, PlantProcessConfig};
 use plant_proc::Plant;
 use plant_proc::{MmgModel, Ship};
-use rt_shell::ipc::{termination_requested, Heartbeats, IpcNode, Receiver, Sender};
+use rt_shell::ipc::{termination_requested, Heartbeats, IpcNode, Receiver, Sender, WaitMode};
 use rt_shell::{
     monotonic_ns, sleep_until_ns, CommonArgs, Schedule, ShellSpec, StartupError, TimingArgs,
 };
@@ -203,7 +203,7 @@ fn plant_loop(
                 return code;
             }
         } else {
-            inbox.wait_until(command_rx, k, tick);
+            inbox.wait_until(command_rx, k, tick, timing.wait_mode());
         }
         lateness_ns = sleep_until_ns(tick);
         match inbox.pending.take() {
@@ -254,14 +254,14 @@ impl Inbox {
 
     /// Waits on the command's event until the next tick, so its arrival is stamped
     /// when it arrives; the tick itself is kept by the absolute sleep after.
-    fn wait_until(&mut self, rx: &Receiver<RudderCommand>, k: u64, tick_ns: u64) {
+    fn wait_until(&mut self, rx: &Receiver<RudderCommand>, k: u64, tick_ns: u64, mode: WaitMode) {
         loop {
             self.take(rx, k);
             let now = monotonic_ns();
             if self.pending.is_some() || now >= tick_ns {
                 return;
             }
-            rx.wait(Duration::from_nanos(tick_ns - now));
+            rx.wait_with(mode, Duration::from_nanos(tick_ns - now));
         }
     }
 
@@ -288,7 +288,7 @@ impl Inbox {
                 );
                 return Err(exit_code::PEER_LOST);
             }
-            rx.wait(Duration::from_millis(10));
+            rx.wait_with(timing.wait_mode(), Duration::from_millis(10));
         }
     }
 }

@@ -132,6 +132,38 @@ type PubSubFactory<T> =
     iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>;
 type EventFactory = iceoryx2::service::port_factory::event::PortFactory<ipc::Service>;
 
+/// How a receiver waits for its next sample. Three processes share two cores,
+/// so spinning is a trade of CPU for latency (README, "Waiting strategies").
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum WaitStrategy {
+    /// Sleep on the event service's socket (`ppoll`) until notified.
+    Event,
+    /// Poll the subscriber without sleeping until a sample or the timeout.
+    Spin,
+    /// Poll for a bounded time, then sleep on the socket.
+    Hybrid,
+}
+
+/// A wait strategy with its spin bound.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct WaitMode {
+    /// The strategy.
+    pub strategy: WaitStrategy,
+    /// How long `Hybrid` spins before sleeping.
+    pub spin: Duration,
+}
+
+impl WaitMode {
+    /// Sleep on the event, no spinning.
+    pub const EVENT: WaitMode = WaitMode {
+        strategy: WaitStrategy::Event,
+        spin: Duration::ZERO,
+    };
+}
+
 /// The sending end of a topic: a publisher and a notifier that wakes the
 /// receivers.
 pub struct Sender<T: Debug + ZeroCopySend + Copy + 'static> {
@@ -195,6 +227,57 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Receiver<T> {
                 .create()
                 .map_err(|e| err(format!("creating a listener on {name}"), e))?,
         })
+    }
+
+    /// Whether a sample is waiting to be drained.
+    pub fn has_samples(&self) -> bool {
+        self.subscriber.has_samples().unwrap_or(false)
+    }
+
+    /// Waits for a sample as `mode` says, at most `timeout`.
+    pub fn wait_with(&self, mode: WaitMode, timeout: Duration) {
+        match mode.strategy {
+            WaitStrategy::Event => self.wait(timeout),
+            WaitStrategy::Spin => {
+                self.spin(timeout);
+            }
+            WaitStrategy::Hybrid => {
+                let spun = mode.spin.min(timeout);
+                if !self.spin(spun) {
+                    self.wait(timeout - spun);
+                }
+            }
+        }
+    }
+
+    /// Polls for a sample for at most `limit`; true if one came.
+    fn spin(&self, limit: Duration) -> bool {
+        let until = crate::monotonic_ns() + limit.as_nanos() as u64;
+        loop {
+            if self.has_samples() {
+                return true;
+            }
+            if crate::monotonic_ns() >= until {
+                return false;
+            }
+            std::hint::spin_loop();
+        }
+    }
+
+    /// Attaches this receiver's listener to a WaitSet (for the benchmarks, which
+    /// compare it with the `ppoll` wait).
+    pub fn attach_to<'w>(
+        &'w self,
+        waitset: &'w iceoryx2::waitset::WaitSet<ipc::Service>,
+    ) -> Result<iceoryx2::waitset::WaitSetGuard<'w, 'w, ipc::Service>, IpcError> {
+        waitset
+            .attach_notification(&self.listener)
+            .map_err(|e| err("attaching a listener to a WaitSet", e))
+    }
+
+    /// Consumes the pending notifications, so the next wait blocks again.
+    pub fn clear_notifications(&self) {
+        let _ = self.listener.try_wait(|_| {});
     }
 
     /// Calls `f` for every sample received since the last call, oldest first.

@@ -13,7 +13,7 @@ pub mod realtime;
 pub mod startup;
 
 pub use clock::{monotonic_ns, sleep_until_ns};
-pub use ipc::{IpcError, Receiver, Sender};
+pub use ipc::{IpcError, Receiver, Sender, WaitMode, WaitStrategy};
 pub use realtime::{RtOptions, RtReport};
 pub use startup::{exit_with, start, ShellSpec, Started, StartupError};
 
@@ -79,4 +79,20 @@ pub struct TimingArgs {
     /// Give up when a needed sample has not come for this long (ms).
     #[arg(long, default_value_t = 5000)]
     pub peer_timeout_ms: u64,
+    /// How the receivers wait for a sample.
+    #[arg(long, value_enum, default_value_t = WaitStrategy::Event)]
+    pub wait: WaitStrategy,
+    /// With `--wait hybrid`: spin this long before sleeping on the event (us).
+    #[arg(long, default_value_t = 50)]
+    pub spin_us: u64,
+}
+
+impl TimingArgs {
+    /// The wait of this process's receivers.
+    pub fn wait_mode(&self) -> WaitMode {
+        WaitMode {
+            strategy: self.wait,
+            spin: std::time::Duration::from_micros(self.spin_us),
+        }
+    }
 }

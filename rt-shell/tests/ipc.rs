@@ -96,3 +96,33 @@ fn waiting_with_nothing_sent_returns_after_the_timeout() {
     }
     remove_domain_segment(&p).unwrap();
 }
+
+#[test]
+fn every_wait_strategy_sees_a_sample_already_waiting() {
+    use rt_shell::{WaitMode, WaitStrategy};
+    let p = prefix("strategies");
+    {
+        let n = node(&p, "test").unwrap();
+        let _owner = create_topic::<ShipState>(&n, "test/strategy", ONE_PUBLISHER).unwrap();
+        let tx = Sender::<ShipState>::open(&n, "test/strategy").unwrap();
+        let rx = Receiver::<ShipState>::open(&n, "test/strategy").unwrap();
+        for strategy in [
+            WaitStrategy::Event,
+            WaitStrategy::Spin,
+            WaitStrategy::Hybrid,
+        ] {
+            assert!(!rx.has_samples());
+            tx.send(ShipState::default());
+            let mode = WaitMode {
+                strategy,
+                spin: Duration::from_micros(50),
+            };
+            rx.wait_with(mode, Duration::from_secs(5));
+            assert!(rx.has_samples(), "{strategy:?}");
+            let mut got = 0;
+            rx.drain(|_| got += 1);
+            assert_eq!(got, 1, "{strategy:?}");
+        }
+    }
+    remove_domain_segment(&p).unwrap();
+}

@@ -53,7 +53,7 @@ pub struct ScenarioFile {
 }
 
 /// Real-time privileges the processes ask for (each falls back with a warning).
-#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RealtimeConfig {
     /// SCHED_FIFO priority (1-99); none = the default scheduler.
@@ -68,6 +68,53 @@ pub struct RealtimeConfig {
     /// Hold /dev/cpu_dma_latency at 0.
     #[serde(default)]
     pub dma_latency_zero: bool,
+    /// How the processes' receivers wait for a sample (`--wait` overrides).
+    #[serde(default)]
+    pub wait: WaitChoice,
+    /// With `wait = "hybrid"`: how long to spin before sleeping on the event (us).
+    #[serde(default = "default_spin_us")]
+    pub hybrid_spin_us: u64,
+}
+
+fn default_spin_us() -> u64 {
+    50
+}
+
+impl Default for RealtimeConfig {
+    fn default() -> Self {
+        RealtimeConfig {
+            fifo_priority: None,
+            pin: false,
+            mlockall: false,
+            dma_latency_zero: false,
+            wait: WaitChoice::default(),
+            hybrid_spin_us: default_spin_us(),
+        }
+    }
+}
+
+/// How a receiver waits (the shells' `--wait`; README, "Waiting strategies").
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum WaitChoice {
+    /// Sleep on the event until notified.
+    #[default]
+    Event,
+    /// Poll without sleeping.
+    Spin,
+    /// Poll for `hybrid_spin_us`, then sleep on the event.
+    Hybrid,
+}
+
+impl WaitChoice {
+    /// The name on the shells' command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            WaitChoice::Event => "event",
+            WaitChoice::Spin => "spin",
+            WaitChoice::Hybrid => "hybrid",
+        }
+    }
 }
 
 /// Controller gains (the design model is chosen by name, see `design_model`).

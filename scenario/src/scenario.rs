@@ -193,6 +193,22 @@ fn validate(path: &Path, f: &ScenarioFile) -> Result<(), ConfigError> {
             &e.to_string(),
         )
     })?;
+    validate_gains(&v, f)?;
+    v.range(
+        "realtime.hybrid_spin_us",
+        f.realtime.hybrid_spin_us as f64,
+        0.0,
+        100_000.0,
+    )?;
+    let m = &f.metrics;
+    v.positive("metrics.turn_window_m", m.turn_window_m, 1e5)?;
+    v.positive("metrics.settle_band_m", m.settle_band_m, 1e5)?;
+    v.positive("metrics.corridor_m", m.corridor_m, 1e5)?;
+    Ok(())
+}
+
+/// The controller's and the observer's gains of [`validate`].
+fn validate_gains(v: &Validator, f: &ScenarioFile) -> Result<(), ConfigError> {
     let c = &f.control;
     v.positive("control.surface.lambda3_s", c.surface.lambda3_s, 1e4)?;
     v.finite("control.surface.lambda1_per_m", c.surface.lambda1_per_m)?;
@@ -247,9 +263,5 @@ fn validate(path: &Path, f: &ScenarioFile) -> Result<(), ConfigError> {
     v.range("observer.beta0", o.beta0, 1.0 + 1e-6, 10.0)?;
     v.range("observer.substeps", f64::from(o.substeps), 1.0, 1000.0)?;
     v.finite("observer.initial_estimate", o.initial_estimate)?;
-    let m = &f.metrics;
-    v.positive("metrics.turn_window_m", m.turn_window_m, 1e5)?;
-    v.positive("metrics.settle_band_m", m.settle_band_m, 1e5)?;
-    v.positive("metrics.corridor_m", m.corridor_m, 1e5)?;
     Ok(())
 }

@@ -11,8 +11,7 @@ use serde::Serialize;
 
 use crate::run::process::PerProcess;
 
-/// Highest value recorded (ns): 10 s. Larger values saturate there.
-const HIGHEST_NS: u64 = 10_000_000_000;
+use helm_report::hgrm::HIGHEST_NS;
 
 /// One measured quantity.
 pub struct Recorder {
@@ -48,9 +47,7 @@ pub struct Percentiles {
 }
 
 fn histogram() -> Histogram<u64> {
-    // 3 significant digits from 1 ns to 10 s: bounds are constants, so this cannot fail.
-    Histogram::new_with_bounds(1, HIGHEST_NS, 3)
-        .unwrap_or_else(|_| Histogram::new(3).unwrap_or_else(|_| unreachable!()))
+    helm_report::hgrm::histogram()
 }
 
 impl Recorder {
@@ -100,59 +97,9 @@ impl Recorder {
     pub fn write_hgrm(&self, dir: &Path) -> std::io::Result<()> {
         let path = dir.join(format!("{}.hgrm", self.name));
         let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
-        f.write_all(percentile_distribution(&self.total, 1e3).as_bytes())?;
+        f.write_all(helm_report::hgrm::percentile_distribution(&self.total, 1e3).as_bytes())?;
         f.flush()
     }
-}
-
-/// HdrHistogram's percentile distribution text of `h`, values divided by `scale`.
-pub fn percentile_distribution(h: &Histogram<u64>, scale: f64) -> String {
-    use std::fmt::Write as _;
-    let mut s = String::new();
-    let _ = write!(
-        s,
-        "{:>12} {:>14} {:>10} {:>14}\n\n",
-        "Value", "Percentile", "TotalCount", "1/(1-Percentile)"
-    );
-    let mut cumulative = 0u64;
-    for v in h.iter_quantiles(5) {
-        cumulative += v.count_since_last_iteration();
-        let value = v.value_iterated_to() as f64 / scale;
-        let p = v.quantile_iterated_to();
-        if p < 1.0 {
-            let _ = writeln!(
-                s,
-                "{value:12.3} {p:2.12} {cumulative:10} {:14.2}",
-                1.0 / (1.0 - p)
-            );
-        } else {
-            let _ = writeln!(s, "{value:12.3} {p:2.12} {cumulative:10}");
-        }
-    }
-    // HdrHistogram's sub-bucket count: the power of two above 2 * 10^digits.
-    let sub_buckets = (2.0 * 10f64.powi(i32::from(h.sigfig())))
-        .log2()
-        .ceil()
-        .exp2();
-    let _ = writeln!(
-        s,
-        "#[Mean    = {:12.3}, StdDeviation   = {:12.3}]",
-        h.mean() / scale,
-        h.stdev() / scale
-    );
-    let _ = writeln!(
-        s,
-        "#[Max     = {:12.3}, Total count    = {:12}]",
-        h.max() as f64 / scale,
-        h.len()
-    );
-    let _ = writeln!(
-        s,
-        "#[Buckets = {:12}, SubBuckets     = {:12}]",
-        h.buckets(),
-        sub_buckets
-    );
-    s
 }
 
 /// Writes every recorder's intervals into one HdrHistogram interval log (values
@@ -286,7 +233,7 @@ mod tests {
         for v in 1..=1000u64 {
             r.record(v * 1000);
         }
-        let text = percentile_distribution(&r.total, 1e3);
+        let text = helm_report::hgrm::percentile_distribution(&r.total, 1e3);
         let rows: Vec<Vec<&str>> = text
             .lines()
             .skip(2)

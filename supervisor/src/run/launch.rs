@@ -149,6 +149,10 @@ pub struct Launcher {
     pub epoch_ns: u64,
     /// Privileges asked for.
     pub privileges: Privileges,
+    /// How the receivers wait.
+    pub wait: scenario::file::WaitChoice,
+    /// Hybrid wait's spin (us).
+    pub spin_us: u64,
 }
 
 impl Launcher {
@@ -170,6 +174,8 @@ impl Launcher {
         cmd.arg("--period-ns").arg(self.period_ns.to_string());
         cmd.arg("--epoch-ns").arg(self.epoch_ns.to_string());
         cmd.arg("--offset-ns").arg(offset_ns.to_string());
+        cmd.arg("--wait").arg(self.wait.name());
+        cmd.arg("--spin-us").arg(self.spin_us.to_string());
         let r = self.privileges;
         if let Some(prio) = r.fifo_priority {
             cmd.arg("--fifo-priority").arg(prio.to_string());

@@ -144,6 +144,10 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
         period_ns: (plan.period_ms * 1e6).round() as u64,
         epoch_ns: monotonic_ns() + opts.startup_ms * 1_000_000,
         privileges: privileges(opts, &plan.scenario),
+        wait: opts
+            .wait
+            .map_or(plan.scenario.file.realtime.wait, |w| w.choice()),
+        spin_us: plan.scenario.file.realtime.hybrid_spin_us,
     };
     let mut children = Children::default();
     for p in Process::ALL {
@@ -175,6 +179,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
         scenario_hash: &plan.scenario.hash,
         controller: plan.controller.name(),
         schedule: opts.schedule,
+        wait: r.launcher.wait.name(),
         period_ms: plan.period_ms,
         control_period_s: plan.control_period_s,
         periods_planned: plan.periods,

@@ -48,6 +48,9 @@ pub struct RunOptions {
     /// Ask for SCHED_FIFO, core pinning, mlockall and /dev/cpu_dma_latency = 0.
     #[arg(long)]
     pub rt: bool,
+    /// How the processes' receivers wait; default: the scenario's `realtime.wait`.
+    #[arg(long, value_enum)]
+    pub wait: Option<WaitArg>,
     /// A process silent for this long is hung (ms).
     #[arg(long, default_value_t = 2000)]
     pub heartbeat_timeout_ms: u64,
@@ -79,6 +82,28 @@ pub struct RunOptions {
     /// iceoryx2 prefix (default: fresh per run; tests set it to find the run).
     #[arg(long, hide = true)]
     pub prefix: Option<String>,
+}
+
+/// `--wait`: how the processes' receivers wait for a sample.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum WaitArg {
+    /// Sleep on the event until notified.
+    Event,
+    /// Poll without sleeping.
+    Spin,
+    /// Poll for the scenario's `realtime.hybrid_spin_us`, then sleep.
+    Hybrid,
+}
+
+impl WaitArg {
+    /// The scenario's spelling.
+    pub fn choice(self) -> scenario::file::WaitChoice {
+        match self {
+            WaitArg::Event => scenario::file::WaitChoice::Event,
+            WaitArg::Spin => scenario::file::WaitChoice::Spin,
+            WaitArg::Hybrid => scenario::file::WaitChoice::Hybrid,
+        }
+    }
 }
 
 /// Parses a controller name as the scenario files spell it; `all` is refused here,

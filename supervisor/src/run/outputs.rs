@@ -30,6 +30,8 @@ pub struct Summary {
     pub controller: &'static str,
     /// Schedule.
     pub schedule: Schedule,
+    /// How the receivers waited (`event`, `spin`, `hybrid`).
+    pub wait: &'static str,
     /// Wall-clock period (ms).
     pub period_ms: f64,
     /// Control period in ship time (s).
@@ -97,6 +99,8 @@ pub struct RunFacts<'a> {
     pub controller: &'static str,
     /// The schedule.
     pub schedule: Schedule,
+    /// The wait strategy.
+    pub wait: &'static str,
     /// Wall-clock period (ms).
     pub period_ms: f64,
     /// Control period (ship s).
@@ -175,6 +179,7 @@ pub fn summary(
         scenario_hash: f.scenario_hash.to_string(),
         controller: f.controller,
         schedule: f.schedule,
+        wait: f.wait,
         period_ms: f.period_ms,
         control_period_s: f.control_period_s,
         realtime_factor: f.control_period_s * 1e3 / f.period_ms,
@@ -230,15 +235,14 @@ pub fn write_all(out: &Path, w: &Watch, s: &Summary) -> anyhow::Result<()> {
     let schedule = format!("{:?}", s.schedule).to_lowercase();
     let h = &w.latency.loop_latency.total;
     PercentilePlot {
-        histogram: h,
-        label: "loop latency",
+        series: vec![("loop latency".into(), h)],
         caption: format!(
             "loop latency (state publish -> command at the plant), {schedule} schedule, {:.2} ms period, n = {}, {} deadline misses (all in the distribution)",
             s.period_ms,
             h.len(),
             s.deadline_misses
         ),
-        limit_us: (s.period_ms * 1e3, format!("period {:.2} ms", s.period_ms)),
+        limit_us: Some((s.period_ms * 1e3, format!("period {:.2} ms", s.period_ms))),
     }
     .write(&out.join("latency.png"))
     .context("writing latency.png")?;
@@ -276,10 +280,11 @@ pub fn table(s: &Summary) -> String {
         ]);
     }
     format!(
-        "Loop: {} on {} ({} schedule), {:.2} ms period = {:.0}x real time\n  periods {} of {}, {status}\n  deadline misses {} (in the loop histogram: {} at their late arrival, {} never arrived, at their hold time)\n  faults: saturation {}, process {} (died {}, hung {}), restarts {}, safe states {}\n  real-time: requested {}, in force {:?}\n{}\n  wall time {:.1} s",
+        "Loop: {} on {} ({} schedule, {} wait), {:.2} ms period = {:.0}x real time\n  periods {} of {}, {status}\n  deadline misses {} (in the loop histogram: {} at their late arrival, {} never arrived, at their hold time)\n  faults: saturation {}, process {} (died {}, hung {}), restarts {}, safe states {}\n  real-time: requested {}, in force {:?}\n{}\n  wall time {:.1} s",
         s.controller,
         s.scenario.display(),
         format!("{:?}", s.schedule).to_lowercase(),
+        s.wait,
         s.period_ms,
         s.realtime_factor,
         s.periods_completed,
