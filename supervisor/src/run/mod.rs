@@ -10,13 +10,11 @@
 //! - [`faults`]: events, and the one place a fault becomes a decision;
 //! - [`stop`]: the stop ladder;
 //! - [`latency`]: HdrHistogram recorders and their files;
-//! - [`outputs`]: the summary and the files of the run;
-//! - [`machine`]: what the run was measured on.
+//! - [`outputs`]: the summary and the files of the run.
 
 pub mod faults;
 pub mod latency;
 pub mod launch;
-pub mod machine;
 pub mod options;
 pub mod outputs;
 pub mod process;
@@ -111,7 +109,7 @@ struct Running<'a> {
 /// Runs the loop; returns the summary (also written to `out/summary.json`).
 pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
     let plan = plan(opts)?;
-    let machine = machine::Machine::at_start();
+    let machine = helm_report::machine::Machine::at_start();
     let out = &opts.out;
     let cfg_dir = out.join("config");
     for d in [out.clone(), cfg_dir.clone(), out.join("latency")] {

@@ -14,10 +14,10 @@ use serde::Serialize;
 
 use crate::run::faults::{EventKind, StopReason};
 use crate::run::latency;
-use crate::run::machine::Machine;
 use crate::run::process::Process;
 use crate::run::watch::MissedPeriods;
 use crate::run::watch::Watch;
+use helm_report::machine::Machine;
 
 /// The run's summary (`summary.json`).
 #[derive(Debug, Clone, Serialize)]

@@ -1,5 +1,6 @@
-//! The machine a run was measured on, for `summary.json`: latency numbers mean
-//! little without the CPU, the kernel, the virtualisation and the load beside them.
+//! The machine a measurement was taken on, for `summary.json` and the benchmarks'
+//! results: latency numbers mean little without the CPU, the kernel, the
+//! virtualisation and the load beside them.
 
 use serde::Serialize;
 
@@ -32,9 +33,9 @@ impl Machine {
                 .and_then(|rest| rest.split_once(':'))
                 .map(|(_, v)| v.trim().to_string()),
             cores: std::thread::available_parallelism().map_or(1, usize::from),
-            kernel: nix::sys::utsname::uname()
+            kernel: std::fs::read_to_string("/proc/sys/kernel/osrelease")
                 .ok()
-                .map(|u| u.release().to_string_lossy().into_owned()),
+                .map(|k| k.trim().to_string()),
             virtualisation: virtualisation(&cpuinfo),
             load_average_start: load_average(),
             load_average_end: None,
