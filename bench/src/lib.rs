@@ -14,6 +14,7 @@
 //!   and CPU load, with the timer floor measured in the same conditions.
 
 pub mod harness;
+pub mod hlog;
 pub mod load;
 pub mod pingpong;
 pub mod rt;

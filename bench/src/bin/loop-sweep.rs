@@ -1,0 +1,280 @@
+//! `loop-sweep`: the real three-process loop (`supervisor run`) swept over
+//! periods, schedules, real-time privileges and a CPU load on both cores, with the
+//! timer floor measured just before each run under the same conditions, so the
+//! loop's overhead over the operating system is a ratio taken side by side.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+use bench::harness::{report, Series};
+use bench::load::Load;
+use bench::rt::RtArgs;
+use clap::Parser;
+use helm_report::hgrm::PercentilesUs;
+use helm_report::Table;
+
+#[derive(Parser)]
+#[command(about = "the whole loop swept over periods, schedules, privileges and load")]
+struct Args {
+    /// Periods (ms).
+    #[arg(long, value_delimiter = ',', default_values_t = [10.0, 5.0, 2.0, 1.0, 0.5])]
+    periods_ms: Vec<f64>,
+    /// Schedules.
+    #[arg(long, value_delimiter = ',', default_values_t = ["event".to_string(), "time".to_string()])]
+    schedules: Vec<String>,
+    /// Without and with --rt (`off,on`), or one of them.
+    #[arg(long, value_delimiter = ',', default_values_t = ["off".to_string(), "on".to_string()])]
+    rt: Vec<String>,
+    /// Without and with a CPU load on every core (`off,on`), or one of them.
+    #[arg(long, value_delimiter = ',', default_values_t = ["off".to_string(), "on".to_string()])]
+    load: Vec<String>,
+    /// Wall seconds of loop per configuration.
+    #[arg(long, default_value_t = 20.0)]
+    seconds_per_run: f64,
+    /// Wall seconds of timer floor before each run.
+    #[arg(long, default_value_t = 5.0)]
+    floor_seconds: f64,
+    /// The receivers' wait (`event`, `spin`, `hybrid`).
+    #[arg(long, default_value = "event")]
+    wait: String,
+    /// One short configuration (2 ms, event, no --rt, no load): checks that it works.
+    #[arg(long)]
+    quick: bool,
+    /// The supervisor binary (default: next to this one).
+    #[arg(long)]
+    supervisor: Option<PathBuf>,
+    /// Output folder.
+    #[arg(long, default_value = "out/bench/loop-sweep")]
+    out: PathBuf,
+}
+
+struct Config {
+    period_ms: f64,
+    schedule: String,
+    rt: bool,
+    load: bool,
+}
+
+impl Config {
+    fn name(&self) -> String {
+        format!(
+            "{}ms-{}{}{}",
+            self.period_ms,
+            self.schedule,
+            if self.rt { "-rt" } else { "" },
+            if self.load { "-load" } else { "" }
+        )
+    }
+}
+
+struct Outcome {
+    config: Config,
+    loop_latency: PercentilesUs,
+    floor: PercentilesUs,
+    misses: u64,
+    periods: u64,
+}
+
+fn configs(a: &Args) -> Vec<Config> {
+    if a.quick {
+        return vec![Config {
+            period_ms: 2.0,
+            schedule: "event".into(),
+            rt: false,
+            load: false,
+        }];
+    }
+    let mut v = Vec::new();
+    for load in &a.load {
+        for rt in &a.rt {
+            for schedule in &a.schedules {
+                for &period_ms in &a.periods_ms {
+                    v.push(Config {
+                        period_ms,
+                        schedule: schedule.clone(),
+                        rt: rt == "on",
+                        load: load == "on",
+                    });
+                }
+            }
+        }
+    }
+    v
+}
+
+fn main() -> anyhow::Result<()> {
+    let a = Args::parse();
+    let supervisor = match &a.supervisor {
+        Some(p) => p.clone(),
+        None => std::env::current_exe()?.with_file_name("supervisor"),
+    };
+    anyhow::ensure!(
+        supervisor.is_file(),
+        "{} not found: build it first (cargo build --release --workspace) or give --supervisor",
+        supervisor.display()
+    );
+    let (run_s, floor_s) = if a.quick {
+        (2.0, 1.0)
+    } else {
+        (a.seconds_per_run, a.floor_seconds)
+    };
+    let all = configs(&a);
+    let mut outcomes = Vec::new();
+    let mut series = Vec::new();
+    let n = all.len();
+    for (i, c) in all.into_iter().enumerate() {
+        let name = c.name();
+        eprintln!("loop-sweep: [{}/{n}] {name}", i + 1);
+        let load = c.load.then(Load::start);
+        let rt = RtArgs {
+            pin: c.rt,
+            fifo_priority: c.rt.then_some(50),
+            mlockall: c.rt,
+            dma_latency_zero: c.rt,
+        };
+        let period = Duration::from_secs_f64(c.period_ms / 1e3);
+        let floor = bench::timer::measure(period, Duration::from_secs_f64(floor_s), rt);
+        let run = run_loop(&supervisor, &c, &a.wait, run_s, &a.out.join(&name));
+        drop(load);
+        let (histogram, note) = match run {
+            Ok((loop_h, misses, periods)) => {
+                outcomes.push(Outcome {
+                    loop_latency: PercentilesUs::of(&loop_h),
+                    floor: PercentilesUs::of(&floor),
+                    config: c,
+                    misses,
+                    periods,
+                });
+                (Some(loop_h), None)
+            }
+            Err(e) => (None, Some(e)),
+        };
+        series.push(Series {
+            name: format!("{name}-loop"),
+            histogram,
+            note,
+        });
+        series.push(Series {
+            name: format!("{name}-floor"),
+            histogram: Some(floor),
+            note: None,
+        });
+    }
+    print_sweep(&outcomes);
+    let conditions = serde_json::json!({
+        "loop": "supervisor run, default scenario; loop latency = state publish to command at the plant, every period (misses included)",
+        "floor": "clock_nanosleep wake-up lateness at the same period, same privileges and load, just before the run",
+        "seconds_per_run": run_s,
+        "floor_seconds": floor_s,
+        "wait": a.wait,
+        "quick": a.quick,
+        "sweep": outcomes.iter().map(|o| serde_json::json!({
+            "config": o.config.name(),
+            "misses": o.misses,
+            "periods": o.periods,
+            "misses_per_100k": 1e5 * o.misses as f64 / o.periods.max(1) as f64,
+            "loop_p99_over_floor_p99": o.loop_latency.p99_us / o.floor.p99_us,
+        })).collect::<Vec<_>>(),
+        "shortest_zero_miss_period_ms": shortest_zero_miss(&outcomes),
+    });
+    report(
+        &a.out,
+        "loop-sweep: loop latency and timer floor",
+        &conditions,
+        &series,
+    )
+}
+
+/// Runs `supervisor run` for one configuration; returns the loop histogram, the
+/// misses and the periods.
+fn run_loop(
+    supervisor: &Path,
+    c: &Config,
+    wait: &str,
+    seconds: f64,
+    dir: &Path,
+) -> Result<(hdrhistogram::Histogram<u64>, u64, u64), String> {
+    let periods = (seconds * 1e3 / c.period_ms).round().max(10.0);
+    // The default scenario's control period is 0.1 ship seconds.
+    let duration_s = periods * 0.1;
+    let mut cmd = Command::new(supervisor);
+    cmd.arg("run")
+        .args([
+            "--period-ms",
+            &c.period_ms.to_string(),
+            "--duration-s",
+            &duration_s.to_string(),
+        ])
+        .args(["--schedule", &c.schedule, "--wait", wait])
+        .arg("--out")
+        .arg(dir)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped());
+    if c.rt {
+        cmd.arg("--rt");
+    }
+    let out = cmd
+        .output()
+        .map_err(|e| format!("starting {}: {e}", supervisor.display()))?;
+    let summary: serde_json::Value = std::fs::read_to_string(dir.join("summary.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .ok_or_else(|| {
+            format!(
+                "no summary.json (exit {:?}): {}",
+                out.status.code(),
+                String::from_utf8_lossy(&out.stderr).trim()
+            )
+        })?;
+    let h = bench::hlog::merged(&dir.join("latency/intervals.hlog"), "loop")?;
+    let misses = summary["deadline_misses"].as_u64().unwrap_or(0);
+    let planned = summary["periods_planned"].as_u64().unwrap_or(0);
+    Ok((h, misses, planned))
+}
+
+fn shortest_zero_miss(outcomes: &[Outcome]) -> serde_json::Value {
+    let mut groups = std::collections::BTreeMap::new();
+    for o in outcomes.iter().filter(|o| o.misses == 0) {
+        let c = &o.config;
+        let key = format!(
+            "{}{}{}",
+            c.schedule,
+            if c.rt { "-rt" } else { "" },
+            if c.load { "-load" } else { "" }
+        );
+        let e = groups.entry(key).or_insert(f64::INFINITY);
+        *e = f64::min(*e, c.period_ms);
+    }
+    serde_json::to_value(groups).unwrap_or_default()
+}
+
+fn print_sweep(outcomes: &[Outcome]) {
+    let mut t = Table::new([
+        "config",
+        "loop p50",
+        "loop p99",
+        "loop p99.9",
+        "loop max",
+        "floor p99",
+        "p99 ratio",
+        "misses",
+        "per 100k",
+    ]);
+    for o in outcomes {
+        let us = |x: f64| format!("{x:.1}");
+        t.row([
+            o.config.name(),
+            us(o.loop_latency.p50_us),
+            us(o.loop_latency.p99_us),
+            us(o.loop_latency.p99_9_us),
+            us(o.loop_latency.max_us),
+            us(o.floor.p99_us),
+            format!("{:.2}", o.loop_latency.p99_us / o.floor.p99_us),
+            o.misses.to_string(),
+            format!("{:.0}", 1e5 * o.misses as f64 / o.periods.max(1) as f64),
+        ]);
+    }
+    println!("loop-sweep (latencies in us)\n{}", t.text());
+}
