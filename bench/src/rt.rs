@@ -16,6 +16,9 @@ pub struct RtArgs {
     /// Hold /dev/cpu_dma_latency at 0 while measuring.
     #[arg(long)]
     pub dma_latency_zero: bool,
+    /// Timer slack of the measuring threads (ns; kernel default 50,000).
+    #[arg(long)]
+    pub timer_slack_ns: Option<u64>,
 }
 
 impl RtArgs {
@@ -27,6 +30,7 @@ impl RtArgs {
             cpu: self.pin.then_some(cpu),
             mlockall: self.mlockall,
             dma_latency_zero: self.dma_latency_zero,
+            timer_slack_ns: self.timer_slack_ns,
         }
         .apply();
         for w in &report.warnings {
@@ -49,6 +53,9 @@ impl RtArgs {
         }
         if self.dma_latency_zero {
             v.push("--dma-latency-zero".to_string());
+        }
+        if let Some(ns) = self.timer_slack_ns {
+            v.extend(["--timer-slack-ns".to_string(), ns.to_string()]);
         }
         v
     }

@@ -239,6 +239,8 @@ pub mod rt_flags {
     pub const MLOCKALL: u32 = 4;
     /// /dev/cpu_dma_latency held at 0.
     pub const DMA_LATENCY_ZERO: u32 = 8;
+    /// Timer slack set.
+    pub const TIMER_SLACK: u32 = 16;
 }
 
 /// A request from the supervisor to every process.

@@ -20,6 +20,10 @@ pub struct RtOptions {
     /// Hold /dev/cpu_dma_latency at 0 while running (idle CPUs poll instead of halting).
     #[arg(long)]
     pub dma_latency_zero: bool,
+    /// Timer slack of the thread (ns): the kernel may fire a timer this late to
+    /// batch wake-ups (default 50,000 ns for normal threads; unprivileged).
+    #[arg(long)]
+    pub timer_slack_ns: Option<u64>,
 }
 
 /// What is in force, and the warnings for what is not. Holds the
@@ -34,6 +38,8 @@ pub struct RtReport {
     pub mlockall: bool,
     /// /dev/cpu_dma_latency held at 0.
     pub dma_latency_zero: bool,
+    /// Timer slack set (ns).
+    pub timer_slack_ns: Option<u64>,
     /// One line per privilege asked for and not obtained.
     pub warnings: Vec<String>,
     #[serde(skip)]
@@ -56,6 +62,9 @@ impl RtReport {
         }
         if self.dma_latency_zero {
             f |= DMA_LATENCY_ZERO;
+        }
+        if self.timer_slack_ns.is_some() {
+            f |= TIMER_SLACK;
         }
         f
     }
@@ -93,6 +102,14 @@ impl RtOptions {
                 Ok(()) => r.fifo_priority = Some(p),
                 Err(e) => r.warnings.push(format!(
                     "SCHED_FIFO {p} not permitted ({e}); running under the default scheduler"
+                )),
+            }
+        }
+        if let Some(ns) = self.timer_slack_ns {
+            match nix::sys::prctl::set_timerslack(ns.max(1)) {
+                Ok(()) => r.timer_slack_ns = Some(ns.max(1)),
+                Err(e) => r.warnings.push(format!(
+                    "timer slack {ns} ns not set ({e}); kernel default kept"
                 )),
             }
         }

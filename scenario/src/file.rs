@@ -68,6 +68,10 @@ pub struct RealtimeConfig {
     /// Hold /dev/cpu_dma_latency at 0.
     #[serde(default)]
     pub dma_latency_zero: bool,
+    /// Timer slack of every loop thread (ns); none = the kernel's default (50 us
+    /// for normal threads).
+    #[serde(default)]
+    pub timer_slack_ns: Option<u64>,
     /// How the processes' receivers wait for a sample (`--wait` overrides).
     #[serde(default)]
     pub wait: WaitChoice,
@@ -87,6 +91,7 @@ impl Default for RealtimeConfig {
             pin: false,
             mlockall: false,
             dma_latency_zero: false,
+            timer_slack_ns: None,
             wait: WaitChoice::default(),
             hybrid_spin_us: default_spin_us(),
         }

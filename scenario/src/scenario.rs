@@ -194,6 +194,9 @@ fn validate(path: &Path, f: &ScenarioFile) -> Result<(), ConfigError> {
         )
     })?;
     validate_gains(&v, f)?;
+    if let Some(ns) = f.realtime.timer_slack_ns {
+        v.range("realtime.timer_slack_ns", ns as f64, 1.0, 1e9)?;
+    }
     v.range(
         "realtime.hybrid_spin_us",
         f.realtime.hybrid_spin_us as f64,

@@ -132,6 +132,7 @@ fn main() -> anyhow::Result<()> {
             fifo_priority: c.rt.then_some(50),
             mlockall: c.rt,
             dma_latency_zero: c.rt,
+            timer_slack_ns: None,
         };
         let period = Duration::from_secs_f64(c.period_ms / 1e3);
         let floor = bench::timer::measure(period, Duration::from_secs_f64(floor_s), rt);

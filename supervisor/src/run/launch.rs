@@ -133,6 +133,8 @@ pub struct Privileges {
     pub mlockall: bool,
     /// Hold /dev/cpu_dma_latency at 0.
     pub dma_latency_zero: bool,
+    /// Timer slack (ns).
+    pub timer_slack_ns: Option<u64>,
 }
 
 /// How every process of the run is started.
@@ -188,6 +190,9 @@ impl Launcher {
         }
         if r.dma_latency_zero {
             cmd.arg("--dma-latency-zero");
+        }
+        if let Some(ns) = r.timer_slack_ns {
+            cmd.arg("--timer-slack-ns").arg(ns.to_string());
         }
         // Own process group: a terminal's Ctrl-C reaches the supervisor only, which
         // then stops the children by its ladder.

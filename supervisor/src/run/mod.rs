@@ -89,6 +89,7 @@ fn privileges(opts: &RunOptions, scn: &Scenario) -> Privileges {
         pin: opts.rt || r.pin,
         mlockall: opts.rt || r.mlockall,
         dma_latency_zero: opts.rt || r.dma_latency_zero,
+        timer_slack_ns: if opts.rt { Some(1) } else { r.timer_slack_ns },
     }
 }
 
@@ -181,7 +182,10 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
         period_ms: plan.period_ms,
         control_period_s: plan.control_period_s,
         periods_planned: plan.periods,
-        rt_requested: privileges(opts, &plan.scenario) != Privileges::default(),
+        rt_requested: {
+            let p = privileges(opts, &plan.scenario);
+            p.fifo_priority.is_some() || p.pin || p.mlockall || p.dma_latency_zero
+        },
         prefix: &prefix,
     };
     let exit_codes = r.children.exit_codes().0;

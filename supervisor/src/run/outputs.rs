@@ -82,6 +82,7 @@ fn rt_names(flags: u32) -> Vec<&'static str> {
         (rt_flags::PINNED, "pinned"),
         (rt_flags::MLOCKALL, "mlockall"),
         (rt_flags::DMA_LATENCY_ZERO, "dma_latency_zero"),
+        (rt_flags::TIMER_SLACK, "timer_slack"),
     ]
     .iter()
     .filter(|(b, _)| flags & b != 0)
