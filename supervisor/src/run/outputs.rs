@@ -61,6 +61,8 @@ pub struct Summary {
     pub realtime: RealtimeSummary,
     /// The machine measured on.
     pub machine: Machine,
+    /// CPU time the loop's processes used (all of them, restarts included).
+    pub cpu: CpuUse,
     /// Process exit codes.
     pub exit_codes: BTreeMap<&'static str, Option<i32>>,
     /// iceoryx2 prefix of the run.
@@ -112,6 +114,35 @@ pub struct RunFacts<'a> {
     pub rt_requested: bool,
     /// The run's prefix.
     pub prefix: &'a str,
+}
+
+/// CPU time of the loop's processes, from getrusage(RUSAGE_CHILDREN) once they
+/// have been reaped: what a wait strategy costs.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct CpuUse {
+    /// User time (s).
+    pub user_s: f64,
+    /// System time (s).
+    pub system_s: f64,
+    /// (user + system) / wall time: how many cores the loop kept busy.
+    pub cores_busy: f64,
+}
+
+impl CpuUse {
+    /// The reaped children's CPU time over `wall_s`.
+    pub fn of_children(wall_s: f64) -> Self {
+        use nix::sys::resource::{getrusage, UsageWho};
+        let Ok(u) = getrusage(UsageWho::RUSAGE_CHILDREN) else {
+            return CpuUse::default();
+        };
+        let secs = |t: nix::sys::time::TimeVal| t.tv_sec() as f64 + t.tv_usec() as f64 * 1e-6;
+        let (user_s, system_s) = (secs(u.user_time()), secs(u.system_time()));
+        CpuUse {
+            user_s,
+            system_s,
+            cores_busy: (user_s + system_s) / wall_s.max(1e-9),
+        }
+    }
 }
 
 /// Fault events of a run, by kind.
@@ -207,6 +238,7 @@ pub fn summary(
             .map(|(p, c)| (p.name(), c))
             .collect(),
         machine,
+        cpu: CpuUse::of_children(w.wall_s()),
         prefix: f.prefix.to_string(),
     }
 }
@@ -281,7 +313,7 @@ pub fn table(s: &Summary) -> String {
         ]);
     }
     format!(
-        "Loop: {} on {} ({} schedule, {} wait), {:.2} ms period = {:.0}x real time\n  periods {} of {}, {status}\n  deadline misses {} (in the loop histogram: {} at their late arrival, {} never arrived, at their hold time)\n  faults: saturation {}, process {} (died {}, hung {}), restarts {}, safe states {}\n  real-time: requested {}, in force {:?}\n{}\n  wall time {:.1} s",
+        "Loop: {} on {} ({} schedule, {} wait), {:.2} ms period = {:.0}x real time\n  periods {} of {}, {status}; the processes kept {:.2} cores busy\n  deadline misses {} (in the loop histogram: {} at their late arrival, {} never arrived, at their hold time)\n  faults: saturation {}, process {} (died {}, hung {}), restarts {}, safe states {}\n  real-time: requested {}, in force {:?}\n{}\n  wall time {:.1} s",
         s.controller,
         s.scenario.display(),
         format!("{:?}", s.schedule).to_lowercase(),
@@ -290,6 +322,7 @@ pub fn table(s: &Summary) -> String {
         s.realtime_factor,
         s.periods_completed,
         s.periods_planned,
+        s.cpu.cores_busy,
         s.deadline_misses,
         s.missed_periods.late,
         s.missed_periods.never_arrived,
