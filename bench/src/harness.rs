@@ -6,6 +6,7 @@ use std::path::Path;
 use anyhow::Context;
 use hdrhistogram::Histogram;
 use helm_report::hgrm::{percentile_distribution, PercentilesUs};
+use helm_report::machine::Machine;
 use helm_report::Table;
 use serde::Serialize;
 
@@ -27,12 +28,13 @@ struct SeriesSummary<'a> {
 }
 
 /// Writes `out/<name>.hgrm` per measured series, `out/summary.json` with
-/// `conditions`, `out/percentiles.png` (feature `plots`), and prints the table.
+/// `conditions` and the `machine` (as it was when the measurement began), `out/percentiles.png` (feature `plots`), and prints the table.
 pub fn report(
     out: &Path,
     title: &str,
     conditions: &serde_json::Value,
     series: &[Series],
+    machine: Machine,
 ) -> anyhow::Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let mut table = Table::new([title, "n", "p50", "p90", "p99", "p99.9", "p99.99", "max"]);
@@ -72,7 +74,7 @@ pub fn report(
             note: s.note.as_deref(),
         });
     }
-    let machine = helm_report::machine::Machine::at_start();
+    let machine = machine.at_end();
     let json = serde_json::json!({
         "title": title,
         "values": "microseconds",
@@ -98,7 +100,8 @@ fn plot(out: &Path, title: &str, series: &[Series]) -> anyhow::Result<()> {
         .iter()
         .filter_map(|s| Some((s.name.clone(), s.histogram.as_ref()?)))
         .collect();
-    if drawn.is_empty() {
+    // More curves than colours say nothing; the binary draws them by group then.
+    if drawn.is_empty() || drawn.len() > 8 {
         return Ok(());
     }
     let path = out.join("percentiles.png");
@@ -109,6 +112,24 @@ fn plot(out: &Path, title: &str, series: &[Series]) -> anyhow::Result<()> {
     }
     .write(&path)
     .with_context(|| format!("writing {}", path.display()))
+}
+
+/// Draws `series` as percentile distributions into `path` and says so.
+#[cfg(feature = "plots")]
+pub fn draw(
+    path: &Path,
+    caption: String,
+    series: Vec<(String, &Histogram<u64>)>,
+) -> anyhow::Result<()> {
+    helm_report::figure::PercentilePlot {
+        series,
+        caption,
+        limit_us: None,
+    }
+    .write(path)
+    .with_context(|| format!("writing {}", path.display()))?;
+    println!("wrote {}", path.display());
+    Ok(())
 }
 
 #[cfg(not(feature = "plots"))]

@@ -9,7 +9,8 @@ use serde::Serialize;
 pub struct Machine {
     /// `model name` from /proc/cpuinfo.
     pub cpu_model: Option<String>,
-    /// CPUs this process may run on.
+    /// CPUs online (`processor` entries of /proc/cpuinfo; not this thread's
+    /// affinity, which pinning narrows).
     pub cores: usize,
     /// Kernel release (`uname -r`).
     pub kernel: Option<String>,
@@ -32,7 +33,11 @@ impl Machine {
                 .find_map(|l| l.strip_prefix("model name"))
                 .and_then(|rest| rest.split_once(':'))
                 .map(|(_, v)| v.trim().to_string()),
-            cores: std::thread::available_parallelism().map_or(1, usize::from),
+            cores: cpuinfo
+                .lines()
+                .filter(|l| l.starts_with("processor"))
+                .count()
+                .max(1),
             kernel: std::fs::read_to_string("/proc/sys/kernel/osrelease")
                 .ok()
                 .map(|k| k.trim().to_string()),

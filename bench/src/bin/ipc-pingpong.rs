@@ -44,6 +44,7 @@ struct Args {
 
 fn main() -> anyhow::Result<()> {
     let a = Args::parse();
+    let machine = helm_report::machine::Machine::at_start();
     if a.pong {
         return pong(&a);
     }
@@ -91,7 +92,51 @@ fn main() -> anyhow::Result<()> {
         "realtime": a.rt,
         "pinning": if a.rt.pin { "ping CPU 0, pong CPU 1" } else { "none" },
     });
-    report(&a.out, "ipc-pingpong: round trip", &conditions, &series)
+    report(
+        &a.out,
+        "ipc-pingpong: round trip",
+        &conditions,
+        &series,
+        machine,
+    )?;
+    plot_by_payload(&a.out, &payloads, &series)
+}
+
+/// One figure per payload with every transport's round trips.
+#[cfg(feature = "plots")]
+fn plot_by_payload(out: &Path, payloads: &[Payload], series: &[Series]) -> anyhow::Result<()> {
+    for p in payloads {
+        let suffix = format!("-{}", p.name());
+        let drawn: Vec<(String, &hdrhistogram::Histogram<u64>)> = series
+            .iter()
+            .filter(|s| s.name.ends_with(&suffix))
+            .filter_map(|s| {
+                Some((
+                    s.name.trim_end_matches(&suffix).to_string(),
+                    s.histogram.as_ref()?,
+                ))
+            })
+            .collect();
+        if drawn.is_empty() {
+            continue;
+        }
+        let path = out.join(format!("percentiles-{}.png", p.name()));
+        bench::harness::draw(
+            &path,
+            format!(
+                "round trip between two processes, {} payload ({} bytes)",
+                p.name(),
+                p.bytes()
+            ),
+            drawn,
+        )?;
+    }
+    Ok(())
+}
+
+#[cfg(not(feature = "plots"))]
+fn plot_by_payload(_: &Path, _: &[Payload], _: &[Series]) -> anyhow::Result<()> {
+    Ok(())
 }
 
 /// One series: starts the pong side, measures, stops it.

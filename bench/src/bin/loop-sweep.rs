@@ -47,6 +47,9 @@ struct Args {
     /// Output folder.
     #[arg(long, default_value = "out/bench/loop-sweep")]
     out: PathBuf,
+    /// Only draw the per-group figures again from the runs already in --out.
+    #[arg(long)]
+    plot_only: bool,
 }
 
 struct Config {
@@ -105,6 +108,7 @@ fn configs(a: &Args) -> Vec<Config> {
 
 fn main() -> anyhow::Result<()> {
     let a = Args::parse();
+    let machine = helm_report::machine::Machine::at_start();
     let supervisor = match &a.supervisor {
         Some(p) => p.clone(),
         None => std::env::current_exe()?.with_file_name("supervisor"),
@@ -114,6 +118,9 @@ fn main() -> anyhow::Result<()> {
         "{} not found: build it first (cargo build --release --workspace) or give --supervisor",
         supervisor.display()
     );
+    if a.plot_only {
+        return plot_groups(&a.out, &configs(&a));
+    }
     let (run_s, floor_s) = if a.quick {
         (2.0, 1.0)
     } else {
@@ -131,8 +138,10 @@ fn main() -> anyhow::Result<()> {
             pin: c.rt,
             fifo_priority: c.rt.then_some(50),
             mlockall: c.rt,
-            dma_latency_zero: c.rt,
-            timer_slack_ns: None,
+            // The loop's privileges: --rt leaves the DMA latency alone, and the
+            // default scenario sets a 1 ns timer slack with or without --rt.
+            dma_latency_zero: false,
+            timer_slack_ns: Some(1),
         };
         let period = Duration::from_secs_f64(c.period_ms / 1e3);
         let floor = bench::timer::measure(period, Duration::from_secs_f64(floor_s), rt);
@@ -184,7 +193,45 @@ fn main() -> anyhow::Result<()> {
         "loop-sweep: loop latency and timer floor",
         &conditions,
         &series,
-    )
+        machine,
+    )?;
+    plot_groups(&a.out, &configs(&a))
+}
+
+/// One figure per schedule, privileges and load: the loop latency of every
+/// period swept, read back from each run's interval log.
+#[cfg(feature = "plots")]
+fn plot_groups(out: &Path, configs: &[Config]) -> anyhow::Result<()> {
+    type Runs = Vec<(String, hdrhistogram::Histogram<u64>)>;
+    let mut groups: std::collections::BTreeMap<String, Runs> = std::collections::BTreeMap::new();
+    for c in configs {
+        let log = out.join(c.name()).join("latency/intervals.hlog");
+        let Ok(h) = bench::hlog::merged(&log, "loop") else {
+            continue;
+        };
+        let key = c
+            .name()
+            .split_once('-')
+            .map_or(String::new(), |(_, k)| k.to_string());
+        groups
+            .entry(key)
+            .or_default()
+            .push((format!("{} ms", c.period_ms), h));
+    }
+    for (key, runs) in &groups {
+        let path = out.join(format!("loop-{key}.png"));
+        bench::harness::draw(
+            &path,
+            format!("loop latency, {key}: every period, misses included"),
+            runs.iter().map(|(n, h)| (n.clone(), h)).collect(),
+        )?;
+    }
+    Ok(())
+}
+
+#[cfg(not(feature = "plots"))]
+fn plot_groups(_: &Path, _: &[Config]) -> anyhow::Result<()> {
+    Ok(())
 }
 
 /// Runs `supervisor run` for one configuration; returns the loop histogram, the

@@ -36,6 +36,7 @@ struct Args {
 
 fn main() -> anyhow::Result<()> {
     let a = Args::parse();
+    let machine = helm_report::machine::Machine::at_start();
     anyhow::ensure!(
         (10..=1_000_000).contains(&a.period_us),
         "--period-us {}: expected 10 to 1000000",
@@ -85,5 +86,6 @@ fn main() -> anyhow::Result<()> {
         "timer-floor: wake-up lateness",
         &conditions,
         &series,
+        machine,
     )
 }

@@ -81,14 +81,19 @@ fn plan(opts: &RunOptions) -> anyhow::Result<Plan> {
     })
 }
 
-/// `--rt` asks for everything; otherwise the scenario's `[realtime]` table.
+/// `--rt` asks for SCHED_FIFO 50, pinning, mlockall and a 1 ns timer slack, on top
+/// of the scenario's `[realtime]` table. Not for /dev/cpu_dma_latency = 0: on this
+/// kind of VM (a KVM guest idling through haltpoll) it keeps the vCPUs out of halt,
+/// the host steals them back (290 ms of steal in a 30 s run, none without) and the
+/// loop misses 2-4 times as many deadlines (README, "The --rt tail"). The scenario
+/// can still ask for it (`dma_latency_zero = true`), as on bare metal.
 fn privileges(opts: &RunOptions, scn: &Scenario) -> Privileges {
     let r = scn.file.realtime;
     Privileges {
         fifo_priority: if opts.rt { Some(50) } else { r.fifo_priority },
         pin: opts.rt || r.pin,
         mlockall: opts.rt || r.mlockall,
-        dma_latency_zero: opts.rt || r.dma_latency_zero,
+        dma_latency_zero: r.dma_latency_zero,
         timer_slack_ns: if opts.rt { Some(1) } else { r.timer_slack_ns },
     }
 }

@@ -45,7 +45,9 @@ pub struct RunOptions {
     /// Controller (one: the loop runs one); default: the scenario's `controller`.
     #[arg(long, value_parser = parse_controller)]
     pub controller: Option<ControllerKind>,
-    /// Ask for SCHED_FIFO, core pinning, mlockall and /dev/cpu_dma_latency = 0.
+    /// Ask for SCHED_FIFO 50, core pinning, mlockall and a 1 ns timer slack (not
+    /// /dev/cpu_dma_latency = 0: on a VM it costs more than it gives; the scenario's
+    /// [realtime] table can still ask for it).
     #[arg(long)]
     pub rt: bool,
     /// How the processes' receivers wait; default: the scenario's `realtime.wait`.
