@@ -111,7 +111,11 @@ fn main() -> anyhow::Result<()> {
     let machine = helm_report::machine::Machine::at_start();
     let supervisor = match &a.supervisor {
         Some(p) => p.clone(),
-        None => std::env::current_exe()?.with_file_name("supervisor"),
+        None => {
+            let exe = std::env::current_exe()?;
+            build_loop_if_run_by_cargo(&exe)?;
+            exe.with_file_name("supervisor")
+        }
     };
     anyhow::ensure!(
         supervisor.is_file(),
@@ -231,6 +235,44 @@ fn plot_groups(out: &Path, configs: &[Config]) -> anyhow::Result<()> {
 
 #[cfg(not(feature = "plots"))]
 fn plot_groups(_: &Path, _: &[Config]) -> anyhow::Result<()> {
+    Ok(())
+}
+
+/// When started by `cargo run -p bench`, cargo built only this binary: build the
+/// supervisor and the three process binaries too, with the same profile, so the
+/// sweep runs the current loop. Nothing happens when cargo did not start it.
+fn build_loop_if_run_by_cargo(exe: &Path) -> anyhow::Result<()> {
+    let (Ok(cargo), Ok(manifest)) = (std::env::var("CARGO"), std::env::var("CARGO_MANIFEST_DIR"))
+    else {
+        return Ok(());
+    };
+    let profile = exe
+        .parent()
+        .and_then(|d| d.file_name())
+        .and_then(|n| n.to_str())
+        .unwrap_or("debug");
+    let mut cmd = Command::new(cargo);
+    cmd.arg("build")
+        .arg("--manifest-path")
+        .arg(Path::new(&manifest).join("../Cargo.toml"));
+    match profile {
+        "debug" => {}
+        "release" => {
+            cmd.arg("--release");
+        }
+        other => {
+            cmd.args(["--profile", other]);
+        }
+    }
+    for p in ["supervisor", "plant-proc", "control-proc", "observer-proc"] {
+        cmd.args(["-p", p]);
+    }
+    eprintln!("loop-sweep: building the supervisor and the process binaries");
+    let status = cmd.stdin(Stdio::null()).status()?;
+    anyhow::ensure!(
+        status.success(),
+        "cargo build of the loop's binaries failed"
+    );
     Ok(())
 }
 
