@@ -214,8 +214,14 @@ fn validate(path: &Path, f: &ScenarioFile) -> Result<(), ConfigError> {
 fn validate_gains(v: &Validator, f: &ScenarioFile) -> Result<(), ConfigError> {
     let c = &f.control;
     v.positive("control.surface.lambda3_s", c.surface.lambda3_s, 1e4)?;
-    v.finite("control.surface.lambda1_per_m", c.surface.lambda1_per_m)?;
-    v.finite("control.surface.lambda2", c.surface.lambda2)?;
+    // s = lambda1 e_y + lambda2 e_psi + lambda3 r: a negative gain turns the
+    // surface's dynamics unstable, so all three must be positive.
+    v.positive(
+        "control.surface.lambda1_per_m",
+        c.surface.lambda1_per_m,
+        10.0,
+    )?;
+    v.positive("control.surface.lambda2", c.surface.lambda2, 1e3)?;
     for (name, m) in &f.design_models {
         v.positive(&format!("design_models.{name}.k_per_s"), m.k_per_s, 10.0)?;
         v.positive(&format!("design_models.{name}.t_s"), m.t_s, 1e5)?;

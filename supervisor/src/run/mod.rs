@@ -54,15 +54,7 @@ fn plan(opts: &RunOptions) -> anyhow::Result<Plan> {
     let scenario = Scenario::load_with(&opts.scenario, &opts.overrides)?;
     let controller = opts.controller.unwrap_or(scenario.file.controller);
     let duration_s = opts.duration_s.unwrap_or(scenario.file.duration_s);
-    anyhow::ensure!(
-        duration_s > 0.0 && duration_s.is_finite(),
-        "--duration-s {duration_s}: expected a positive number of seconds"
-    );
-    anyhow::ensure!(
-        opts.realtime_factor > 0.0 && opts.realtime_factor.is_finite(),
-        "--realtime-factor {}: expected > 0",
-        opts.realtime_factor
-    );
+    options::check(opts, duration_s)?;
     let control_period_s = scenario.file.timing.control_period_s;
     let period_ms = opts
         .period_ms

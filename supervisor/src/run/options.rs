@@ -34,13 +34,13 @@ pub struct RunOptions {
     #[arg(long, value_enum, default_value_t = Schedule::Event)]
     pub schedule: Schedule,
     /// Wall-clock period (ms); default: the control period / --realtime-factor.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub period_ms: Option<f64>,
     /// Ship seconds per wall second.
-    #[arg(long, default_value_t = 50.0)]
+    #[arg(long, default_value_t = 50.0, allow_negative_numbers = true)]
     pub realtime_factor: f64,
     /// Ship time to run (s); default: the scenario's duration.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub duration_s: Option<f64>,
     /// Controller (one: the loop runs one); default: the scenario's `controller`.
     #[arg(long, value_parser = parse_controller)]
@@ -57,7 +57,7 @@ pub struct RunOptions {
     #[arg(long, default_value_t = 2000)]
     pub heartbeat_timeout_ms: u64,
     /// Rudder demand beyond the limit for longer than this is a fault (ship s).
-    #[arg(long, default_value_t = 120.0)]
+    #[arg(long, default_value_t = 120.0, allow_negative_numbers = true)]
     pub saturation_fault_s: f64,
     /// What to do on a deadline miss.
     #[arg(long, value_enum, default_value_t = Policy::Record)]
@@ -85,6 +85,49 @@ pub struct RunOptions {
     #[arg(long, hide = true)]
     pub prefix: Option<String>,
 }
+
+/// Checks every option against its stated limits before anything is started, so a
+/// bad value is one message naming the option and what was expected, never a
+/// half-started loop. `duration_s` is the option's or the scenario's.
+pub fn check(o: &RunOptions, duration_s: f64) -> anyhow::Result<()> {
+    let within = |name: &str, v: f64, lo: f64, hi: f64, unit: &str| {
+        anyhow::ensure!(
+            v.is_finite() && v >= lo && v <= hi,
+            "{name} {v}: expected {lo} to {hi} {unit}"
+        );
+        Ok(())
+    };
+    anyhow::ensure!(
+        duration_s.is_finite() && duration_s > 0.0 && duration_s <= MAX_DURATION_S,
+        "--duration-s {duration_s}: expected more than 0 and at most {MAX_DURATION_S} s of ship time"
+    );
+    anyhow::ensure!(
+        o.realtime_factor.is_finite() && o.realtime_factor > 0.0 && o.realtime_factor <= 1e6,
+        "--realtime-factor {}: expected more than 0 and at most 1e6",
+        o.realtime_factor
+    );
+    within(
+        "--heartbeat-timeout-ms",
+        o.heartbeat_timeout_ms as f64,
+        10.0,
+        600_000.0,
+        "ms",
+    )?;
+    within("--startup-ms", o.startup_ms as f64, 0.0, 60_000.0, "ms")?;
+    within(
+        "--saturation-fault-s",
+        o.saturation_fault_s,
+        0.0,
+        1e6,
+        "s of ship time",
+    )?;
+    within("--max-restarts", f64::from(o.max_restarts), 0.0, 1000.0, "")?;
+    Ok(())
+}
+
+/// The longest run `supervisor run` accepts (ship s): 11.6 days, far beyond any
+/// voyage leg the scenarios describe, and small enough that its rows fit in memory.
+pub const MAX_DURATION_S: f64 = 1e6;
 
 /// `--wait`: how the processes' receivers wait for a sample.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -126,6 +169,53 @@ fn parse_controller(text: &str) -> Result<ControllerKind, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[derive(clap::Parser)]
+    struct Cli {
+        #[command(flatten)]
+        run: RunOptions,
+    }
+
+    fn opts(args: &[&str]) -> RunOptions {
+        use clap::Parser;
+        Cli::try_parse_from(std::iter::once("run").chain(args.iter().copied()))
+            .unwrap()
+            .run
+    }
+
+    #[test]
+    fn bad_values_are_refused_with_the_option_and_its_limits() {
+        let cases = [
+            (
+                vec!["--duration-s", "-5"],
+                -5.0,
+                "--duration-s -5: expected more than 0",
+            ),
+            (vec![], 1e12, "--duration-s 1000000000000: expected"),
+            (
+                vec!["--heartbeat-timeout-ms", "0"],
+                100.0,
+                "--heartbeat-timeout-ms 0: expected 10 to 600000 ms",
+            ),
+            (
+                vec!["--realtime-factor", "-1"],
+                100.0,
+                "--realtime-factor -1: expected more than 0",
+            ),
+            (
+                vec!["--saturation-fault-s", "NaN"],
+                100.0,
+                "--saturation-fault-s NaN",
+            ),
+        ];
+        for (args, duration_s, message) in cases {
+            let o = opts(&args);
+            let duration_s = o.duration_s.unwrap_or(duration_s);
+            let e = check(&o, duration_s).unwrap_err().to_string();
+            assert!(e.starts_with(message), "{args:?}: {e}");
+        }
+        assert!(check(&opts(&[]), 1500.0).is_ok());
+    }
 
     #[test]
     fn run_accepts_one_controller_and_names_the_choices_otherwise() {
