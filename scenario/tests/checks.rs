@@ -22,7 +22,9 @@ fn a_negative_surface_gain_is_refused_naming_the_key() {
 #[test]
 fn the_shipped_scenarios_pass_their_own_checks() {
     for name in ["paper.toml", "paper-retuned.toml"] {
-        let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios").join(name);
+        let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../scenarios")
+            .join(name);
         Scenario::load(&p).unwrap_or_else(|e| panic!("{e}"));
     }
 }
