@@ -47,18 +47,8 @@ pub fn report(
             std::fs::write(&path, percentile_distribution(h, 1e3))
                 .with_context(|| format!("writing {}", path.display()))?;
         }
-        let us = |x: f64| format!("{x:.1}");
         match p {
-            Some(p) => table.row([
-                s.name.clone(),
-                p.count.to_string(),
-                us(p.p50_us),
-                us(p.p90_us),
-                us(p.p99_us),
-                us(p.p99_9_us),
-                us(p.p99_99_us),
-                us(p.max_us),
-            ]),
+            Some(p) => table.row(std::iter::once(s.name.clone()).chain(p.cells())),
             None => {
                 skipped.push(format!(
                     "{}: not measured: {}",

@@ -48,6 +48,21 @@ impl PercentilesUs {
             max_us: h.max() as f64 / 1e3,
         }
     }
+
+    /// The count and the six values (us, one decimal) as table cells, in the order
+    /// n, p50, p90, p99, p99.9, p99.99, max.
+    pub fn cells(&self) -> [String; 7] {
+        let us = |x: f64| format!("{x:.1}");
+        [
+            self.count.to_string(),
+            us(self.p50_us),
+            us(self.p90_us),
+            us(self.p99_us),
+            us(self.p99_9_us),
+            us(self.p99_99_us),
+            us(self.max_us),
+        ]
+    }
 }
 
 /// HdrHistogram's percentile distribution text of `h`, values divided by `scale`.

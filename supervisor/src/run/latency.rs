@@ -11,7 +11,7 @@ use serde::Serialize;
 
 use crate::run::process::PerProcess;
 
-use helm_report::hgrm::HIGHEST_NS;
+use helm_report::hgrm::{PercentilesUs, HIGHEST_NS};
 
 /// One measured quantity.
 pub struct Recorder {
@@ -25,25 +25,15 @@ pub struct Recorder {
     intervals: Vec<(f64, f64, Histogram<u64>)>,
 }
 
-/// Percentiles in microseconds, for `summary.json`.
+/// Percentiles in microseconds with what they measure, for `summary.json` (the
+/// values flattened beside the description, as before).
 #[derive(Debug, Clone, Serialize)]
 pub struct Percentiles {
     /// What it measures.
     pub description: &'static str,
-    /// Samples.
-    pub count: u64,
-    /// Median (us).
-    pub p50_us: f64,
-    /// 90th percentile (us).
-    pub p90_us: f64,
-    /// 99th percentile (us).
-    pub p99_us: f64,
-    /// 99.9th percentile (us).
-    pub p99_9_us: f64,
-    /// 99.99th percentile (us).
-    pub p99_99_us: f64,
-    /// Maximum (us).
-    pub max_us: f64,
+    /// The values.
+    #[serde(flatten)]
+    pub values: PercentilesUs,
 }
 
 fn histogram() -> Histogram<u64> {
@@ -77,16 +67,9 @@ impl Recorder {
 
     /// Percentiles of the whole run.
     pub fn percentiles(&self) -> Percentiles {
-        let q = |x: f64| self.total.value_at_quantile(x) as f64 / 1e3;
         Percentiles {
             description: self.description,
-            count: self.total.len(),
-            p50_us: q(0.5),
-            p90_us: q(0.9),
-            p99_us: q(0.99),
-            p99_9_us: q(0.999),
-            p99_99_us: q(0.9999),
-            max_us: self.total.max() as f64 / 1e3,
+            values: PercentilesUs::of(&self.total),
         }
     }
 

@@ -300,17 +300,7 @@ pub fn table(s: &Summary) -> String {
         "max",
     ]);
     for (name, p) in s.latency.iter().filter_map(|(n, p)| Some((n, p.as_ref()?))) {
-        let us = |x: f64| format!("{x:.1}");
-        t.row([
-            name.to_string(),
-            p.count.to_string(),
-            us(p.p50_us),
-            us(p.p90_us),
-            us(p.p99_us),
-            us(p.p99_9_us),
-            us(p.p99_99_us),
-            us(p.max_us),
-        ]);
+        t.row(std::iter::once(name.to_string()).chain(p.values.cells()));
     }
     format!(
         "Loop: {} on {} ({} schedule, {} wait), {:.2} ms period = {:.0}x real time\n  periods {} of {}, {status}; the processes kept {:.2} cores busy\n  deadline misses {} (in the loop histogram: {} at their late arrival, {} never arrived, at their hold time)\n  faults: saturation {}, process {} (died {}, hung {}), restarts {}, safe states {}\n  real-time: requested {}, in force {:?}\n{}\n  wall time {:.1} s",
