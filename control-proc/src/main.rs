@@ -5,7 +5,9 @@
 use std::time::Duration;
 
 use clap::Parser;
-use control_proc::process::{command_sample, input_from, ControllerProcessConfig};
+use control_proc::process::{
+    command_sample, input_from, refusal_sample, steerable, ControllerProcessConfig,
+};
 use control_proc::Controller;
 use ipc_types::{
     exit_code, process_id, request, service, ObserverEstimate, RudderCommand, ShipState,
@@ -144,8 +146,12 @@ fn control_loop(
             est_rx.wait_with(timing.wait_mode(), Duration::from_millis(10));
         }
         let t0 = monotonic_ns();
-        let out = ctl.step(&input_from(&state, delta_hat), cfg.period_s);
-        let mut c = command_sample(&out, &state, delta_hat);
+        let mut c = if steerable(&state) {
+            let out = ctl.step(&input_from(&state, delta_hat), cfg.period_s);
+            command_sample(&out, &state, delta_hat)
+        } else {
+            refusal_sample(&state, &ctl.state(), cfg.stale_input_rudder_rad, delta_hat)
+        };
         c.state_received_ns = received_ns;
         c.compute_ns = monotonic_ns() - t0;
         c.publish_stamp_ns = monotonic_ns();

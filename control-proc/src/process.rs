@@ -2,7 +2,7 @@
 //! between samples and the controller's input and output.
 
 use helm_math::{Path, PathError, SwitchRule};
-use ipc_types::{command_flags, RudderCommand, ShipState, LAYOUT_VERSION};
+use ipc_types::{command_flags, state_flags, RudderCommand, ShipState, LAYOUT_VERSION};
 use serde::{Deserialize, Serialize};
 
 use crate::{
@@ -23,6 +23,9 @@ pub struct ControllerProcessConfig {
     pub switching: SwitchRule,
     /// Rudder limit (rad).
     pub rudder_limit_rad: f64,
+    /// The rudder ordered instead of a control step while the state lacks a fresh
+    /// position, heading, velocity or yaw rate (rad).
+    pub stale_input_rudder_rad: f64,
     /// Control period (s).
     pub period_s: f64,
     /// Control periods to run.
@@ -76,6 +79,37 @@ pub fn input_from(s: &ShipState, delta_hat: f64) -> ControlInput {
         v_mps: s.v_mps,
         r_radps: s.r_radps,
         delta_hat,
+    }
+}
+
+/// Whether state `s` has everything the controller steers on: a fresh position,
+/// heading, velocity and yaw rate. Simulated states always do; a sensor bridge's
+/// may not.
+pub fn steerable(s: &ShipState) -> bool {
+    s.flags & state_flags::STEERING_INPUTS == state_flags::STEERING_INPUTS
+}
+
+/// The command answering a state the controller will not steer on: the safe
+/// rudder, flagged, with the controller's state `held` unchanged (no step was
+/// taken, so nothing adapts on stale data and a restart resumes from it).
+pub fn refusal_sample(
+    s: &ShipState,
+    held: &ControllerState,
+    safe_rudder_rad: f64,
+    delta_hat_input: f64,
+) -> RudderCommand {
+    RudderCommand {
+        layout_version: LAYOUT_VERSION,
+        flags: command_flags::STALE_INPUT,
+        state_sequence: s.sequence,
+        state_stamp_ns: s.publish_stamp_ns,
+        segment: held.segment as u64,
+        command_rad: safe_rudder_rad,
+        demand_rad: safe_rudder_rad,
+        delta_hat_input,
+        h_hat: held.h_hat,
+        h_hat_next: held.h_hat,
+        ..RudderCommand::default()
     }
 }
 

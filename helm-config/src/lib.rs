@@ -74,6 +74,22 @@ impl Validator<'_> {
         }
     }
 
+    /// The error for a value that is not of the expected form (an address, a
+    /// name), with the form in words.
+    pub fn expected(
+        &self,
+        key: &str,
+        expected: &str,
+        value: impl std::fmt::Display,
+    ) -> ConfigError {
+        ConfigError::Invalid {
+            path: self.path.to_path_buf(),
+            key: key.to_string(),
+            value: value.to_string(),
+            expected: expected.to_string(),
+        }
+    }
+
     /// Requires any finite value.
     pub fn finite(&self, key: &str, value: f64) -> Result<(), ConfigError> {
         if value.is_finite() {

@@ -11,7 +11,7 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of the sample layouts; bump it, and the type names, on any change.
-pub const LAYOUT_VERSION: u32 = 4;
+pub const LAYOUT_VERSION: u32 = 5;
 
 /// [`ShipState::late_command_sequence`] when no late command arrived.
 pub const NO_LATE_COMMAND: u64 = u64::MAX;
@@ -30,6 +30,24 @@ pub mod state_flags {
     pub const FROM_SENSORS: u32 = 16;
     /// The plant is in a safe state ordered by the supervisor (commands ignored).
     pub const SAFE_STATE: u32 = 32;
+    /// The position is fresh (within its age limit; always, in simulation).
+    pub const POSITION_FRESH: u32 = 64;
+    /// The heading is fresh.
+    pub const HEADING_FRESH: u32 = 128;
+    /// Surge and sway (speed and course over ground with the heading) are fresh.
+    pub const VELOCITY_FRESH: u32 = 256;
+    /// The yaw rate is fresh (received, or fitted to a fresh heading).
+    pub const YAW_RATE_FRESH: u32 = 512;
+    /// The rudder angle is a fresh measurement (otherwise: the last order sent).
+    pub const RUDDER_FRESH: u32 = 1024;
+    /// The yaw rate was fitted to the heading history (no rate-of-turn sensor).
+    pub const YAW_RATE_FROM_HEADING: u32 = 2048;
+    /// Everything the controller steers on; without all of it, it commands the
+    /// safe rudder instead.
+    pub const STEERING_INPUTS: u32 =
+        POSITION_FRESH | HEADING_FRESH | VELOCITY_FRESH | YAW_RATE_FRESH;
+    /// Every measurement fresh: what the simulated plant always publishes.
+    pub const ALL_FRESH: u32 = STEERING_INPUTS | RUDDER_FRESH;
 }
 
 /// Ship state k, published by the plant (or the sensor bridge).
@@ -37,7 +55,7 @@ pub mod state_flags {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::ShipState::v4")
+    type_name("helmsman::ShipState::v5")
 )]
 #[repr(C)]
 pub struct ShipState {
@@ -91,13 +109,13 @@ pub struct ShipState {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::RudderCommand::v4")
+    type_name("helmsman::RudderCommand::v5")
 )]
 #[repr(C)]
 pub struct RudderCommand {
     /// Always [`LAYOUT_VERSION`].
     pub layout_version: u32,
-    /// 1 = the demand exceeded the rudder limit; 2 = `s_increment` is valid.
+    /// [`command_flags`].
     pub flags: u32,
     /// The state sequence this answers.
     pub state_sequence: u64,
@@ -149,6 +167,9 @@ pub mod command_flags {
     pub const SATURATED: u32 = 1;
     /// `s_increment` and `a_previous` are valid.
     pub const HAS_INCREMENT: u32 = 2;
+    /// The state lacked a fresh steering input: this is the safe rudder, not a
+    /// control step.
+    pub const STALE_INPUT: u32 = 4;
 }
 
 /// Observer estimate after command k, for the controller's step k+1.
@@ -156,7 +177,7 @@ pub mod command_flags {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::ObserverEstimate::v4")
+    type_name("helmsman::ObserverEstimate::v5")
 )]
 #[repr(C)]
 pub struct ObserverEstimate {
@@ -197,7 +218,7 @@ pub mod process_id {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::Heartbeat::v4")
+    type_name("helmsman::Heartbeat::v5")
 )]
 #[repr(C)]
 pub struct Heartbeat {
@@ -248,7 +269,7 @@ pub mod rt_flags {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::SupervisorRequest::v4")
+    type_name("helmsman::SupervisorRequest::v5")
 )]
 #[repr(C)]
 pub struct SupervisorRequest {

@@ -11,6 +11,7 @@
 //! midship, x forward, y starboard; heading and yaw rate positive clockwise; a
 //! positive rudder angle turns the ship to starboard.
 
+pub mod bridge;
 pub mod environment;
 pub mod mmg;
 pub mod plant;

@@ -94,7 +94,7 @@ pub fn run_period(plant: &mut Plant, command_rad: f64, steps: u32) -> PeriodOutc
 pub fn state_sample(plant: &Plant, sequence: u64, last: PeriodOutcome) -> ShipState {
     let s = plant.state();
     let (u_g, v_g) = plant.ground_velocity();
-    let mut flags = state_flags::VALID;
+    let mut flags = state_flags::VALID | state_flags::ALL_FRESH;
     if last.saturated {
         flags |= state_flags::RUDDER_SATURATED;
     }

@@ -50,6 +50,35 @@ pub struct ScenarioFile {
     /// Real-time privileges for `supervisor run` (`--rt` asks for all of them).
     #[serde(default)]
     pub realtime: RealtimeConfig,
+    /// What the plant is; without the table, the simulation.
+    #[serde(default)]
+    pub plant: Option<PlantSection>,
+    /// The sensor bridge's settings, over `scenarios/bridge-defaults.toml` (read
+    /// when `plant.source = "bridge"`).
+    #[serde(default)]
+    pub bridge: Option<toml::Table>,
+}
+
+/// Where the ship state comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PlantSource {
+    /// The MMG model (`plant-proc run`).
+    #[default]
+    Sim,
+    /// A real ship's sensors through the NMEA bridge (`plant-proc run --bridge`).
+    Bridge,
+}
+
+/// The `[plant]` table.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantSection {
+    /// The simulation or the bridge.
+    pub source: PlantSource,
+    /// What the controller orders while a steering input (position, heading,
+    /// velocity, yaw rate) is stale (deg, starboard positive).
+    pub stale_input_rudder_deg: f64,
 }
 
 /// Real-time privileges the processes ask for (each falls back with a warning).

@@ -6,11 +6,12 @@ use control_proc::process::ControllerProcessConfig;
 use control_proc::{ControllerConfig, ControllerKind};
 use helm_config::{read_toml_with_overrides, ConfigError, Validator};
 use observer_proc::process::ObserverProcessConfig;
+use plant_proc::bridge::{BridgeConfig, BridgeProcessConfig};
 use plant_proc::process::PlantProcessConfig;
 use plant_proc::{BodyVelocity, IntegrationSettings, PlantState, Ship};
 use sha2::{Digest, Sha256};
 
-use crate::file::ScenarioFile;
+use crate::file::{PlantSource, ScenarioFile};
 
 /// A loaded, validated scenario.
 #[derive(Debug, Clone)]
@@ -27,6 +28,8 @@ pub struct Scenario {
     pub control: ControllerConfig,
     /// The ship file, resolved.
     pub ship_path: PathBuf,
+    /// The bridge's settings, complete, when the plant is the bridge.
+    pub bridge: Option<BridgeConfig>,
 }
 
 impl Scenario {
@@ -41,6 +44,15 @@ impl Scenario {
         let ship_path = path.parent().unwrap_or(Path::new(".")).join(&file.ship);
         let ship = Ship::load(&ship_path, &[], file.rudder_variant.as_deref())?;
         validate(path, &file)?;
+        if let Some(p) = file.plant {
+            let max = ship.file.steering_gear.max_angle_deg;
+            Validator { path }.range(
+                "plant.stale_input_rudder_deg",
+                p.stale_input_rudder_deg,
+                -max,
+                max,
+            )?;
+        }
         let mut h = Sha256::new();
         for p in [path, ship_path.as_path()] {
             let text = std::fs::read(p).map_err(|source| ConfigError::Io {
@@ -72,6 +84,14 @@ impl Scenario {
             adaptive: c.adaptive,
             fuzzy: c.fuzzy,
         };
+        let bridge = match file.plant.map(|p| p.source) {
+            Some(PlantSource::Bridge) => {
+                let mut b = BridgeConfig::with_table(file.bridge.as_ref(), path)?;
+                b.resolve_paths(path.parent().unwrap_or(Path::new(".")));
+                Some(b)
+            }
+            _ => None,
+        };
         Ok(Scenario {
             path: path.to_path_buf(),
             file,
@@ -79,6 +99,7 @@ impl Scenario {
             hash,
             control,
             ship_path,
+            bridge,
         })
     }
 
@@ -135,9 +156,32 @@ impl Scenario {
             period_s: self.file.timing.control_period_s,
             periods,
             initial_delta_hat: self.file.observer.initial_estimate,
+            stale_input_rudder_rad: self.stale_input_rudder_deg().to_radians(),
             start_sequence: 0,
             resume: None,
         }
+    }
+
+    /// Where the ship state comes from.
+    pub fn plant_source(&self) -> PlantSource {
+        self.file.plant.map_or(PlantSource::Sim, |p| p.source)
+    }
+
+    /// The controller's rudder while an input is stale (deg). Without a `[plant]`
+    /// table the plant is simulated and its inputs are never stale, so the value is
+    /// never used; midships is the safe choice all the same.
+    pub fn stale_input_rudder_deg(&self) -> f64 {
+        self.file.plant.map_or(0.0, |p| p.stale_input_rudder_deg)
+    }
+
+    /// The bridge process's configuration (with `plant.source = "bridge"`).
+    pub fn bridge_config(&self, periods: u64) -> Option<BridgeProcessConfig> {
+        Some(BridgeProcessConfig {
+            bridge: self.bridge.clone()?,
+            periods,
+            initial_order_rad: self.file.initial.rudder_deg.to_radians(),
+            start_sequence: 0,
+        })
     }
 
     /// The observer process's configuration.
@@ -161,6 +205,21 @@ fn validate(path: &Path, f: &ScenarioFile) -> Result<(), ConfigError> {
         expected: expected.into(),
     };
     v.positive("duration_s", f.duration_s, 1e6)?;
+    if let Some(p) = &f.plant {
+        v.range(
+            "plant.stale_input_rudder_deg",
+            p.stale_input_rudder_deg,
+            -90.0,
+            90.0,
+        )?;
+    }
+    if f.bridge.is_some() && f.plant.map(|p| p.source) != Some(PlantSource::Bridge) {
+        return Err(invalid(
+            "bridge",
+            "a [bridge] table".into(),
+            "[plant] source = \"bridge\" with it (the simulated plant has no sensors)",
+        ));
+    }
     let t = &f.timing;
     v.positive("timing.plant_step_s", t.plant_step_s, 5.0)?;
     v.positive("timing.control_period_s", t.control_period_s, 60.0)?;

@@ -14,6 +14,8 @@ pub enum EventKind {
     DeadlineMiss,
     /// The rudder demand stayed beyond the limit for too long.
     SaturationFault,
+    /// The sensor bridge's state lost a fresh position, heading, velocity or yaw rate.
+    SensorStale,
     /// A process stopped sending heartbeats.
     Hung,
     /// A process exited before finishing its run.
@@ -122,6 +124,8 @@ pub enum Fault {
     DeadlineMiss,
     /// Rudder demand beyond the limit for too long.
     Saturation,
+    /// A steering input from the sensors went stale.
+    SensorStale,
     /// A process exited before its end.
     Died(Process),
     /// A process fell silent.
@@ -134,6 +138,7 @@ impl Fault {
         match self {
             Fault::DeadlineMiss => EventKind::DeadlineMiss,
             Fault::Saturation => EventKind::SaturationFault,
+            Fault::SensorStale => EventKind::SensorStale,
             Fault::Died(_) => EventKind::Died,
             Fault::Hung(_) => EventKind::Hung,
         }
@@ -214,6 +219,7 @@ pub fn decide(fault: Fault, opts: &RunOptions, restarts_used: u32) -> Decision {
     match fault {
         Fault::DeadlineMiss => by_policy(opts.on_deadline_miss),
         Fault::Saturation => by_policy(opts.on_saturation),
+        Fault::SensorStale => by_policy(opts.on_sensor_stale),
         Fault::Died(p) | Fault::Hung(p) if restarts_used < opts.max_restarts => {
             Decision::Restart(p)
         }

@@ -13,6 +13,7 @@ use ipc_types::{
 };
 use rt_shell::ipc::{create_topic, IpcNode, TopicLimits, TopicOwner};
 use rt_shell::{monotonic_ns, Schedule};
+use scenario::file::PlantSource;
 use scenario::Scenario;
 
 use crate::run::process::{PerProcess, Process};
@@ -155,6 +156,8 @@ pub struct Launcher {
     pub wait: scenario::file::WaitChoice,
     /// Hybrid wait's spin (us).
     pub spin_us: u64,
+    /// The simulated plant or the sensor bridge in the plant's place.
+    pub plant_source: PlantSource,
 }
 
 impl Launcher {
@@ -167,6 +170,9 @@ impl Launcher {
         };
         let mut cmd = Command::new(&self.binaries[p]);
         cmd.args(p.subcommand());
+        if p == Process::Plant && self.plant_source == PlantSource::Bridge {
+            cmd.arg("--bridge");
+        }
         cmd.arg("--prefix")
             .arg(&self.prefix)
             .arg("--config")
@@ -284,7 +290,10 @@ impl ConfigSource<'_> {
     pub fn fresh(&self, p: Process) -> anyhow::Result<String> {
         let s = self.scenario;
         Ok(match p {
-            Process::Plant => toml::to_string(&s.plant_config(self.periods))?,
+            Process::Plant => match s.bridge_config(self.periods) {
+                Some(b) => toml::to_string(&b)?,
+                None => toml::to_string(&s.plant_config(self.periods))?,
+            },
             Process::Controller => {
                 toml::to_string(&s.controller_config(self.controller, self.periods))?
             }
@@ -297,6 +306,18 @@ impl ConfigSource<'_> {
     pub fn resume(&self, p: Process, samples: &Samples) -> anyhow::Result<String> {
         let s = self.scenario;
         Ok(match p {
+            Process::Plant if s.bridge.is_some() => {
+                // A restarted bridge picks up the sensors where they are now; it
+                // continues the sequence and the order in force.
+                let mut cfg = s.bridge_config(self.periods).context("bridge settings")?;
+                if let Some(st) = samples.states.values().next_back() {
+                    cfg.start_sequence = st.sequence;
+                }
+                if let Some(c) = samples.commands.values().next_back() {
+                    cfg.initial_order_rad = c.command_rad;
+                }
+                toml::to_string(&cfg)?
+            }
             Process::Plant => {
                 let mut cfg = s.plant_config(self.periods);
                 if let Some(st) = samples.states.values().next_back() {

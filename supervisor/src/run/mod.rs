@@ -28,7 +28,8 @@ use anyhow::Context;
 use control_proc::ControllerKind;
 use ipc_types::service;
 use rt_shell::ipc::{node, termination_requested, IpcNode, Receiver, Sender};
-use rt_shell::monotonic_ns;
+use rt_shell::{monotonic_ns, Schedule};
+use scenario::file::PlantSource;
 use scenario::Scenario;
 
 pub use faults::StopReason;
@@ -56,13 +57,31 @@ fn plan(opts: &RunOptions) -> anyhow::Result<Plan> {
     let duration_s = opts.duration_s.unwrap_or(scenario.file.duration_s);
     options::check(opts, duration_s)?;
     let control_period_s = scenario.file.timing.control_period_s;
-    let period_ms = opts
-        .period_ms
-        .unwrap_or(1e3 * control_period_s / opts.realtime_factor);
+    let bridge = scenario.plant_source() == PlantSource::Bridge;
+    let factor = opts.realtime_factor.unwrap_or(if bridge {
+        1.0
+    } else {
+        options::DEFAULT_REALTIME_FACTOR
+    });
+    let period_ms = opts.period_ms.unwrap_or(1e3 * control_period_s / factor);
     anyhow::ensure!(
         (0.05..=10_000.0).contains(&period_ms),
         "--period-ms {period_ms}: expected 0.05 to 10000 ms"
     );
+    if bridge {
+        // A real ship neither waits for its commands nor runs faster than time.
+        anyhow::ensure!(
+            opts.schedule != Schedule::Lockstep,
+            "{}: [plant] source = \"bridge\" needs --schedule event or time: a real ship does not wait",
+            opts.scenario.display()
+        );
+        anyhow::ensure!(
+            (period_ms - 1e3 * control_period_s).abs() < 1e-9,
+            "{}: with the bridge the period is the scenario's control period ({} ms), not {period_ms} ms",
+            opts.scenario.display(),
+            1e3 * control_period_s
+        );
+    }
     Ok(Plan {
         periods: scenario.periods(duration_s),
         scenario,
@@ -144,6 +163,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
             .wait
             .map_or(plan.scenario.file.realtime.wait, |w| w.choice()),
         spin_us: plan.scenario.file.realtime.hybrid_spin_us,
+        plant_source: plan.scenario.plant_source(),
     };
     let mut children = Children::default();
     for p in Process::ALL {
@@ -360,7 +380,7 @@ impl Running<'_> {
 
 fn record(w: &mut Watch, f: &Found, action: Action) {
     let process = match f.fault {
-        Fault::DeadlineMiss => Some(Process::Plant),
+        Fault::DeadlineMiss | Fault::SensorStale => Some(Process::Plant),
         Fault::Saturation => Some(Process::Controller),
         Fault::Died(p) | Fault::Hung(p) => Some(p),
     };

@@ -36,9 +36,10 @@ pub struct RunOptions {
     /// Wall-clock period (ms); default: the control period / --realtime-factor.
     #[arg(long, allow_negative_numbers = true)]
     pub period_ms: Option<f64>,
-    /// Ship seconds per wall second.
-    #[arg(long, default_value_t = 50.0, allow_negative_numbers = true)]
-    pub realtime_factor: f64,
+    /// Ship seconds per wall second [default: 50; with the sensor bridge 1, the
+    /// only speed a real ship has].
+    #[arg(long, allow_negative_numbers = true)]
+    pub realtime_factor: Option<f64>,
     /// Ship time to run (s); default: the scenario's duration.
     #[arg(long, allow_negative_numbers = true)]
     pub duration_s: Option<f64>,
@@ -65,6 +66,10 @@ pub struct RunOptions {
     /// What to do on a saturation fault.
     #[arg(long, value_enum, default_value_t = Policy::Record)]
     pub on_saturation: Policy,
+    /// What to do when the sensor bridge's state lacks a fresh steering input (the
+    /// controller already orders its stale-input rudder meanwhile).
+    #[arg(long, value_enum, default_value_t = Policy::Record)]
+    pub on_sensor_stale: Policy,
     /// Restart a dead or hung process up to this many times in a run (0 = stop the
     /// loop instead). The restarted process resumes from the state in the samples.
     #[arg(long, default_value_t = 0)]
@@ -101,11 +106,12 @@ pub fn check(o: &RunOptions, duration_s: f64) -> anyhow::Result<()> {
         duration_s.is_finite() && duration_s > 0.0 && duration_s <= MAX_DURATION_S,
         "--duration-s {duration_s}: expected more than 0 and at most {MAX_DURATION_S} s of ship time"
     );
-    anyhow::ensure!(
-        o.realtime_factor.is_finite() && o.realtime_factor > 0.0 && o.realtime_factor <= 1e6,
-        "--realtime-factor {}: expected more than 0 and at most 1e6",
-        o.realtime_factor
-    );
+    if let Some(f) = o.realtime_factor {
+        anyhow::ensure!(
+            f.is_finite() && f > 0.0 && f <= 1e6,
+            "--realtime-factor {f}: expected more than 0 and at most 1e6"
+        );
+    }
     within(
         "--heartbeat-timeout-ms",
         o.heartbeat_timeout_ms as f64,
@@ -124,6 +130,11 @@ pub fn check(o: &RunOptions, duration_s: f64) -> anyhow::Result<()> {
     within("--max-restarts", f64::from(o.max_restarts), 0.0, 1000.0, "")?;
     Ok(())
 }
+
+/// Ship seconds per wall second of a simulated run when `--realtime-factor` is not
+/// given: a 0.1 s control period becomes a 2 ms loop period, the hard period the
+/// latency results are about.
+pub const DEFAULT_REALTIME_FACTOR: f64 = 50.0;
 
 /// The longest run `supervisor run` accepts (ship s): 11.6 days, far beyond any
 /// voyage leg the scenarios describe, and small enough that its rows fit in memory.

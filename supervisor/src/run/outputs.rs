@@ -152,6 +152,8 @@ pub struct FaultCounts {
     pub deadline_miss_events: usize,
     /// Saturation faults.
     pub saturation: usize,
+    /// Times a steering input from the sensors went stale.
+    pub sensor_stale: usize,
     /// Processes that died before their end.
     pub died: usize,
     /// Processes that fell silent.
@@ -171,6 +173,7 @@ impl FaultCounts {
             let slot = match e.kind {
                 EventKind::DeadlineMiss => &mut c.deadline_miss_events,
                 EventKind::SaturationFault => &mut c.saturation,
+                EventKind::SensorStale => &mut c.sensor_stale,
                 EventKind::Died => &mut c.died,
                 EventKind::Hung => &mut c.hung,
                 EventKind::Restart => &mut c.restarts,
@@ -303,7 +306,7 @@ pub fn table(s: &Summary) -> String {
         t.row(std::iter::once(name.to_string()).chain(p.values.cells()));
     }
     format!(
-        "Loop: {} on {} ({} schedule, {} wait), {:.2} ms period = {:.0}x real time\n  periods {} of {}, {status}; the processes kept {:.2} cores busy\n  deadline misses {} (in the loop histogram: {} at their late arrival, {} never arrived, at their hold time)\n  faults: saturation {}, process {} (died {}, hung {}), restarts {}, safe states {}\n  real-time: requested {}, in force {:?}\n{}\n  wall time {:.1} s",
+        "Loop: {} on {} ({} schedule, {} wait), {:.2} ms period = {:.0}x real time\n  periods {} of {}, {status}; the processes kept {:.2} cores busy\n  deadline misses {} (in the loop histogram: {} at their late arrival, {} never arrived, at their hold time)\n  faults: saturation {}, sensor {}, process {} (died {}, hung {}), restarts {}, safe states {}\n  real-time: requested {}, in force {:?}\n{}\n  wall time {:.1} s",
         s.controller,
         s.scenario.display(),
         format!("{:?}", s.schedule).to_lowercase(),
@@ -317,6 +320,7 @@ pub fn table(s: &Summary) -> String {
         s.missed_periods.late,
         s.missed_periods.never_arrived,
         s.faults.saturation,
+        s.faults.sensor_stale,
         s.faults.process(),
         s.faults.died,
         s.faults.hung,

@@ -142,6 +142,8 @@ pub struct Watch {
     rules: Rules,
     saturated_since_s: Option<f64>,
     saturation_reported: bool,
+    /// The steering inputs the sensors' state lacks, all reported.
+    sensor_stale: u32,
     last_interval_s: f64,
 }
 
@@ -164,6 +166,7 @@ impl Watch {
             rules,
             saturated_since_s: None,
             saturation_reported: false,
+            sensor_stale: 0,
             last_interval_s: 0.0,
         }
     }
@@ -231,7 +234,42 @@ impl Watch {
                 ),
             });
         }
+        self.check_sensors(&s);
         self.samples.states.insert(s.sequence, s);
+    }
+
+    /// A sensor fault when the bridge's state loses a steering input it had (or
+    /// never had one); an input that comes back can be lost, and reported, again.
+    fn check_sensors(&mut self, s: &ShipState) {
+        if s.flags & state_flags::FROM_SENSORS == 0 {
+            return;
+        }
+        let missing = state_flags::STEERING_INPUTS & !s.flags;
+        let new = missing & !self.sensor_stale;
+        self.sensor_stale = missing;
+        if new == 0 {
+            return;
+        }
+        let names = [
+            (state_flags::POSITION_FRESH, "position"),
+            (state_flags::HEADING_FRESH, "heading"),
+            (state_flags::VELOCITY_FRESH, "velocity"),
+            (state_flags::YAW_RATE_FRESH, "yaw rate"),
+        ];
+        let stale: Vec<&str> = names
+            .iter()
+            .filter(|(b, _)| new & b != 0)
+            .map(|(_, n)| *n)
+            .collect();
+        self.found.push(Found {
+            fault: Fault::SensorStale,
+            ship_s: Some(s.t_s),
+            detail: format!(
+                "state {}: no fresh {} from the sensors; the controller orders its stale-input rudder",
+                s.sequence,
+                stale.join(", ")
+            ),
+        });
     }
 
     /// Every period enters the loop histogram once: on time, at its command's

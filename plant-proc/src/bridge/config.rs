@@ -1,0 +1,351 @@
+//! The bridge's settings: `scenarios/bridge-defaults.toml` (compiled in), with a
+//! scenario's `[bridge]` table or a `--config` file over it.
+
+use std::path::{Path, PathBuf};
+
+use helm_config::{ConfigError, Validator};
+use serde::{Deserialize, Serialize};
+
+use super::fusion::FusionConfig;
+
+/// The defaults, with their units and meaning, as shipped.
+pub const DEFAULTS_TOML: &str = include_str!("../../../scenarios/bridge-defaults.toml");
+
+/// Input format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LogFormat {
+    /// NMEA 0183 sentences.
+    Nmea0183,
+    /// canboat PLAIN/FAST NMEA 2000 lines.
+    N2kPlain,
+}
+
+/// A rudder-order sentence.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum OrderSentence {
+    /// Heading/track control command, steering mode R (direct rudder).
+    #[serde(rename = "HTC")]
+    Htc,
+    /// Rudder order.
+    #[serde(rename = "ROR")]
+    Ror,
+}
+
+/// The `[bridge]` table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BridgeConfig {
+    /// `udp:PORT`, `tcp:HOST:PORT`, `serial:DEVICE@BAUD` or `replay:FILE`.
+    pub input: String,
+    /// Input format.
+    pub format: LogFormat,
+    /// `realtime`, `max` or a speed-up factor.
+    pub replay_speed: String,
+    /// Pacing of untimed logs (baud, 10 bits per character).
+    pub untimed_baud: u32,
+    /// `udp:HOST:PORT`, `tcp:HOST:PORT` or `none`.
+    pub output: String,
+    /// Talker ID of the orders (two letters).
+    pub talker: String,
+    /// Sentences per order.
+    pub order_sentences: Vec<OrderSentence>,
+    /// +1 or -1: the sign of a starboard rudder angle in the input.
+    pub rudder_sign: f64,
+    /// Age limits (s).
+    pub position_stale_s: f64,
+    /// See [`FusionConfig::heading_stale_s`].
+    pub heading_stale_s: f64,
+    /// See [`FusionConfig::velocity_stale_s`].
+    pub velocity_stale_s: f64,
+    /// See [`FusionConfig::yaw_rate_stale_s`].
+    pub yaw_rate_stale_s: f64,
+    /// See [`FusionConfig::rudder_stale_s`].
+    pub rudder_stale_s: f64,
+    /// See [`FusionConfig::yaw_rate_window_s`].
+    pub yaw_rate_window_s: f64,
+    /// See [`FusionConfig::min_sog_for_cog_mps`].
+    pub min_sog_for_cog_mps: f64,
+    /// See [`FusionConfig::magnetic_variation_deg`].
+    #[serde(default)]
+    pub magnetic_variation_deg: Option<f64>,
+    /// Origin latitude (deg).
+    #[serde(default)]
+    pub origin_lat_deg: Option<f64>,
+    /// Origin longitude (deg).
+    #[serde(default)]
+    pub origin_lon_deg: Option<f64>,
+}
+
+/// The configuration file of the bridge in a loop (written by the supervisor).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BridgeProcessConfig {
+    /// The `[bridge]` table, complete.
+    pub bridge: BridgeConfig,
+    /// Control periods to run.
+    pub periods: u64,
+    /// The rudder order before the controller's first command (rad).
+    pub initial_order_rad: f64,
+    /// First state sequence (0, or where a restarted bridge resumes).
+    #[serde(default)]
+    pub start_sequence: u64,
+}
+
+/// Where the sentences come from.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Input {
+    /// Listen on this UDP port.
+    Udp(u16),
+    /// Connect to this TCP address.
+    Tcp(String),
+    /// Read this serial device at this baud rate.
+    Serial(PathBuf, u32),
+    /// Replay this file.
+    Replay(PathBuf),
+}
+
+/// Where the orders go.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Output {
+    /// Send datagrams to this address.
+    Udp(String),
+    /// Connect to this address and write.
+    Tcp(String),
+    /// Nowhere.
+    None,
+}
+
+/// Replay pacing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Speed {
+    /// As fast as the lines can be read.
+    Max,
+    /// This many times real time (1 = real time).
+    Factor(f64),
+}
+
+impl BridgeConfig {
+    /// The shipped defaults.
+    pub fn defaults() -> BridgeConfig {
+        // The file is part of the binary and tested (`defaults_parse`).
+        toml::from_str(DEFAULTS_TOML).unwrap_or_else(|e| panic!("bridge-defaults.toml: {e}"))
+    }
+
+    /// The defaults with `table` (a `[bridge]` table) over them; `origin` names the
+    /// file in errors.
+    pub fn with_table(
+        table: Option<&toml::Table>,
+        origin: &Path,
+    ) -> Result<BridgeConfig, ConfigError> {
+        let mut merged: toml::Table =
+            DEFAULTS_TOML
+                .parse()
+                .map_err(|e: toml::de::Error| ConfigError::Parse {
+                    path: origin.to_path_buf(),
+                    message: e.to_string(),
+                })?;
+        for (k, v) in table.into_iter().flatten() {
+            merged.insert(k.clone(), v.clone());
+        }
+        let cfg: BridgeConfig =
+            merged
+                .try_into()
+                .map_err(|e: toml::de::Error| ConfigError::Parse {
+                    path: origin.to_path_buf(),
+                    message: format!("[bridge] {}", e.message()),
+                })?;
+        cfg.validate(origin)?;
+        Ok(cfg)
+    }
+
+    /// Reads a file holding a `[bridge]` table (a scenario) or the keys at its top.
+    pub fn load(path: &Path) -> Result<BridgeConfig, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Io {
+            path: path.to_path_buf(),
+            source: e,
+        })?;
+        let doc: toml::Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| ConfigError::Parse {
+                path: path.to_path_buf(),
+                message: e.to_string(),
+            })?;
+        match doc.get("bridge") {
+            Some(toml::Value::Table(t)) => Self::with_table(Some(t), path),
+            _ => Self::with_table(Some(&doc), path),
+        }
+    }
+
+    /// Checks every value against its range and every address against its form.
+    pub fn validate(&self, origin: &Path) -> Result<(), ConfigError> {
+        let v = Validator { path: origin };
+        for (key, value, hi) in [
+            ("bridge.position_stale_s", self.position_stale_s, 600.0),
+            ("bridge.heading_stale_s", self.heading_stale_s, 600.0),
+            ("bridge.velocity_stale_s", self.velocity_stale_s, 600.0),
+            ("bridge.yaw_rate_stale_s", self.yaw_rate_stale_s, 600.0),
+            ("bridge.rudder_stale_s", self.rudder_stale_s, 600.0),
+            ("bridge.yaw_rate_window_s", self.yaw_rate_window_s, 60.0),
+        ] {
+            v.positive(key, value, hi)?;
+        }
+        v.range(
+            "bridge.min_sog_for_cog_mps",
+            self.min_sog_for_cog_mps,
+            0.0,
+            10.0,
+        )?;
+        if self.rudder_sign != 1.0 && self.rudder_sign != -1.0 {
+            return Err(v.expected("bridge.rudder_sign", "1.0 or -1.0", self.rudder_sign));
+        }
+        if let Some(m) = self.magnetic_variation_deg {
+            v.range("bridge.magnetic_variation_deg", m, -180.0, 180.0)?;
+        }
+        match (self.origin_lat_deg, self.origin_lon_deg) {
+            (Some(a), Some(o)) => {
+                v.range("bridge.origin_lat_deg", a, -90.0, 90.0)?;
+                v.range("bridge.origin_lon_deg", o, -180.0, 180.0)?;
+            }
+            (None, None) => {}
+            _ => {
+                return Err(v.expected(
+                    "bridge.origin_lat_deg",
+                    "both origin_lat_deg and origin_lon_deg, or neither",
+                    "one of them",
+                ))
+            }
+        }
+        if self.talker.len() != 2 || !self.talker.bytes().all(|b| b.is_ascii_uppercase()) {
+            return Err(v.expected(
+                "bridge.talker",
+                "two upper-case letters such as AG",
+                &self.talker,
+            ));
+        }
+        v.positive("bridge.untimed_baud", f64::from(self.untimed_baud), 1.0e7)?;
+        self.input()
+            .map_err(|e| v.expected("bridge.input", &e, &self.input))?;
+        self.output()
+            .map_err(|e| v.expected("bridge.output", &e, &self.output))?;
+        self.speed()
+            .map_err(|e| v.expected("bridge.replay_speed", &e, &self.replay_speed))?;
+        Ok(())
+    }
+
+    /// The input, parsed.
+    pub fn input(&self) -> Result<Input, String> {
+        let form = "udp:PORT, tcp:HOST:PORT, serial:DEVICE@BAUD or replay:FILE";
+        let (kind, rest) = self.input.split_once(':').ok_or(form)?;
+        match kind {
+            "udp" => rest
+                .parse()
+                .map(Input::Udp)
+                .map_err(|_| format!("udp:PORT with PORT 0-65535 ({form})")),
+            "tcp" if host_port(rest) => Ok(Input::Tcp(rest.to_string())),
+            "serial" => {
+                let (dev, baud) = rest
+                    .split_once('@')
+                    .ok_or(format!("serial:DEVICE@BAUD ({form})"))?;
+                let baud = baud
+                    .parse()
+                    .map_err(|_| format!("a baud rate such as 4800 ({form})"))?;
+                Ok(Input::Serial(PathBuf::from(dev), baud))
+            }
+            "replay" if !rest.is_empty() => Ok(Input::Replay(PathBuf::from(rest))),
+            _ => Err(form.to_string()),
+        }
+    }
+
+    /// The output, parsed.
+    pub fn output(&self) -> Result<Output, String> {
+        let form = "udp:HOST:PORT, tcp:HOST:PORT or none";
+        match self.output.split_once(':') {
+            None if self.output == "none" => Ok(Output::None),
+            Some(("udp", rest)) if host_port(rest) => Ok(Output::Udp(rest.to_string())),
+            Some(("tcp", rest)) if host_port(rest) => Ok(Output::Tcp(rest.to_string())),
+            _ => Err(form.to_string()),
+        }
+    }
+
+    /// The replay speed, parsed.
+    pub fn speed(&self) -> Result<Speed, String> {
+        match self.replay_speed.as_str() {
+            "max" => Ok(Speed::Max),
+            "realtime" => Ok(Speed::Factor(1.0)),
+            s => match s.parse::<f64>() {
+                Ok(f) if f.is_finite() && f > 0.0 && f <= 1.0e4 => Ok(Speed::Factor(f)),
+                _ => Err("realtime, max, or a factor in (0, 10000]".to_string()),
+            },
+        }
+    }
+
+    /// A relative replay path made relative to `base` (the folder of the file that
+    /// named it), so a scenario works from any directory.
+    pub fn resolve_paths(&mut self, base: &Path) {
+        if let Ok(Input::Replay(p)) = self.input() {
+            if p.is_relative() {
+                self.input = format!("replay:{}", base.join(p).display());
+            }
+        }
+    }
+
+    /// The fusion's settings.
+    pub fn fusion(&self) -> FusionConfig {
+        FusionConfig {
+            position_stale_s: self.position_stale_s,
+            heading_stale_s: self.heading_stale_s,
+            velocity_stale_s: self.velocity_stale_s,
+            yaw_rate_stale_s: self.yaw_rate_stale_s,
+            rudder_stale_s: self.rudder_stale_s,
+            yaw_rate_window_s: self.yaw_rate_window_s,
+            min_sog_for_cog_mps: self.min_sog_for_cog_mps,
+            magnetic_variation_deg: self.magnetic_variation_deg,
+            origin_deg: self.origin_lat_deg.zip(self.origin_lon_deg),
+        }
+    }
+}
+
+/// `HOST:PORT` with a numeric port.
+fn host_port(s: &str) -> bool {
+    s.rsplit_once(':')
+        .is_some_and(|(h, p)| !h.is_empty() && p.parse::<u16>().is_ok())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_parse_and_validate() {
+        let d = BridgeConfig::defaults();
+        d.validate(Path::new("bridge-defaults.toml")).unwrap();
+        assert_eq!(d.input().unwrap(), Input::Udp(10110));
+        assert_eq!(d.output().unwrap(), Output::None);
+    }
+
+    #[test]
+    fn bad_values_name_the_key_and_what_was_expected() {
+        let mut t = toml::Table::new();
+        t.insert("input".into(), "serial:/dev/ttyUSB0".into());
+        let e = BridgeConfig::with_table(Some(&t), Path::new("s.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("s.toml") && e.contains("bridge.input") && e.contains("DEVICE@BAUD"),
+            "{e}"
+        );
+        let mut t = toml::Table::new();
+        t.insert("heading_stale_s".into(), toml::Value::Float(-1.0));
+        let e = BridgeConfig::with_table(Some(&t), Path::new("s.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("bridge.heading_stale_s"), "{e}");
+        let mut t = toml::Table::new();
+        t.insert("headng_stale_s".into(), toml::Value::Float(1.0));
+        let e = BridgeConfig::with_table(Some(&t), Path::new("s.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("headng_stale_s"), "{e}");
+    }
+}

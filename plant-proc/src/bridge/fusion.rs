@@ -1,0 +1,333 @@
+//! The latest sensor data as a ship state: every field keeps its value, the time it
+//! was measured and its source; a state is assembled at any time from what is
+//! fresh, and says which fields are not. Nothing is made up: a field past its age
+//! limit keeps its last value with its fresh flag cleared.
+
+use ipc_types::state_flags;
+
+use super::fix::{Fix, Source};
+use super::local_frame::LocalFrame;
+
+/// Age limits and smoothing, from the `[bridge]` table.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FusionConfig {
+    /// A position older than this is stale (s).
+    pub position_stale_s: f64,
+    /// A heading older than this is stale (s).
+    pub heading_stale_s: f64,
+    /// A speed or course over ground older than this is stale (s).
+    pub velocity_stale_s: f64,
+    /// A rate of turn older than this is stale (s).
+    pub yaw_rate_stale_s: f64,
+    /// A rudder angle older than this is stale (s).
+    pub rudder_stale_s: f64,
+    /// Heading history the yaw rate is fitted over when no ROT arrives (s).
+    pub yaw_rate_window_s: f64,
+    /// Below this speed over ground the course is noise: drift is taken as zero (m/s).
+    pub min_sog_for_cog_mps: f64,
+    /// Variation for magnetic headings that carry none (deg, east positive);
+    /// without it, the variation last sent by the GNSS (RMC) is used.
+    pub magnetic_variation_deg: Option<f64>,
+    /// Origin of the local frame (deg); `None`: the first position received.
+    pub origin_deg: Option<(f64, f64)>,
+}
+
+/// A value with when it was measured and where it came from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stamped {
+    /// The value.
+    pub value: f64,
+    /// Bridge time of the measurement (s).
+    pub at_s: f64,
+    /// Its sentence or PGN.
+    pub source: Source,
+}
+
+/// Headings kept for the fitted yaw rate; at 10 Hz and a 1 s window, 3x enough.
+const HISTORY: usize = 32;
+
+/// The fused sensor data.
+#[derive(Debug, Clone)]
+pub struct Fusion {
+    cfg: FusionConfig,
+    frame: Option<LocalFrame>,
+    lat: Option<Stamped>,
+    lon: Option<Stamped>,
+    cog: Option<Stamped>,
+    sog: Option<Stamped>,
+    /// True heading, unwrapped (deg), and whether it came from a true sensor.
+    heading: Option<(Stamped, bool)>,
+    rot: Option<Stamped>,
+    rudder: Option<Stamped>,
+    stw: Option<Stamped>,
+    rudder_order: Option<Stamped>,
+    /// The variation last sent with a position fix (deg).
+    gnss_variation_deg: Option<f64>,
+    /// (time s, unwrapped heading deg), oldest first, at most [`HISTORY`].
+    history: [(f64, f64); HISTORY],
+    history_len: usize,
+}
+
+impl Fusion {
+    /// No data yet.
+    pub fn new(cfg: FusionConfig) -> Fusion {
+        Fusion {
+            cfg,
+            frame: cfg.origin_deg.map(|(a, o)| LocalFrame::new(a, o)),
+            lat: None,
+            lon: None,
+            cog: None,
+            sog: None,
+            heading: None,
+            rot: None,
+            rudder: None,
+            stw: None,
+            rudder_order: None,
+            gnss_variation_deg: None,
+            history: [(0.0, 0.0); HISTORY],
+            history_len: 0,
+        }
+    }
+
+    /// The local frame, once an origin is known.
+    pub fn frame(&self) -> Option<LocalFrame> {
+        self.frame
+    }
+
+    /// Takes in what `fix` says, measured at bridge time `t_s`.
+    pub fn apply(&mut self, t_s: f64, fix: &Fix) {
+        let stamp = |v: f64| Stamped {
+            value: v,
+            at_s: t_s,
+            source: fix.source,
+        };
+        if let (Some(a), Some(o)) = (fix.lat_deg, fix.lon_deg) {
+            self.frame.get_or_insert(LocalFrame::new(a, o));
+            self.lat = Some(stamp(a));
+            self.lon = Some(stamp(o));
+            if fix.variation_deg.is_some() {
+                self.gnss_variation_deg = fix.variation_deg;
+            }
+        }
+        let set = |slot: &mut Option<Stamped>, v: Option<f64>| {
+            if let Some(v) = v {
+                *slot = Some(stamp(v));
+            }
+        };
+        set(&mut self.cog, fix.cog_deg);
+        set(&mut self.sog, fix.sog_mps);
+        set(&mut self.rot, fix.rot_dps);
+        set(&mut self.rudder, fix.rudder_deg);
+        set(&mut self.stw, fix.stw_mps);
+        set(&mut self.rudder_order, fix.rudder_order_deg);
+        if let Some(h) = fix.heading_true_deg {
+            self.heading_update(stamp(h), true);
+        } else if let Some(m) = fix.heading_magnetic_deg {
+            let variation = fix
+                .variation_deg
+                .or(self.cfg.magnetic_variation_deg)
+                .or(self.gnss_variation_deg);
+            // A magnetic heading without any variation is not a true heading.
+            if let Some(var) = variation {
+                self.heading_update(stamp(m + var), false);
+            }
+        }
+    }
+
+    /// A new heading: a magnetic one is taken only while no true one is fresh.
+    fn heading_update(&mut self, h: Stamped, is_true: bool) {
+        if let Some((last, last_true)) = self.heading {
+            let fresh = h.at_s - last.at_s <= self.cfg.heading_stale_s;
+            if last_true && !is_true && fresh {
+                return;
+            }
+            let step = (h.value - last.value + 180.0).rem_euclid(360.0) - 180.0;
+            self.heading = Some((
+                Stamped {
+                    value: last.value + step,
+                    ..h
+                },
+                is_true,
+            ));
+        } else {
+            self.heading = Some((
+                Stamped {
+                    value: h.value.rem_euclid(360.0),
+                    ..h
+                },
+                is_true,
+            ));
+        }
+        let unwrapped = self.heading.map_or(0.0, |(s, _)| s.value);
+        if self.history_len == HISTORY {
+            self.history.copy_within(1.., 0);
+            self.history_len -= 1;
+        }
+        self.history[self.history_len] = (h.at_s, unwrapped);
+        self.history_len += 1;
+    }
+
+    /// The yaw rate fitted to the headings of the last window (deg/s): the
+    /// least-squares slope, once they span at least half the window.
+    fn fitted_rate_dps(&self, t_s: f64) -> Option<f64> {
+        let w = self.cfg.yaw_rate_window_s;
+        let pts = &self.history[..self.history_len];
+        let recent: &[(f64, f64)] = {
+            let first = pts
+                .iter()
+                .position(|(at, _)| t_s - at <= w)
+                .unwrap_or(pts.len());
+            &pts[first..]
+        };
+        let (first, last) = (recent.first()?, recent.last()?);
+        if recent.len() < 3 || last.0 - first.0 < 0.5 * w {
+            return None;
+        }
+        let n = recent.len() as f64;
+        let (mt, mh) = recent
+            .iter()
+            .fold((0.0, 0.0), |(a, b), (t, h)| (a + t / n, b + h / n));
+        let (sth, stt) = recent.iter().fold((0.0, 0.0), |(a, b), (t, h)| {
+            (a + (t - mt) * (h - mh), b + (t - mt) * (t - mt))
+        });
+        (stt > 0.0).then_some(sth / stt)
+    }
+
+    /// The state at bridge time `t_s`.
+    pub fn state(&self, t_s: f64) -> FusedState {
+        let c = &self.cfg;
+        let fresh = |s: &Option<Stamped>, limit: f64| s.is_some_and(|s| t_s - s.at_s <= limit);
+        let heading = self.heading.map(|(s, _)| s);
+        let mut flags = state_flags::FROM_SENSORS;
+        let mut set = |on: bool, bit: u32| {
+            if on {
+                flags |= bit;
+            }
+        };
+        let position_fresh = fresh(&self.lat, c.position_stale_s);
+        let heading_fresh = fresh(&heading, c.heading_stale_s);
+        set(position_fresh, state_flags::POSITION_FRESH);
+        set(heading_fresh, state_flags::HEADING_FRESH);
+        let slow = self.sog.is_some_and(|s| s.value < c.min_sog_for_cog_mps);
+        let velocity_fresh = fresh(&self.sog, c.velocity_stale_s)
+            && (slow || fresh(&self.cog, c.velocity_stale_s))
+            && heading_fresh;
+        set(velocity_fresh, state_flags::VELOCITY_FRESH);
+        let (rate, rate_source) = if fresh(&self.rot, c.yaw_rate_stale_s) {
+            (
+                self.rot.map(|r| r.value),
+                self.rot.map_or(Source::None, |r| r.source),
+            )
+        } else if let Some(r) = self.fitted_rate_dps(t_s).filter(|_| heading_fresh) {
+            set(true, state_flags::YAW_RATE_FROM_HEADING);
+            (Some(r), heading.map_or(Source::None, |h| h.source))
+        } else {
+            (self.rot.map(|r| r.value), Source::None)
+        };
+        set(rate_source != Source::None, state_flags::YAW_RATE_FRESH);
+        set(
+            fresh(&self.rudder, c.rudder_stale_s),
+            state_flags::RUDDER_FRESH,
+        );
+        let (u, v) = self.body_velocity(slow);
+        FusedState {
+            t_s,
+            lat_deg: self.lat.map(|s| s.value),
+            lon_deg: self.lon.map(|s| s.value),
+            north_east_m: self.north_east(),
+            heading_deg: heading.map(|h| h.value),
+            sog_mps: self.sog.map(|s| s.value),
+            cog_deg: self.cog.map(|s| s.value),
+            rot_dps: rate,
+            rudder_deg: self.rudder.map(|s| s.value),
+            stw_mps: self.stw.map(|s| s.value),
+            u_mps: u,
+            v_mps: v,
+            rudder_order_deg: self.rudder_order.map(|s| s.value),
+            ages_s: Ages {
+                position: self.lat.map(|s| t_s - s.at_s),
+                heading: heading.map(|s| t_s - s.at_s),
+                velocity: self.sog.map(|s| t_s - s.at_s),
+                yaw_rate: self.rot.map(|s| t_s - s.at_s),
+                rudder: self.rudder.map(|s| t_s - s.at_s),
+            },
+            heading_source: heading.map_or(Source::None, |h| h.source),
+            yaw_rate_source: rate_source,
+            flags,
+        }
+    }
+
+    fn north_east(&self) -> Option<(f64, f64)> {
+        let (frame, lat, lon) = (self.frame?, self.lat?, self.lon?);
+        Some(frame.to_north_east(lat.value, lon.value))
+    }
+
+    /// Surge and sway over ground (m/s) from SOG, COG and heading.
+    fn body_velocity(&self, slow: bool) -> (Option<f64>, Option<f64>) {
+        let (Some(sog), Some((h, _))) = (self.sog, self.heading) else {
+            return (None, None);
+        };
+        if slow {
+            return (Some(sog.value), Some(0.0));
+        }
+        let Some(cog) = self.cog else {
+            return (None, None);
+        };
+        let drift = (cog.value - h.value).to_radians();
+        (Some(sog.value * drift.cos()), Some(sog.value * drift.sin()))
+    }
+}
+
+/// How old each field is (s); `None` when it was never received.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Ages {
+    /// Position.
+    pub position: Option<f64>,
+    /// Heading.
+    pub heading: Option<f64>,
+    /// Speed over ground.
+    pub velocity: Option<f64>,
+    /// Rate of turn (a received one; a fitted rate is as old as the heading).
+    pub yaw_rate: Option<f64>,
+    /// Rudder angle.
+    pub rudder: Option<f64>,
+}
+
+/// The ship as the sensors say, at one time. `None`: never received.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FusedState {
+    /// Bridge time (s).
+    pub t_s: f64,
+    /// Latitude (deg).
+    pub lat_deg: Option<f64>,
+    /// Longitude (deg).
+    pub lon_deg: Option<f64>,
+    /// North and east of the origin (m).
+    pub north_east_m: Option<(f64, f64)>,
+    /// True heading, continuous (deg).
+    pub heading_deg: Option<f64>,
+    /// Speed over ground (m/s).
+    pub sog_mps: Option<f64>,
+    /// Course over ground (deg).
+    pub cog_deg: Option<f64>,
+    /// Rate of turn (deg/s), received or fitted to the heading.
+    pub rot_dps: Option<f64>,
+    /// Rudder angle (deg, starboard positive).
+    pub rudder_deg: Option<f64>,
+    /// Speed through the water (m/s).
+    pub stw_mps: Option<f64>,
+    /// Surge over ground (m/s).
+    pub u_mps: Option<f64>,
+    /// Sway over ground (m/s, to starboard).
+    pub v_mps: Option<f64>,
+    /// A rudder order seen on the bus (deg).
+    pub rudder_order_deg: Option<f64>,
+    /// Field ages.
+    pub ages_s: Ages,
+    /// Where the heading came from.
+    pub heading_source: Source,
+    /// Where the yaw rate came from ([`Source::None`] when stale).
+    pub yaw_rate_source: Source,
+    /// [`state_flags`]: `FROM_SENSORS` and the fresh bits.
+    pub flags: u32,
+}

@@ -1,0 +1,97 @@
+//! The sensor bridge's pure part: a real ship's NMEA 0183 and NMEA 2000 data in,
+//! the loop's [`ShipState`] out, and rudder orders as sentences. No I/O and no
+//! clock here (the `plant-proc bridge` shell has those), so a replayed log gives
+//! the same states offline and in the loop.
+
+pub mod config;
+pub mod fix;
+pub mod fusion;
+pub mod local_frame;
+pub mod n2k;
+pub mod nmea0183;
+pub mod order;
+pub mod replay;
+
+use std::io::Write;
+
+use ipc_types::{ShipState, LAYOUT_VERSION, NO_LATE_COMMAND};
+
+pub use config::{
+    BridgeConfig, BridgeProcessConfig, Input, LogFormat, OrderSentence, Output, Speed,
+};
+pub use fix::{Decoded, Fix, LineCounts, Reject, Source};
+pub use fusion::{FusedState, Fusion, FusionConfig};
+pub use local_frame::LocalFrame;
+
+/// The state sample for `fused`. A field never received is 0 with its fresh flag
+/// clear; one gone stale keeps its last value, flag clear. Without a rudder
+/// measurement the rudder is the last order sent (`order_rad`), flag clear. The yaw
+/// acceleration is not measured: NaN.
+pub fn ship_state(fused: &FusedState, sequence: u64, order_rad: f64) -> ShipState {
+    let (x, y) = fused.north_east_m.unwrap_or((0.0, 0.0));
+    let u = fused.u_mps.unwrap_or(0.0);
+    let rudder_fresh = fused.flags & ipc_types::state_flags::RUDDER_FRESH != 0;
+    ShipState {
+        layout_version: LAYOUT_VERSION,
+        flags: fused.flags,
+        sequence,
+        late_command_sequence: NO_LATE_COMMAND,
+        t_s: fused.t_s,
+        x_m: x,
+        y_m: y,
+        heading_rad: fused.heading_deg.unwrap_or(0.0).to_radians(),
+        u_mps: u,
+        v_mps: fused.v_mps.unwrap_or(0.0),
+        r_radps: fused.rot_dps.unwrap_or(0.0).to_radians(),
+        r_dot_radps2: f64::NAN,
+        rudder_rad: match fused.rudder_deg {
+            Some(d) if rudder_fresh => d.to_radians(),
+            _ => order_rad,
+        },
+        // No sway log: the water speed is the log's surge, or the ground speed's.
+        u_water_mps: fused.stw_mps.unwrap_or(u),
+        v_water_mps: 0.0,
+        ..ShipState::default()
+    }
+}
+
+/// Columns of `--dump-csv`.
+pub const DUMP_HEADER: &str = "t_s,lat_deg,lon_deg,x_north_m,y_east_m,heading_deg,sog_mps,cog_deg,\
+rot_dps,rudder_deg,u_mps,v_mps,stw_mps,rudder_order_deg,position_age_s,heading_age_s,\
+velocity_age_s,yaw_rate_age_s,rudder_age_s,heading_source,yaw_rate_source,flags";
+
+/// Writes one row per state; a field never received is an empty cell.
+pub fn write_dump_csv(w: &mut impl Write, states: &[FusedState]) -> std::io::Result<()> {
+    writeln!(w, "{DUMP_HEADER}")?;
+    let cell = |v: Option<f64>, digits: usize| v.map_or(String::new(), |v| format!("{v:.digits$}"));
+    for s in states {
+        let (x, y) = s.north_east_m.unzip();
+        let a = &s.ages_s;
+        let cells = [
+            format!("{:.3}", s.t_s),
+            cell(s.lat_deg, 8),
+            cell(s.lon_deg, 8),
+            cell(x, 3),
+            cell(y, 3),
+            cell(s.heading_deg.map(|h| h.rem_euclid(360.0)), 2),
+            cell(s.sog_mps, 3),
+            cell(s.cog_deg, 2),
+            cell(s.rot_dps, 4),
+            cell(s.rudder_deg, 2),
+            cell(s.u_mps, 3),
+            cell(s.v_mps, 3),
+            cell(s.stw_mps, 3),
+            cell(s.rudder_order_deg, 2),
+            cell(a.position, 3),
+            cell(a.heading, 3),
+            cell(a.velocity, 3),
+            cell(a.yaw_rate, 3),
+            cell(a.rudder, 3),
+            s.heading_source.label(),
+            s.yaw_rate_source.label(),
+            format!("{}", s.flags),
+        ];
+        writeln!(w, "{}", cells.join(","))?;
+    }
+    Ok(())
+}

@@ -1,0 +1,279 @@
+//! The input thread: reads lines from the configured source, decodes them, stamps
+//! them with the bridge clock and hands the fixes to the loop through a lock-free
+//! ring. All blocking, allocation and parsing happen here, off the loop's thread.
+
+use std::io::{BufRead, BufReader, Read};
+use std::net::{TcpStream, UdpSocket};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::Duration;
+
+use plant_proc::bridge::nmea0183::Decoding;
+use plant_proc::bridge::replay::{decode, read_log};
+use plant_proc::bridge::{BridgeConfig, Decoded, Fix, Input, LineCounts, Reject, Speed};
+use rt_shell::{monotonic_ns, sleep_until_ns};
+
+/// How long a blocking read waits before it looks at the stop flag.
+const POLL: Duration = Duration::from_millis(200);
+/// Wait before reconnecting a TCP or serial source that went away.
+const RECONNECT: Duration = Duration::from_secs(1);
+
+/// A fix and its bridge time (s since the epoch).
+pub type Stamped = (f64, Fix);
+
+/// Line counts shared with the loop without a lock.
+#[derive(Debug, Default)]
+pub struct SharedCounts {
+    slots: [AtomicU64; 10],
+}
+
+impl SharedCounts {
+    fn add(&self, outcome: &Result<Decoded, Reject>) {
+        let i = match outcome {
+            Ok(Decoded::Used(_)) => 0,
+            Ok(Decoded::Unused) => 1,
+            Ok(Decoded::Void(_)) => 2,
+            Ok(Decoded::Comment) => 3,
+            Err(Reject::NotNmea) => 4,
+            Err(Reject::TooLong) => 5,
+            Err(Reject::BadChecksum) => 6,
+            Err(Reject::Unknown) => 7,
+            Err(Reject::Malformed) => 8,
+        };
+        self.slots[i].fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// Fixes dropped because the loop did not take them in time.
+    pub fn dropped(&self) -> u64 {
+        self.slots[9].load(Ordering::Relaxed)
+    }
+
+    /// The counts so far.
+    pub fn snapshot(&self) -> LineCounts {
+        let g = |i: usize| self.slots[i].load(Ordering::Relaxed);
+        LineCounts {
+            used: g(0),
+            unused: g(1),
+            void: g(2),
+            comments: g(3),
+            not_nmea: g(4),
+            too_long: g(5),
+            bad_checksum: g(6),
+            unknown: g(7),
+            malformed: g(8),
+        }
+    }
+}
+
+/// The running input.
+pub struct InputThread {
+    /// Set to stop the thread.
+    pub stop: Arc<AtomicBool>,
+    /// Its counts.
+    pub counts: Arc<SharedCounts>,
+    /// The thread.
+    pub handle: JoinHandle<()>,
+}
+
+/// Starts reading `cfg.input`; bridge time 0 is `epoch_ns`.
+pub fn start(
+    cfg: &BridgeConfig,
+    epoch_ns: u64,
+    tx: rtrb::Producer<Stamped>,
+) -> std::io::Result<InputThread> {
+    let input = cfg.input().map_err(std::io::Error::other)?;
+    let stop = Arc::new(AtomicBool::new(false));
+    let counts = Arc::new(SharedCounts::default());
+    let reader = Reader {
+        cfg: cfg.clone(),
+        decoding: Decoding {
+            rudder_sign: cfg.rudder_sign,
+        },
+        epoch_ns,
+        tx,
+        stop: stop.clone(),
+        counts: counts.clone(),
+    };
+    let handle = std::thread::Builder::new()
+        .name("bridge-input".into())
+        .spawn(move || reader.run(input))?;
+    Ok(InputThread {
+        stop,
+        counts,
+        handle,
+    })
+}
+
+struct Reader {
+    cfg: BridgeConfig,
+    decoding: Decoding,
+    epoch_ns: u64,
+    tx: rtrb::Producer<Stamped>,
+    stop: Arc<AtomicBool>,
+    counts: Arc<SharedCounts>,
+}
+
+impl Reader {
+    fn now_s(&self) -> f64 {
+        monotonic_ns().saturating_sub(self.epoch_ns) as f64 * 1e-9
+    }
+
+    fn stopped(&self) -> bool {
+        self.stop.load(Ordering::Relaxed)
+    }
+
+    fn push(&mut self, t_s: f64, fix: Fix) {
+        if self.tx.push((t_s, fix)).is_err() {
+            self.counts.slots[9].fetch_add(1, Ordering::Relaxed);
+        }
+    }
+
+    fn line(&mut self, bytes: &[u8]) {
+        let outcome = std::str::from_utf8(bytes)
+            .map_err(|_| Reject::NotNmea)
+            .and_then(|l| decode(l, self.cfg.format, &self.decoding));
+        self.counts.add(&outcome);
+        if let Ok(Decoded::Used(fix)) = outcome {
+            let t = self.now_s();
+            self.push(t, fix);
+        }
+    }
+
+    fn run(mut self, input: Input) {
+        let result = match input {
+            Input::Udp(port) => self.udp(port),
+            Input::Tcp(addr) => self.reconnecting(&addr, |a| {
+                let s = TcpStream::connect(a)?;
+                s.set_read_timeout(Some(POLL))?;
+                Ok(Box::new(s) as Box<dyn Read>)
+            }),
+            Input::Serial(dev, baud) => {
+                let name = dev.display().to_string();
+                self.reconnecting(&name, |d| {
+                    let p = serialport::new(d, baud).timeout(POLL).open()?;
+                    Ok(Box::new(p) as Box<dyn Read>)
+                })
+            }
+            Input::Replay(path) => self.replay(&path),
+        };
+        if let Err(e) = result {
+            eprintln!("plant-proc bridge: input {}: {e}", self.cfg.input);
+        }
+    }
+
+    fn udp(&mut self, port: u16) -> std::io::Result<()> {
+        let sock = UdpSocket::bind(("0.0.0.0", port))?;
+        sock.set_read_timeout(Some(POLL))?;
+        let mut buf = [0u8; 65_536];
+        while !self.stopped() {
+            match sock.recv(&mut buf) {
+                // A datagram may carry several sentences.
+                Ok(n) => buf[..n]
+                    .split(|b| *b == b'\n')
+                    .filter(|l| !l.is_empty())
+                    .for_each(|l| self.line(l)),
+                Err(e) if is_timeout(&e) => {}
+                Err(e) => return Err(e),
+            }
+        }
+        Ok(())
+    }
+
+    /// Reads a stream source line by line, reconnecting when it ends or fails.
+    fn reconnecting(
+        &mut self,
+        addr: &str,
+        open: impl Fn(&str) -> Result<Box<dyn Read>, Box<dyn std::error::Error>>,
+    ) -> std::io::Result<()> {
+        let mut warned = false;
+        while !self.stopped() {
+            match open(addr) {
+                Ok(stream) => {
+                    warned = false;
+                    self.lines(BufReader::new(stream));
+                }
+                Err(e) if !warned => {
+                    eprintln!(
+                        "plant-proc bridge: {addr}: {e}; retrying every {} s",
+                        RECONNECT.as_secs()
+                    );
+                    warned = true;
+                }
+                Err(_) => {}
+            }
+            std::thread::sleep(RECONNECT);
+        }
+        Ok(())
+    }
+
+    fn lines(&mut self, mut r: impl BufRead) {
+        let mut line = Vec::with_capacity(256);
+        while !self.stopped() {
+            match r.read_until(b'\n', &mut line) {
+                Ok(0) => return,
+                Ok(_) if line.ends_with(b"\n") => {
+                    self.line(&line);
+                    line.clear();
+                }
+                // A partial line before a timeout: keep it and read on.
+                Ok(_) => {}
+                Err(e) if is_timeout(&e) => {}
+                Err(_) => return,
+            }
+        }
+    }
+
+    /// A log replayed: each fix at its log time divided by the speed-up.
+    fn replay(&mut self, path: &std::path::Path) -> std::io::Result<()> {
+        let bytes = std::fs::read(path)?;
+        let log = read_log(
+            &bytes,
+            self.cfg.format,
+            &self.decoding,
+            self.cfg.untimed_baud,
+        );
+        for (k, slot) in self.counts.slots.iter().enumerate().take(9) {
+            let c = log.counts;
+            let v = [
+                c.used,
+                c.unused,
+                c.void,
+                c.comments,
+                c.not_nmea,
+                c.too_long,
+                c.bad_checksum,
+                c.unknown,
+                c.malformed,
+            ][k];
+            slot.store(v, Ordering::Relaxed);
+        }
+        let factor = match self.cfg.speed().map_err(std::io::Error::other)? {
+            Speed::Factor(f) => f,
+            Speed::Max => {
+                return Err(std::io::Error::other(
+                    "replay_speed = max has no meaning in a loop; give a factor",
+                ))
+            }
+        };
+        // The log's first line at the loop's tick 0.
+        let start = monotonic_ns().max(self.epoch_ns);
+        for e in &log.events {
+            if self.stopped() {
+                break;
+            }
+            let at = start + (e.t_s / factor * 1e9) as u64;
+            sleep_until_ns(at);
+            let t = self.now_s();
+            self.push(t, e.fix);
+        }
+        Ok(())
+    }
+}
+
+fn is_timeout(e: &std::io::Error) -> bool {
+    matches!(
+        e.kind(),
+        std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+    )
+}

@@ -1,0 +1,135 @@
+//! The bridge in a loop: publishes state k at tick k from the latest sensor data,
+//! takes command k until tick k+1 and sends it to the steering system, heartbeats
+//! every tick, exactly like the simulated plant (`sim.rs`) but with the ship real.
+//! The input and the orders run on their own threads; this loop only drains and
+//! fills lock-free rings, so it makes no call but IPC and the clock.
+
+use ipc_types::exit_code;
+use plant_proc::bridge::{ship_state, BridgeProcessConfig, Fusion};
+use rt_shell::ipc::{termination_requested, Heartbeats, IpcNode};
+use rt_shell::{monotonic_ns, sleep_until_ns, CommonArgs, Schedule, StartupError, TimingArgs};
+
+use super::{input, output};
+use crate::inbox::{Book, Inbox, Links};
+use crate::sim::SPEC;
+
+/// Fixes buffered between the input thread and the loop: at 100 sentences per
+/// second and a 0.1 s period, 40x what one period brings.
+const INPUT_RING: usize = 4096;
+/// Orders buffered for the order thread.
+const ORDER_RING: usize = 256;
+
+/// Runs the bridge as the plant of a loop.
+pub fn run(common: &CommonArgs, timing: &TimingArgs) -> Result<i32, StartupError> {
+    if timing.schedule == Schedule::Lockstep {
+        eprintln!("plant-proc bridge: a real ship does not wait for its commands: use the event or time schedule");
+        return Ok(exit_code::CONFIG);
+    }
+    let shell = rt_shell::start(
+        &SPEC,
+        common,
+        |cfg: &BridgeProcessConfig, path| {
+            cfg.bridge.validate(path)?;
+            Ok::<_, plant_proc::ConfigError>(Fusion::new(cfg.bridge.fusion()))
+        },
+        Links::open,
+    )?;
+    let rt_shell::Started {
+        config: cfg,
+        algorithm: mut fusion,
+        links,
+        node,
+        heartbeats,
+        realtime: _realtime,
+    } = shell;
+    let (fix_tx, mut fix_rx) = rtrb::RingBuffer::new(INPUT_RING);
+    let (order_tx, order_rx) = rtrb::RingBuffer::new(ORDER_RING);
+    let started = input::start(&cfg.bridge, timing.epoch_ns, fix_tx)
+        .and_then(|i| Ok((i, output::start(&cfg.bridge, order_rx)?)));
+    let (inp, out) = match started {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("plant-proc bridge: {e}");
+            return Ok(exit_code::CONFIG);
+        }
+    };
+    let mut ctx = Loop {
+        cfg: &cfg,
+        links: &links,
+        node: &node,
+        beats: &heartbeats,
+        timing,
+        order_tx,
+    };
+    let code = ctx.run(&mut fusion, &mut fix_rx);
+    inp.stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    let _ = inp.handle.join();
+    let counts = inp.counts.snapshot();
+    eprintln!(
+        "plant-proc bridge: input {}: {counts}; {} fixes dropped",
+        cfg.bridge.input,
+        inp.counts.dropped()
+    );
+    if let Some(o) = out {
+        o.stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        let _ = o.handle.join();
+        let (sent, failed) = (
+            o.sent.load(std::sync::atomic::Ordering::Relaxed),
+            o.failed.load(std::sync::atomic::Ordering::Relaxed),
+        );
+        eprintln!(
+            "plant-proc bridge: output {}: {sent} orders sent, {failed} failed",
+            cfg.bridge.output
+        );
+    }
+    Ok(code)
+}
+
+struct Loop<'a> {
+    cfg: &'a BridgeProcessConfig,
+    links: &'a Links,
+    node: &'a IpcNode,
+    beats: &'a Heartbeats,
+    timing: &'a TimingArgs,
+    order_tx: rtrb::Producer<f64>,
+}
+
+impl Loop<'_> {
+    fn run(&mut self, fusion: &mut Fusion, fixes: &mut rtrb::Consumer<input::Stamped>) -> i32 {
+        let Links {
+            state_tx,
+            command_rx,
+            req_rx,
+        } = self.links;
+        let timing = self.timing;
+        let mut book = Book::new(self.cfg.initial_order_rad);
+        let mut inbox = Inbox::default();
+        book.lateness_ns = sleep_until_ns(timing.epoch_ns);
+        for k in self.cfg.start_sequence..=self.cfg.periods {
+            let t0 = monotonic_ns();
+            while let Ok((t, fix)) = fixes.pop() {
+                fusion.apply(t, &fix);
+            }
+            let now_s = t0.saturating_sub(timing.epoch_ns) as f64 * 1e-9;
+            let mut s = ship_state(&fusion.state(now_s), k, book.rudder_rad());
+            book.stamp(&mut s, &mut inbox);
+            s.publish_stamp_ns = monotonic_ns();
+            state_tx.send(s);
+            let last = k == self.cfg.periods;
+            self.beats
+                .stepped(k, monotonic_ns() - t0, book.lateness_ns, last);
+            book.requests(req_rx);
+            if last || book.stop || termination_requested(self.node) {
+                break;
+            }
+            let tick = timing.epoch_ns + (k + 1) * timing.period_ns;
+            inbox.wait_until(command_rx, k, tick, timing.wait_mode());
+            book.lateness_ns = sleep_until_ns(tick);
+            book.settle(&mut inbox);
+            // Every period, even a held one: steering systems drop to their own
+            // safe mode when orders stop coming, which is what a dead loop should get.
+            let _ = self.order_tx.push(book.rudder_rad().to_degrees());
+        }
+        book.exit_code()
+    }
+}

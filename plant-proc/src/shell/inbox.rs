@@ -1,0 +1,189 @@
+//! The commands a plant (simulated or the bridge) has received for the current
+//! period, and the two ways of waiting for them.
+
+use std::time::Duration;
+
+use ipc_types::{
+    exit_code, request, service, state_flags, RudderCommand, ShipState, SupervisorRequest,
+};
+use rt_shell::ipc::{IpcError, IpcNode, Receiver, Sender, WaitMode};
+use rt_shell::{monotonic_ns, TimingArgs};
+
+/// A plant's ends of the loop's services: it publishes the state and takes the
+/// commands and the supervisor's requests.
+pub struct Links {
+    /// The state it publishes.
+    pub state_tx: Sender<ShipState>,
+    /// The controller's commands.
+    pub command_rx: Receiver<RudderCommand>,
+    /// The supervisor's requests.
+    pub req_rx: Receiver<SupervisorRequest>,
+}
+
+impl Links {
+    /// Opens them on node `n`.
+    pub fn open(n: &IpcNode) -> Result<Links, IpcError> {
+        Ok(Links {
+            state_tx: Sender::open(n, service::SHIP_STATE)?,
+            command_rx: Receiver::open(n, service::RUDDER_COMMAND)?,
+            req_rx: Receiver::open(n, service::SUPERVISOR)?,
+        })
+    }
+}
+
+/// What a plant (simulated or the bridge) keeps from period to period: the
+/// command in force, misses, latencies and the supervisor's orders.
+#[derive(Debug, Default)]
+pub struct Book {
+    /// The commanded rudder in force (rad): the last command that arrived.
+    pub order_rad: f64,
+    /// Commands that had not arrived by their deadline so far.
+    pub misses: u64,
+    /// Latency of the command applied over the last period (ns; 0 if held).
+    pub latency_ns: u64,
+    /// The last period ran on a held command.
+    pub held: bool,
+    /// Wake-up lateness of the last tick (ns).
+    pub lateness_ns: u64,
+    /// The supervisor asked to stop.
+    pub stop: bool,
+    /// A safe state ordered by the supervisor: the rudder angle from then on (rad).
+    pub safe: Option<f64>,
+}
+
+impl Book {
+    /// Starts with `order_rad` in force.
+    pub fn new(order_rad: f64) -> Book {
+        Book {
+            order_rad,
+            ..Book::default()
+        }
+    }
+
+    /// The rudder to apply or order: the safe one once ordered.
+    pub fn rudder_rad(&self) -> f64 {
+        self.safe.unwrap_or(self.order_rad)
+    }
+
+    /// Writes the period's bookkeeping into state sample `s`.
+    pub fn stamp(&self, s: &mut ShipState, inbox: &mut Inbox) {
+        if self.held {
+            s.flags |= state_flags::COMMAND_HELD;
+        }
+        if self.safe.is_some() {
+            s.flags |= state_flags::SAFE_STATE;
+        }
+        s.deadline_misses = self.misses;
+        s.command_latency_ns = self.latency_ns;
+        s.wake_lateness_ns = self.lateness_ns;
+        if let Some((seq, latency)) = inbox.late.take() {
+            s.late_command_sequence = seq;
+            s.late_command_latency_ns = latency;
+        }
+    }
+
+    /// Takes the supervisor's requests.
+    pub fn requests(&mut self, rx: &Receiver<SupervisorRequest>) {
+        rx.drain(|r| match r.request {
+            request::STOP => self.stop = true,
+            request::SAFE_MIDSHIPS => self.safe = Some(0.0),
+            request::SAFE_HOLD => self.safe = Some(self.safe.unwrap_or(self.order_rad)),
+            _ => {}
+        });
+    }
+
+    /// At the tick: command k if it came, otherwise a miss and the old one held.
+    pub fn settle(&mut self, inbox: &mut Inbox) {
+        match inbox.pending.take() {
+            Some((c, at)) => {
+                self.order_rad = c.command_rad;
+                self.latency_ns = at.saturating_sub(c.state_stamp_ns);
+                self.held = false;
+            }
+            None => {
+                self.misses += 1;
+                self.latency_ns = 0;
+                self.held = true;
+            }
+        }
+    }
+
+    /// The process's exit code at the end of the loop.
+    pub fn exit_code(&self) -> i32 {
+        if self.stop {
+            exit_code::STOPPED
+        } else {
+            exit_code::OK
+        }
+    }
+}
+
+/// The commands the plant has received for the current period.
+#[derive(Default)]
+pub struct Inbox {
+    /// Command k and its arrival (ns).
+    pub pending: Option<(RudderCommand, u64)>,
+    /// A command for an earlier state that came after its deadline: its sequence
+    /// and latency (ns), reported with the next state so the missed period has its
+    /// true value in the loop histogram.
+    pub late: Option<(u64, u64)>,
+}
+
+impl Inbox {
+    fn take(&mut self, rx: &Receiver<RudderCommand>, k: u64) {
+        rx.drain(|c| {
+            let at = monotonic_ns();
+            if c.state_sequence == k {
+                self.pending = Some((c, at));
+            } else if c.state_sequence < k {
+                self.late = Some((c.state_sequence, at.saturating_sub(c.state_stamp_ns)));
+            }
+        });
+    }
+
+    /// Waits on the command's event until the next tick, so its arrival is stamped
+    /// when it arrives; the tick itself is kept by the absolute sleep after.
+    pub fn wait_until(
+        &mut self,
+        rx: &Receiver<RudderCommand>,
+        k: u64,
+        tick_ns: u64,
+        mode: WaitMode,
+    ) {
+        loop {
+            self.take(rx, k);
+            let now = monotonic_ns();
+            if self.pending.is_some() || now >= tick_ns {
+                return;
+            }
+            rx.wait_with(mode, Duration::from_nanos(tick_ns - now));
+        }
+    }
+
+    /// Waits for command k however long it takes, up to the peer timeout;
+    /// `waiting` keeps the heartbeat and says whether to give up.
+    pub fn wait_lockstep(
+        &mut self,
+        rx: &Receiver<RudderCommand>,
+        k: u64,
+        mut waiting: impl FnMut() -> bool,
+        timing: &TimingArgs,
+    ) -> Result<(), i32> {
+        let since = monotonic_ns();
+        loop {
+            self.take(rx, k);
+            if self.pending.is_some() {
+                return Ok(());
+            }
+            let interrupted = waiting();
+            if interrupted || monotonic_ns() - since > timing.peer_timeout_ms * 1_000_000 {
+                eprintln!(
+                    "plant-proc: no command for state {k} within {} ms",
+                    timing.peer_timeout_ms
+                );
+                return Err(exit_code::PEER_LOST);
+            }
+            rx.wait_with(timing.wait_mode(), Duration::from_millis(10));
+        }
+    }
+}

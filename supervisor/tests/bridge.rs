@@ -1,0 +1,159 @@
+#![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on broken fixtures
+//! The full loop with the sensor bridge in the plant's place, on a real recorded
+//! log (`../shared/data/nmea/`; the tests say so and skip when it is absent): the
+//! rudder orders reach a UDP listener as HTC/ROR, and a heading cut mid-run stops
+//! the steering and records a sensor fault.
+
+mod common;
+
+use std::net::UdpSocket;
+use std::path::PathBuf;
+use std::sync::mpsc;
+use std::time::Duration;
+
+use common::{finish_ok, prefix, root, start_run, temp_dir};
+
+fn bundg() -> Option<PathBuf> {
+    let dir = std::env::var_os("HELMSMAN_NMEA_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root().join("../shared/data/nmea"));
+    let p = dir.join("bundg_zeus_9.log");
+    if !p.is_file() {
+        eprintln!(
+            "SKIP: {} is absent; the bridge loop is not tested",
+            p.display()
+        );
+        return None;
+    }
+    Some(p)
+}
+
+/// A UDP listener collecting every datagram until the sender side is done.
+fn listener() -> (u16, mpsc::Receiver<String>) {
+    let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
+    sock.set_read_timeout(Some(Duration::from_secs(20)))
+        .unwrap();
+    let port = sock.local_addr().unwrap().port();
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        let mut buf = [0u8; 4096];
+        while let Ok(n) = sock.recv(&mut buf) {
+            if tx
+                .send(String::from_utf8_lossy(&buf[..n]).into_owned())
+                .is_err()
+            {
+                return;
+            }
+        }
+    });
+    (port, rx)
+}
+
+fn run_bridge(tag: &str, log: &std::path::Path, port: u16, seconds: &str) -> PathBuf {
+    let out = temp_dir(tag);
+    let args = [
+        "--scenario".to_string(),
+        "scenarios/bridge-replay.toml".into(),
+        "--duration-s".into(),
+        seconds.into(),
+        "--set".into(),
+        format!("bridge.input=\"replay:{}\"", log.display()),
+        "--set".into(),
+        format!("bridge.output=\"udp:127.0.0.1:{port}\""),
+    ];
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    finish_ok(
+        start_run(&args, &out, &prefix(tag)),
+        Duration::from_secs(60),
+    );
+    out
+}
+
+/// The commanded rudder of every row of `trajectory.csv` (deg).
+fn commands(out: &std::path::Path) -> Vec<f64> {
+    let text = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = header.iter().position(|h| *h == "rudder_cmd_deg").unwrap();
+    lines
+        .map(|l| l.split(',').nth(col).unwrap().parse().unwrap())
+        .collect()
+}
+
+fn orders(rx: &mpsc::Receiver<String>) -> Vec<f64> {
+    let mut got = Vec::new();
+    while let Ok(d) = rx.recv_timeout(Duration::from_millis(500)) {
+        let mut lines = d.lines();
+        let (htc, ror) = (lines.next().unwrap(), lines.next().unwrap());
+        let a = plant_proc::bridge::order::parse_order(htc).expect(htc);
+        let b = plant_proc::bridge::order::parse_order(ror).expect(ror);
+        assert!((a - b).abs() < 1e-9, "{d}");
+        got.push(a);
+    }
+    got
+}
+
+#[test]
+fn a_replayed_log_drives_the_loop_and_the_orders_reach_the_steering_system() {
+    let Some(log) = bundg() else { return };
+    let (port, rx) = listener();
+    let out = run_bridge("bridge-orders", &log, port, "6");
+    let sent = orders(&rx);
+    let cmds = commands(&out);
+    // One order per period after the first command, each the command of its
+    // period to the 0.1 deg of the sentence.
+    assert!(sent.len() >= 55, "{} orders", sent.len());
+    for (o, c) in sent.iter().zip(&cmds) {
+        assert!((o - c).abs() <= 0.05 + 1e-9, "order {o} for command {c}");
+    }
+    assert!(
+        cmds.iter().any(|c| c.abs() > 0.5),
+        "the controller steered: {cmds:?}"
+    );
+}
+
+#[test]
+fn cutting_the_heading_stops_the_steering_and_records_a_sensor_fault() {
+    let Some(log) = bundg() else { return };
+    // The log without its compass after line 200 (about 6 s in).
+    let text = std::fs::read_to_string(&log).unwrap();
+    let cut: Vec<&str> = text
+        .lines()
+        .enumerate()
+        .filter(|(i, l)| *i < 200 || !l.contains("HDG,"))
+        .map(|(_, l)| l)
+        .collect();
+    let dir = temp_dir("bridge-cut-log");
+    let cut_log = dir.join("no-heading-after-6s.log");
+    std::fs::write(&cut_log, cut.join("\n") + "\n").unwrap();
+    let (port, rx) = listener();
+    let out = run_bridge("bridge-cut", &cut_log, port, "10");
+    let sent = orders(&rx);
+    let events = std::fs::read_to_string(out.join("events.jsonl")).unwrap();
+    let stale: Vec<&str> = events
+        .lines()
+        .filter(|l| l.contains("\"sensor_stale\""))
+        .collect();
+    let heading_lost = stale
+        .iter()
+        .find(|l| l.contains("heading") && !l.contains("state 0:"));
+    assert!(heading_lost.is_some(), "{events}");
+    let v: serde_json::Value = serde_json::from_str(heading_lost.unwrap()).unwrap();
+    let at = v["ship_s"].as_f64().unwrap();
+    // Within the heading's 1 s age limit of the cut, give or take the log clock.
+    assert!((5.0..9.0).contains(&at), "{at}");
+    // From then on the orders are the stale-input rudder, midships.
+    let from = (at / 0.1).ceil() as usize + 1;
+    assert!(sent.len() > from + 5, "{} orders", sent.len());
+    assert!(
+        sent[from..].iter().all(|o| *o == 0.0),
+        "{:?}",
+        &sent[from..]
+    );
+    assert!(
+        sent[..from].iter().any(|o| *o != 0.0),
+        "steered before the cut"
+    );
+    let s = common::summary(&out);
+    assert!(s["faults"]["sensor_stale"].as_u64().unwrap() >= 2, "{s}");
+}
