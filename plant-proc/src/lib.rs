@@ -16,6 +16,7 @@ pub mod environment;
 pub mod mmg;
 pub mod plant;
 pub mod process;
+pub mod sensors;
 pub mod ship;
 pub mod steering;
 

@@ -57,6 +57,23 @@ pub struct ScenarioFile {
     /// when `plant.source = "bridge"`).
     #[serde(default)]
     pub bridge: Option<toml::Table>,
+    /// A simulated ship that speaks NMEA (`plant-proc nmea-ship`), started before
+    /// the loop for the bridge to steer: a hardware-in-the-loop run.
+    #[serde(default)]
+    pub nmea_ship: Option<NmeaShipSection>,
+}
+
+/// The `[nmea_ship]` table.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NmeaShipSection {
+    /// `tcp:HOST:PORT` (serve clients) or `udp:HOST:PORT` (send there).
+    pub serve: String,
+    /// With `udp`: the port the rudder orders arrive on.
+    #[serde(default)]
+    pub orders_udp_port: Option<u16>,
+    /// The sensors.
+    pub sensors: plant_proc::sensors::SensorConfig,
 }
 
 /// Where the ship state comes from.

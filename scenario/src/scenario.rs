@@ -8,6 +8,7 @@ use helm_config::{read_toml_with_overrides, ConfigError, Validator};
 use observer_proc::process::ObserverProcessConfig;
 use plant_proc::bridge::{BridgeConfig, BridgeProcessConfig};
 use plant_proc::process::PlantProcessConfig;
+use plant_proc::sensors::NmeaShipConfig;
 use plant_proc::{BodyVelocity, IntegrationSettings, PlantState, Ship};
 use sha2::{Digest, Sha256};
 
@@ -174,6 +175,20 @@ impl Scenario {
         self.file.plant.map_or(0.0, |p| p.stale_input_rudder_deg)
     }
 
+    /// The NMEA ship's configuration (with an `[nmea_ship]` table). It sails until
+    /// the supervisor ends it after the loop, so the bridge never sees the ship
+    /// vanish first.
+    pub fn nmea_ship_config(&self) -> Option<NmeaShipConfig> {
+        let n = self.file.nmea_ship.as_ref()?;
+        Some(NmeaShipConfig {
+            plant: self.plant_config(0),
+            sensors: n.sensors.clone(),
+            serve: n.serve.clone(),
+            orders_udp_port: n.orders_udp_port,
+            duration_s: None,
+        })
+    }
+
     /// The bridge process's configuration (with `plant.source = "bridge"`).
     pub fn bridge_config(&self, periods: u64) -> Option<BridgeProcessConfig> {
         Some(BridgeProcessConfig {
@@ -212,6 +227,16 @@ fn validate(path: &Path, f: &ScenarioFile) -> Result<(), ConfigError> {
             -90.0,
             90.0,
         )?;
+    }
+    if let Some(n) = &f.nmea_ship {
+        if f.plant.map(|p| p.source) != Some(PlantSource::Bridge) {
+            return Err(invalid(
+                "nmea_ship",
+                "an [nmea_ship] table".into(),
+                "[plant] source = \"bridge\" with it (the bridge is what steers the NMEA ship)",
+            ));
+        }
+        n.sensors.validate(path)?;
     }
     if f.bridge.is_some() && f.plant.map(|p| p.source) != Some(PlantSource::Bridge) {
         return Err(invalid(

@@ -69,6 +69,10 @@ pub struct BridgeConfig {
     /// See [`FusionConfig::magnetic_variation_deg`].
     #[serde(default)]
     pub magnetic_variation_deg: Option<f64>,
+    /// A line sent after each TCP connect, for servers that talk only when asked
+    /// (gpsd: `?WATCH={"enable":true,"nmea":true}`).
+    #[serde(default)]
+    pub tcp_greeting: Option<String>,
     /// Origin latitude (deg).
     #[serde(default)]
     pub origin_lat_deg: Option<f64>,

@@ -1,10 +1,12 @@
 //! plant-proc: the ship as a fixed-rate process, one file per subcommand.
 //! `run`: the simulated plant of a loop (`sim.rs`); `bridge`: a real ship's
-//! sensors in its place (`bridge/`); `check`: a ship file (`check.rs`).
+//! sensors in its place (`bridge/`); `nmea-ship`: the simulated ship speaking
+//! NMEA (`nmea_ship.rs`); `check`: a ship file (`check.rs`).
 
 mod bridge;
 mod check;
 mod inbox;
+mod nmea_ship;
 mod sim;
 
 use std::path::PathBuf;
@@ -35,6 +37,9 @@ enum Command {
     /// A real ship's sensors in place of the simulation: NMEA in, the same state
     /// samples out, rudder orders as HTC/ROR; or a log replayed to a CSV.
     Bridge(bridge::BridgeArgs),
+    /// The simulated ship speaking only NMEA 0183 (GGA, RMC, VTG, HDT, ROT, RSA)
+    /// and obeying HTC/ROR rudder orders: the far end of a hardware-in-the-loop run.
+    NmeaShip(nmea_ship::NmeaShipArgs),
     /// Validate a ship file and print its calm-water equilibrium.
     Check {
         /// Ship description (TOML).
@@ -76,5 +81,6 @@ fn main() {
             timing,
         } => rt_shell::exit_with("plant-proc run --bridge", bridge::run(&common, &timing)),
         Command::Bridge(args) => std::process::exit(bridge::main(&args)),
+        Command::NmeaShip(args) => std::process::exit(nmea_ship::main(&args)),
     }
 }

@@ -211,6 +211,41 @@ impl Launcher {
     }
 }
 
+/// The simulated NMEA ship of a hardware-in-the-loop run: started before the loop,
+/// ended (SIGTERM, then waited for) when this is dropped, after the loop.
+pub struct NmeaShip(Child);
+
+impl Launcher {
+    /// Starts `plant-proc nmea-ship` with `config`, its ship time 0 at tick 0.
+    pub fn spawn_ship(&self, config: &Path) -> anyhow::Result<NmeaShip> {
+        let mut cmd = Command::new(&self.binaries[Process::Plant]);
+        cmd.arg("nmea-ship")
+            .arg("--config")
+            .arg(config)
+            .arg("--epoch-ns")
+            .arg(self.epoch_ns.to_string());
+        std::os::unix::process::CommandExt::process_group(&mut cmd, 0);
+        cmd.stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::inherit());
+        let child = cmd.spawn().with_context(|| {
+            format!(
+                "starting {} nmea-ship",
+                self.binaries[Process::Plant].display()
+            )
+        })?;
+        Ok(NmeaShip(child))
+    }
+}
+
+impl Drop for NmeaShip {
+    fn drop(&mut self) {
+        let pid = nix::unistd::Pid::from_raw(self.0.id() as i32);
+        let _ = nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGTERM);
+        let _ = self.0.wait();
+    }
+}
+
 /// One running (or ended) process.
 #[derive(Debug, Default)]
 pub struct Slot {

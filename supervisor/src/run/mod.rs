@@ -165,6 +165,14 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
         spin_us: plan.scenario.file.realtime.hybrid_spin_us,
         plant_source: plan.scenario.plant_source(),
     };
+    // The ship first, so that the bridge finds it listening.
+    let _ship = match plan.scenario.nmea_ship_config() {
+        Some(c) => {
+            let path = write_config(&cfg_dir, "nmea-ship", &toml::to_string(&c)?)?;
+            Some(launcher.spawn_ship(&path)?)
+        }
+        None => None,
+    };
     let mut children = Children::default();
     for p in Process::ALL {
         children.0[p].child = Some(launcher.spawn(p, &configs[p])?);

@@ -2,7 +2,7 @@
 //! them with the bridge clock and hands the fixes to the loop through a lock-free
 //! ring. All blocking, allocation and parsing happen here, off the loop's thread.
 
-use std::io::{BufRead, BufReader, Read};
+use std::io::{BufRead, BufReader, Read, Write};
 use std::net::{TcpStream, UdpSocket};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
@@ -143,11 +143,17 @@ impl Reader {
     fn run(mut self, input: Input) {
         let result = match input {
             Input::Udp(port) => self.udp(port),
-            Input::Tcp(addr) => self.reconnecting(&addr, |a| {
-                let s = TcpStream::connect(a)?;
-                s.set_read_timeout(Some(POLL))?;
-                Ok(Box::new(s) as Box<dyn Read>)
-            }),
+            Input::Tcp(addr) => {
+                let greeting = self.cfg.tcp_greeting.clone();
+                self.reconnecting(&addr, |a| {
+                    let mut s = TcpStream::connect(a)?;
+                    s.set_read_timeout(Some(POLL))?;
+                    if let Some(g) = &greeting {
+                        s.write_all(format!("{g}\r\n").as_bytes())?;
+                    }
+                    Ok(Box::new(s) as Box<dyn Read>)
+                })
+            }
             Input::Serial(dev, baud) => {
                 let name = dev.display().to_string();
                 self.reconnecting(&name, |d| {

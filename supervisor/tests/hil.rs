@@ -1,0 +1,170 @@
+#![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on broken fixtures
+//! Hardware in the loop: the simulated ship speaking only NMEA (`plant-proc
+//! nmea-ship`), steered by the full loop through the sensor bridge; and a real
+//! NMEA client, gpsd, reading the same ship (where gpsd is installed; the test
+//! says so and skips where it is not).
+
+mod common;
+
+use std::net::{TcpListener, TcpStream};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use common::{finish_ok, prefix, root, start_run, temp_dir};
+use plant_proc::bridge::LocalFrame;
+use scenario::Scenario;
+
+/// A port nobody listens on now.
+fn free_port() -> u16 {
+    TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+fn plant_proc_bin() -> PathBuf {
+    Path::new(env!("CARGO_BIN_EXE_supervisor"))
+        .parent()
+        .unwrap()
+        .join("plant-proc")
+}
+
+/// Kills the child when the test ends, however it ends.
+struct Killed(Child);
+impl Drop for Killed {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn wait_for_port(port: u16) {
+    let t = Instant::now();
+    while TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(
+            t.elapsed() < Duration::from_secs(10),
+            "nothing listens on {port}"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+#[test]
+fn the_loop_steers_the_nmea_ship_through_the_bridge() {
+    let port = free_port();
+    let out = temp_dir("hil");
+    let tcp = format!("\"tcp:127.0.0.1:{port}\"");
+    let args = [
+        "--scenario".to_string(),
+        "scenarios/paper-hil.toml".into(),
+        "--duration-s".into(),
+        "8".into(),
+        "--set".into(),
+        format!("nmea_ship.serve={tcp}"),
+        "--set".into(),
+        format!("bridge.input={tcp}"),
+        "--set".into(),
+        format!("bridge.output={tcp}"),
+    ];
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    finish_ok(
+        start_run(&args, &out, &prefix("hil")),
+        Duration::from_secs(60),
+    );
+    let text = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| {
+            l.split(',')
+                .map(|c| c.parse().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
+    assert_eq!(rows.len(), 80);
+    // Columns: t_s, x_m, y_m, psi_deg, ..., rudder_cmd_deg (7), rudder_deg (8).
+    let last = rows.last().unwrap();
+    // The ship, seen through GNSS noise, is where paper-retuned starts and sails
+    // north-east at 6 m/s.
+    assert!(
+        (last[1] - 600.0).abs() < 60.0 && (last[2] - 500.0).abs() < 60.0,
+        "{last:?}"
+    );
+    assert!((last[3] - 30.0).abs() < 5.0, "{last:?}");
+    // The controller's first orders are hard to port, and the ship's rudder
+    // sensor (RSA, through the bridge) shows its gear turning that way.
+    assert!(last[7] < -10.0, "command {last:?}");
+    assert!(last[8] < -10.0, "rudder {last:?}");
+}
+
+#[test]
+fn gpsd_reads_position_course_speed_and_heading_from_the_nmea_ship() {
+    if Command::new("gpsd").arg("-V").output().is_err() {
+        eprintln!(
+            "SKIP: gpsd is not installed (Debian: gpsd gpsd-clients; scripts/setup installs them)"
+        );
+        return;
+    }
+    let (ship_port, gpsd_port) = (free_port(), free_port());
+    let mut scn = Scenario::load_with(
+        &root().join("scenarios/paper-hil.toml"),
+        &[format!("nmea_ship.serve = \"tcp:127.0.0.1:{ship_port}\"")],
+    )
+    .unwrap();
+    scn.file.initial.rudder_deg = 0.0;
+    let cfg = scn.nmea_ship_config().unwrap();
+    let dir = temp_dir("gpsd");
+    let cfg_path = dir.join("nmea-ship.toml");
+    std::fs::write(&cfg_path, toml::to_string(&cfg).unwrap()).unwrap();
+    let _ship = Killed(
+        Command::new(plant_proc_bin())
+            .args(["nmea-ship", "--config"])
+            .arg(&cfg_path)
+            .current_dir(root())
+            .spawn()
+            .unwrap(),
+    );
+    wait_for_port(ship_port);
+    let _gpsd = Killed(
+        Command::new("gpsd")
+            .args(["-N", "-n", "-S", &gpsd_port.to_string(), "-F"])
+            .arg(dir.join("gpsd.sock"))
+            .arg(format!("tcp://127.0.0.1:{ship_port}"))
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    wait_for_port(gpsd_port);
+    let pipe = Command::new("gpspipe")
+        .args(["-w", "-n", "40", &format!("127.0.0.1:{gpsd_port}")])
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let o = common::watchdog(pipe, Duration::from_secs(30));
+    let text = String::from_utf8_lossy(&o.stdout);
+    let reports: Vec<serde_json::Value> = text
+        .lines()
+        .filter_map(|l| serde_json::from_str(l).ok())
+        .collect();
+    let tpv = reports
+        .iter()
+        .find(|r| r["class"] == "TPV" && r["lat"].is_f64())
+        .expect(&text);
+    let att = reports.iter().find(|r| r["class"] == "ATT").expect(&text);
+    let s = &cfg.sensors;
+    let (n, e) = LocalFrame::new(s.origin_lat_deg, s.origin_lon_deg)
+        .to_north_east(tpv["lat"].as_f64().unwrap(), tpv["lon"].as_f64().unwrap());
+    // Where the ship starts (600 m N, 500 m E), a few seconds of sailing on.
+    assert!(
+        (n - 600.0).abs() < 60.0 && (e - 500.0).abs() < 60.0,
+        "{tpv}"
+    );
+    assert!((tpv["track"].as_f64().unwrap() - 32.0).abs() < 5.0, "{tpv}");
+    assert!((tpv["speed"].as_f64().unwrap() - 6.2).abs() < 0.6, "{tpv}");
+    assert!(
+        (att["heading"].as_f64().unwrap() - 30.0).abs() < 2.0,
+        "{att}"
+    );
+}
