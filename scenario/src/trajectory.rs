@@ -132,3 +132,64 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> std::io::Result<()> {
     }
     f.flush()
 }
+
+/// Reads a `trajectory.csv` written by [`write_csv`] (by `simulate` or `run`).
+/// Columns are found by name; `along_m`, not in the file, is 0.
+pub fn read_csv(path: &Path) -> Result<Vec<Row>, String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let col = |name: &str| {
+        header.iter().position(|h| *h == name).ok_or_else(|| {
+            format!(
+                "{}: no column {name} (expected the header of a trajectory.csv: {CSV_HEADER})",
+                path.display()
+            )
+        })
+    };
+    let names: Vec<&str> = CSV_HEADER.split(',').collect();
+    let idx = names
+        .iter()
+        .map(|n| col(n))
+        .collect::<Result<Vec<usize>, String>>()?;
+    let mut rows = Vec::new();
+    for (n, line) in lines.enumerate() {
+        let cells: Vec<&str> = line.split(',').collect();
+        let v = |k: usize| -> Result<f64, String> {
+            let cell = cells.get(idx[k]).copied().unwrap_or("");
+            cell.trim().parse().map_err(|_| {
+                format!(
+                    "{}: line {}: {} = {cell:?}: expected a number",
+                    path.display(),
+                    n + 2,
+                    names[k]
+                )
+            })
+        };
+        rows.push(Row {
+            t_s: v(0)?,
+            x_m: v(1)?,
+            y_m: v(2)?,
+            psi_deg: v(3)?,
+            u_mps: v(4)?,
+            v_mps: v(5)?,
+            r_dps: v(6)?,
+            rudder_cmd_deg: v(7)?,
+            rudder_deg: v(8)?,
+            e_y_m: v(9)?,
+            e_psi_deg: v(10)?,
+            s_rad: v(11)?,
+            h_hat_radps: v(12)?,
+            rho_hat_radps: v(13)?,
+            delta_hat_radps: v(14)?,
+            delta_true_radps: v(15)?,
+            segment: v(16)? as usize,
+            rudder_demand_deg: v(17)?,
+            saturated: v(18)? != 0.0,
+            rate_limited: v(19)? != 0.0,
+            along_m: 0.0,
+        });
+    }
+    Ok(rows)
+}

@@ -1,6 +1,8 @@
 //! `supervisor`: the helmsman command line: `run` (the real-time loop) and the
 //! offline studies, one short function per subcommand.
 
+mod plot;
+
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
@@ -93,6 +95,21 @@ enum Kind {
 enum Command {
     /// Run the full loop as real processes over iceoryx2 (the main job).
     Run(supervisor::run::RunOptions),
+    /// Draw the figures of one or more trajectory.csv files, overlaid.
+    Plot {
+        /// `trajectory.csv` files from `run` or `simulate`.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// A name per file for the legends (repeatable; default: folder/file).
+        #[arg(long = "label")]
+        labels: Vec<String>,
+        /// Scenario for the waypoints and the turn zooms.
+        #[arg(long)]
+        scenario: Option<PathBuf>,
+        /// Output folder.
+        #[arg(long, default_value = "out/plot")]
+        out: PathBuf,
+    },
     /// Run a standard manoeuvre (turning circle or zig-zag) in calm water.
     Manoeuvre {
         #[command(flatten)]
@@ -184,6 +201,12 @@ enum Command {
 fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Run(opts) => run(opts),
+        Command::Plot {
+            files,
+            labels,
+            scenario,
+            out,
+        } => plot::plot_cmd(&files, &labels, scenario.as_deref(), &out),
         Command::Manoeuvre {
             ship,
             kind,

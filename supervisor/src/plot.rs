@@ -1,0 +1,70 @@
+//! `supervisor plot`: the figures of `simulate` (track, cross-track and heading
+//! error, rudder, velocities, the gains and the observer) for any `trajectory.csv`
+//! files, overlaid: a `run` against a `simulate` of the same scenario, two
+//! controllers, a hardware-in-the-loop run against the pure simulation.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use scenario::{Row, Scenario};
+
+/// Draws `files` into `out`; `labels` name them (default: folder/file), the
+/// scenario gives the waypoints and the turn-zoom size.
+pub fn plot_cmd(
+    files: &[PathBuf],
+    labels: &[String],
+    scenario: Option<&Path>,
+    out: &Path,
+) -> anyhow::Result<()> {
+    anyhow::ensure!(!files.is_empty(), "plot: give at least one trajectory.csv");
+    anyhow::ensure!(
+        labels.is_empty() || labels.len() == files.len(),
+        "plot: {} --label for {} files: give one per file, or none",
+        labels.len(),
+        files.len()
+    );
+    let runs: Vec<(String, Vec<Row>)> = files
+        .iter()
+        .enumerate()
+        .map(|(i, f)| {
+            let rows = scenario::trajectory::read_csv(f).map_err(anyhow::Error::msg)?;
+            let label = labels.get(i).cloned().unwrap_or_else(|| default_label(f));
+            Ok((label, rows))
+        })
+        .collect::<anyhow::Result<_>>()?;
+    let (title, waypoints, zoom_m) = match scenario {
+        Some(p) => {
+            let s = Scenario::load(p)?;
+            (
+                s.file.name.clone(),
+                s.file.guidance.waypoints_m.clone(),
+                s.file.metrics.turn_window_m,
+            )
+        }
+        None => ("trajectories".to_string(), Vec::new(), 500.0),
+    };
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let named: Vec<(&str, &[Row])> = runs
+        .iter()
+        .map(|(n, r)| (n.as_str(), r.as_slice()))
+        .collect();
+    studies::paper::figures::write_all(out, &title, &named, &waypoints, zoom_m)?;
+    println!(
+        "wrote {}/fig06_path.png ... fig12 for {} run(s)",
+        out.display(),
+        runs.len()
+    );
+    Ok(())
+}
+
+/// `out/run/trajectory.csv` -> `run/trajectory`.
+fn default_label(f: &Path) -> String {
+    let stem = f
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    match f.parent().and_then(|p| p.file_name()) {
+        Some(d) => format!("{}/{stem}", d.to_string_lossy()),
+        None => stem,
+    }
+}
