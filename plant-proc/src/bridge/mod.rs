@@ -60,11 +60,20 @@ pub const DUMP_HEADER: &str = "t_s,lat_deg,lon_deg,x_north_m,y_east_m,heading_de
 rot_dps,rudder_deg,u_mps,v_mps,stw_mps,rudder_order_deg,position_age_s,heading_age_s,\
 velocity_age_s,yaw_rate_age_s,rudder_age_s,heading_source,yaw_rate_source,flags";
 
-/// Writes one row per state; a field never received is an empty cell.
+/// Writes the header and one row per state.
 pub fn write_dump_csv(w: &mut impl Write, states: &[FusedState]) -> std::io::Result<()> {
     writeln!(w, "{DUMP_HEADER}")?;
-    let cell = |v: Option<f64>, digits: usize| v.map_or(String::new(), |v| format!("{v:.digits$}"));
     for s in states {
+        write_dump_row(w, s)?;
+    }
+    Ok(())
+}
+
+/// Writes one state's row of [`DUMP_HEADER`]; a field never received is an empty
+/// cell.
+pub fn write_dump_row(w: &mut impl Write, s: &FusedState) -> std::io::Result<()> {
+    let cell = |v: Option<f64>, digits: usize| v.map_or(String::new(), |v| format!("{v:.digits$}"));
+    {
         let (x, y) = s.north_east_m.unzip();
         let a = &s.ages_s;
         let cells = [

@@ -5,13 +5,14 @@
 
 mod input;
 mod live;
+mod monitor;
 mod offline;
 mod output;
 
 use std::path::PathBuf;
 
 use ipc_types::exit_code;
-use plant_proc::bridge::{BridgeConfig, LogFormat};
+use plant_proc::bridge::{BridgeConfig, LogFormat, Speed};
 
 pub use live::run;
 
@@ -30,6 +31,13 @@ pub struct BridgeArgs {
     /// Replay this recorded log (instead of the settings' input).
     #[arg(long, value_name = "FILE")]
     pub replay: Option<PathBuf>,
+    /// Read live from udp:PORT, tcp:HOST:PORT or serial:DEVICE@BAUD (instead of the
+    /// settings' input), showing a status line every second.
+    #[arg(long, value_name = "SPEC")]
+    pub input: Option<String>,
+    /// With a live input or a paced replay: stop after this long (s).
+    #[arg(long)]
+    pub duration_s: Option<f64>,
     /// Replay pacing: realtime, max, or a speed-up factor such as 10.
     #[arg(long)]
     pub speed: Option<String>,
@@ -40,7 +48,7 @@ pub struct BridgeArgs {
     /// (default: scenarios/bridge-defaults.toml, built in).
     #[arg(long, value_name = "FILE")]
     pub settings: Option<PathBuf>,
-    /// Write one row per published state to this CSV (with --replay and --speed max).
+    /// Write one row per published state to this CSV.
     #[arg(long, value_name = "FILE")]
     pub dump_csv: Option<PathBuf>,
     /// Period of the states in --dump-csv (s): the loop's control period.
@@ -76,14 +84,38 @@ pub fn main(args: &BridgeArgs) -> i32 {
         );
         return exit_code::CONFIG;
     }
-    match (&args.replay, &args.dump_csv) {
-        (Some(log), Some(out)) => offline::dump(&cfg, log, out, args.period_s),
-        _ => {
-            eprintln!(
-                "plant-proc bridge: nothing to do: give --replay FILE --speed max --dump-csv OUT.csv, \
-                 or start it from the supervisor with a scenario whose [plant] source = \"bridge\""
-            );
+    if !(args.period_s.is_finite() && args.period_s > 0.0 && args.period_s <= 60.0) {
+        eprintln!(
+            "plant-proc bridge: --period-s {}: expected a number in (0, 60]",
+            args.period_s
+        );
+        return exit_code::CONFIG;
+    }
+    if let Some(d) = args.duration_s.filter(|d| !(d.is_finite() && *d > 0.0)) {
+        eprintln!("plant-proc bridge: --duration-s {d}: expected a number above 0");
+        return exit_code::CONFIG;
+    }
+    if let Some(i) = &args.input {
+        cfg.input = i.clone();
+    }
+    if let Some(log) = &args.replay {
+        cfg.input = format!("replay:{}", log.display());
+    }
+    if let Err(e) = cfg.input() {
+        eprintln!("plant-proc bridge: input {}: expected {e}", cfg.input);
+        return exit_code::CONFIG;
+    }
+    match (&args.replay, &args.dump_csv, cfg.speed()) {
+        (Some(log), Some(out), Ok(Speed::Max)) => offline::dump(&cfg, log, out, args.period_s),
+        (Some(_), None, Ok(Speed::Max)) => {
+            eprintln!("plant-proc bridge: --speed max needs --dump-csv OUT.csv (there is nothing to watch)");
             exit_code::CONFIG
         }
+        _ => monitor::monitor(
+            &cfg,
+            args.dump_csv.as_deref(),
+            args.period_s,
+            args.duration_s,
+        ),
     }
 }

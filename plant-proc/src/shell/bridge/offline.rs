@@ -7,21 +7,10 @@ use std::path::Path;
 use ipc_types::exit_code;
 use plant_proc::bridge::nmea0183::Decoding;
 use plant_proc::bridge::replay::{read_log, states};
-use plant_proc::bridge::{write_dump_csv, BridgeConfig, Speed};
+use plant_proc::bridge::{write_dump_csv, BridgeConfig};
 
 /// Replays `log` into `out`; prints what was read.
 pub fn dump(cfg: &BridgeConfig, log: &Path, out: &Path, period_s: f64) -> i32 {
-    if cfg.speed() != Ok(Speed::Max) {
-        eprintln!(
-            "plant-proc bridge: --dump-csv computes the states as fast as it can: give --speed max \
-             (paced replay is for the loop)"
-        );
-        return exit_code::CONFIG;
-    }
-    if !(period_s.is_finite() && period_s > 0.0 && period_s <= 60.0) {
-        eprintln!("plant-proc bridge: --period-s {period_s}: expected a number in (0, 60]");
-        return exit_code::CONFIG;
-    }
     let bytes = match std::fs::read(log) {
         Ok(b) => b,
         Err(e) => {

@@ -1,0 +1,159 @@
+#![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on broken fixtures
+//! The bridge's live inputs, each with a real socket or terminal: sentences sent
+//! by UDP, by a TCP server, and through a pseudo-terminal as a serial port reach
+//! the states (`plant-proc bridge --input ... --dump-csv`).
+
+use std::io::{Read, Write};
+use std::net::{TcpListener, UdpSocket};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn framed(body: &str) -> String {
+    format!("${body}*{:02X}\r\n", body.bytes().fold(0u8, |a, b| a ^ b))
+}
+
+/// One second of a ship at 52.85 N 5.31 E heading 230 deg: GGA, VTG and ten HDT.
+fn second() -> Vec<String> {
+    let mut v = vec![
+        framed("GPGGA,120000,5251.0000,N,00518.6000,E,1,12,0.6,0,M,0,M,,"),
+        framed("GPVTG,231.0,T,,M,5.0,N,9.3,K,A"),
+    ];
+    v.extend((0..10).map(|_| framed("HEHDT,230.0,T")));
+    v
+}
+
+fn temp(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("helmsman-input-{}-{tag}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn bridge(input: &str, csv: &Path, extra: &[&str]) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_plant-proc"))
+        .args([
+            "bridge",
+            "--input",
+            input,
+            "--duration-s",
+            "3",
+            "--dump-csv",
+        ])
+        .arg(csv)
+        .args(extra)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+fn finish(mut child: Child) -> Output {
+    let t = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if t.elapsed() > Duration::from_secs(30) {
+            let _ = child.kill();
+            panic!("watchdog: the bridge did not stop");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    o
+}
+
+/// The states heard a ship: some row has the position and the heading sent.
+fn heard(csv: &Path, o: &Output) {
+    let text = std::fs::read_to_string(csv).unwrap();
+    let hit = text.lines().skip(1).any(|l| {
+        let c: Vec<&str> = l.split(',').collect();
+        c[1].parse::<f64>().is_ok_and(|a| (a - 52.85).abs() < 1e-6)
+            && c[2].parse::<f64>().is_ok_and(|o| (o - 5.31).abs() < 1e-6)
+            && c[5].parse::<f64>().is_ok_and(|h| (h - 230.0).abs() < 1e-3)
+    });
+    assert!(
+        hit,
+        "{text}\nstdout: {}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("lines"),
+        "a status line every second"
+    );
+}
+
+#[test]
+fn udp_datagrams_reach_the_states() {
+    let port = UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let dir = temp("udp");
+    let csv = dir.join("udp.csv");
+    let child = bridge(&format!("udp:{port}"), &csv, &[]);
+    let tx = UdpSocket::bind("127.0.0.1:0").unwrap();
+    for _ in 0..20 {
+        // Several sentences per datagram, as multiplexers send them.
+        tx.send_to(second().concat().as_bytes(), ("127.0.0.1", port))
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    heard(&csv, &finish(child));
+}
+
+#[test]
+fn a_tcp_server_is_greeted_and_read() {
+    let server = TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = server.local_addr().unwrap().port();
+    let dir = temp("tcp");
+    let settings = dir.join("settings.toml");
+    std::fs::write(
+        &settings,
+        "tcp_greeting = '?WATCH={\"enable\":true,\"nmea\":true}'\n",
+    )
+    .unwrap();
+    let csv = dir.join("tcp.csv");
+    let child = bridge(
+        &format!("tcp:127.0.0.1:{port}"),
+        &csv,
+        &["--settings", settings.to_str().unwrap()],
+    );
+    let (mut conn, _) = server.accept().unwrap();
+    let mut greeting = [0u8; 64];
+    conn.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+    let n = conn.read(&mut greeting).unwrap();
+    assert!(
+        String::from_utf8_lossy(&greeting[..n]).starts_with("?WATCH={"),
+        "gpsd's watch"
+    );
+    for _ in 0..20 {
+        for l in second() {
+            conn.write_all(l.as_bytes()).unwrap();
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    heard(&csv, &finish(child));
+}
+
+#[test]
+fn a_serial_port_is_read_through_a_pseudo_terminal() {
+    let pty = nix::pty::openpty(None, None).unwrap();
+    let slave = std::fs::read_link(format!(
+        "/proc/self/fd/{}",
+        std::os::fd::AsRawFd::as_raw_fd(&pty.slave)
+    ))
+    .unwrap();
+    let dir = temp("serial");
+    let csv = dir.join("serial.csv");
+    let child = bridge(&format!("serial:{}@4800", slave.display()), &csv, &[]);
+    let mut master = std::fs::File::from(pty.master);
+    std::thread::sleep(Duration::from_millis(300));
+    for _ in 0..20 {
+        for l in second() {
+            master.write_all(l.as_bytes()).unwrap();
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    heard(&csv, &finish(child));
+}
