@@ -115,7 +115,7 @@ fn control_loop(
             }
         };
         let Some((state, received_ns)) = state else {
-            return if stop {
+            return if stop || termination_requested(n) {
                 exit_code::STOPPED
             } else {
                 exit_code::PEER_LOST
@@ -135,7 +135,10 @@ fn control_loop(
             if !needed || estimate_seq.is_some_and(|q| q + 1 >= state.sequence) {
                 break;
             }
-            if termination_requested(n) || monotonic_ns() - since > timeout_ns {
+            if termination_requested(n) {
+                return exit_code::STOPPED;
+            }
+            if monotonic_ns() - since > timeout_ns {
                 eprintln!(
                     "control-proc: no estimate for step {} within {} ms",
                     state.sequence, timing.peer_timeout_ms

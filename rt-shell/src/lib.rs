@@ -9,6 +9,7 @@
 
 pub mod clock;
 pub mod ipc;
+pub mod parent;
 pub mod realtime;
 pub mod startup;
 

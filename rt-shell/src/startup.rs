@@ -28,6 +28,9 @@ pub enum StartupError {
     /// The node or a link could not be opened.
     #[error(transparent)]
     Ipc(#[from] IpcError),
+    /// The supervisor died before this process could watch it.
+    #[error("{0}")]
+    SupervisorGone(String),
 }
 
 impl StartupError {
@@ -36,6 +39,7 @@ impl StartupError {
         match self {
             StartupError::Config(_) | StartupError::Build { .. } => exit_code::CONFIG,
             StartupError::Ipc(_) => exit_code::IPC,
+            StartupError::SupervisorGone(_) => exit_code::STOPPED,
         }
     }
 }
@@ -79,6 +83,7 @@ where
     C: DeserializeOwned,
     E: Into<Box<dyn std::error::Error + Send + Sync>>,
 {
+    crate::parent::watch_parent().map_err(StartupError::SupervisorGone)?;
     let config: C = helm_config::read_toml(&common.config)?;
     let algorithm = build(&config, &common.config).map_err(|e| StartupError::Build {
         path: common.config.clone(),
@@ -107,6 +112,10 @@ where
 /// printed once and its exit code.
 pub fn exit_with(program: &str, result: Result<i32, StartupError>) -> ! {
     let code = match result {
+        Ok(code) if code == exit_code::STOPPED && crate::parent::supervisor_gone() => {
+            eprintln!("{program}: the supervisor is gone: stopped");
+            code
+        }
         Ok(code) => code,
         Err(e) => {
             eprintln!("{program}: {e}");

@@ -195,6 +195,7 @@ impl Scenario {
             bridge: self.bridge.clone()?,
             periods,
             initial_order_rad: self.file.initial.rudder_deg.to_radians(),
+            safe_order_rad: self.stale_input_rudder_deg().to_radians(),
             start_sequence: 0,
         })
     }

@@ -105,32 +105,37 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> std::io::Result<()> {
     let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
     writeln!(f, "{CSV_HEADER}")?;
     for r in rows {
-        writeln!(
-            f,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            r.t_s,
-            r.x_m,
-            r.y_m,
-            r.psi_deg,
-            r.u_mps,
-            r.v_mps,
-            r.r_dps,
-            r.rudder_cmd_deg,
-            r.rudder_deg,
-            r.e_y_m,
-            r.e_psi_deg,
-            r.s_rad,
-            r.h_hat_radps,
-            r.rho_hat_radps,
-            r.delta_hat_radps,
-            r.delta_true_radps,
-            r.segment,
-            r.rudder_demand_deg,
-            u8::from(r.saturated),
-            u8::from(r.rate_limited)
-        )?;
+        write_row(&mut f, r)?;
     }
     f.flush()
+}
+
+/// Writes one row of [`CSV_HEADER`], full precision.
+pub fn write_row(f: &mut impl std::io::Write, r: &Row) -> std::io::Result<()> {
+    writeln!(
+        f,
+        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+        r.t_s,
+        r.x_m,
+        r.y_m,
+        r.psi_deg,
+        r.u_mps,
+        r.v_mps,
+        r.r_dps,
+        r.rudder_cmd_deg,
+        r.rudder_deg,
+        r.e_y_m,
+        r.e_psi_deg,
+        r.s_rad,
+        r.h_hat_radps,
+        r.rho_hat_radps,
+        r.delta_hat_radps,
+        r.delta_true_radps,
+        r.segment,
+        r.rudder_demand_deg,
+        u8::from(r.saturated),
+        u8::from(r.rate_limited)
+    )
 }
 
 /// Reads a `trajectory.csv` written by [`write_csv`] (by `simulate` or `run`).

@@ -91,6 +91,10 @@ pub struct BridgeProcessConfig {
     pub periods: u64,
     /// The rudder order before the controller's first command (rad).
     pub initial_order_rad: f64,
+    /// The last order, sent when the bridge stops for any reason (the end of the
+    /// run, a stop, a SIGTERM, the supervisor's death): the loop no longer steers
+    /// (rad).
+    pub safe_order_rad: f64,
     /// First state sequence (0, or where a restarted bridge resumes).
     #[serde(default)]
     pub start_sequence: u64,

@@ -175,8 +175,10 @@ impl Inbox {
             if self.pending.is_some() {
                 return Ok(());
             }
-            let interrupted = waiting();
-            if interrupted || monotonic_ns() - since > timing.peer_timeout_ms * 1_000_000 {
+            if waiting() {
+                return Err(exit_code::STOPPED);
+            }
+            if monotonic_ns() - since > timing.peer_timeout_ms * 1_000_000 {
                 eprintln!(
                     "plant-proc: no command for state {k} within {} ms",
                     timing.peer_timeout_ms

@@ -67,7 +67,9 @@ fn plant_loop(
         let compute = integrate_ns + (monotonic_ns() - t0);
         beat_tx.stepped(k, compute, book.lateness_ns, k == cfg.periods);
         book.requests(req_rx);
-        if k == cfg.periods || book.stop || termination_requested(n) {
+        // A SIGTERM (the supervisor's ladder, or its death) is a stop.
+        book.stop |= termination_requested(n);
+        if k == cfg.periods || book.stop {
             break;
         }
         // Command k: waited for in lockstep, otherwise whatever arrived by tick k+1.

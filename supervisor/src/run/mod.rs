@@ -13,6 +13,7 @@
 //! - [`outputs`]: the summary and the files of the run.
 
 pub mod faults;
+pub mod journal;
 pub mod latency;
 pub mod launch;
 pub mod options;
@@ -121,6 +122,8 @@ struct Running<'a> {
     node: IpcNode,
     restarts: u32,
     safe_ordered: bool,
+    /// Events and rows, written as the run goes.
+    journal: Option<journal::Journal>,
 }
 
 /// Runs the loop; returns the summary (also written to `out/summary.json`).
@@ -142,6 +145,9 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
         configs[p] = write_config(&cfg_dir, p.name(), &source.fresh(p)?)?;
     }
     let binaries = launch::binaries(opts.bin_dir.as_deref())?;
+    for dead in launch::sweep_dead_runs() {
+        eprintln!("supervisor: removed what the dead run {dead} left in /dev/shm");
+    }
     let prefix = opts.prefix.clone().unwrap_or_else(launch::unique_prefix);
     let node = node(&prefix, "supervisor")?;
     let services = launch::create_services(&node)?;
@@ -152,19 +158,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
         heartbeats: Receiver::open(&node, service::HEARTBEAT)?,
     };
     let requests = Sender::open(&node, service::SUPERVISOR)?;
-    let launcher = Launcher {
-        binaries,
-        prefix: prefix.clone(),
-        schedule: opts.schedule,
-        period_ns: (plan.period_ms * 1e6).round() as u64,
-        epoch_ns: monotonic_ns() + opts.startup_ms * 1_000_000,
-        privileges: privileges(opts, &plan.scenario),
-        wait: opts
-            .wait
-            .map_or(plan.scenario.file.realtime.wait, |w| w.choice()),
-        spin_us: plan.scenario.file.realtime.hybrid_spin_us,
-        plant_source: plan.scenario.plant_source(),
-    };
+    let launcher = launcher(opts, &plan, binaries, &prefix);
     // The ship first, so that the bridge finds it listening.
     let _ship = match plan.scenario.nmea_ship_config() {
         Some(c) => {
@@ -195,6 +189,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
         node,
         restarts: 0,
         safe_ordered: false,
+        journal: Some(journal::Journal::create(out)?),
     };
     let reason = r.watch(&mut w, &plan)?;
     let reason = r.finish(&mut w, reason, plan.periods);
@@ -213,6 +208,9 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
         },
         prefix: &prefix,
     };
+    if let Some(j) = r.journal.take() {
+        j.finish(&w)?;
+    }
     let exit_codes = r.children.exit_codes().0;
     let summary = outputs::summary(&facts, &w, reason, exit_codes, machine.at_end());
     outputs::write_all(out, &w, &summary)?;
@@ -226,6 +224,28 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
         }
     }
     Ok(summary)
+}
+
+/// How this run's processes are started: tick 0 is `--startup-ms` from now.
+fn launcher(
+    opts: &RunOptions,
+    plan: &Plan,
+    binaries: PerProcess<PathBuf>,
+    prefix: &str,
+) -> Launcher {
+    Launcher {
+        binaries,
+        prefix: prefix.to_string(),
+        schedule: opts.schedule,
+        period_ns: (plan.period_ms * 1e6).round() as u64,
+        epoch_ns: monotonic_ns() + opts.startup_ms * 1_000_000,
+        privileges: privileges(opts, &plan.scenario),
+        wait: opts
+            .wait
+            .map_or(plan.scenario.file.realtime.wait, |w| w.choice()),
+        spin_us: plan.scenario.file.realtime.hybrid_spin_us,
+        plant_source: plan.scenario.plant_source(),
+    }
 }
 
 fn write_config(dir: &Path, name: &str, text: &str) -> anyhow::Result<PathBuf> {
@@ -264,9 +284,14 @@ impl Running<'_> {
             if let Some(r) = reason {
                 return Ok(r);
             }
-            if self.opts.live_status && last_status.elapsed() > Duration::from_millis(250) {
+            if last_status.elapsed() > Duration::from_millis(250) {
                 last_status = Instant::now();
-                status_line(w, plan);
+                if let Some(j) = self.journal.as_mut() {
+                    j.sync(w);
+                }
+                if self.opts.live_status {
+                    status_line(w, plan);
+                }
             }
         }
     }

@@ -2,7 +2,6 @@
 //! the latency files and `latency.png`, and the summary as a table.
 
 use std::collections::BTreeMap;
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
@@ -246,11 +245,10 @@ pub fn summary(
     }
 }
 
-/// Writes every file of the run into `out`.
+/// Writes the summary, the latency files and figure into `out` (the journal has
+/// written the events and the rows as the run went).
 pub fn write_all(out: &Path, w: &Watch, s: &Summary) -> anyhow::Result<()> {
     let lat_dir = out.join("latency");
-    scenario::trajectory::write_csv(&out.join("trajectory.csv"), &w.samples.rows)
-        .context("writing trajectory.csv")?;
     let recorders = w.latency.all();
     for r in recorders.iter().filter(|r| !r.total.is_empty()) {
         r.write_hgrm(&lat_dir)
@@ -258,14 +256,6 @@ pub fn write_all(out: &Path, w: &Watch, s: &Summary) -> anyhow::Result<()> {
     }
     latency::write_interval_log(&lat_dir.join("intervals.hlog"), &recorders)
         .context("writing intervals.hlog")?;
-    let path = out.join("events.jsonl");
-    let mut ev = std::io::BufWriter::new(
-        std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
-    );
-    for e in &w.events {
-        writeln!(ev, "{}", serde_json::to_string(e)?)?;
-    }
-    ev.flush()?;
     std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(s)?)
         .context("writing summary.json")?;
     let schedule = format!("{:?}", s.schedule).to_lowercase();

@@ -119,7 +119,8 @@ impl Loop<'_> {
             self.beats
                 .stepped(k, monotonic_ns() - t0, book.lateness_ns, last);
             book.requests(req_rx);
-            if last || book.stop || termination_requested(self.node) {
+            book.stop |= termination_requested(self.node);
+            if last || book.stop {
                 break;
             }
             let tick = timing.epoch_ns + (k + 1) * timing.period_ns;
@@ -130,6 +131,9 @@ impl Loop<'_> {
             // safe mode when orders stop coming, which is what a dead loop should get.
             let _ = self.order_tx.push(book.rudder_rad().to_degrees());
         }
+        // Whatever ended the loop, the ship is no longer steered: the safe order is
+        // the last one the steering system gets.
+        let _ = self.order_tx.push(self.cfg.safe_order_rad.to_degrees());
         book.exit_code()
     }
 }
