@@ -16,6 +16,8 @@ pub enum EventKind {
     SaturationFault,
     /// The sensor bridge's state lost a fresh position, heading, velocity or yaw rate.
     SensorStale,
+    /// Deadlines missed in a row up to the limit.
+    ConsecutiveMisses,
     /// A process stopped sending heartbeats.
     Hung,
     /// A process exited before finishing its run.
@@ -126,6 +128,8 @@ pub enum Fault {
     Saturation,
     /// A steering input from the sensors went stale.
     SensorStale,
+    /// `--consecutive-miss-limit` misses in a row.
+    ConsecutiveMisses,
     /// A process exited before its end.
     Died(Process),
     /// A process fell silent.
@@ -139,6 +143,7 @@ impl Fault {
             Fault::DeadlineMiss => EventKind::DeadlineMiss,
             Fault::Saturation => EventKind::SaturationFault,
             Fault::SensorStale => EventKind::SensorStale,
+            Fault::ConsecutiveMisses => EventKind::ConsecutiveMisses,
             Fault::Died(_) => EventKind::Died,
             Fault::Hung(_) => EventKind::Hung,
         }
@@ -220,6 +225,7 @@ pub fn decide(fault: Fault, opts: &RunOptions, restarts_used: u32) -> Decision {
         Fault::DeadlineMiss => by_policy(opts.on_deadline_miss),
         Fault::Saturation => by_policy(opts.on_saturation),
         Fault::SensorStale => by_policy(opts.on_sensor_stale),
+        Fault::ConsecutiveMisses => by_policy(opts.on_consecutive_misses),
         Fault::Died(p) | Fault::Hung(p) if restarts_used < opts.max_restarts => {
             Decision::Restart(p)
         }

@@ -176,6 +176,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
         saturation_fault_s: opts.saturation_fault_s,
         surface: plan.scenario.control.surface,
         design: plan.scenario.control.design_model,
+        consecutive_miss_limit: opts.consecutive_miss_limit,
     };
     let mut w = Watch::new(rules, plan.periods);
     let mut r = Running {
@@ -248,6 +249,13 @@ fn launcher(
     }
 }
 
+/// How long a process may be silent before it is hung: `--hang-periods` loop
+/// periods, never less than the `--heartbeat-timeout-ms` floor.
+fn hang_timeout(opts: &RunOptions, period_ms: f64) -> Duration {
+    let periods_ms = f64::from(opts.hang_periods) * period_ms;
+    Duration::from_secs_f64(periods_ms.max(opts.heartbeat_timeout_ms as f64) / 1e3)
+}
+
 fn write_config(dir: &Path, name: &str, text: &str) -> anyhow::Result<PathBuf> {
     let p = dir.join(format!("{name}.toml"));
     std::fs::write(&p, text).with_context(|| format!("writing {}", p.display()))?;
@@ -257,7 +265,7 @@ fn write_config(dir: &Path, name: &str, text: &str) -> anyhow::Result<PathBuf> {
 impl Running<'_> {
     /// Watches until every process has finished or something stops the loop.
     fn watch(&mut self, w: &mut Watch, plan: &Plan) -> anyhow::Result<StopReason> {
-        let heartbeat_timeout = Duration::from_millis(self.opts.heartbeat_timeout_ms);
+        let heartbeat_timeout = hang_timeout(self.opts, plan.period_ms);
         let grace_startup = Duration::from_millis(self.opts.startup_ms) + heartbeat_timeout;
         let mut last_status = Instant::now();
         loop {
@@ -323,7 +331,7 @@ impl Running<'_> {
                 w.found.push(Found {
                     fault: Fault::Hung(p),
                     ship_s: w.ship_s(),
-                    detail: format!("no heartbeat for {} ms", self.opts.heartbeat_timeout_ms),
+                    detail: format!("no heartbeat for {} ms", timeout.as_millis()),
                 });
             }
         }
@@ -413,7 +421,7 @@ impl Running<'_> {
 
 fn record(w: &mut Watch, f: &Found, action: Action) {
     let process = match f.fault {
-        Fault::DeadlineMiss | Fault::SensorStale => Some(Process::Plant),
+        Fault::DeadlineMiss | Fault::SensorStale | Fault::ConsecutiveMisses => Some(Process::Plant),
         Fault::Saturation => Some(Process::Controller),
         Fault::Died(p) | Fault::Hung(p) => Some(p),
     };

@@ -54,9 +54,20 @@ pub struct RunOptions {
     /// How the processes' receivers wait; default: the scenario's `realtime.wait`.
     #[arg(long, value_enum)]
     pub wait: Option<WaitArg>,
-    /// A process silent for this long is hung (ms).
-    #[arg(long, default_value_t = 2000)]
+    /// A process silent for this many loop periods is hung...
+    #[arg(long, default_value_t = 10)]
+    pub hang_periods: u32,
+    /// ...but never sooner than this (ms): the floor that keeps a loaded or slow
+    /// machine's stalls from counting as hangs.
+    #[arg(long, default_value_t = 500)]
     pub heartbeat_timeout_ms: u64,
+    /// This many deadline misses in a row escalate (0: never): the rudder has been
+    /// frozen that long. The default is 5 s of ship time at a 0.1 s control period.
+    #[arg(long, default_value_t = 50)]
+    pub consecutive_miss_limit: u32,
+    /// What to do when misses reach --consecutive-miss-limit in a row.
+    #[arg(long, value_enum, default_value_t = Policy::SafeMidships)]
+    pub on_consecutive_misses: Policy,
     /// Rudder demand beyond the limit for longer than this is a fault (ship s).
     #[arg(long, default_value_t = 120.0, allow_negative_numbers = true)]
     pub saturation_fault_s: f64,
@@ -128,6 +139,20 @@ pub fn check(o: &RunOptions, duration_s: f64) -> anyhow::Result<()> {
         "s of ship time",
     )?;
     within("--max-restarts", f64::from(o.max_restarts), 0.0, 1000.0, "")?;
+    within(
+        "--hang-periods",
+        f64::from(o.hang_periods),
+        1.0,
+        1e6,
+        "periods",
+    )?;
+    within(
+        "--consecutive-miss-limit",
+        f64::from(o.consecutive_miss_limit),
+        0.0,
+        1e6,
+        "periods",
+    )?;
     Ok(())
 }
 

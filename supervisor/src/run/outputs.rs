@@ -153,6 +153,8 @@ pub struct FaultCounts {
     pub saturation: usize,
     /// Times a steering input from the sensors went stale.
     pub sensor_stale: usize,
+    /// Times the misses in a row reached `--consecutive-miss-limit`.
+    pub consecutive_misses: usize,
     /// Processes that died before their end.
     pub died: usize,
     /// Processes that fell silent.
@@ -173,6 +175,7 @@ impl FaultCounts {
                 EventKind::DeadlineMiss => &mut c.deadline_miss_events,
                 EventKind::SaturationFault => &mut c.saturation,
                 EventKind::SensorStale => &mut c.sensor_stale,
+                EventKind::ConsecutiveMisses => &mut c.consecutive_misses,
                 EventKind::Died => &mut c.died,
                 EventKind::Hung => &mut c.hung,
                 EventKind::Restart => &mut c.restarts,

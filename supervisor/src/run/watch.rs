@@ -43,6 +43,8 @@ pub struct Rules {
     pub surface: SlidingSurface,
     /// The design model, for the rows' true Delta.
     pub design: NomotoModel,
+    /// Misses in a row that make a fault (0: never).
+    pub consecutive_miss_limit: u32,
 }
 
 /// The samples of the run, and the rows made of them.
@@ -144,6 +146,8 @@ pub struct Watch {
     saturation_reported: bool,
     /// The steering inputs the sensors' state lacks, all reported.
     sensor_stale: u32,
+    /// Periods in a row run on a held command.
+    held_in_a_row: u32,
     last_interval_s: f64,
 }
 
@@ -167,6 +171,7 @@ impl Watch {
             saturated_since_s: None,
             saturation_reported: false,
             sensor_stale: 0,
+            held_in_a_row: 0,
             last_interval_s: 0.0,
         }
     }
@@ -235,7 +240,30 @@ impl Watch {
             });
         }
         self.check_sensors(&s);
+        self.check_misses_in_a_row(&s);
         self.samples.states.insert(s.sequence, s);
+    }
+
+    /// A fault when the plant has held the rudder for `consecutive_miss_limit`
+    /// periods in a row (once per run of misses).
+    fn check_misses_in_a_row(&mut self, s: &ShipState) {
+        if s.flags & state_flags::COMMAND_HELD == 0 {
+            self.held_in_a_row = 0;
+            return;
+        }
+        self.held_in_a_row += 1;
+        let limit = self.rules.consecutive_miss_limit;
+        if limit > 0 && self.held_in_a_row == limit {
+            self.found.push(Found {
+                fault: Fault::ConsecutiveMisses,
+                ship_s: Some(s.t_s),
+                detail: format!(
+                    "{limit} deadlines missed in a row up to state {}: the rudder has been held for {:.1} s of ship time",
+                    s.sequence,
+                    f64::from(limit) * self.rules.control_period_s
+                ),
+            });
+        }
     }
 
     /// A sensor fault when the bridge's state loses a steering input it had (or
@@ -449,6 +477,7 @@ mod tests {
                     k_per_s: 0.03,
                     t_s: 60.0,
                 },
+                consecutive_miss_limit: 3,
             },
             16,
         )
@@ -508,6 +537,26 @@ mod tests {
         // Period 1 was held for one period; period 2 was on time.
         assert_eq!(h.count_between(PERIOD_NS - PERIOD_NS / 100, u64::MAX), 2);
         assert!(h.min() < PERIOD_NS);
+    }
+
+    #[test]
+    fn misses_in_a_row_escalate_once_per_run_of_misses() {
+        let mut w = watch();
+        let held = [
+            false, true, true, false, true, true, true, true, true, false, true,
+        ];
+        for (k, h) in held.iter().enumerate() {
+            w.take_state(state(k as u64, *h, 50_000));
+        }
+        let runs: Vec<Option<f64>> = w
+            .found
+            .iter()
+            .filter(|f| f.fault == Fault::ConsecutiveMisses)
+            .map(|f| f.ship_s)
+            .collect();
+        // Two held, then fresh: no fault; five held: one, at the third.
+        assert_eq!(runs.len(), 1, "{:?}", w.found);
+        assert!((runs[0].unwrap() - 0.6).abs() < 1e-9);
     }
 
     #[test]
