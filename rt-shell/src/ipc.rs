@@ -47,11 +47,49 @@ pub fn node(prefix: &str, name: &str) -> Result<IpcNode, IpcError> {
     config.global.prefix =
         FileName::new(prefix.as_bytes()).map_err(|e| err(format!("prefix `{prefix}`"), e))?;
     let node_name = NodeName::new(name).map_err(|e| err(format!("node name `{name}`"), e))?;
-    NodeBuilder::new()
+    let made = NodeBuilder::new()
         .config(&config)
         .name(&node_name)
         .create::<ipc::Service>()
-        .map_err(|e| err(format!("creating node {name}"), e))
+        .map_err(|e| err(format!("creating node {name}"), e))?;
+    restrict_domain_segment(prefix)?;
+    Ok(made)
+}
+
+/// iceoryx2 creates a domain's management segment world-writable (0666, whatever
+/// the umask), and another local user who overwrites it breaks every later node of
+/// the run. It is made the owner's alone right after the first node creates it;
+/// one that belongs to another user (planted before the run) is refused. The
+/// other files of a run are 0600 or 0400 already.
+fn restrict_domain_segment(prefix: &str) -> Result<(), IpcError> {
+    use std::os::unix::fs::{MetadataExt, PermissionsExt};
+    let Ok(dir) = std::fs::read_dir("/dev/shm") else {
+        return Ok(());
+    };
+    let me = nix::unistd::geteuid().as_raw();
+    for e in dir.filter_map(|e| e.ok()) {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if !(name.starts_with(prefix) && name.ends_with("global_mgmt")) {
+            continue;
+        }
+        let path = e.path();
+        let Ok(meta) = std::fs::metadata(&path) else {
+            continue;
+        };
+        if meta.uid() != me {
+            let owner =
+                std::io::Error::other(format!("owned by user {}, not this one", meta.uid()));
+            return Err(err(
+                format!("joining the run's management segment {}", path.display()),
+                owner,
+            ));
+        }
+        if meta.mode() & 0o077 != 0 {
+            std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o600))
+                .map_err(|e| err(format!("making {} owner-only", path.display()), e))?;
+        }
+    }
+    Ok(())
 }
 
 /// True once SIGINT or SIGTERM has been received.
