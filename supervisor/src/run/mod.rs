@@ -377,6 +377,11 @@ impl Running<'_> {
         self.children.kill(p);
         // The dead process still holds its publisher slot until its node is reclaimed.
         rt_shell::ipc::cleanup_dead_nodes(&self.node);
+        if p == Process::Plant {
+            // Its last samples first, so its count is complete before the new one's.
+            w.drain(&self.inputs);
+            w.plant_restarted();
+        }
         let attempt = self.restarts;
         let text = self.source.resume(p, &w.samples)?;
         let path = write_config(

@@ -148,6 +148,9 @@ pub struct Watch {
     sensor_stale: u32,
     /// Periods in a row run on a held command.
     held_in_a_row: u32,
+    /// Misses counted by the plant's earlier runs (its counter starts at 0 again
+    /// when it is restarted).
+    misses_before_restart: u64,
     last_interval_s: f64,
 }
 
@@ -172,6 +175,7 @@ impl Watch {
             saturation_reported: false,
             sensor_stale: 0,
             held_in_a_row: 0,
+            misses_before_restart: 0,
             last_interval_s: 0.0,
         }
     }
@@ -227,9 +231,10 @@ impl Watch {
             self.record_loop_latency(&s);
             self.latency.lateness[Process::Plant].record(s.wake_lateness_ns);
         }
-        if s.deadline_misses > self.misses {
-            let d = s.deadline_misses - self.misses;
-            self.misses = s.deadline_misses;
+        let total = self.misses_before_restart + s.deadline_misses;
+        if total > self.misses {
+            let d = total - self.misses;
+            self.misses = total;
             self.found.push(Found {
                 fault: Fault::DeadlineMiss,
                 ship_s: Some(s.t_s),
@@ -242,6 +247,12 @@ impl Watch {
         self.check_sensors(&s);
         self.check_misses_in_a_row(&s);
         self.samples.states.insert(s.sequence, s);
+    }
+
+    /// The plant was restarted: its miss counter starts again from 0, and the run's
+    /// count goes on from here. Call after the old plant's last samples are drained.
+    pub fn plant_restarted(&mut self) {
+        self.misses_before_restart = self.misses;
     }
 
     /// A fault when the plant has held the rudder for `consecutive_miss_limit`
@@ -537,6 +548,24 @@ mod tests {
         // Period 1 was held for one period; period 2 was on time.
         assert_eq!(h.count_between(PERIOD_NS - PERIOD_NS / 100, u64::MAX), 2);
         assert!(h.min() < PERIOD_NS);
+    }
+
+    #[test]
+    fn a_restarted_plant_adds_to_the_miss_count_instead_of_restarting_it() {
+        let mut w = watch();
+        let mut s = state(0, false, 0);
+        for (k, misses) in [0u64, 1, 2].iter().enumerate() {
+            s.sequence = k as u64;
+            s.deadline_misses = *misses;
+            w.take_state(s);
+        }
+        w.plant_restarted();
+        for (k, misses) in [0u64, 0, 1].iter().enumerate() {
+            s.sequence = 2 + k as u64;
+            s.deadline_misses = *misses;
+            w.take_state(s);
+        }
+        assert_eq!(w.misses, 3);
     }
 
     #[test]
