@@ -91,6 +91,13 @@ fn observer_loop(
     } = links;
     let timeout_ns = timing.peer_timeout_ms * 1_000_000;
     let mut states: VecDeque<ShipState> = VecDeque::with_capacity(STATE_RING);
+    if let Some(rudder_rad) = cfg.first_state_rudder_rad {
+        states.push_back(ShipState {
+            sequence: cfg.start_sequence,
+            rudder_rad,
+            ..ShipState::default()
+        });
+    }
     let mut commands: VecDeque<(RudderCommand, u64)> = VecDeque::with_capacity(STATE_RING);
     let mut stop = false;
     let mut done = cfg.start_sequence;

@@ -22,6 +22,12 @@ pub struct ObserverProcessConfig {
     /// State to resume from after a restart.
     #[serde(default)]
     pub resume: Option<FtdoState>,
+    /// After a restart: the applied rudder of state `start_sequence` (rad), the one
+    /// thing the first command's update needs from its state. In lockstep the plant
+    /// is waiting on the next state by then and republishes only that one, so
+    /// without this a restarted observer never sees the state it needs.
+    #[serde(default)]
+    pub first_state_rudder_rad: Option<f64>,
 }
 
 /// The observer's state after consuming command k, rebuilt from its estimate k and

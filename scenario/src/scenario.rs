@@ -208,6 +208,7 @@ impl Scenario {
             periods,
             start_sequence: 0,
             resume: None,
+            first_state_rudder_rad: None,
         }
     }
 }

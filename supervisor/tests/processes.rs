@@ -277,3 +277,48 @@ fn a_killed_controller_is_restarted_and_resumes_from_its_samples() {
     assert!(dist < 5.0, "{dist} m from the offline run");
     assert!(shm_files(&p).is_empty(), "left behind: {:?}", shm_files(&p));
 }
+
+#[test]
+fn a_killed_observer_in_lockstep_is_restarted_and_the_run_equals_offline_byte_for_byte() {
+    let out = temp_dir("restart-observer");
+    let p = prefix("rsto");
+    let args = [
+        "--schedule",
+        "lockstep",
+        "--period-ms",
+        "2",
+        "--duration-s",
+        "200",
+        "--max-restarts",
+        "1",
+    ];
+    let run = start_run(&args, &out, &p);
+    let t = Instant::now();
+    let pid = loop {
+        if let Some(pid) = find_process("observer-proc", &p) {
+            break pid;
+        }
+        assert!(
+            t.elapsed() < Duration::from_secs(20),
+            "observer never started"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    std::thread::sleep(Duration::from_millis(1500));
+    nix::sys::signal::kill(
+        nix::unistd::Pid::from_raw(pid),
+        nix::sys::signal::Signal::SIGKILL,
+    )
+    .unwrap();
+    // Before the fix, the restarted observer waited for a state the plant no longer
+    // published, and the run died of the 5 s peer timeout.
+    finish_ok(run, Duration::from_secs(90));
+    let events = std::fs::read_to_string(out.join("events.jsonl")).unwrap();
+    assert!(events.contains("\"restart\""), "{events}");
+    let offline = out.join("offline.csv");
+    scenario::trajectory::write_csv(&offline, &offline_rows(200.0)).unwrap();
+    assert!(
+        std::fs::read(&offline).unwrap() == std::fs::read(out.join("trajectory.csv")).unwrap(),
+        "the run after the observer's restart differs from the offline run"
+    );
+}

@@ -438,6 +438,10 @@ impl ConfigSource<'_> {
                     if let Some(st) = samples.states.get(&e.command_sequence) {
                         cfg.resume = Some(observer_proc::process::state_after(&e, st));
                         cfg.start_sequence = e.command_sequence + 1;
+                        cfg.first_state_rudder_rad = samples
+                            .states
+                            .get(&cfg.start_sequence)
+                            .map(|s| s.rudder_rad);
                     }
                 }
                 toml::to_string(&cfg)?
