@@ -216,6 +216,27 @@ fn find_process(binary: &str, prefix: &str) -> Option<i32> {
         })
 }
 
+/// SIGKILL for this run's `binary`, 1.5 s after it has started.
+fn kill_when_running(binary: &str, prefix: &str) {
+    let t = Instant::now();
+    let pid = loop {
+        if let Some(pid) = find_process(binary, prefix) {
+            break pid;
+        }
+        assert!(
+            t.elapsed() < Duration::from_secs(20),
+            "{binary} never started"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    std::thread::sleep(Duration::from_millis(1500));
+    nix::sys::signal::kill(
+        nix::unistd::Pid::from_raw(pid),
+        nix::sys::signal::Signal::SIGKILL,
+    )
+    .unwrap();
+}
+
 #[test]
 fn a_killed_controller_is_restarted_and_resumes_from_its_samples() {
     let out = temp_dir("restart");
@@ -235,23 +256,7 @@ fn a_killed_controller_is_restarted_and_resumes_from_its_samples() {
         &p,
     );
     // Kill the controller once the loop is well under way.
-    let t = Instant::now();
-    let pid = loop {
-        if let Some(pid) = find_process("control-proc", &p) {
-            break pid;
-        }
-        assert!(
-            t.elapsed() < Duration::from_secs(20),
-            "controller never started"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    };
-    std::thread::sleep(Duration::from_millis(1500));
-    nix::sys::signal::kill(
-        nix::unistd::Pid::from_raw(pid),
-        nix::sys::signal::Signal::SIGKILL,
-    )
-    .unwrap();
+    kill_when_running("control-proc", &p);
     finish_ok(run, Duration::from_secs(90));
     let events = std::fs::read_to_string(out.join("events.jsonl")).unwrap();
     assert!(
@@ -293,23 +298,7 @@ fn a_killed_observer_in_lockstep_is_restarted_and_the_run_equals_offline_byte_fo
         "1",
     ];
     let run = start_run(&args, &out, &p);
-    let t = Instant::now();
-    let pid = loop {
-        if let Some(pid) = find_process("observer-proc", &p) {
-            break pid;
-        }
-        assert!(
-            t.elapsed() < Duration::from_secs(20),
-            "observer never started"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    };
-    std::thread::sleep(Duration::from_millis(1500));
-    nix::sys::signal::kill(
-        nix::unistd::Pid::from_raw(pid),
-        nix::sys::signal::Signal::SIGKILL,
-    )
-    .unwrap();
+    kill_when_running("observer-proc", &p);
     // Before the fix, the restarted observer waited for a state the plant no longer
     // published, and the run died of the 5 s peer timeout.
     finish_ok(run, Duration::from_secs(90));
