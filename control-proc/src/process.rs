@@ -86,7 +86,14 @@ pub fn input_from(s: &ShipState, delta_hat: f64) -> ControlInput {
 /// heading, velocity and yaw rate. Simulated states always do; a sensor bridge's
 /// may not.
 pub fn steerable(s: &ShipState) -> bool {
-    s.flags & state_flags::STEERING_INPUTS == state_flags::STEERING_INPUTS
+    // A state of another layout or with a field that is not a number is no state
+    // to steer on, whatever its flags say.
+    let finite = [s.x_m, s.y_m, s.heading_rad, s.u_mps, s.v_mps, s.r_radps]
+        .iter()
+        .all(|v| v.is_finite());
+    s.layout_version == LAYOUT_VERSION
+        && finite
+        && s.flags & state_flags::STEERING_INPUTS == state_flags::STEERING_INPUTS
 }
 
 /// The command answering a state the controller will not steer on: the safe

@@ -42,6 +42,9 @@ pub mod state_flags {
     pub const RUDDER_FRESH: u32 = 1024;
     /// The yaw rate was fitted to the heading history (no rate-of-turn sensor).
     pub const YAW_RATE_FROM_HEADING: u32 = 2048;
+    /// A command for the last period arrived but was refused (not finite, beyond
+    /// 90 deg, or of another layout); the last good one was held.
+    pub const COMMAND_REJECTED: u32 = 4096;
     /// Everything the controller steers on; without all of it, it commands the
     /// safe rudder instead.
     pub const STEERING_INPUTS: u32 =

@@ -10,7 +10,10 @@ use ipc_types::{
     exit_code, process_id, request, service, ObserverEstimate, RudderCommand, ShipState,
     SupervisorRequest,
 };
-use observer_proc::process::{estimate_sample, input_from, ObserverProcessConfig};
+use observer_proc::process::{
+    command_usable, current_estimate, estimate_sample, held_sample, input_from,
+    ObserverProcessConfig,
+};
 use observer_proc::Ftdo;
 use rt_shell::ipc::{termination_requested, Heartbeats, IpcNode, Receiver, Sender};
 use rt_shell::{monotonic_ns, sleep_until_ns, Schedule, ShellSpec, StartupError, TimingArgs};
@@ -91,16 +94,12 @@ fn observer_loop(
     } = links;
     let timeout_ns = timing.peer_timeout_ms * 1_000_000;
     let mut states: VecDeque<ShipState> = VecDeque::with_capacity(STATE_RING);
-    if let Some(rudder_rad) = cfg.first_state_rudder_rad {
-        states.push_back(ShipState {
-            sequence: cfg.start_sequence,
-            rudder_rad,
-            ..ShipState::default()
-        });
-    }
+    states.extend(cfg.first_state());
     let mut commands: VecDeque<(RudderCommand, u64)> = VecDeque::with_capacity(STATE_RING);
     let mut stop = false;
     let mut done = cfg.start_sequence;
+    // What an unusable command is answered with: the estimate as it stands.
+    let mut last_estimate = current_estimate(&ftdo.state());
     let mut lateness = 0u64;
     let mut k = 0u64;
     while done < cfg.periods {
@@ -160,12 +159,16 @@ fn observer_loop(
             return exit_code::PEER_LOST;
         };
         let t0 = monotonic_ns();
-        let out = ftdo.step(&input_from(&c, &s), cfg.period_s);
-        let mut e = estimate_sample(&out, &c);
+        let mut e = if command_usable(&c) {
+            estimate_sample(&ftdo.step(&input_from(&c, &s), cfg.period_s), &c)
+        } else {
+            held_sample(&last_estimate, &c)
+        };
         e.command_received_ns = received_ns;
         e.compute_ns = monotonic_ns() - t0;
         e.publish_stamp_ns = monotonic_ns();
         est_tx.send(e);
+        last_estimate = e;
         done = c.state_sequence + 1;
         beat_tx.stepped(
             c.state_sequence,

@@ -30,6 +30,30 @@ pub struct ObserverProcessConfig {
     pub first_state_rudder_rad: Option<f64>,
 }
 
+impl ObserverProcessConfig {
+    /// The state the first command answers, as far as the observer needs it (its
+    /// applied rudder), when a restart brought it along.
+    pub fn first_state(&self) -> Option<ShipState> {
+        self.first_state_rudder_rad.map(|rudder_rad| ShipState {
+            sequence: self.start_sequence,
+            rudder_rad,
+            ..ShipState::default()
+        })
+    }
+}
+
+/// The estimate the observer's state `s` stands for (no command answered yet).
+pub fn current_estimate(s: &FtdoState) -> ObserverEstimate {
+    ObserverEstimate {
+        layout_version: LAYOUT_VERSION,
+        delta_hat: s.delta_hat,
+        q: s.q,
+        z: s.z,
+        w: s.w,
+        ..ObserverEstimate::default()
+    }
+}
+
 /// The observer's state after consuming command k, rebuilt from its estimate k and
 /// state k: what a restarted observer resumes from.
 pub fn state_after(e: &ObserverEstimate, s: &ShipState) -> FtdoState {
@@ -55,6 +79,27 @@ pub fn input_from(c: &RudderCommand, s: &ShipState) -> ObserverInput {
     }
 }
 
+/// Whether command `c` can update the observer: of this layout, with finite
+/// terms, and a control step (not the controller's stale-input rudder). An
+/// unusable one leaves the estimate as it was ([`held_sample`]).
+pub fn command_usable(c: &RudderCommand) -> bool {
+    c.layout_version == LAYOUT_VERSION
+        && c.flags & command_flags::STALE_INPUT == 0
+        && [c.s_increment, c.a, c.a_previous, c.b]
+            .iter()
+            .all(|v| v.is_finite())
+}
+
+/// The estimate for command `c` when it cannot update the observer: `last`
+/// again, answering `c`.
+pub fn held_sample(last: &ObserverEstimate, c: &RudderCommand) -> ObserverEstimate {
+    ObserverEstimate {
+        layout_version: LAYOUT_VERSION,
+        command_sequence: c.state_sequence,
+        ..*last
+    }
+}
+
 /// The estimate sample after consuming command `c`; stamps are the shell's.
 pub fn estimate_sample(out: &ObserverOutput, c: &RudderCommand) -> ObserverEstimate {
     ObserverEstimate {
@@ -65,5 +110,65 @@ pub fn estimate_sample(out: &ObserverOutput, c: &RudderCommand) -> ObserverEstim
         z: out.z,
         w: out.w,
         ..ObserverEstimate::default()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn command() -> RudderCommand {
+        RudderCommand {
+            layout_version: LAYOUT_VERSION,
+            flags: command_flags::HAS_INCREMENT,
+            state_sequence: 7,
+            a: 0.001,
+            b: 0.01,
+            s_increment: 0.0001,
+            ..RudderCommand::default()
+        }
+    }
+
+    #[test]
+    fn only_a_finite_control_step_of_this_layout_updates_the_observer() {
+        assert!(command_usable(&command()));
+        for bad in [f64::NAN, f64::INFINITY] {
+            assert!(!command_usable(&RudderCommand {
+                a: bad,
+                ..command()
+            }));
+            assert!(!command_usable(&RudderCommand {
+                b: bad,
+                ..command()
+            }));
+            assert!(!command_usable(&RudderCommand {
+                s_increment: bad,
+                ..command()
+            }));
+        }
+        let stale = RudderCommand {
+            flags: command_flags::STALE_INPUT,
+            ..command()
+        };
+        assert!(
+            !command_usable(&stale),
+            "the stale-input rudder is no control step"
+        );
+        assert!(!command_usable(&RudderCommand {
+            layout_version: 1,
+            ..command()
+        }));
+    }
+
+    #[test]
+    fn a_held_estimate_answers_the_command_with_the_old_values() {
+        let last = ObserverEstimate {
+            command_sequence: 6,
+            delta_hat: 0.002,
+            q: 1.5,
+            ..ObserverEstimate::default()
+        };
+        let e = held_sample(&last, &command());
+        assert_eq!((e.command_sequence, e.delta_hat, e.q), (7, 0.002, 1.5));
     }
 }

@@ -38,6 +38,18 @@ pub struct PlantProcessConfig {
     pub start_sequence: u64,
 }
 
+/// No rudder turns beyond a right angle: a command past it is not a command.
+pub const MAX_RUDDER_COMMAND_RAD: f64 = std::f64::consts::FRAC_PI_2;
+
+/// Whether a plant may apply command `c`: of this layout, finite, within a right
+/// angle (the steering gear then limits it to the ship's own maximum). A command
+/// that is not is refused and the last good one held, as if it had not come.
+pub fn command_acceptable(c: &ipc_types::RudderCommand) -> bool {
+    c.layout_version == LAYOUT_VERSION
+        && c.command_rad.is_finite()
+        && c.command_rad.abs() <= MAX_RUDDER_COMMAND_RAD
+}
+
 /// The plant state in a state sample: what a restarted plant resumes from.
 pub fn state_from_sample(s: &ShipState) -> PlantState {
     PlantState {

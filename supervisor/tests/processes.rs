@@ -211,8 +211,10 @@ fn find_process(binary: &str, prefix: &str) -> Option<i32> {
         .find_map(|e| {
             let pid: i32 = e.file_name().to_string_lossy().parse().ok()?;
             let cmd = std::fs::read(e.path().join("cmdline")).ok()?;
-            let cmd = String::from_utf8_lossy(&cmd);
-            (cmd.contains(binary) && cmd.contains(prefix)).then_some(pid)
+            // The prefix as a whole argument: one test's prefix may begin another's.
+            let mut args = cmd.split(|b| *b == 0);
+            let is_binary = args.next().is_some_and(|a| a.ends_with(binary.as_bytes()));
+            (is_binary && args.any(|a| a == prefix.as_bytes())).then_some(pid)
         })
 }
 

@@ -6,6 +6,7 @@ use std::time::Duration;
 use ipc_types::{
     exit_code, request, service, state_flags, RudderCommand, ShipState, SupervisorRequest,
 };
+use plant_proc::process::command_acceptable;
 use rt_shell::ipc::{IpcError, IpcNode, Receiver, Sender, WaitMode};
 use rt_shell::{monotonic_ns, TimingArgs};
 
@@ -80,6 +81,9 @@ impl Book {
             s.late_command_sequence = seq;
             s.late_command_latency_ns = latency;
         }
+        if inbox.rejected.take().is_some() {
+            s.flags |= state_flags::COMMAND_REJECTED;
+        }
     }
 
     /// Takes the supervisor's requests.
@@ -127,12 +131,19 @@ pub struct Inbox {
     /// and latency (ns), reported with the next state so the missed period has its
     /// true value in the loop histogram.
     pub late: Option<(u64, u64)>,
+    /// The sequence of the last command refused ([`command_acceptable`]), until
+    /// the next state reports it.
+    pub rejected: Option<u64>,
 }
 
 impl Inbox {
     fn take(&mut self, rx: &Receiver<RudderCommand>, k: u64) {
         rx.drain(|c| {
             let at = monotonic_ns();
+            if !command_acceptable(&c) {
+                self.rejected = Some(c.state_sequence);
+                return;
+            }
             if c.state_sequence == k {
                 self.pending = Some((c, at));
             } else if c.state_sequence < k {
@@ -172,7 +183,8 @@ impl Inbox {
         let since = monotonic_ns();
         loop {
             self.take(rx, k);
-            if self.pending.is_some() {
+            // A refused command k releases the plant too: it holds the last good one.
+            if self.pending.is_some() || self.rejected == Some(k) {
                 return Ok(());
             }
             if waiting() {

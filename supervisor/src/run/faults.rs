@@ -18,6 +18,8 @@ pub enum EventKind {
     SensorStale,
     /// Deadlines missed in a row up to the limit.
     ConsecutiveMisses,
+    /// The plant refused a command.
+    BadCommand,
     /// A process stopped sending heartbeats.
     Hung,
     /// A process exited before finishing its run.
@@ -130,6 +132,8 @@ pub enum Fault {
     SensorStale,
     /// `--consecutive-miss-limit` misses in a row.
     ConsecutiveMisses,
+    /// A command the plant refused.
+    BadCommand,
     /// A process exited before its end.
     Died(Process),
     /// A process fell silent.
@@ -144,6 +148,7 @@ impl Fault {
             Fault::Saturation => EventKind::SaturationFault,
             Fault::SensorStale => EventKind::SensorStale,
             Fault::ConsecutiveMisses => EventKind::ConsecutiveMisses,
+            Fault::BadCommand => EventKind::BadCommand,
             Fault::Died(_) => EventKind::Died,
             Fault::Hung(_) => EventKind::Hung,
         }
@@ -226,6 +231,7 @@ pub fn decide(fault: Fault, opts: &RunOptions, restarts_used: u32) -> Decision {
         Fault::Saturation => by_policy(opts.on_saturation),
         Fault::SensorStale => by_policy(opts.on_sensor_stale),
         Fault::ConsecutiveMisses => by_policy(opts.on_consecutive_misses),
+        Fault::BadCommand => by_policy(opts.on_bad_command),
         Fault::Died(p) | Fault::Hung(p) if restarts_used < opts.max_restarts => {
             Decision::Restart(p)
         }

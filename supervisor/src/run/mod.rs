@@ -427,7 +427,7 @@ impl Running<'_> {
 fn record(w: &mut Watch, f: &Found, action: Action) {
     let process = match f.fault {
         Fault::DeadlineMiss | Fault::SensorStale | Fault::ConsecutiveMisses => Some(Process::Plant),
-        Fault::Saturation => Some(Process::Controller),
+        Fault::Saturation | Fault::BadCommand => Some(Process::Controller),
         Fault::Died(p) | Fault::Hung(p) => Some(p),
     };
     w.events.push(faults::Event {

@@ -65,6 +65,10 @@ pub struct RunOptions {
     /// frozen that long. The default is 5 s of ship time at a 0.1 s control period.
     #[arg(long, default_value_t = 50)]
     pub consecutive_miss_limit: u32,
+    /// What to do when the plant refuses a command (not finite, beyond 90 deg, or of
+    /// another layout); it holds the last good one meanwhile.
+    #[arg(long, value_enum, default_value_t = Policy::Record)]
+    pub on_bad_command: Policy,
     /// What to do when misses reach --consecutive-miss-limit in a row.
     #[arg(long, value_enum, default_value_t = Policy::SafeMidships)]
     pub on_consecutive_misses: Policy,

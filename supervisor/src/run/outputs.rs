@@ -155,6 +155,8 @@ pub struct FaultCounts {
     pub sensor_stale: usize,
     /// Times the misses in a row reached `--consecutive-miss-limit`.
     pub consecutive_misses: usize,
+    /// Commands the plant refused.
+    pub bad_commands: usize,
     /// Processes that died before their end.
     pub died: usize,
     /// Processes that fell silent.
@@ -176,6 +178,7 @@ impl FaultCounts {
                 EventKind::SaturationFault => &mut c.saturation,
                 EventKind::SensorStale => &mut c.sensor_stale,
                 EventKind::ConsecutiveMisses => &mut c.consecutive_misses,
+                EventKind::BadCommand => &mut c.bad_commands,
                 EventKind::Died => &mut c.died,
                 EventKind::Hung => &mut c.hung,
                 EventKind::Restart => &mut c.restarts,

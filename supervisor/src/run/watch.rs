@@ -246,6 +246,16 @@ impl Watch {
         }
         self.check_sensors(&s);
         self.check_misses_in_a_row(&s);
+        if s.flags & state_flags::COMMAND_REJECTED != 0 {
+            self.found.push(Found {
+                fault: Fault::BadCommand,
+                ship_s: Some(s.t_s),
+                detail: format!(
+                    "the plant refused a command before state {} (not finite, beyond 90 deg, or of another layout) and held the last good one",
+                    s.sequence
+                ),
+            });
+        }
         self.samples.states.insert(s.sequence, s);
     }
 
