@@ -40,6 +40,34 @@ pub enum EventKind {
     Exit,
 }
 
+impl EventKind {
+    /// Every kind, for the README's table and its test.
+    pub const ALL: [EventKind; 14] = [
+        EventKind::DeadlineMiss,
+        EventKind::SaturationFault,
+        EventKind::SensorStale,
+        EventKind::ConsecutiveMisses,
+        EventKind::BadCommand,
+        EventKind::Hung,
+        EventKind::Died,
+        EventKind::Interrupted,
+        EventKind::Restart,
+        EventKind::SafeState,
+        EventKind::StopRequest,
+        EventKind::Sigterm,
+        EventKind::Sigkill,
+        EventKind::Exit,
+    ];
+
+    /// The name in `events.jsonl`.
+    pub fn name(self) -> String {
+        serde_json::to_value(self)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_string))
+            .unwrap_or_default()
+    }
+}
+
 /// What the supervisor did, as written to `events.jsonl`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub enum Action {
@@ -298,5 +326,52 @@ mod tests {
         unique.dedup();
         assert_eq!(unique.len(), codes.len());
         assert_eq!(StopReason::Finished.exit_code(), 0);
+    }
+
+    /// The README's table of events names every kind `events.jsonl` can hold, and
+    /// nothing else: a kind added without its row fails here.
+    #[test]
+    fn the_readme_table_names_every_event_kind() {
+        let readme = include_str!("../../../README.md");
+        let start = readme
+            .find("### When things go wrong")
+            .expect("the section");
+        let section = &readme[start..];
+        let end = section[4..].find("\n### ").map_or(section.len(), |i| i + 4);
+        let rows: Vec<&str> = section[..end]
+            .lines()
+            .filter_map(|l| l.strip_prefix("| `"))
+            .filter_map(|l| l.split('`').next())
+            .collect();
+        // ALL is every kind: this match stops compiling when one is added.
+        for (i, k) in EventKind::ALL.iter().enumerate() {
+            let at = match k {
+                EventKind::DeadlineMiss => 0,
+                EventKind::SaturationFault => 1,
+                EventKind::SensorStale => 2,
+                EventKind::ConsecutiveMisses => 3,
+                EventKind::BadCommand => 4,
+                EventKind::Hung => 5,
+                EventKind::Died => 6,
+                EventKind::Interrupted => 7,
+                EventKind::Restart => 8,
+                EventKind::SafeState => 9,
+                EventKind::StopRequest => 10,
+                EventKind::Sigterm => 11,
+                EventKind::Sigkill => 12,
+                EventKind::Exit => 13,
+            };
+            assert_eq!(at, i);
+        }
+        let names: Vec<String> = EventKind::ALL.iter().map(|k| k.name()).collect();
+        for n in &names {
+            assert!(rows.contains(&n.as_str()), "README: no row for event `{n}`");
+        }
+        for r in &rows {
+            assert!(
+                names.iter().any(|n| n == r),
+                "README: `{r}` is not an event kind"
+            );
+        }
     }
 }
