@@ -14,8 +14,14 @@ use iceoryx2::prelude::*;
 /// The node type used everywhere.
 pub type IpcNode = Node<ipc::Service>;
 
-/// Samples a subscriber can hold before the oldest is overwritten.
+/// Samples a loop process's subscriber can hold before the oldest is overwritten.
 pub const SUBSCRIBER_BUFFER: usize = 256;
+
+/// Samples the supervisor's subscribers can hold. It is not real-time and may be
+/// starved: under `stress-ng --cpu 2` at a 0.5 ms period, 256 samples (128 ms) were
+/// not enough, it lost states, and every state lost is a row it cannot write.
+/// 8192 are 4 s at 0.5 ms.
+pub const WATCHER_BUFFER: usize = 8192;
 
 /// An IPC set-up failure: what was being done, with iceoryx2's own typed error as
 /// the source.
@@ -129,7 +135,7 @@ pub fn create_topic<T: Debug + ZeroCopySend + Copy + 'static>(
         .publish_subscribe::<T>()
         .max_publishers(limits.max_publishers)
         .max_subscribers(limits.max_subscribers)
-        .subscriber_max_buffer_size(SUBSCRIBER_BUFFER)
+        .subscriber_max_buffer_size(WATCHER_BUFFER)
         .history_size(limits.history)
         .enable_safe_overflow(true)
         .create()
@@ -254,10 +260,21 @@ pub struct Receiver<T: Debug + ZeroCopySend + Copy + 'static> {
 impl<T: Debug + ZeroCopySend + Copy + 'static> Receiver<T> {
     /// Opens the receiving end of an existing topic (created by the supervisor).
     pub fn open(node: &IpcNode, name: &str) -> Result<Self, IpcError> {
+        Self::open_with_buffer(node, name, SUBSCRIBER_BUFFER)
+    }
+
+    /// Like [`Receiver::open`], with the supervisor's deep buffer
+    /// ([`WATCHER_BUFFER`]).
+    pub fn open_watcher(node: &IpcNode, name: &str) -> Result<Self, IpcError> {
+        Self::open_with_buffer(node, name, WATCHER_BUFFER)
+    }
+
+    fn open_with_buffer(node: &IpcNode, name: &str, buffer: usize) -> Result<Self, IpcError> {
         let (ps, ev) = open_services::<T>(node, name)?;
         Ok(Receiver {
             subscriber: ps
                 .subscriber_builder()
+                .buffer_size(buffer)
                 .create()
                 .map_err(|e| err(format!("creating a subscriber on {name}"), e))?,
             listener: ev

@@ -152,10 +152,10 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
     let node = node(&prefix, "supervisor")?;
     let services = launch::create_services(&node)?;
     let inputs = Inputs {
-        states: Receiver::open(&node, service::SHIP_STATE)?,
-        commands: Receiver::open(&node, service::RUDDER_COMMAND)?,
-        estimates: Receiver::open(&node, service::OBSERVER_ESTIMATE)?,
-        heartbeats: Receiver::open(&node, service::HEARTBEAT)?,
+        states: Receiver::open_watcher(&node, service::SHIP_STATE)?,
+        commands: Receiver::open_watcher(&node, service::RUDDER_COMMAND)?,
+        estimates: Receiver::open_watcher(&node, service::OBSERVER_ESTIMATE)?,
+        heartbeats: Receiver::open_watcher(&node, service::HEARTBEAT)?,
     };
     let requests = Sender::open(&node, service::SUPERVISOR)?;
     let launcher = launcher(opts, &plan, binaries, &prefix);
