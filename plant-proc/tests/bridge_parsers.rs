@@ -203,3 +203,30 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn another_autopilots_rudder_orders_are_read_as_orders() {
+    let order = |l: &str| used(l, &IEC).rudder_order_deg;
+    assert_eq!(order(&framed("AGHTC,V,12.3,L,R,N,,,,,,,,T")), Some(-12.3));
+    // HTD: the HTC fields, then rudder, off-heading and off-track status and the heading.
+    assert_eq!(
+        order(&framed("AGHTD,V,5.0,R,R,N,,,,,,,,T,A,A,A,231.0")),
+        Some(5.0)
+    );
+    assert_eq!(order(&framed("AGROR,-7.5,A,,V,B")), Some(-7.5));
+    // Our own orders read back.
+    let ours = plant_proc::bridge::order::htc(-3.2, "AG");
+    assert_eq!(order(ours.trim()), Some(-3.2));
+    assert!(matches!(
+        decode_line(&framed("AGROR,-7.5,V,,V,B"), &IEC),
+        Ok(Decoded::Void(_))
+    ));
+    assert_eq!(
+        decode_line(&framed("AGHTC,V,12.3,X,R,N,,,,,,,,T"), &IEC),
+        Err(Reject::Malformed)
+    );
+    assert_eq!(
+        decode_line(&framed("AGROR,abc,A,,V,B"), &IEC),
+        Err(Reject::Malformed)
+    );
+}

@@ -62,6 +62,7 @@ pub fn decode_line(line: &str, cfg: &Decoding) -> Result<Decoded, Reject> {
         b"RSA" => rsa(f, fix, cfg)?,
         b"XDR" => xdr(f, fix, cfg)?,
         b"VHW" => vhw(f, fix)?,
+        b"HTC" | b"HTD" | b"ROR" => order(&kind, f, fix, cfg)?,
         b"ZDA" => Fix {
             time_of_day_s: time_of_day(f, 0)?,
             ..fix
@@ -336,6 +337,36 @@ fn xdr(f: &[&str], mut fix: Fix, cfg: &Decoding) -> Result<Fix, Reject> {
             fix.rudder_deg = deg.map(|d| d * cfg.rudder_sign);
         }
     }
+    Ok(fix)
+}
+
+/// Another autopilot's rudder order on the bus, reported, never applied: HTC and
+/// HTD (heading/track control command and data: angle, then L/R) and ROR (signed,
+/// status A). No crate reads these three, so they are read here; the frame is the
+/// crate's.
+fn order(kind: &[u8; 3], f: &[&str], mut fix: Fix, cfg: &Decoding) -> Result<Fix, Reject> {
+    let num = |i: usize| -> Result<Option<f64>, Reject> {
+        let v = f.get(i).map(|s| s.trim()).filter(|s| !s.is_empty());
+        v.map(|s| s.parse::<f64>().map_err(|_| Reject::Malformed))
+            .transpose()
+    };
+    let deg = if kind == b"ROR" {
+        match (num(0)?, f.get(1).map(|s| s.trim())) {
+            (Some(d), Some("A")) => Some(d),
+            _ => None,
+        }
+    } else {
+        match (num(1)?, f.get(2).map(|s| s.trim())) {
+            (Some(d), Some("L")) => Some(-d.abs()),
+            (Some(d), Some("R")) => Some(d.abs()),
+            (None, _) => None,
+            _ => return Err(Reject::Malformed),
+        }
+    };
+    if deg.is_some_and(|d| d.abs() > 90.0) {
+        return Err(Reject::Malformed);
+    }
+    fix.rudder_order_deg = deg.map(|d| d * cfg.rudder_sign);
     Ok(fix)
 }
 
