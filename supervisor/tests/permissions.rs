@@ -77,7 +77,10 @@ fn a_management_segment_planted_by_another_user_is_refused() {
         start_run(&["--duration-s", "1"], &out, &pre),
         Duration::from_secs(30),
     );
-    let _ = std::fs::remove_file(&planted);
+    // The planted file, and the segment the refused supervisor's own node made.
+    for f in common::shm_files(&pre) {
+        let _ = std::fs::remove_file(format!("/dev/shm/{f}"));
+    }
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("owned by user 65534"), "{stderr}");
