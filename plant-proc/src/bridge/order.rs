@@ -48,21 +48,13 @@ fn encode(talker: &str, kind: &str, fields: &[&str]) -> String {
     encode_frame('$', talker, kind, fields).unwrap_or_default()
 }
 
-/// The rudder angle of an HTC or ROR sentence (deg, starboard positive): what a
-/// steering system would read, for tests and for the simulated NMEA ship.
+/// The rudder angle of an HTC, HTD or ROR sentence (deg, starboard positive): what
+/// a steering system would read, for tests and for the simulated NMEA ship. The
+/// bridge's own decoder reads it, signs as IEC 61162-1 has them.
 pub fn parse_order(line: &str) -> Option<f64> {
-    let frame = nmea_0183_rs::parse_frame(line.trim()).ok()?;
-    let f = &frame.fields;
-    match frame.sentence_type {
-        "HTC" => {
-            let angle: f64 = f.get(1)?.parse().ok()?;
-            match *f.get(2)? {
-                "L" => Some(-angle),
-                "R" => Some(angle),
-                _ => None,
-            }
-        }
-        "ROR" if f.get(1) == Some(&"A") => f.first()?.parse().ok(),
+    let iec = super::nmea0183::Decoding { rudder_sign: 1.0 };
+    match super::nmea0183::decode_line(line, &iec) {
+        Ok(super::fix::Decoded::Used(f)) => f.rudder_order_deg,
         _ => None,
     }
 }

@@ -5,7 +5,7 @@
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::{TcpStream, UdpSocket};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::Duration;
 
@@ -22,47 +22,33 @@ const RECONNECT: Duration = Duration::from_secs(1);
 /// A fix and its bridge time (s since the epoch).
 pub type Stamped = (f64, Fix);
 
-/// Line counts shared with the loop without a lock.
+/// Line counts, shared with whoever reports them. Only the input thread writes,
+/// and the loop reads them once it has ended (the monitor once a second), so the
+/// lock is never on the loop's path.
 #[derive(Debug, Default)]
 pub struct SharedCounts {
-    slots: [AtomicU64; 10],
+    lines: Mutex<LineCounts>,
+    dropped: AtomicU64,
 }
 
 impl SharedCounts {
+    fn lines(&self) -> std::sync::MutexGuard<'_, LineCounts> {
+        // A panicked writer leaves counts that are still counts.
+        self.lines.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
     fn add(&self, outcome: &Result<Decoded, Reject>) {
-        let i = match outcome {
-            Ok(Decoded::Used(_)) => 0,
-            Ok(Decoded::Unused) => 1,
-            Ok(Decoded::Void(_)) => 2,
-            Ok(Decoded::Comment) => 3,
-            Err(Reject::NotNmea) => 4,
-            Err(Reject::TooLong) => 5,
-            Err(Reject::BadChecksum) => 6,
-            Err(Reject::Unknown) => 7,
-            Err(Reject::Malformed) => 8,
-        };
-        self.slots[i].fetch_add(1, Ordering::Relaxed);
+        self.lines().add(outcome);
     }
 
     /// Fixes dropped because the loop did not take them in time.
     pub fn dropped(&self) -> u64 {
-        self.slots[9].load(Ordering::Relaxed)
+        self.dropped.load(Ordering::Relaxed)
     }
 
     /// The counts so far.
     pub fn snapshot(&self) -> LineCounts {
-        let g = |i: usize| self.slots[i].load(Ordering::Relaxed);
-        LineCounts {
-            used: g(0),
-            unused: g(1),
-            void: g(2),
-            comments: g(3),
-            not_nmea: g(4),
-            too_long: g(5),
-            bad_checksum: g(6),
-            unknown: g(7),
-            malformed: g(8),
-        }
+        *self.lines()
     }
 }
 
@@ -125,7 +111,7 @@ impl Reader {
 
     fn push(&mut self, t_s: f64, fix: Fix) {
         if self.tx.push((t_s, fix)).is_err() {
-            self.counts.slots[9].fetch_add(1, Ordering::Relaxed);
+            self.counts.dropped.fetch_add(1, Ordering::Relaxed);
         }
     }
 
@@ -239,21 +225,7 @@ impl Reader {
             &self.decoding,
             self.cfg.untimed_baud,
         );
-        for (k, slot) in self.counts.slots.iter().enumerate().take(9) {
-            let c = log.counts;
-            let v = [
-                c.used,
-                c.unused,
-                c.void,
-                c.comments,
-                c.not_nmea,
-                c.too_long,
-                c.bad_checksum,
-                c.unknown,
-                c.malformed,
-            ][k];
-            slot.store(v, Ordering::Relaxed);
-        }
+        *self.counts.lines() = log.counts;
         let factor = match self.cfg.speed().map_err(std::io::Error::other)? {
             Speed::Factor(f) => f,
             Speed::Max => {
