@@ -11,21 +11,10 @@ use std::path::PathBuf;
 use std::sync::mpsc;
 use std::time::Duration;
 
-use common::{finish_ok, prefix, root, start_run, temp_dir};
+use common::{finish_ok, prefix, start_run, temp_dir};
 
 fn bundg() -> Option<PathBuf> {
-    let dir = std::env::var_os("HELMSMAN_NMEA_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| root().join("../shared/data/nmea"));
-    let p = dir.join("bundg_zeus_9.log");
-    if !p.is_file() {
-        eprintln!(
-            "SKIP: {} is absent; the bridge loop is not tested",
-            p.display()
-        );
-        return None;
-    }
-    Some(p)
+    common::nmea_log("bundg_zeus_9.log", "the bridge loop")
 }
 
 /// A UDP listener collecting every datagram until the sender side is done.

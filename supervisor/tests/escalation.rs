@@ -5,26 +5,11 @@
 
 mod common;
 
-use std::path::Path;
 use std::time::{Duration, Instant};
 
 use common::{prefix, start_run, temp_dir};
 use nix::sys::signal::{kill, Signal};
 use nix::unistd::Pid;
-
-/// The pid of the process whose command line holds `what` and names `out`.
-fn pid_of(what: &str, out: &Path) -> Option<i32> {
-    let needle = format!("{}/config/", out.display());
-    std::fs::read_dir("/proc")
-        .ok()?
-        .filter_map(|e| e.ok())
-        .find_map(|e| {
-            let c = std::fs::read(e.path().join("cmdline")).ok()?;
-            let c = String::from_utf8_lossy(&c).replace('\0', " ");
-            (c.contains(what) && c.contains(&needle))
-                .then(|| e.file_name().to_str()?.parse().ok())?
-        })
-}
 
 #[test]
 fn a_frozen_controller_is_escalated_in_periods_then_restarted() {
@@ -36,7 +21,11 @@ fn a_frozen_controller_is_escalated_in_periods_then_restarted() {
     );
     let t = Instant::now();
     let pid = loop {
-        if let Some(p) = pid_of("control-proc", &out) {
+        if let Some(p) = common::processes_of_run(&out)
+            .into_iter()
+            .find(|(_, args)| args[0].ends_with("control-proc"))
+            .map(|(pid, _)| pid)
+        {
             break p;
         }
         assert!(t.elapsed() < Duration::from_secs(10), "no controller");

@@ -203,26 +203,11 @@ fn a_saturation_fault_puts_the_plant_in_the_safe_state() {
     assert!(shm_files(&p).is_empty());
 }
 
-/// The pid of this run's process `binary`, found by its prefix on the command line.
-fn find_process(binary: &str, prefix: &str) -> Option<i32> {
-    std::fs::read_dir("/proc")
-        .ok()?
-        .filter_map(|e| e.ok())
-        .find_map(|e| {
-            let pid: i32 = e.file_name().to_string_lossy().parse().ok()?;
-            let cmd = std::fs::read(e.path().join("cmdline")).ok()?;
-            // The prefix as a whole argument: one test's prefix may begin another's.
-            let mut args = cmd.split(|b| *b == 0);
-            let is_binary = args.next().is_some_and(|a| a.ends_with(binary.as_bytes()));
-            (is_binary && args.any(|a| a == prefix.as_bytes())).then_some(pid)
-        })
-}
-
 /// SIGKILL for this run's `binary`, 1.5 s after it has started.
 fn kill_when_running(binary: &str, prefix: &str) {
     let t = Instant::now();
     let pid = loop {
-        if let Some(pid) = find_process(binary, prefix) {
+        if let Some(pid) = common::pid_with_arg(binary, prefix) {
             break pid;
         }
         assert!(

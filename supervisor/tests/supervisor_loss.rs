@@ -11,7 +11,7 @@ use std::path::Path;
 use std::process::{Child, Stdio};
 use std::time::{Duration, Instant};
 
-use common::{root, supervisor, temp_dir};
+use common::{supervisor, temp_dir};
 
 fn bin_dir() -> std::path::PathBuf {
     Path::new(env!("CARGO_BIN_EXE_supervisor"))
@@ -36,15 +36,11 @@ fn start(out: &Path, extra: &[&str]) -> Child {
         .unwrap()
 }
 
-/// Processes whose command line names `out` (the children: `--config out/config/...`).
+/// The loop processes still running for `out`, as their command lines.
 fn children_of(out: &Path) -> Vec<String> {
-    let needle = format!("{}/config/", out.display());
-    std::fs::read_dir("/proc")
-        .unwrap()
-        .filter_map(|e| e.ok())
-        .filter_map(|e| std::fs::read(e.path().join("cmdline")).ok())
-        .map(|c| String::from_utf8_lossy(&c).replace('\0', " "))
-        .filter(|c| c.contains(&needle) && !c.contains(" run --bin-dir"))
+    common::processes_of_run(out)
+        .into_iter()
+        .map(|(_, args)| args.join(" "))
         .collect()
 }
 
@@ -110,20 +106,16 @@ fn a_killed_supervisor_stops_its_processes_keeps_its_records_and_is_swept() {
 
 #[test]
 fn a_killed_supervisor_leaves_the_steering_system_on_the_safe_rudder() {
-    let log = root().join("../shared/data/nmea/bundg_zeus_9.log");
-    if !log.is_file() {
-        eprintln!(
-            "SKIP: {} is absent; the bridge's safe rudder is not tested",
-            log.display()
-        );
+    let Some(log) = common::nmea_log("bundg_zeus_9.log", "the bridge's safe rudder") else {
         return;
-    }
+    };
     let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
     sock.set_read_timeout(Some(Duration::from_millis(800)))
         .unwrap();
     let port = sock.local_addr().unwrap().port();
     let out = temp_dir("killed-bridge");
     let output = format!("bridge.output=\"udp:127.0.0.1:{port}\"");
+    let input = format!("bridge.input=\"replay:{}\"", log.display());
     let mut sup = start(
         &out,
         &[
@@ -131,6 +123,8 @@ fn a_killed_supervisor_leaves_the_steering_system_on_the_safe_rudder() {
             "scenarios/bridge-replay.toml",
             "--set",
             &output,
+            "--set",
+            &input,
         ],
     );
     let mut buf = [0u8; 512];

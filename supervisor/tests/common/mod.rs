@@ -117,3 +117,55 @@ pub fn shm_files(prefix: &str) -> Vec<String> {
         })
         .unwrap_or_default()
 }
+
+/// Every live process: its pid and its command-line arguments.
+pub fn processes() -> Vec<(i32, Vec<String>)> {
+    let Ok(dir) = std::fs::read_dir("/proc") else {
+        return Vec::new();
+    };
+    dir.filter_map(|e| e.ok())
+        .filter_map(|e| {
+            let pid = e.file_name().to_str()?.parse().ok()?;
+            let cmd = std::fs::read(e.path().join("cmdline")).ok()?;
+            let args = cmd
+                .split(|b| *b == 0)
+                .filter(|a| !a.is_empty())
+                .map(|a| String::from_utf8_lossy(a).into_owned())
+                .collect();
+            Some((pid, args))
+        })
+        .collect()
+}
+
+/// The loop processes of the run writing into `out`: their `--config` lies in
+/// `out/config/`.
+pub fn processes_of_run(out: &Path) -> Vec<(i32, Vec<String>)> {
+    let needle = format!("{}/config/", out.display());
+    processes()
+        .into_iter()
+        .filter(|(_, args)| args.iter().any(|a| a.contains(&needle)))
+        .collect()
+}
+
+/// The pid of the process whose program ends with `binary` and that was given
+/// `arg` as a whole argument (a prefix: one test's may begin another's).
+pub fn pid_with_arg(binary: &str, arg: &str) -> Option<i32> {
+    processes().into_iter().find_map(|(pid, args)| {
+        let is_binary = args.first().is_some_and(|a| a.ends_with(binary));
+        (is_binary && args.iter().skip(1).any(|a| a == arg)).then_some(pid)
+    })
+}
+
+/// The recorded NMEA log `name` (`HELMSMAN_NMEA_DIR`, or `../shared/data/nmea`
+/// beside the project), or `None` after saying plainly that `what` is not tested.
+pub fn nmea_log(name: &str, what: &str) -> Option<PathBuf> {
+    let dir = std::env::var_os("HELMSMAN_NMEA_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root().join("../shared/data/nmea"));
+    let p = dir.join(name);
+    if !p.is_file() {
+        eprintln!("SKIP: {} is absent; {what} is not tested", p.display());
+        return None;
+    }
+    Some(p)
+}
