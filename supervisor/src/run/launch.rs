@@ -20,67 +20,14 @@ use crate::run::process::{PerProcess, Process};
 use crate::run::watch::Samples;
 
 /// A prefix unique to this run, so parallel and crashed runs never share services:
-/// `hm<supervisor pid>x<12 clock digits>_`, a form [`sweep_dead_runs`] can read back.
+/// `hm<supervisor pid>x<12 clock digits>_`, a form the sweep of dead runs
+/// (`run::sweep`) reads back.
 pub fn unique_prefix() -> String {
     format!(
         "hm{}x{:012}_",
         std::process::id(),
         monotonic_ns() % 1_000_000_000_000
     )
-}
-
-/// The prefix a `/dev/shm` file name starts with, and its supervisor's pid, when
-/// it is one of [`unique_prefix`]'s.
-fn auto_prefix(name: &str) -> Option<(String, i32)> {
-    let (pid, rest) = name.strip_prefix("hm")?.split_once('x')?;
-    let clock = rest.get(..12)?;
-    let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
-    if !(digits(pid) && digits(clock) && rest.get(12..13) == Some("_")) {
-        return None;
-    }
-    Some((format!("hm{pid}x{clock}_"), pid.parse().ok()?))
-}
-
-/// Whether any live process was started with `--prefix prefix`.
-fn prefix_in_use(prefix: &str) -> bool {
-    let Ok(procs) = std::fs::read_dir("/proc") else {
-        return true;
-    };
-    procs.filter_map(|e| e.ok()).any(|e| {
-        std::fs::read(e.path().join("cmdline"))
-            .is_ok_and(|c| c.split(|b| *b == 0).any(|arg| arg == prefix.as_bytes()))
-    })
-}
-
-/// Removes what supervisors that died (`kill -9`, a crash) left behind: the
-/// iceoryx2 state of every automatic prefix whose supervisor is gone and whose
-/// processes are all gone too (they end with it: `PR_SET_PDEATHSIG`). Returns the
-/// prefixes cleaned.
-pub fn sweep_dead_runs() -> Vec<String> {
-    let names: Vec<String> = std::fs::read_dir("/dev/shm")
-        .map(|d| {
-            d.filter_map(|e| e.ok())
-                .map(|e| e.file_name().to_string_lossy().into_owned())
-                .collect()
-        })
-        .unwrap_or_default();
-    let prefixes: std::collections::BTreeMap<String, i32> =
-        names.iter().filter_map(|n| auto_prefix(n)).collect();
-    let mut cleaned = Vec::new();
-    for (prefix, pid) in prefixes {
-        let alive = nix::sys::signal::kill(nix::unistd::Pid::from_raw(pid), None).is_ok();
-        if alive || prefix_in_use(&prefix) {
-            continue;
-        }
-        if let Ok(n) = rt_shell::ipc::node(&prefix, "sweeper") {
-            rt_shell::ipc::cleanup_dead_nodes(&n);
-        }
-        match rt_shell::ipc::remove_domain_segment(&prefix) {
-            Ok(_) => cleaned.push(prefix),
-            Err(e) => eprintln!("supervisor: warning: cleaning dead run {prefix}: {e}"),
-        }
-    }
-    cleaned
 }
 
 /// The folder of the process binaries: `--bin-dir`, or the supervisor's own
@@ -447,19 +394,5 @@ impl ConfigSource<'_> {
                 toml::to_string(&cfg)?
             }
         })
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn an_automatic_prefix_is_read_back_from_its_files() {
-        let p = unique_prefix();
-        let file = format!("{p}9204dd183d1c4d8e1ff592a30766ffa6765aa8b5_node.0_10_0.global_mgmt");
-        assert_eq!(auto_prefix(&file), Some((p, std::process::id() as i32)));
-        assert_eq!(auto_prefix("hmt123tag9204dd_node"), None);
-        assert_eq!(auto_prefix("hm12x12345_"), None);
     }
 }

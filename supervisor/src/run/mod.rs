@@ -19,7 +19,9 @@ pub mod launch;
 pub mod options;
 pub mod outputs;
 pub mod process;
+pub mod state_faults;
 pub mod stop;
+pub mod sweep;
 pub mod watch;
 
 use std::path::{Path, PathBuf};
@@ -145,7 +147,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
         configs[p] = write_config(&cfg_dir, p.name(), &source.fresh(p)?)?;
     }
     let binaries = launch::binaries(opts.bin_dir.as_deref())?;
-    for dead in launch::sweep_dead_runs() {
+    for dead in sweep::sweep_dead_runs() {
         eprintln!("supervisor: removed what the dead run {dead} left in /dev/shm");
     }
     let prefix = opts.prefix.clone().unwrap_or_else(launch::unique_prefix);
@@ -446,6 +448,7 @@ fn status_line(w: &Watch, plan: &Plan) {
     let done = 100.0 * w.samples.next_row as f64 / plan.periods.max(1) as f64;
     eprint!(
         "\r  t = {t:7.1} / {:.0} s ship time  {done:5.1} %  misses {}  loop p99 {p99:8.1} us   ",
-        plan.duration_s, w.misses
+        plan.duration_s,
+        w.misses()
     );
 }

@@ -225,7 +225,7 @@ pub fn summary(
         realtime_factor: f.control_period_s * 1e3 / f.period_ms,
         periods_planned: f.periods_planned,
         periods_completed: w.samples.rows.len() as u64,
-        deadline_misses: w.misses,
+        deadline_misses: w.misses(),
         missed_periods: w.missed,
         faults: FaultCounts::of(&w.events),
         completed: reason == StopReason::Finished,

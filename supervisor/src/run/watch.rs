@@ -16,6 +16,7 @@ use scenario::{assemble_row, Row};
 use crate::run::faults::{Action, Event, EventKind, Fault};
 use crate::run::latency::Latencies;
 use crate::run::process::{PerProcess, Process};
+use crate::run::state_faults::StateFaults;
 
 /// Samples kept behind the last assembled row, for restarts.
 const KEEP_BEHIND_ROWS: u64 = 256;
@@ -132,8 +133,6 @@ pub struct Watch {
     pub latency: Latencies,
     /// Health per process.
     pub health: PerProcess<Health>,
-    /// Deadline misses the plant has reported.
-    pub misses: u64,
     /// Faults found in the samples since the last decision.
     pub found: Vec<Found>,
     /// How the missed periods entered the loop histogram.
@@ -144,13 +143,8 @@ pub struct Watch {
     rules: Rules,
     saturated_since_s: Option<f64>,
     saturation_reported: bool,
-    /// The steering inputs the sensors' state lacks, all reported.
-    sensor_stale: u32,
-    /// Periods in a row run on a held command.
-    held_in_a_row: u32,
-    /// Misses counted by the plant's earlier runs (its counter starts at 0 again
-    /// when it is restarted).
-    misses_before_restart: u64,
+    /// What the states report on their own.
+    state_faults: StateFaults,
     last_interval_s: f64,
 }
 
@@ -166,16 +160,13 @@ impl Watch {
             },
             latency: Latencies::new(),
             health: PerProcess::default(),
-            misses: 0,
             found: Vec::new(),
             missed: MissedPeriods::default(),
             unresolved: BTreeMap::new(),
+            state_faults: StateFaults::new(rules.consecutive_miss_limit, rules.control_period_s),
             rules,
             saturated_since_s: None,
             saturation_reported: false,
-            sensor_stale: 0,
-            held_in_a_row: 0,
-            misses_before_restart: 0,
             last_interval_s: 0.0,
         }
     }
@@ -231,94 +222,19 @@ impl Watch {
             self.record_loop_latency(&s);
             self.latency.lateness[Process::Plant].record(s.wake_lateness_ns);
         }
-        let total = self.misses_before_restart + s.deadline_misses;
-        if total > self.misses {
-            let d = total - self.misses;
-            self.misses = total;
-            self.found.push(Found {
-                fault: Fault::DeadlineMiss,
-                ship_s: Some(s.t_s),
-                detail: format!(
-                    "{d} command(s) missing at tick {}; last command held",
-                    s.sequence
-                ),
-            });
-        }
-        self.check_sensors(&s);
-        self.check_misses_in_a_row(&s);
-        if s.flags & state_flags::COMMAND_REJECTED != 0 {
-            self.found.push(Found {
-                fault: Fault::BadCommand,
-                ship_s: Some(s.t_s),
-                detail: format!(
-                    "the plant refused a command before state {} (not finite, beyond 90 deg, or of another layout) and held the last good one",
-                    s.sequence
-                ),
-            });
-        }
+        self.state_faults.check(&s, &mut self.found);
         self.samples.states.insert(s.sequence, s);
     }
 
     /// The plant was restarted: its miss counter starts again from 0, and the run's
     /// count goes on from here. Call after the old plant's last samples are drained.
     pub fn plant_restarted(&mut self) {
-        self.misses_before_restart = self.misses;
+        self.state_faults.plant_restarted();
     }
 
-    /// A fault when the plant has held the rudder for `consecutive_miss_limit`
-    /// periods in a row (once per run of misses).
-    fn check_misses_in_a_row(&mut self, s: &ShipState) {
-        if s.flags & state_flags::COMMAND_HELD == 0 {
-            self.held_in_a_row = 0;
-            return;
-        }
-        self.held_in_a_row += 1;
-        let limit = self.rules.consecutive_miss_limit;
-        if limit > 0 && self.held_in_a_row == limit {
-            self.found.push(Found {
-                fault: Fault::ConsecutiveMisses,
-                ship_s: Some(s.t_s),
-                detail: format!(
-                    "{limit} deadlines missed in a row up to state {}: the rudder has been held for {:.1} s of ship time",
-                    s.sequence,
-                    f64::from(limit) * self.rules.control_period_s
-                ),
-            });
-        }
-    }
-
-    /// A sensor fault when the bridge's state loses a steering input it had (or
-    /// never had one); an input that comes back can be lost, and reported, again.
-    fn check_sensors(&mut self, s: &ShipState) {
-        if s.flags & state_flags::FROM_SENSORS == 0 {
-            return;
-        }
-        let missing = state_flags::STEERING_INPUTS & !s.flags;
-        let new = missing & !self.sensor_stale;
-        self.sensor_stale = missing;
-        if new == 0 {
-            return;
-        }
-        let names = [
-            (state_flags::POSITION_FRESH, "position"),
-            (state_flags::HEADING_FRESH, "heading"),
-            (state_flags::VELOCITY_FRESH, "velocity"),
-            (state_flags::YAW_RATE_FRESH, "yaw rate"),
-        ];
-        let stale: Vec<&str> = names
-            .iter()
-            .filter(|(b, _)| new & b != 0)
-            .map(|(_, n)| *n)
-            .collect();
-        self.found.push(Found {
-            fault: Fault::SensorStale,
-            ship_s: Some(s.t_s),
-            detail: format!(
-                "state {}: no fresh {} from the sensors; the controller orders its stale-input rudder",
-                s.sequence,
-                stale.join(", ")
-            ),
-        });
+    /// Deadline misses the plant has reported, over all its restarts.
+    pub fn misses(&self) -> u64 {
+        self.state_faults.misses()
     }
 
     /// Every period enters the loop histogram once: on time, at its command's
@@ -575,7 +491,7 @@ mod tests {
             s.deadline_misses = *misses;
             w.take_state(s);
         }
-        assert_eq!(w.misses, 3);
+        assert_eq!(w.misses(), 3);
     }
 
     #[test]

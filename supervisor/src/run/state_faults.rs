@@ -1,0 +1,139 @@
+//! The faults a state sample reports on its own: deadline misses (counted over
+//! the plant's restarts), misses in a row, commands the plant refused, and the
+//! sensors' stale steering inputs.
+
+use ipc_types::{state_flags, ShipState};
+
+use crate::run::faults::Fault;
+use crate::run::watch::Found;
+
+/// What the states have reported so far.
+#[derive(Debug)]
+pub struct StateFaults {
+    /// Deadline misses the plant has reported, over all its restarts.
+    misses: u64,
+    /// Misses counted by the plant's earlier runs (its counter starts at 0 again
+    /// when it is restarted).
+    misses_before_restart: u64,
+    /// Periods in a row run on a held command.
+    held_in_a_row: u32,
+    /// The steering inputs the sensors' state lacks, all reported.
+    sensor_stale: u32,
+    /// Misses in a row that make a fault (0: never).
+    consecutive_miss_limit: u32,
+    /// Control period in ship time (s), for the messages.
+    control_period_s: f64,
+}
+
+impl StateFaults {
+    /// Nothing reported yet.
+    pub fn new(consecutive_miss_limit: u32, control_period_s: f64) -> Self {
+        StateFaults {
+            misses: 0,
+            misses_before_restart: 0,
+            held_in_a_row: 0,
+            sensor_stale: 0,
+            consecutive_miss_limit,
+            control_period_s,
+        }
+    }
+
+    /// Deadline misses so far.
+    pub fn misses(&self) -> u64 {
+        self.misses
+    }
+
+    /// The plant was restarted: its counter starts from 0 again.
+    pub fn plant_restarted(&mut self) {
+        self.misses_before_restart = self.misses;
+    }
+
+    /// Adds the faults state `s` reports to `found`.
+    pub fn check(&mut self, s: &ShipState, found: &mut Vec<Found>) {
+        self.deadline_misses(s, found);
+        self.sensors(s, found);
+        self.misses_in_a_row(s, found);
+        if s.flags & state_flags::COMMAND_REJECTED != 0 {
+            found.push(Found {
+                fault: Fault::BadCommand,
+                ship_s: Some(s.t_s),
+                detail: format!(
+                    "the plant refused a command before state {} (not finite, beyond 90 deg, or of another layout) and held the last good one",
+                    s.sequence
+                ),
+            });
+        }
+    }
+
+    fn deadline_misses(&mut self, s: &ShipState, found: &mut Vec<Found>) {
+        let total = self.misses_before_restart + s.deadline_misses;
+        if total > self.misses {
+            let d = total - self.misses;
+            self.misses = total;
+            found.push(Found {
+                fault: Fault::DeadlineMiss,
+                ship_s: Some(s.t_s),
+                detail: format!(
+                    "{d} command(s) missing at tick {}; last command held",
+                    s.sequence
+                ),
+            });
+        }
+    }
+
+    /// A fault when the plant has held the rudder for `consecutive_miss_limit`
+    /// periods in a row (once per run of misses).
+    fn misses_in_a_row(&mut self, s: &ShipState, found: &mut Vec<Found>) {
+        if s.flags & state_flags::COMMAND_HELD == 0 {
+            self.held_in_a_row = 0;
+            return;
+        }
+        self.held_in_a_row += 1;
+        let limit = self.consecutive_miss_limit;
+        if limit > 0 && self.held_in_a_row == limit {
+            found.push(Found {
+                fault: Fault::ConsecutiveMisses,
+                ship_s: Some(s.t_s),
+                detail: format!(
+                    "{limit} deadlines missed in a row up to state {}: the rudder has been held for {:.1} s of ship time",
+                    s.sequence,
+                    f64::from(limit) * self.control_period_s
+                ),
+            });
+        }
+    }
+
+    /// A sensor fault when the bridge's state loses a steering input it had (or
+    /// never had one); an input that comes back can be lost, and reported, again.
+    fn sensors(&mut self, s: &ShipState, found: &mut Vec<Found>) {
+        if s.flags & state_flags::FROM_SENSORS == 0 {
+            return;
+        }
+        let missing = state_flags::STEERING_INPUTS & !s.flags;
+        let new = missing & !self.sensor_stale;
+        self.sensor_stale = missing;
+        if new == 0 {
+            return;
+        }
+        let names = [
+            (state_flags::POSITION_FRESH, "position"),
+            (state_flags::HEADING_FRESH, "heading"),
+            (state_flags::VELOCITY_FRESH, "velocity"),
+            (state_flags::YAW_RATE_FRESH, "yaw rate"),
+        ];
+        let stale: Vec<&str> = names
+            .iter()
+            .filter(|(b, _)| new & b != 0)
+            .map(|(_, n)| *n)
+            .collect();
+        found.push(Found {
+            fault: Fault::SensorStale,
+            ship_s: Some(s.t_s),
+            detail: format!(
+                "state {}: no fresh {} from the sensors; the controller orders its stale-input rudder",
+                s.sequence,
+                stale.join(", ")
+            ),
+        });
+    }
+}
