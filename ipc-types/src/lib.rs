@@ -11,7 +11,7 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of the sample layouts; bump it, and the type names, on any change.
-pub const LAYOUT_VERSION: u32 = 5;
+pub const LAYOUT_VERSION: u32 = 6;
 
 /// [`ShipState::late_command_sequence`] when no late command arrived.
 pub const NO_LATE_COMMAND: u64 = u64::MAX;
@@ -58,7 +58,7 @@ pub mod state_flags {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::ShipState::v5")
+    type_name("helmsman::ShipState::v6")
 )]
 #[repr(C)]
 pub struct ShipState {
@@ -83,6 +83,9 @@ pub struct ShipState {
     /// That late command's arrival at the plant minus the publish stamp of its state
     /// (ns): the loop latency of the period that missed it.
     pub late_command_latency_ns: u64,
+    /// Commands the plant has refused so far (not finite, beyond its limit, or of
+    /// another layout): a count, so two refusals within one period are two.
+    pub rejected_commands: u64,
     /// Ship time (s).
     pub t_s: f64,
     /// North (m).
@@ -112,7 +115,7 @@ pub struct ShipState {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::RudderCommand::v5")
+    type_name("helmsman::RudderCommand::v6")
 )]
 #[repr(C)]
 pub struct RudderCommand {
@@ -180,7 +183,7 @@ pub mod command_flags {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::ObserverEstimate::v5")
+    type_name("helmsman::ObserverEstimate::v6")
 )]
 #[repr(C)]
 pub struct ObserverEstimate {
@@ -221,7 +224,7 @@ pub mod process_id {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::Heartbeat::v5")
+    type_name("helmsman::Heartbeat::v6")
 )]
 #[repr(C)]
 pub struct Heartbeat {
@@ -272,7 +275,7 @@ pub mod rt_flags {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::SupervisorRequest::v5")
+    type_name("helmsman::SupervisorRequest::v6")
 )]
 #[repr(C)]
 pub struct SupervisorRequest {

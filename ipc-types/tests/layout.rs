@@ -8,13 +8,14 @@ use ipc_types::*;
 
 #[test]
 fn ship_state_layout() {
-    assert_eq!(size_of::<ShipState>(), 152);
+    assert_eq!(size_of::<ShipState>(), 160);
     assert_eq!(align_of::<ShipState>(), 8);
     assert_eq!(offset_of!(ShipState, sequence), 8);
     assert_eq!(offset_of!(ShipState, late_command_latency_ns), 56);
-    assert_eq!(offset_of!(ShipState, t_s), 64);
-    assert_eq!(offset_of!(ShipState, rudder_rad), 128);
-    assert_eq!(offset_of!(ShipState, v_water_mps), 144);
+    assert_eq!(offset_of!(ShipState, rejected_commands), 64);
+    assert_eq!(offset_of!(ShipState, t_s), 72);
+    assert_eq!(offset_of!(ShipState, rudder_rad), 136);
+    assert_eq!(offset_of!(ShipState, v_water_mps), 152);
 }
 
 #[test]

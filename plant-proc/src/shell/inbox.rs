@@ -81,9 +81,11 @@ impl Book {
             s.late_command_sequence = seq;
             s.late_command_latency_ns = latency;
         }
-        if inbox.rejected.take().is_some() {
+        if inbox.rejected_count > inbox.rejected_reported {
             s.flags |= state_flags::COMMAND_REJECTED;
         }
+        inbox.rejected_reported = inbox.rejected_count;
+        s.rejected_commands = inbox.rejected_count;
     }
 
     /// Takes the supervisor's requests.
@@ -131,9 +133,12 @@ pub struct Inbox {
     /// and latency (ns), reported with the next state so the missed period has its
     /// true value in the loop histogram.
     pub late: Option<(u64, u64)>,
-    /// The sequence of the last command refused ([`command_acceptable`]), until
-    /// the next state reports it.
+    /// The sequence of the last command refused ([`command_acceptable`]).
     pub rejected: Option<u64>,
+    /// Commands refused so far.
+    pub rejected_count: u64,
+    /// Of them, those a state has already reported.
+    pub rejected_reported: u64,
 }
 
 impl Inbox {
@@ -142,6 +147,7 @@ impl Inbox {
             let at = monotonic_ns();
             if !command_acceptable(&c) {
                 self.rejected = Some(c.state_sequence);
+                self.rejected_count += 1;
                 return;
             }
             if c.state_sequence == k {

@@ -15,6 +15,10 @@ pub struct StateFaults {
     /// Misses counted by the plant's earlier runs (its counter starts at 0 again
     /// when it is restarted).
     misses_before_restart: u64,
+    /// Commands the plant has refused, over all its restarts.
+    rejected: u64,
+    /// Refusals counted by the plant's earlier runs.
+    rejected_before_restart: u64,
     /// Periods in a row run on a held command.
     held_in_a_row: u32,
     /// The steering inputs the sensors' state lacks, all reported.
@@ -31,6 +35,8 @@ impl StateFaults {
         StateFaults {
             misses: 0,
             misses_before_restart: 0,
+            rejected: 0,
+            rejected_before_restart: 0,
             held_in_a_row: 0,
             sensor_stale: 0,
             consecutive_miss_limit,
@@ -46,6 +52,7 @@ impl StateFaults {
     /// The plant was restarted: its counter starts from 0 again.
     pub fn plant_restarted(&mut self) {
         self.misses_before_restart = self.misses;
+        self.rejected_before_restart = self.rejected;
     }
 
     /// Adds the faults state `s` reports to `found`.
@@ -53,7 +60,14 @@ impl StateFaults {
         self.deadline_misses(s, found);
         self.sensors(s, found);
         self.misses_in_a_row(s, found);
-        if s.flags & state_flags::COMMAND_REJECTED != 0 {
+        self.rejected_commands(s, found);
+    }
+
+    /// One fault per command the plant refused: the state carries a running count,
+    /// so two refusals within one period are not merged into one.
+    fn rejected_commands(&mut self, s: &ShipState, found: &mut Vec<Found>) {
+        let total = self.rejected_before_restart + s.rejected_commands;
+        for _ in self.rejected..total {
             found.push(Found {
                 fault: Fault::BadCommand,
                 ship_s: Some(s.t_s),
@@ -63,6 +77,7 @@ impl StateFaults {
                 ),
             });
         }
+        self.rejected = self.rejected.max(total);
     }
 
     fn deadline_misses(&mut self, s: &ShipState, found: &mut Vec<Found>) {
@@ -135,5 +150,48 @@ impl StateFaults {
                 stale.join(", ")
             ),
         });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn state(sequence: u64, rejected_commands: u64) -> ShipState {
+        ShipState {
+            sequence,
+            rejected_commands,
+            ..ShipState::default()
+        }
+    }
+
+    fn refusals(found: &[Found]) -> usize {
+        found
+            .iter()
+            .filter(|f| matches!(f.fault, Fault::BadCommand))
+            .count()
+    }
+
+    #[test]
+    fn two_refusals_in_one_period_are_two_faults_and_survive_a_restart() {
+        let mut faults = StateFaults::new(0, 0.5);
+        let mut found = Vec::new();
+        faults.check(&state(1, 0), &mut found);
+        assert_eq!(refusals(&found), 0);
+        faults.check(&state(2, 2), &mut found);
+        assert_eq!(refusals(&found), 2);
+        faults.check(&state(3, 2), &mut found);
+        assert_eq!(
+            refusals(&found),
+            2,
+            "a count already reported is not reported again"
+        );
+        faults.plant_restarted();
+        faults.check(&state(4, 1), &mut found);
+        assert_eq!(
+            refusals(&found),
+            3,
+            "the restarted plant counts from 0 again"
+        );
     }
 }
