@@ -6,7 +6,8 @@ use std::time::Duration;
 
 use clap::Parser;
 use control_proc::process::{
-    command_sample, input_from, refusal_sample, steerable, ControllerProcessConfig,
+    command_sample, input_from, refusal_sample, state_in_order, steerable, ControllerProcessConfig,
+    LastSeen,
 };
 use control_proc::Controller;
 use ipc_types::{
@@ -86,6 +87,8 @@ fn control_loop(
     let mut delta_hat = cfg.initial_delta_hat;
     let mut estimate_seq: Option<u64> = None;
     let mut latest: Option<(ShipState, u64)> = None;
+    let mut last_seen: Option<LastSeen> = None;
+    let mut refused_states = 0u64;
     let mut lateness = 0u64;
     let mut stop = false;
     // The next state sequence to answer: the loop follows the plant's sequence, so
@@ -100,7 +103,18 @@ fn control_loop(
                     sleep_until_ns(timing.epoch_ns + tick * timing.period_ns + timing.offset_ns);
                 tick += 1;
             }
-            state_rx.drain(|s| latest = Some((s, monotonic_ns())));
+            state_rx.drain(|s| {
+                let now = monotonic_ns();
+                if state_in_order(&s, last_seen, now) {
+                    last_seen = Some(LastSeen {
+                        sequence: s.sequence,
+                        stamp_ns: s.publish_stamp_ns,
+                    });
+                    latest = Some((s, now));
+                } else {
+                    refused_states += 1;
+                }
+            });
             match latest {
                 Some((s, at)) if s.sequence >= next => break Some((s, at)),
                 _ => {}
@@ -156,6 +170,7 @@ fn control_loop(
             refusal_sample(&state, &ctl.state(), cfg.stale_input_rudder_rad, delta_hat)
         };
         c.state_received_ns = received_ns;
+        c.refused_states = refused_states;
         c.compute_ns = monotonic_ns() - t0;
         c.publish_stamp_ns = monotonic_ns();
         cmd_tx.send(c);

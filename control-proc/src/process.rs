@@ -96,6 +96,27 @@ pub fn steerable(s: &ShipState) -> bool {
         && s.flags & state_flags::STEERING_INPUTS == state_flags::STEERING_INPUTS
 }
 
+/// The last state a controller took in, to check the next one against.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LastSeen {
+    /// Its sequence.
+    pub sequence: u64,
+    /// Its publish stamp (ns).
+    pub stamp_ns: u64,
+}
+
+/// Whether state `s`, received at `now_ns` after `last`, is in order: its
+/// sequence not behind the last one's (a restarted plant publishes its first
+/// state again, so equal is in order), its stamp not older, and not from the
+/// future (the plant and the controller read the same monotonic clock). A jump
+/// forward is in order: it is how a loop that stalled catches up, and the plant
+/// counts the periods it missed.
+pub fn state_in_order(s: &ShipState, last: Option<LastSeen>, now_ns: u64) -> bool {
+    let after_last =
+        last.is_none_or(|l| s.sequence >= l.sequence && s.publish_stamp_ns >= l.stamp_ns);
+    after_last && s.publish_stamp_ns <= now_ns
+}
+
 /// The command answering a state the controller will not steer on: the safe
 /// rudder, flagged, with the controller's state `held` unchanged (no step was
 /// taken, so nothing adapts on stale data and a restart resumes from it).

@@ -1,9 +1,10 @@
 #![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on broken fixtures
 //! The controller steers only on a whole state: any field that is not a number,
 //! a foreign layout or a missing fresh flag makes the state one it will not steer
-//! on, and nothing else does.
+//! on, and nothing else does. A state that comes out of order (its sequence or
+//! stamp behind the last one's, or its stamp in the future) is not taken in.
 
-use control_proc::process::steerable;
+use control_proc::process::{state_in_order, steerable, LastSeen};
 use ipc_types::{state_flags, ShipState, LAYOUT_VERSION};
 use proptest::prelude::*;
 
@@ -44,5 +45,21 @@ proptest! {
         let no_heading = ShipState { flags: s.flags & !state_flags::HEADING_FRESH, ..s };
         prop_assert!(!steerable(&foreign));
         prop_assert!(!steerable(&no_heading));
+    }
+}
+
+proptest! {
+    /// A state is in order exactly when its sequence and stamp are not behind the
+    /// last one's and its stamp is not ahead of the receiver's clock.
+    #[test]
+    fn states_out_of_order_are_refused(
+        last_seq in 0u64..100, last_stamp in 0u64..1000,
+        seq in 0u64..100, stamp in 0u64..1000, now in 0u64..1000,
+    ) {
+        let last = LastSeen { sequence: last_seq, stamp_ns: last_stamp };
+        let s = ShipState { sequence: seq, publish_stamp_ns: stamp, ..good() };
+        let expected = seq >= last_seq && stamp >= last_stamp && stamp <= now;
+        prop_assert_eq!(state_in_order(&s, Some(last), now), expected);
+        prop_assert_eq!(state_in_order(&s, None, now), stamp <= now);
     }
 }

@@ -86,6 +86,8 @@ pub struct ShipState {
     /// Commands the plant has refused so far (not finite, beyond its limit, or of
     /// another layout): a count, so two refusals within one period are two.
     pub rejected_commands: u64,
+    /// Why the last of them was refused: a [`rejection`] code (0 if none was).
+    pub last_rejection: u64,
     /// Ship time (s).
     pub t_s: f64,
     /// North (m).
@@ -165,6 +167,38 @@ pub struct RudderCommand {
     pub along_m: f64,
     /// h_hat after this step's adaptation, so a restarted controller resumes exactly.
     pub h_hat_next: f64,
+    /// States this controller process has refused so far (a sequence that went
+    /// back, a stamp older than its predecessor's or from the future).
+    pub refused_states: u64,
+}
+
+/// Why the plant refused a command: values of [`ShipState::last_rejection`].
+pub mod rejection {
+    /// The command or its demand is not a finite number.
+    pub const NOT_FINITE: u64 = 1;
+    /// The command is beyond 90 deg.
+    pub const BEYOND_LIMIT: u64 = 2;
+    /// The sample has another layout version.
+    pub const LAYOUT: u64 = 3;
+    /// It answers a state that has not been published yet.
+    pub const FUTURE_STATE: u64 = 4;
+    /// It answers the current state but carries another state's stamp.
+    pub const WRONG_STAMP: u64 = 5;
+    /// A second command for the same state (the first one stands).
+    pub const DUPLICATE: u64 = 6;
+
+    /// The reason in words, for the supervisor's events.
+    pub fn describe(code: u64) -> &'static str {
+        match code {
+            NOT_FINITE => "not a finite number",
+            BEYOND_LIMIT => "beyond 90 deg",
+            LAYOUT => "of another layout",
+            FUTURE_STATE => "for a state not yet published",
+            WRONG_STAMP => "with a stamp that is not its state's",
+            DUPLICATE => "a second command for the same state",
+            _ => "for an unknown reason",
+        }
+    }
 }
 
 /// Flags of [`RudderCommand::flags`].

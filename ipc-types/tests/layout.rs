@@ -8,24 +8,26 @@ use ipc_types::*;
 
 #[test]
 fn ship_state_layout() {
-    assert_eq!(size_of::<ShipState>(), 160);
+    assert_eq!(size_of::<ShipState>(), 168);
     assert_eq!(align_of::<ShipState>(), 8);
     assert_eq!(offset_of!(ShipState, sequence), 8);
     assert_eq!(offset_of!(ShipState, late_command_latency_ns), 56);
     assert_eq!(offset_of!(ShipState, rejected_commands), 64);
-    assert_eq!(offset_of!(ShipState, t_s), 72);
-    assert_eq!(offset_of!(ShipState, rudder_rad), 136);
-    assert_eq!(offset_of!(ShipState, v_water_mps), 152);
+    assert_eq!(offset_of!(ShipState, last_rejection), 72);
+    assert_eq!(offset_of!(ShipState, t_s), 80);
+    assert_eq!(offset_of!(ShipState, rudder_rad), 144);
+    assert_eq!(offset_of!(ShipState, v_water_mps), 160);
 }
 
 #[test]
 fn rudder_command_layout() {
-    assert_eq!(size_of::<RudderCommand>(), 176);
+    assert_eq!(size_of::<RudderCommand>(), 184);
     assert_eq!(align_of::<RudderCommand>(), 8);
     assert_eq!(offset_of!(RudderCommand, state_sequence), 8);
     assert_eq!(offset_of!(RudderCommand, command_rad), 56);
     assert_eq!(offset_of!(RudderCommand, along_m), 160);
     assert_eq!(offset_of!(RudderCommand, h_hat_next), 168);
+    assert_eq!(offset_of!(RudderCommand, refused_states), 176);
 }
 
 #[test]

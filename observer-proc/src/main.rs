@@ -11,8 +11,8 @@ use ipc_types::{
     SupervisorRequest,
 };
 use observer_proc::process::{
-    command_usable, current_estimate, estimate_sample, held_sample, input_from,
-    ObserverProcessConfig,
+    command_usable, current_estimate, estimate_sample, held_sample, input_from, turn_of,
+    ObserverProcessConfig, Turn,
 };
 use observer_proc::Ftdo;
 use rt_shell::ipc::{termination_requested, Heartbeats, IpcNode, Receiver, Sender};
@@ -128,11 +128,18 @@ fn observer_loop(
                     commands.pop_front();
                 }
             }
-            if let Some(&(c, at)) = commands.front() {
-                if let Some(s) = states.iter().find(|s| s.sequence == c.state_sequence) {
-                    commands.pop_front();
-                    break Some((c, at, *s));
+            // Copies, commands come back and forged stamps go; the first command
+            // whose state is here is the next update.
+            commands.retain(|(c, _)| turn_of(c, done, &states) != Turn::Drop);
+            let ready = commands.iter().enumerate().find_map(|(i, (c, at))| {
+                match turn_of(c, done, &states) {
+                    Turn::Use(s) => Some((i, *c, *at, s)),
+                    Turn::Drop | Turn::Wait => None,
                 }
+            });
+            if let Some((i, c, at, s)) = ready {
+                commands.remove(i);
+                break Some((c, at, s));
             }
             req_rx.drain(|r| stop |= r.request == request::STOP);
             if stop

@@ -90,6 +90,45 @@ pub fn command_usable(c: &RudderCommand) -> bool {
             .all(|v| v.is_finite())
 }
 
+/// What the observer does with a command waiting for its update.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Turn {
+    /// Update on it with this state.
+    Use(ShipState),
+    /// Drop it: it answers a state already done (a copy, or one come back), or
+    /// carries a stamp that is not its state's.
+    Drop,
+    /// Keep it until its state arrives.
+    Wait,
+}
+
+/// What to do with command `c` when `done` commands are done and `states` were
+/// seen. A restarted observer's first state is made from its configuration and
+/// has no stamp (0): any stamp answers it.
+pub fn turn_of<'a>(
+    c: &RudderCommand,
+    done: u64,
+    states: impl IntoIterator<Item = &'a ShipState>,
+) -> Turn {
+    if c.state_sequence < done {
+        return Turn::Drop;
+    }
+    let mut seen = false;
+    for s in states {
+        if s.sequence == c.state_sequence {
+            if s.publish_stamp_ns == c.state_stamp_ns || s.publish_stamp_ns == 0 {
+                return Turn::Use(*s);
+            }
+            seen = true;
+        }
+    }
+    if seen {
+        Turn::Drop
+    } else {
+        Turn::Wait
+    }
+}
+
 /// The estimate for command `c` when it cannot update the observer: `last`
 /// again, answering `c`.
 pub fn held_sample(last: &ObserverEstimate, c: &RudderCommand) -> ObserverEstimate {
@@ -170,5 +209,29 @@ mod tests {
         };
         let e = held_sample(&last, &command());
         assert_eq!((e.command_sequence, e.delta_hat, e.q), (7, 0.002, 1.5));
+    }
+
+    #[test]
+    fn copies_stale_answers_and_forged_stamps_are_dropped_and_early_ones_wait() {
+        let state = |sequence, publish_stamp_ns| ShipState {
+            sequence,
+            publish_stamp_ns,
+            ..ShipState::default()
+        };
+        let states = [state(6, 600), state(7, 700)];
+        let answer = |state_sequence, state_stamp_ns| RudderCommand {
+            state_sequence,
+            state_stamp_ns,
+            ..command()
+        };
+        assert_eq!(turn_of(&answer(7, 700), 7, &states), Turn::Use(states[1]));
+        assert_eq!(turn_of(&answer(7, 700), 8, &states), Turn::Drop, "done");
+        assert_eq!(turn_of(&answer(7, 699), 7, &states), Turn::Drop, "forged");
+        assert_eq!(turn_of(&answer(8, 800), 7, &states), Turn::Wait);
+        let restarted = [state(7, 0)];
+        assert!(matches!(
+            turn_of(&answer(7, 123), 7, &restarted),
+            Turn::Use(_)
+        ));
     }
 }

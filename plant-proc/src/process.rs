@@ -5,7 +5,7 @@
 
 use std::path::PathBuf;
 
-use ipc_types::{state_flags, ShipState, LAYOUT_VERSION};
+use ipc_types::{rejection, state_flags, RudderCommand, ShipState, LAYOUT_VERSION};
 use serde::{Deserialize, Serialize};
 
 use crate::{
@@ -36,18 +36,120 @@ pub struct PlantProcessConfig {
     /// Sequence of `initial` (0, or the state a restarted plant resumes from).
     #[serde(default)]
     pub start_sequence: u64,
+    /// The publish stamp state `start_sequence` had before a restart (ns): a
+    /// command answering that publication is still an answer.
+    #[serde(default)]
+    pub resumed_state_stamp_ns: Option<u64>,
 }
 
 /// No rudder turns beyond a right angle: a command past it is not a command.
 pub const MAX_RUDDER_COMMAND_RAD: f64 = std::f64::consts::FRAC_PI_2;
 
-/// Whether a plant may apply command `c`: of this layout, finite, within a right
-/// angle (the steering gear then limits it to the ship's own maximum). A command
-/// that is not is refused and the last good one held, as if it had not come.
-pub fn command_acceptable(c: &ipc_types::RudderCommand) -> bool {
-    c.layout_version == LAYOUT_VERSION
-        && c.command_rad.is_finite()
-        && c.command_rad.abs() <= MAX_RUDDER_COMMAND_RAD
+/// Whether a plant may apply command `c` for what it says: of this layout, finite,
+/// within a right angle (the steering gear then limits it to the ship's own
+/// maximum). A command that is not is refused and the last good one held, as if it
+/// had not come.
+pub fn command_acceptable(c: &RudderCommand) -> bool {
+    value_fault(c).is_none()
+}
+
+fn value_fault(c: &RudderCommand) -> Option<u64> {
+    if c.layout_version != LAYOUT_VERSION {
+        Some(rejection::LAYOUT)
+    } else if !c.command_rad.is_finite() {
+        Some(rejection::NOT_FINITE)
+    } else if c.command_rad.abs() > MAX_RUDDER_COMMAND_RAD {
+        Some(rejection::BEYOND_LIMIT)
+    } else {
+        None
+    }
+}
+
+/// Published stamps a plant keeps to check late commands against: 64 periods.
+pub const STAMPS_KEPT: usize = 64;
+
+/// The states a plant has published, as far as its commands must match them:
+/// the one being answered and the stamps of the last [`STAMPS_KEPT`].
+#[derive(Debug, Clone)]
+pub struct Published {
+    /// The latest state's sequence, if one was published.
+    latest: Option<u64>,
+    /// The first sequence this plant published.
+    first: u64,
+    /// Publish stamps (ns) by sequence modulo [`STAMPS_KEPT`].
+    stamps: [u64; STAMPS_KEPT],
+    /// The stamp the first state had when a plant before a restart published it:
+    /// the controller may have answered that publication.
+    earlier_stamp_ns: Option<u64>,
+    /// The latest state has been answered.
+    answered: bool,
+}
+
+impl Default for Published {
+    fn default() -> Published {
+        Published::resuming(None)
+    }
+}
+
+impl Published {
+    /// Nothing published yet; `earlier_stamp_ns` as for [`Published::earlier_stamp_ns`].
+    pub fn resuming(earlier_stamp_ns: Option<u64>) -> Published {
+        Published {
+            latest: None,
+            first: 0,
+            stamps: [0; STAMPS_KEPT],
+            earlier_stamp_ns,
+            answered: false,
+        }
+    }
+
+    /// State `sequence` was published at `stamp_ns`.
+    pub fn publish(&mut self, sequence: u64, stamp_ns: u64) {
+        if self.latest.is_none() {
+            self.first = sequence;
+        }
+        self.latest = Some(sequence);
+        self.stamps[(sequence % STAMPS_KEPT as u64) as usize] = stamp_ns;
+        self.answered = false;
+    }
+
+    /// The latest state has its command.
+    pub fn answer(&mut self) {
+        self.answered = true;
+    }
+
+    /// Whether `stamp_ns` is one state `k` was published with, or `None` when
+    /// `k` is too old to tell.
+    fn stamp_matches(&self, k: u64, stamp_ns: u64) -> Option<bool> {
+        let latest = self.latest?;
+        if k < self.first || latest - k >= STAMPS_KEPT as u64 {
+            return None;
+        }
+        let earlier = k == self.first && self.earlier_stamp_ns == Some(stamp_ns);
+        Some(earlier || self.stamps[(k % STAMPS_KEPT as u64) as usize] == stamp_ns)
+    }
+
+    /// Why command `c` must not be applied ([`rejection`] code), or `None`. A
+    /// command for an earlier state is never applied (it came late, and only
+    /// its latency counts), but it must still be an answer to that state.
+    pub fn fault(&self, c: &RudderCommand) -> Option<u64> {
+        if let Some(code) = value_fault(c) {
+            return Some(code);
+        }
+        let Some(latest) = self.latest else {
+            return Some(rejection::FUTURE_STATE);
+        };
+        if c.state_sequence > latest {
+            return Some(rejection::FUTURE_STATE);
+        }
+        if self.stamp_matches(c.state_sequence, c.state_stamp_ns) == Some(false) {
+            Some(rejection::WRONG_STAMP)
+        } else if c.state_sequence == latest && self.answered {
+            Some(rejection::DUPLICATE)
+        } else {
+            None
+        }
+    }
 }
 
 /// The plant state in a state sample: what a restarted plant resumes from.

@@ -143,6 +143,7 @@ impl Scenario {
             steps_per_period: self.plant_steps_per_period() as u32,
             periods,
             start_sequence: 0,
+            resumed_state_stamp_ns: None,
         }
     }
 
@@ -197,6 +198,7 @@ impl Scenario {
             initial_order_rad: self.file.initial.rudder_deg.to_radians(),
             safe_order_rad: self.stale_input_rudder_deg().to_radians(),
             start_sequence: 0,
+            resumed_state_stamp_ns: None,
         })
     }
 

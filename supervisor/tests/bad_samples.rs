@@ -1,18 +1,22 @@
 #![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on broken fixtures
-//! A real run with a lying controller in the controller's place (the test-only
-//! fixture `liar-controller`): its NaN, absurd and foreign-layout commands are
-//! refused by the plant, each recorded, the last good command held, and the ship
-//! keeps a finite state with its rudder inside the gear's limit.
+//! Real runs with the test-only fixture `liar-controller` in the controller's
+//! place: its lies (NaN, absurd, foreign-layout commands, answers to states not
+//! yet published, stamps that are not their state's) and its floods are refused
+//! by the plant, each counted, the last good command held, and the ship keeps a
+//! finite state with its rudder inside the gear's limit. A controller that will
+//! not stop is ended by the ladder's SIGKILL.
 
 mod common;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::process::Output;
 use std::time::Duration;
 
 use common::{prefix, supervisor, temp_dir, watchdog};
 
-#[test]
-fn a_lying_controller_is_refused_and_the_ship_comes_to_no_harm() {
+/// Runs `args` with `liar-controller` (in `mode`) as the controller; returns the
+/// supervisor's output and the run's folder.
+fn run_with_liar(mode: &str, tag: &str, args: &[&str], limit: Duration) -> (Output, PathBuf) {
     let real = Path::new(env!("CARGO_BIN_EXE_supervisor"))
         .parent()
         .unwrap();
@@ -22,7 +26,7 @@ fn a_lying_controller_is_refused_and_the_ship_comes_to_no_harm() {
         "{} is missing: run the tests with `cargo test --workspace`",
         liar.display()
     );
-    let bins = temp_dir("liar-bins");
+    let bins = temp_dir(&format!("{tag}-bins"));
     for (name, target) in [
         ("plant-proc", real.join("plant-proc")),
         ("observer-proc", real.join("observer-proc")),
@@ -30,35 +34,38 @@ fn a_lying_controller_is_refused_and_the_ship_comes_to_no_harm() {
     ] {
         std::os::unix::fs::symlink(target, bins.join(name)).unwrap();
     }
-    let out = temp_dir("liar");
+    let out = temp_dir(tag);
     let run = supervisor()
-        .args(["run", "--duration-s", "60", "--bin-dir"])
+        .arg("run")
+        .args(args)
+        .arg("--bin-dir")
         .arg(&bins)
         .arg("--out")
         .arg(&out)
-        .args(["--prefix", &prefix("liar")])
+        .args(["--prefix", &prefix(tag)])
+        .env("LIAR_MODE", mode)
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    let o = watchdog(run, Duration::from_secs(60));
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    // The fixture lies about these commands (see its source).
-    let lies = (0..600u64)
-        .filter(|k| k % 7 == 3 || k % 11 == 5 || k % 13 == 6)
-        .count();
-    let events = std::fs::read_to_string(out.join("events.jsonl")).unwrap();
-    let refused = events
-        .lines()
-        .filter(|l| l.contains("\"bad_command\""))
-        .count();
-    assert_eq!(refused, lies, "one refusal recorded per lie");
-    let s = common::summary(&out);
-    assert_eq!(
-        s["faults"]["bad_commands"].as_u64().unwrap() as usize,
-        lies,
-        "{s}"
+    (watchdog(run, limit), out)
+}
+
+/// A run of `duration_s` with the liar in `mode`, which must succeed.
+fn run_to_the_end(mode: &str, tag: &str, duration_s: &str) -> PathBuf {
+    let (o, out) = run_with_liar(
+        mode,
+        tag,
+        &["--duration-s", duration_s],
+        Duration::from_secs(60),
     );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    out
+}
+
+/// Every row's position and heading finite, and its applied rudder (column 8)
+/// within the Tianjin's 35 deg; returns the number of rows.
+fn the_ship_came_to_no_harm(out: &Path) -> usize {
     let text = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
     let mut rows = 0;
     for line in text.lines().skip(1) {
@@ -66,8 +73,6 @@ fn a_lying_controller_is_refused_and_the_ship_comes_to_no_harm() {
             .split(',')
             .map(|v| v.parse().unwrap_or(f64::NAN))
             .collect();
-        // x, y, heading and the applied rudder (column 8): finite, and the rudder
-        // within the Tianjin's 35 deg.
         assert!(
             c[1].is_finite() && c[2].is_finite() && c[3].is_finite(),
             "{line}"
@@ -75,5 +80,76 @@ fn a_lying_controller_is_refused_and_the_ship_comes_to_no_harm() {
         assert!(c[8].abs() <= 35.0 + 1e-9, "{line}");
         rows += 1;
     }
-    assert_eq!(rows, 600);
+    rows
+}
+
+fn events_of(out: &Path, kind: &str) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(out.join("events.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .filter(|e| e["kind"] == kind)
+        .collect()
+}
+
+#[test]
+fn a_lying_controller_is_refused_and_the_ship_comes_to_no_harm() {
+    let out = run_to_the_end("lies", "liar", "60");
+    let lies = (0..600u64).filter(|&k| fixtures::lies_about(k)).count() as u64;
+    let refused: u64 = events_of(&out, "bad_command")
+        .iter()
+        .map(|e| e["count"].as_u64().unwrap())
+        .sum();
+    assert_eq!(refused, lies, "one refusal counted per lie");
+    let s = common::summary(&out);
+    assert_eq!(s["faults"]["bad_commands"].as_u64().unwrap(), lies, "{s}");
+    // Each kind of lie is named in some event.
+    let details: String = events_of(&out, "bad_command")
+        .iter()
+        .map(|e| e["detail"].as_str().unwrap().to_string())
+        .collect();
+    for reason in [
+        "not a finite number",
+        "for a state not yet published",
+        "stamp",
+    ] {
+        assert!(details.contains(reason), "no refusal {reason}: {details}");
+    }
+    assert_eq!(the_ship_came_to_no_harm(&out), 600);
+}
+
+#[test]
+fn a_flood_of_commands_is_refused_in_one_event_per_state_and_the_true_ones_steer() {
+    let out = run_to_the_end("flood", "flood", "30");
+    let s = common::summary(&out);
+    let refused = s["faults"]["bad_commands"].as_u64().unwrap();
+    let events = events_of(&out, "bad_command").len();
+    // Every false command is refused, but one event per state reports them.
+    assert!(refused >= 300 * fixtures::FLOOD as u64 / 2, "{s}");
+    assert!(events <= 301, "{events} bad_command events for 300 states");
+    assert_eq!(the_ship_came_to_no_harm(&out), 300);
+    // Only a command answering its state, first of its kind, is applied: the
+    // misses are those a true run has, not one per flood.
+    assert!(s["deadline_misses"].as_u64().unwrap() < 30, "{s}");
+}
+
+#[test]
+fn a_controller_deaf_to_stop_and_sigterm_is_killed_by_the_ladder() {
+    let (o, out) = run_with_liar(
+        "deaf",
+        "deaf",
+        &["--duration-s", "10"],
+        Duration::from_secs(60),
+    );
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    for kind in ["stop_request", "sigterm", "sigkill"] {
+        assert_eq!(events_of(&out, kind).len(), 1, "{kind}: {stderr}");
+    }
+    // Killed by a signal (exit code -1), and nothing of the run left running;
+    // the run itself was complete.
+    let s = common::summary(&out);
+    assert_eq!(s["exit_codes"]["controller"], -1, "{s}");
+    assert_eq!(s["completed"], true, "{s}");
+    assert!(common::processes_of_run(&out).is_empty());
+    assert_eq!(the_ship_came_to_no_harm(&out), 100);
 }

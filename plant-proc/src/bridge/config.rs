@@ -98,6 +98,9 @@ pub struct BridgeProcessConfig {
     /// First state sequence (0, or where a restarted bridge resumes).
     #[serde(default)]
     pub start_sequence: u64,
+    /// The publish stamp state `start_sequence` had before a restart (ns).
+    #[serde(default)]
+    pub resumed_state_stamp_ns: Option<u64>,
 }
 
 /// Where the sentences come from.

@@ -6,7 +6,7 @@ use std::time::Duration;
 use ipc_types::{
     exit_code, request, service, state_flags, RudderCommand, ShipState, SupervisorRequest,
 };
-use plant_proc::process::command_acceptable;
+use plant_proc::process::Published;
 use rt_shell::ipc::{IpcError, IpcNode, Receiver, Sender, WaitMode};
 use rt_shell::{monotonic_ns, TimingArgs};
 
@@ -86,6 +86,7 @@ impl Book {
         }
         inbox.rejected_reported = inbox.rejected_count;
         s.rejected_commands = inbox.rejected_count;
+        s.last_rejection = inbox.last_rejection;
     }
 
     /// Takes the supervisor's requests.
@@ -133,24 +134,44 @@ pub struct Inbox {
     /// and latency (ns), reported with the next state so the missed period has its
     /// true value in the loop histogram.
     pub late: Option<(u64, u64)>,
-    /// The sequence of the last command refused ([`command_acceptable`]).
+    /// The states published, which commands must answer.
+    pub published: Published,
+    /// The sequence of the last command refused ([`Published::fault`]).
     pub rejected: Option<u64>,
     /// Commands refused so far.
     pub rejected_count: u64,
+    /// Why the last one was ([`ipc_types::rejection`]).
+    pub last_rejection: u64,
     /// Of them, those a state has already reported.
     pub rejected_reported: u64,
 }
 
 impl Inbox {
+    /// An inbox whose first state had `resumed_stamp_ns` when a plant before a
+    /// restart published it.
+    pub fn resuming(resumed_stamp_ns: Option<u64>) -> Inbox {
+        Inbox {
+            published: Published::resuming(resumed_stamp_ns),
+            ..Inbox::default()
+        }
+    }
+
+    /// State `s` is published: commands now answer it.
+    pub fn published(&mut self, s: &ShipState) {
+        self.published.publish(s.sequence, s.publish_stamp_ns);
+    }
+
     fn take(&mut self, rx: &Receiver<RudderCommand>, k: u64) {
         rx.drain(|c| {
             let at = monotonic_ns();
-            if !command_acceptable(&c) {
+            if let Some(code) = self.published.fault(&c) {
                 self.rejected = Some(c.state_sequence);
                 self.rejected_count += 1;
+                self.last_rejection = code;
                 return;
             }
             if c.state_sequence == k {
+                self.published.answer();
                 self.pending = Some((c, at));
             } else if c.state_sequence < k {
                 self.late = Some((c.state_sequence, at.saturating_sub(c.state_stamp_ns)));

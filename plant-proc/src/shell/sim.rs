@@ -52,7 +52,7 @@ fn plant_loop(
     } = links;
     let mut book = Book::new(cfg.initial.rudder_rad);
     let mut last = PeriodOutcome::default();
-    let mut inbox = Inbox::default();
+    let mut inbox = Inbox::resuming(cfg.resumed_state_stamp_ns);
     let mut integrate_ns = 0u64;
     // Tick 0 is the common epoch: every process has had the start-up time to open
     // its services by then.
@@ -63,6 +63,7 @@ fn plant_loop(
         book.stamp(&mut s, &mut inbox);
         s.publish_stamp_ns = monotonic_ns();
         state_tx.send(s);
+        inbox.published(&s);
         // Integrating the last period plus building and sending this state.
         let compute = integrate_ns + (monotonic_ns() - t0);
         beat_tx.stepped(k, compute, book.lateness_ns, k == cfg.periods);

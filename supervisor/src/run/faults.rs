@@ -20,6 +20,9 @@ pub enum EventKind {
     ConsecutiveMisses,
     /// The plant refused a command.
     BadCommand,
+    /// A state out of order: its sequence went back or jumped, its stamp went
+    /// back, or the controller refused it.
+    BadState,
     /// A process stopped sending heartbeats.
     Hung,
     /// A process exited before finishing its run.
@@ -42,12 +45,13 @@ pub enum EventKind {
 
 impl EventKind {
     /// Every kind, for the README's table and its test.
-    pub const ALL: [EventKind; 14] = [
+    pub const ALL: [EventKind; 15] = [
         EventKind::DeadlineMiss,
         EventKind::SaturationFault,
         EventKind::SensorStale,
         EventKind::ConsecutiveMisses,
         EventKind::BadCommand,
+        EventKind::BadState,
         EventKind::Hung,
         EventKind::Died,
         EventKind::Interrupted,
@@ -116,6 +120,10 @@ pub struct Event {
     pub process: Option<Process>,
     /// Details.
     pub detail: String,
+    /// How many of it this event stands for (commands refused, periods missed in
+    /// one state's report), so that a flood makes one event per state, not one per
+    /// sample.
+    pub count: u64,
     /// What the supervisor did.
     pub action: Action,
 }
@@ -162,6 +170,8 @@ pub enum Fault {
     ConsecutiveMisses,
     /// A command the plant refused.
     BadCommand,
+    /// A state out of order, or refused by the controller.
+    BadState,
     /// A process exited before its end.
     Died(Process),
     /// A process fell silent.
@@ -177,6 +187,7 @@ impl Fault {
             Fault::SensorStale => EventKind::SensorStale,
             Fault::ConsecutiveMisses => EventKind::ConsecutiveMisses,
             Fault::BadCommand => EventKind::BadCommand,
+            Fault::BadState => EventKind::BadState,
             Fault::Died(_) => EventKind::Died,
             Fault::Hung(_) => EventKind::Hung,
         }
@@ -260,6 +271,7 @@ pub fn decide(fault: Fault, opts: &RunOptions, restarts_used: u32) -> Decision {
         Fault::SensorStale => by_policy(opts.on_sensor_stale),
         Fault::ConsecutiveMisses => by_policy(opts.on_consecutive_misses),
         Fault::BadCommand => by_policy(opts.on_bad_command),
+        Fault::BadState => by_policy(opts.on_bad_state),
         Fault::Died(p) | Fault::Hung(p) if restarts_used < opts.max_restarts => {
             Decision::Restart(p)
         }
@@ -351,15 +363,16 @@ mod tests {
                 EventKind::SensorStale => 2,
                 EventKind::ConsecutiveMisses => 3,
                 EventKind::BadCommand => 4,
-                EventKind::Hung => 5,
-                EventKind::Died => 6,
-                EventKind::Interrupted => 7,
-                EventKind::Restart => 8,
-                EventKind::SafeState => 9,
-                EventKind::StopRequest => 10,
-                EventKind::Sigterm => 11,
-                EventKind::Sigkill => 12,
-                EventKind::Exit => 13,
+                EventKind::BadState => 5,
+                EventKind::Hung => 6,
+                EventKind::Died => 7,
+                EventKind::Interrupted => 8,
+                EventKind::Restart => 9,
+                EventKind::SafeState => 10,
+                EventKind::StopRequest => 11,
+                EventKind::Sigterm => 12,
+                EventKind::Sigkill => 13,
+                EventKind::Exit => 14,
             };
             assert_eq!(at, i);
         }

@@ -349,6 +349,7 @@ impl ConfigSource<'_> {
                 let mut cfg = s.bridge_config(self.periods).context("bridge settings")?;
                 if let Some(st) = samples.states.values().next_back() {
                     cfg.start_sequence = st.sequence;
+                    cfg.resumed_state_stamp_ns = Some(st.publish_stamp_ns);
                 }
                 if let Some(c) = samples.commands.values().next_back() {
                     cfg.initial_order_rad = c.command_rad;
@@ -360,6 +361,7 @@ impl ConfigSource<'_> {
                 if let Some(st) = samples.states.values().next_back() {
                     cfg.initial = plant_proc::process::state_from_sample(st);
                     cfg.start_sequence = st.sequence;
+                    cfg.resumed_state_stamp_ns = Some(st.publish_stamp_ns);
                 }
                 toml::to_string(&cfg)?
             }

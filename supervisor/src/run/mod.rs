@@ -19,6 +19,7 @@ pub mod launch;
 pub mod options;
 pub mod outputs;
 pub mod process;
+pub mod sample_order;
 pub mod state_faults;
 pub mod stop;
 pub mod sweep;
@@ -270,13 +271,19 @@ impl Running<'_> {
         let heartbeat_timeout = hang_timeout(self.opts, plan.period_ms);
         let grace_startup = Duration::from_millis(self.opts.startup_ms) + heartbeat_timeout;
         let mut last_status = Instant::now();
+        let mut all_finished_at: Option<Instant> = None;
         loop {
             self.inputs.states.wait(Duration::from_millis(2));
             w.drain(&self.inputs);
             w.close_interval(false);
             self.find_exits(w);
-            if Process::ALL.iter().all(|p| w.health[*p].finished) && self.children.all_exited() {
-                return Ok(StopReason::Finished);
+            if Process::ALL.iter().all(|p| w.health[*p].finished) {
+                // A process that finished its run but does not exit is left to the
+                // stop ladder after the hang timeout, not waited for for ever.
+                let since = *all_finished_at.get_or_insert_with(Instant::now);
+                if self.children.all_exited() || since.elapsed() > heartbeat_timeout {
+                    return Ok(StopReason::Finished);
+                }
             }
             if w.started.elapsed() > grace_startup {
                 self.find_hung(w, heartbeat_timeout);
@@ -313,6 +320,7 @@ impl Running<'_> {
                     fault: Fault::Died(p),
                     ship_s: w.ship_s(),
                     detail: format!("exited with code {code} before finishing its run"),
+                    count: 1,
                 });
             } else {
                 w.event(
@@ -334,6 +342,7 @@ impl Running<'_> {
                     fault: Fault::Hung(p),
                     ship_s: w.ship_s(),
                     detail: format!("no heartbeat for {} ms", timeout.as_millis()),
+                    count: 1,
                 });
             }
         }
@@ -384,6 +393,10 @@ impl Running<'_> {
             w.drain(&self.inputs);
             w.plant_restarted();
         }
+        if p == Process::Controller {
+            w.drain(&self.inputs);
+            w.controller_restarted();
+        }
         let attempt = self.restarts;
         let text = self.source.resume(p, &w.samples)?;
         let path = write_config(
@@ -430,6 +443,7 @@ fn record(w: &mut Watch, f: &Found, action: Action) {
     let process = match f.fault {
         Fault::DeadlineMiss | Fault::SensorStale | Fault::ConsecutiveMisses => Some(Process::Plant),
         Fault::Saturation | Fault::BadCommand => Some(Process::Controller),
+        Fault::BadState => Some(Process::Plant),
         Fault::Died(p) | Fault::Hung(p) => Some(p),
     };
     w.events.push(faults::Event {
@@ -438,6 +452,7 @@ fn record(w: &mut Watch, f: &Found, action: Action) {
         kind: f.fault.event_kind(),
         process,
         detail: f.detail.clone(),
+        count: f.count,
         action,
     });
 }

@@ -69,6 +69,10 @@ pub struct RunOptions {
     /// another layout); it holds the last good one meanwhile.
     #[arg(long, value_enum, default_value_t = Policy::Record)]
     pub on_bad_command: Policy,
+    /// What to do when a state comes out of order (its sequence goes back or jumps,
+    /// its stamp goes back) or the controller refuses one.
+    #[arg(long, value_enum, default_value_t = Policy::Record)]
+    pub on_bad_state: Policy,
     /// What to do when misses reach --consecutive-miss-limit in a row.
     #[arg(long, value_enum, default_value_t = Policy::SafeMidships)]
     pub on_consecutive_misses: Policy,

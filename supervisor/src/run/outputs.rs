@@ -45,6 +45,9 @@ pub struct Summary {
     pub deadline_misses: u64,
     /// How the missed periods are in the loop histogram (every one is).
     pub missed_periods: MissedPeriods,
+    /// States the supervisor never received: the gaps in their sequence (the
+    /// soak's "zero lost samples").
+    pub lost_states: u64,
     /// Faults by kind.
     pub faults: FaultCounts,
     /// Whether the run ended as planned.
@@ -157,6 +160,8 @@ pub struct FaultCounts {
     pub consecutive_misses: usize,
     /// Commands the plant refused.
     pub bad_commands: usize,
+    /// States out of order, or refused by the controller.
+    pub bad_states: usize,
     /// Processes that died before their end.
     pub died: usize,
     /// Processes that fell silent.
@@ -179,6 +184,7 @@ impl FaultCounts {
                 EventKind::SensorStale => &mut c.sensor_stale,
                 EventKind::ConsecutiveMisses => &mut c.consecutive_misses,
                 EventKind::BadCommand => &mut c.bad_commands,
+                EventKind::BadState => &mut c.bad_states,
                 EventKind::Died => &mut c.died,
                 EventKind::Hung => &mut c.hung,
                 EventKind::Restart => &mut c.restarts,
@@ -189,7 +195,11 @@ impl FaultCounts {
                 | EventKind::Sigkill
                 | EventKind::Exit => continue,
             };
-            *slot += 1;
+            // One event may stand for several refused commands or bad states.
+            *slot += match e.kind {
+                EventKind::BadCommand | EventKind::BadState => e.count as usize,
+                _ => 1,
+            };
         }
         c
     }
@@ -227,6 +237,7 @@ pub fn summary(
         periods_completed: w.samples.rows.len() as u64,
         deadline_misses: w.misses(),
         missed_periods: w.missed,
+        lost_states: w.order.lost_states(),
         faults: FaultCounts::of(&w.events),
         completed: reason == StopReason::Finished,
         stop_reason: reason,
@@ -302,7 +313,7 @@ pub fn table(s: &Summary) -> String {
         t.row(std::iter::once(name.to_string()).chain(p.values.cells()));
     }
     format!(
-        "Loop: {} on {} ({} schedule, {} wait), {:.2} ms period = {:.0}x real time\n  periods {} of {}, {status}; the processes kept {:.2} cores busy\n  deadline misses {} (in the loop histogram: {} at their late arrival, {} never arrived, at their hold time)\n  faults: saturation {}, sensor {}, process {} (died {}, hung {}), restarts {}, safe states {}\n  real-time: requested {}, in force {:?}\n{}\n  wall time {:.1} s",
+        "Loop: {} on {} ({} schedule, {} wait), {:.2} ms period = {:.0}x real time\n  periods {} of {}, {status}; the processes kept {:.2} cores busy\n  deadline misses {} (in the loop histogram: {} at their late arrival, {} never arrived, at their hold time)\n  faults: saturation {}, sensor {}, bad commands {}, bad states {} (states lost {}), process {} (died {}, hung {}), restarts {}, safe states {}\n  real-time: requested {}, in force {:?}\n{}\n  wall time {:.1} s",
         s.controller,
         s.scenario.display(),
         format!("{:?}", s.schedule).to_lowercase(),
@@ -317,6 +328,9 @@ pub fn table(s: &Summary) -> String {
         s.missed_periods.never_arrived,
         s.faults.saturation,
         s.faults.sensor_stale,
+        s.faults.bad_commands,
+        s.faults.bad_states,
+        s.lost_states,
         s.faults.process(),
         s.faults.died,
         s.faults.hung,

@@ -2,7 +2,7 @@
 //! the plant's restarts), misses in a row, commands the plant refused, and the
 //! sensors' stale steering inputs.
 
-use ipc_types::{state_flags, ShipState};
+use ipc_types::{rejection, state_flags, ShipState};
 
 use crate::run::faults::Fault;
 use crate::run::watch::Found;
@@ -63,21 +63,26 @@ impl StateFaults {
         self.rejected_commands(s, found);
     }
 
-    /// One fault per command the plant refused: the state carries a running count,
-    /// so two refusals within one period are not merged into one.
+    /// The commands the plant refused since the last state, as one fault (a
+    /// flood makes one event per state, not one per sample). The state carries a
+    /// running count, so two refusals within one period are two.
     fn rejected_commands(&mut self, s: &ShipState, found: &mut Vec<Found>) {
         let total = self.rejected_before_restart + s.rejected_commands;
-        for _ in self.rejected..total {
-            found.push(Found {
-                fault: Fault::BadCommand,
-                ship_s: Some(s.t_s),
-                detail: format!(
-                    "the plant refused a command before state {} (not finite, beyond 90 deg, or of another layout) and held the last good one",
-                    s.sequence
-                ),
-            });
+        if total <= self.rejected {
+            return;
         }
-        self.rejected = self.rejected.max(total);
+        let n = total - self.rejected;
+        self.rejected = total;
+        found.push(Found {
+            fault: Fault::BadCommand,
+            ship_s: Some(s.t_s),
+            detail: format!(
+                "the plant refused {n} command(s) before state {} (the last {}) and held the last good one",
+                s.sequence,
+                rejection::describe(s.last_rejection)
+            ),
+            count: n,
+        });
     }
 
     fn deadline_misses(&mut self, s: &ShipState, found: &mut Vec<Found>) {
@@ -92,6 +97,7 @@ impl StateFaults {
                     "{d} command(s) missing at tick {}; last command held",
                     s.sequence
                 ),
+                count: d,
             });
         }
     }
@@ -114,6 +120,7 @@ impl StateFaults {
                     s.sequence,
                     f64::from(limit) * self.control_period_s
                 ),
+                count: 1,
             });
         }
     }
@@ -149,6 +156,7 @@ impl StateFaults {
                 s.sequence,
                 stale.join(", ")
             ),
+            count: 1,
         });
     }
 }
@@ -165,11 +173,12 @@ mod tests {
         }
     }
 
-    fn refusals(found: &[Found]) -> usize {
+    fn refusals(found: &[Found]) -> u64 {
         found
             .iter()
             .filter(|f| matches!(f.fault, Fault::BadCommand))
-            .count()
+            .map(|f| f.count)
+            .sum()
     }
 
     #[test]

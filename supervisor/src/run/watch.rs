@@ -16,6 +16,7 @@ use scenario::{assemble_row, Row};
 use crate::run::faults::{Action, Event, EventKind, Fault};
 use crate::run::latency::Latencies;
 use crate::run::process::{PerProcess, Process};
+use crate::run::sample_order::SampleOrder;
 use crate::run::state_faults::StateFaults;
 
 /// Samples kept behind the last assembled row, for restarts.
@@ -119,6 +120,8 @@ pub struct Found {
     pub ship_s: Option<f64>,
     /// Details for the event.
     pub detail: String,
+    /// How many of it (see [`Event::count`]).
+    pub count: u64,
 }
 
 /// The state of a run while it is watched.
@@ -145,6 +148,8 @@ pub struct Watch {
     saturation_reported: bool,
     /// What the states report on their own.
     state_faults: StateFaults,
+    /// What the order of the samples tells.
+    pub order: SampleOrder,
     last_interval_s: f64,
 }
 
@@ -163,6 +168,7 @@ impl Watch {
             found: Vec::new(),
             missed: MissedPeriods::default(),
             unresolved: BTreeMap::new(),
+            order: SampleOrder::default(),
             state_faults: StateFaults::new(rules.consecutive_miss_limit, rules.control_period_s),
             rules,
             saturated_since_s: None,
@@ -195,6 +201,7 @@ impl Watch {
             kind,
             process,
             detail,
+            count: 1,
             action,
         });
     }
@@ -223,6 +230,7 @@ impl Watch {
             self.latency.lateness[Process::Plant].record(s.wake_lateness_ns);
         }
         self.state_faults.check(&s, &mut self.found);
+        self.order.check_state(&s, &mut self.found);
         self.samples.states.insert(s.sequence, s);
     }
 
@@ -230,6 +238,12 @@ impl Watch {
     /// count goes on from here. Call after the old plant's last samples are drained.
     pub fn plant_restarted(&mut self) {
         self.state_faults.plant_restarted();
+        self.order.plant_restarted();
+    }
+
+    /// The controller was restarted: its count of refused states starts from 0.
+    pub fn controller_restarted(&mut self) {
+        self.order.controller_restarted();
     }
 
     /// Deadline misses the plant has reported, over all its restarts.
@@ -298,6 +312,7 @@ impl Watch {
             .hop_state
             .record(c.state_received_ns.saturating_sub(c.state_stamp_ns));
         self.latency.compute[Process::Controller].record(c.compute_ns);
+        self.order.check_command(&c, &mut self.found);
         if c.flags & command_flags::SATURATED != 0 {
             let t = c.state_sequence as f64 * self.rules.control_period_s;
             let since = *self.saturated_since_s.get_or_insert(t);
@@ -311,6 +326,7 @@ impl Watch {
                         t - since,
                         self.rules.saturation_fault_s
                     ),
+                    count: 1,
                 });
             }
         } else {

@@ -103,7 +103,7 @@ impl Loop<'_> {
         } = self.links;
         let timing = self.timing;
         let mut book = Book::new(self.cfg.initial_order_rad);
-        let mut inbox = Inbox::default();
+        let mut inbox = Inbox::resuming(self.cfg.resumed_state_stamp_ns);
         book.lateness_ns = sleep_until_ns(timing.epoch_ns);
         for k in self.cfg.start_sequence..=self.cfg.periods {
             let t0 = monotonic_ns();
@@ -115,6 +115,7 @@ impl Loop<'_> {
             book.stamp(&mut s, &mut inbox);
             s.publish_stamp_ns = monotonic_ns();
             state_tx.send(s);
+            inbox.published(&s);
             let last = k == self.cfg.periods;
             self.beats
                 .stepped(k, monotonic_ns() - t0, book.lateness_ns, last);
