@@ -176,9 +176,10 @@ pub fn read_toml_with_overrides<T: serde::de::DeserializeOwned>(
     }
     let mut doc: toml::Value = parse_toml(path, &text)?;
     apply_overrides(path, &mut doc, overrides)?;
-    doc.try_into()
-        .map_err(|e: toml::de::Error| ConfigError::Parse {
-            path: path.to_path_buf(),
-            message: e.to_string().trim_end().to_string(),
-        })
+    // A parsed document has no lines to point at: the error names the key instead
+    // (`environment.beaufort: invalid type: floating point, expected u8`).
+    serde_path_to_error::deserialize(doc).map_err(|e| ConfigError::Parse {
+        path: path.to_path_buf(),
+        message: format!("{}: {}", e.path(), e.inner().to_string().trim_end()),
+    })
 }

@@ -363,7 +363,18 @@ fn validate(v: &Validator, f: &ShipFile) -> Result<(), ConfigError> {
         v.range(key, value, -20.0, 20.0)?;
     }
     let pr = &f.propeller;
-    v.positive("propeller.diameter_m", pr.diameter_m, p.draft_m)?;
+    // Bounded by another key: the error names both, so that changing the draft
+    // does not read as a fault of the propeller alone.
+    if !(pr.diameter_m.is_finite() && pr.diameter_m > 0.0 && pr.diameter_m <= p.draft_m) {
+        return Err(v.expected(
+            "propeller.diameter_m",
+            &format!(
+                "a finite number in (0, principal.draft_m = {}]: the propeller must fit under the keel line",
+                p.draft_m
+            ),
+            pr.diameter_m,
+        ));
+    }
     v.range("propeller.thrust_deduction", pr.thrust_deduction, 0.0, 0.6)?;
     v.range(
         "propeller.wake_fraction_straight",
@@ -451,7 +462,16 @@ fn validate_rudder(
     let k = |name: &str| format!("{prefix}.{name}");
     v.positive(&k("area_m2"), r.area_m2, 2000.0)?;
     // The u_R formula assumes the propeller fits inside the rudder span (eta <= 1).
-    v.range(&k("span_m"), r.span_m, pr.diameter_m, 100.0)?;
+    if !(r.span_m.is_finite() && r.span_m >= pr.diameter_m && r.span_m <= 100.0) {
+        return Err(v.expected(
+            &k("span_m"),
+            &format!(
+                "a finite number in [propeller.diameter_m = {}, 100]",
+                pr.diameter_m
+            ),
+            r.span_m,
+        ));
+    }
     v.positive(&k("aspect_ratio"), r.aspect_ratio, 10.0)?;
     v.range(
         &k("steering_resistance_deduction"),

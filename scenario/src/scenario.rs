@@ -45,6 +45,9 @@ impl Scenario {
         let ship_path = path.parent().unwrap_or(Path::new(".")).join(&file.ship);
         let ship = Ship::load(&ship_path, &[], file.rudder_variant.as_deref())?;
         validate(path, &file)?;
+        // The environment's own checks, here so that a bad value is refused before
+        // anything is started, not by the plant process after.
+        plant_proc::Environment::new(&file.environment, &ship, path)?;
         if let Some(p) = file.plant {
             let max = ship.file.steering_gear.max_angle_deg;
             Validator { path }.range(
@@ -254,11 +257,13 @@ fn validate(path: &Path, f: &ScenarioFile) -> Result<(), ConfigError> {
     v.positive("timing.control_period_s", t.control_period_s, 60.0)?;
     v.positive("timing.speed_floor_mps", t.speed_floor_mps, 2.0)?;
     let ratio = t.control_period_s / t.plant_step_s;
-    if (ratio - ratio.round()).abs() > 1e-9 || ratio.round() < 1.0 {
+    // At most 10,000 plant steps a period: a step of 1e-12 s was accepted once and
+    // made one period 1e11 steps long, a run that never ends.
+    if (ratio - ratio.round()).abs() > 1e-9 || ratio.round() < 1.0 || ratio > 1e4 {
         return Err(invalid(
             "timing.control_period_s",
             t.control_period_s.to_string(),
-            "a whole multiple of timing.plant_step_s",
+            "a whole multiple of timing.plant_step_s, at most 10,000 of them",
         ));
     }
     let i = &f.initial;
@@ -266,11 +271,14 @@ fn validate(path: &Path, f: &ScenarioFile) -> Result<(), ConfigError> {
         ("initial.x_m", i.x_m),
         ("initial.y_m", i.y_m),
         ("initial.heading_deg", i.heading_deg),
-        ("initial.v_mps", i.v_mps),
-        ("initial.r_dps", i.r_dps),
     ] {
         v.finite(key, x)?;
     }
+    // A ship's sway and yaw rate, generously: a VLCC's are a fraction of these,
+    // and the MMG model's hull forces are not fitted beyond them (a sway of 1e6
+    // m/s was accepted once and gave NaN at the second step).
+    v.range("initial.v_mps", i.v_mps, -10.0, 10.0)?;
+    v.range("initial.r_dps", i.r_dps, -10.0, 10.0)?;
     v.range("initial.u_mps", i.u_mps, 0.0, 20.0)?;
     v.range("initial.rudder_deg", i.rudder_deg, -35.0, 35.0)?;
     v.range("initial.propeller_rpm", i.propeller_rpm, 0.0, 300.0)?;
@@ -312,7 +320,9 @@ fn validate_gains(v: &Validator, f: &ScenarioFile) -> Result<(), ConfigError> {
     v.positive("control.surface.lambda2", c.surface.lambda2, 1e3)?;
     for (name, m) in &f.design_models {
         v.positive(&format!("design_models.{name}.k_per_s"), m.k_per_s, 10.0)?;
-        v.positive(&format!("design_models.{name}.t_s"), m.t_s, 1e5)?;
+        // A time constant shorter than a second is no ship's (a VLCC's is ~60 s),
+        // and 1e-12 s was accepted once and made the control law divide to NaN.
+        v.range(&format!("design_models.{name}.t_s"), m.t_s, 1.0, 1e5)?;
     }
     v.range(
         "control.reaching.k_s_per_s",
@@ -343,22 +353,38 @@ fn validate_gains(v: &Validator, f: &ScenarioFile) -> Result<(), ConfigError> {
     )?;
     v.range("control.fuzzy.rho_max", c.fuzzy.rho_max, 0.0, 1e3)?;
     let o = &f.observer;
+    // The observer integrates its rates explicitly over sub-steps: a rate times
+    // the sub-step beyond 1 diverges (a = 1e6 was accepted once and gave NaN).
+    let sub_step_s = f.timing.control_period_s / f64::from(o.substeps.max(1));
     for (key, x) in [
-        ("observer.n", o.n),
         ("observer.a", o.a),
         ("observer.p", o.p),
-        ("observer.vartheta", o.vartheta),
         ("observer.k1", o.k1),
         ("observer.k2", o.k2),
         ("observer.k3", o.k3),
         ("observer.k4", o.k4),
     ] {
-        v.positive(key, x, 1e6)?;
+        if !(x.is_finite() && x > 0.0 && x * sub_step_s <= 1.0) {
+            return Err(v.expected(
+                key,
+                &format!(
+                    "a finite number in (0, {}] (1/s): observer.substeps / timing.control_period_s, beyond which the sub-steps diverge",
+                    1.0 / sub_step_s
+                ),
+                x,
+            ));
+        }
+    }
+    for (key, x) in [("observer.n", o.n), ("observer.vartheta", o.vartheta)] {
+        // The paper's are of order 1; 1e6 was accepted once and gave NaN.
+        v.positive(key, x, 100.0)?;
     }
     v.range("observer.gamma", o.gamma, 1e-6, 1.0 - 1e-6)?;
     v.range("observer.alpha0", o.alpha0, 1e-6, 1.0 - 1e-6)?;
     v.range("observer.beta0", o.beta0, 1.0 + 1e-6, 10.0)?;
     v.range("observer.substeps", f64::from(o.substeps), 1.0, 1000.0)?;
-    v.finite("observer.initial_estimate", o.initial_estimate)?;
+    // Delta_hat(0) is a yaw acceleration; 1 rad/s^2 is far beyond any ship's (1e6
+    // was accepted once and gave NaN at the fourth step).
+    v.range("observer.initial_estimate", o.initial_estimate, -1.0, 1.0)?;
     Ok(())
 }
