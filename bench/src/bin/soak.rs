@@ -94,7 +94,9 @@ fn main() -> anyhow::Result<()> {
     if a.rt {
         cmd.arg("--rt");
     }
-    let mut child = cmd.spawn().with_context(|| format!("starting {}", sup.display()))?;
+    let mut child = cmd
+        .spawn()
+        .with_context(|| format!("starting {}", sup.display()))?;
     let rss = sample_memory(&a.out.join("rss.csv"), &mut child, a.minutes)?;
     drop(load);
     let out = child.wait_with_output()?;
@@ -120,15 +122,24 @@ fn sample_memory(
             procs.extend(children(child.id()));
             for (name, pid) in procs {
                 let Some(kib) = rss_kib(pid) else { continue };
-                writeln!(f, "{:.0},{name},{pid},{kib}", started.elapsed().as_secs_f64())?;
+                writeln!(
+                    f,
+                    "{:.0},{name},{pid},{kib}",
+                    started.elapsed().as_secs_f64()
+                )?;
                 match seen.iter_mut().find(|(n, _, _)| *n == name) {
                     Some(s) => s.2 = kib,
                     None => seen.push((name, kib, kib)),
                 }
             }
             f.flush()?;
-            let done = started.elapsed().as_secs_f64() / (minutes * 60.0);
-            eprint!("\rsoak: {:5.1} %", 100.0 * done.min(1.0));
+            let done = 100.0 * (started.elapsed().as_secs_f64() / (minutes * 60.0)).min(1.0);
+            // A line a minute into a log; one line rewritten on a terminal.
+            if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+                eprint!("\rsoak: {done:5.1} %");
+            } else if next.as_secs() % 60 == 0 {
+                eprintln!("soak: {done:5.1} %");
+            }
         }
         std::thread::sleep(Duration::from_millis(200));
     }
@@ -136,7 +147,12 @@ fn sample_memory(
     Ok(seen)
 }
 
-fn report(a: &Args, run: &Path, rss: &[(String, u64, u64)], code: Option<i32>) -> anyhow::Result<()> {
+fn report(
+    a: &Args,
+    run: &Path,
+    rss: &[(String, u64, u64)],
+    code: Option<i32>,
+) -> anyhow::Result<()> {
     let text = std::fs::read_to_string(run.join("summary.json"))
         .with_context(|| format!("reading {}/summary.json", run.display()))?;
     let s: serde_json::Value = serde_json::from_str(&text)?;

@@ -5,7 +5,7 @@ use std::io::Write as _;
 use std::path::Path;
 
 use hdrhistogram::serialization::interval_log::{IntervalLogWriterBuilder, Tag};
-use hdrhistogram::serialization::V2DeflateSerializer;
+use hdrhistogram::serialization::{Deserializer, Serializer as _, V2DeflateSerializer};
 use hdrhistogram::Histogram;
 use serde::Serialize;
 
@@ -22,7 +22,10 @@ pub struct Recorder {
     /// The whole run.
     pub total: Histogram<u64>,
     interval: Histogram<u64>,
-    intervals: Vec<(f64, f64, Histogram<u64>)>,
+    /// The closed intervals, each kept compressed as the interval log stores it
+    /// (V2 + deflate, some hundred bytes): kept whole, nine recorders' second-long
+    /// intervals grew the supervisor to 3.3 GB in a 30-minute soak.
+    intervals: Vec<(f64, f64, Vec<u8>)>,
 }
 
 /// Percentiles in microseconds with what they measure, for `summary.json` (the
@@ -62,7 +65,12 @@ impl Recorder {
     /// Closes the current interval [start, end) (seconds since the run began).
     pub fn close_interval(&mut self, start_s: f64, end_s: f64) {
         let h = std::mem::replace(&mut self.interval, histogram());
-        self.intervals.push((start_s, end_s, h));
+        let mut bytes = Vec::new();
+        // Serialising into memory cannot fail but for a histogram too large for the
+        // format, which these are not; a failure drops the interval, not the run.
+        if V2DeflateSerializer::new().serialize(&h, &mut bytes).is_ok() {
+            self.intervals.push((start_s, end_s, bytes));
+        }
     }
 
     /// Percentiles of the whole run.
@@ -102,11 +110,14 @@ pub fn write_interval_log(path: &Path, recorders: &[&Recorder]) -> std::io::Resu
             .unwrap_or(0);
         for i in 0..n {
             for r in recorders {
-                let Some((start, end, h)) = r.intervals.get(i) else {
+                let Some((start, end, bytes)) = r.intervals.get(i) else {
                     continue;
                 };
+                let h: Histogram<u64> = Deserializer::new()
+                    .deserialize(&mut bytes.as_slice())
+                    .map_err(|e| std::io::Error::other(format!("{e:?}")))?;
                 log.write_histogram(
-                    h,
+                    &h,
                     std::time::Duration::from_secs_f64(*start),
                     std::time::Duration::from_secs_f64((end - start).max(0.0)),
                     Tag::new(r.name),
