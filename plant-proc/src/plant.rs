@@ -58,6 +58,11 @@ pub struct Plant {
     settings: IntegrationSettings,
     propeller_rps: f64,
     state: PlantState,
+    /// The wind speed at the end of the last step, by the bits of its time: the
+    /// next step starts at that very time, and the state sample's acceleration is
+    /// taken there too, so each gust sum is computed once (it is a pure function
+    /// of time, so a hit is the same value to the bit).
+    wind_at_end: Option<(u64, f64)>,
 }
 
 type Vec6 = [f64; 6];
@@ -79,6 +84,7 @@ impl Plant {
             settings,
             propeller_rps,
             state,
+            wind_at_end: None,
         }
     }
 
@@ -189,6 +195,14 @@ impl Plant {
         )
     }
 
+    /// The wind speed at `t_s`, from the last step's end when it is that time.
+    fn wind_speed_mps(&self, t_s: f64) -> f64 {
+        match self.wind_at_end {
+            Some((bits, w)) if bits == t_s.to_bits() => w,
+            _ => self.environment.wind_speed_mps(t_s),
+        }
+    }
+
     /// Accelerations (u_dot, v_dot, r_dot) at the current state and rudder angle:
     /// exactly the first RK4 stage of the next step.
     pub fn acceleration_now(&self) -> BodyVelocity {
@@ -201,13 +215,8 @@ impl Plant {
             s.velocity.v_mps,
             s.velocity.r_radps,
         ];
-        self.derivative(
-            s.t_s,
-            self.environment.wind_speed_mps(s.t_s),
-            &y0,
-            s.rudder_rad,
-        )
-        .3
+        self.derivative(s.t_s, self.wind_speed_mps(s.t_s), &y0, s.rudder_rad)
+            .3
     }
 
     /// Advances one step with rudder command `command_rad`. The gear moves the
@@ -230,10 +239,11 @@ impl Plant {
         let t = s0.t_s;
         let env = &self.environment;
         let (w0, w_mid, w1) = (
-            env.wind_speed_mps(t),
+            self.wind_speed_mps(t),
             env.wind_speed_mps(t + 0.5 * h),
             env.wind_speed_mps(t + h),
         );
+        self.wind_at_end = Some(((t + h).to_bits(), w1));
         let (k1, forces, environment, acceleration) = self.derivative(t, w0, &y0, d0);
         let mid = 0.5 * (d0 + d1);
         let k2 = self

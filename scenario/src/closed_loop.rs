@@ -58,6 +58,8 @@ pub struct ClosedLoop {
     last: PeriodOutcome,
     steps: u32,
     period_s: f64,
+    /// Whether the observer is stepped ([`ClosedLoop::without_observer`]).
+    observe: bool,
     surface: SlidingSurface,
     design: NomotoModel,
 }
@@ -93,9 +95,19 @@ impl ClosedLoop {
             last: PeriodOutcome::default(),
             steps: pc.steps_per_period,
             period_s: cc.period_s,
+            observe: true,
             surface: cc.control.surface,
             design: cc.control.design_model,
         })
+    }
+
+    /// The loop without its observer, for a controller that does not use the
+    /// estimate when only the track matters (the campaign): its track is the
+    /// same to the bit, and a sixth of the time is saved; Delta_hat stays at its
+    /// initial value in the rows.
+    pub fn without_observer(mut self) -> Self {
+        self.observe = false;
+        self
     }
 
     /// The evolving state.
@@ -127,11 +139,13 @@ impl ClosedLoop {
             .controller
             .step(&ctl::input_from(&state, self.delta_hat), self.period_s);
         let command = ctl::command_sample(&out, &state, self.delta_hat);
-        let estimate = self
-            .observer
-            .step(&obs::input_from(&command, &state), self.period_s);
+        if self.observe {
+            let estimate = self
+                .observer
+                .step(&obs::input_from(&command, &state), self.period_s);
+            self.delta_hat = estimate.delta_hat;
+        }
         self.last = plant::run_period(&mut self.plant, command.command_rad, self.steps);
-        self.delta_hat = estimate.delta_hat;
         self.sequence += 1;
         assemble_row(
             &state,

@@ -22,7 +22,7 @@ pub use waves::Waves;
 pub use wind::{Wind, WindLoads};
 
 /// The `[environment]` table of a scenario.
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EnvironmentConfig {
     /// Seed for every random draw (wave and gust phases, frequency jitter).
@@ -48,6 +48,21 @@ pub struct EnvironmentConfig {
 
 fn default_gravity() -> f64 {
     9.81
+}
+
+/// Calm water, as a scenario without an `[environment]` table: the derived
+/// default had a gravity of 0, which the plant then refused.
+impl Default for EnvironmentConfig {
+    fn default() -> Self {
+        EnvironmentConfig {
+            seed: 0,
+            beaufort: None,
+            gravity_mps2: default_gravity(),
+            wind: None,
+            waves: None,
+            current: None,
+        }
+    }
 }
 fn yes() -> bool {
     true
@@ -262,8 +277,12 @@ impl Environment {
             }
             _ => None,
         };
+        // Beaufort 0 is a sea without waves (H_s 0, no peak period): none to make.
+        let glassy = |w: &WavesConfig| {
+            w.significant_height_m.is_none() && sea.is_some_and(|s| s.significant_height_m == 0.0)
+        };
         let waves = match &cfg.waves {
-            Some(w) if w.enabled => {
+            Some(w) if w.enabled && !glassy(w) => {
                 let hs = w
                     .significant_height_m
                     .or(sea.map(|s| s.significant_height_m))
