@@ -26,6 +26,7 @@ fn bench(c: &mut Criterion) {
             path,
             s.file.guidance.switching,
             35f64.to_radians(),
+            s.controller_config(kind, 0).ship,
         );
         let mut k = 0u32;
         c.bench_function(&format!("control_step/{}", kind.name()), |b| {

@@ -4,6 +4,7 @@ use helm_math::{NomotoModel, Path, PathErrors, SlidingSurface, SwitchRule};
 use serde::{Deserialize, Serialize};
 
 use crate::fuzzy::FuzzyConfig;
+use crate::helm::{self, HelmConfig, HelmMemory, ShipFacts};
 
 /// Which controller.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -15,14 +16,25 @@ pub enum ControllerKind {
     Afsmc,
     /// AF-SMC with the FTDO estimate subtracted.
     AfsmcFtdo,
+    /// helmsman's own: integral LOS on the course, turn anticipation, pole
+    /// placement on the design model ([`crate::helm`]).
+    Helm,
 }
 
 impl ControllerKind {
-    /// All three, in the paper's order.
-    pub const ALL: [ControllerKind; 3] = [
+    /// The paper's three, in its order.
+    pub const PAPER: [ControllerKind; 3] = [
         ControllerKind::Smc,
         ControllerKind::Afsmc,
         ControllerKind::AfsmcFtdo,
+    ];
+
+    /// All four: the paper's and `helm`.
+    pub const ALL: [ControllerKind; 4] = [
+        ControllerKind::Smc,
+        ControllerKind::Afsmc,
+        ControllerKind::AfsmcFtdo,
+        ControllerKind::Helm,
     ];
 
     /// The name used on the command line and in files.
@@ -31,6 +43,7 @@ impl ControllerKind {
             ControllerKind::Smc => "smc",
             ControllerKind::Afsmc => "afsmc",
             ControllerKind::AfsmcFtdo => "afsmc-ftdo",
+            ControllerKind::Helm => "helm",
         }
     }
 }
@@ -89,6 +102,8 @@ pub struct ControllerConfig {
     pub adaptive: AdaptiveGain,
     /// Fuzzy smoothing gain (AF-SMC, AF-SMC+FTDO).
     pub fuzzy: FuzzyConfig,
+    /// helmsman's own controller.
+    pub helm: HelmConfig,
 }
 
 /// What the controller sees of the ship.
@@ -123,6 +138,12 @@ pub struct ControllerState {
     pub previous: [f64; 6],
     /// Steps taken.
     pub steps: u64,
+    /// helm: the integral LOS state y_int (m).
+    pub integral_m: f64,
+    /// helm: the filtered crab angle (rad).
+    pub crab_rad: f64,
+    /// helm: the last command (rad), for the rate limit.
+    pub command_rad: f64,
 }
 
 /// One control step's result.
@@ -158,6 +179,12 @@ pub struct ControlOutput {
     pub delta_hat_used: f64,
     /// h_hat after this step's adaptation (= h for SMC).
     pub h_next: f64,
+    /// helm: the desired heading (rad; NaN for the paper's controllers).
+    pub heading_desired_rad: f64,
+    /// helm: the integral LOS state after this step (m).
+    pub integral_m: f64,
+    /// helm: the filtered crab angle after this step (rad).
+    pub crab_rad: f64,
 }
 
 /// A controller: fixed configuration plus a `Copy` state.
@@ -168,6 +195,7 @@ pub struct Controller {
     path: Path,
     switching: SwitchRule,
     rudder_limit_rad: f64,
+    ship: ShipFacts,
     state: ControllerState,
 }
 
@@ -184,6 +212,7 @@ impl Controller {
         path: Path,
         switching: SwitchRule,
         rudder_limit_rad: f64,
+        ship: ShipFacts,
     ) -> Self {
         Controller {
             kind,
@@ -191,6 +220,7 @@ impl Controller {
             path,
             switching,
             rudder_limit_rad,
+            ship,
             state: ControllerState {
                 h_hat: config.adaptive.h_initial,
                 ..ControllerState::default()
@@ -210,15 +240,14 @@ impl Controller {
 
     /// One control step of length `dt_s`.
     pub fn step(&mut self, input: &ControlInput, dt_s: f64) -> ControlOutput {
-        let c = &self.config;
-        let st = &mut self.state;
-        let segment = self
-            .path
-            .advance(st.segment, self.switching, input.x_m, input.y_m);
-        st.segment = segment;
+        let c = self.config;
+        let segment = self.next_segment(input);
+        self.state.segment = segment;
         let e = self
             .path
             .errors(segment, input.x_m, input.y_m, input.heading_rad);
+        // The paper's surface terms for every controller: the observer updates on
+        // them, and the trajectory shows them, whichever controller steers.
         let surf = &c.surface;
         let s = surf.s(e.cross_m, e.heading_error_rad, input.r_radps);
         let a = surf.a_term(
@@ -229,29 +258,100 @@ impl Controller {
             input.r_radps,
         );
         let b = surf.b_term(&c.design_model);
-        let (s_increment, a_previous) = if st.has_previous {
-            let [px, py, ppsi, pr, pu, pv] = st.previous;
-            // The previous sample re-expressed on the current segment, so a switch
-            // injects no step into the increment or into the mean of A.
-            let pe = self.path.errors(segment, px, py, ppsi);
-            (
-                surf.increment(
-                    pe.cross_m,
-                    pe.heading_error_rad,
-                    pr,
-                    e.cross_m,
-                    e.heading_error_rad,
-                    input.r_radps,
-                ),
-                surf.a_term(&c.design_model, pu, pv, pe.heading_error_rad, pr),
+        let (s_increment, a_previous) = self.increment(segment, &e, input, a);
+        let has_increment = self.state.has_previous;
+        let mut out = ControlOutput {
+            errors: e,
+            s,
+            a,
+            b,
+            s_increment,
+            has_increment,
+            a_previous,
+            heading_desired_rad: f64::NAN,
+            ..ControlOutput::default()
+        };
+        if self.kind == ControllerKind::Helm {
+            self.helm_step(input, &mut out, dt_s);
+        } else {
+            self.paper_step(input, &mut out, dt_s);
+        }
+        let st = &mut self.state;
+        st.previous = [
+            input.x_m,
+            input.y_m,
+            input.heading_rad,
+            input.r_radps,
+            input.u_mps,
+            input.v_mps,
+        ];
+        st.has_previous = true;
+        st.command_rad = out.command_rad;
+        st.steps += 1;
+        out
+    }
+
+    /// The segment to steer on: the scenario's switching rule for the paper's
+    /// controllers, the wheel-over point for `helm`.
+    fn next_segment(&self, input: &ControlInput) -> usize {
+        if self.kind == ControllerKind::Helm {
+            helm::advance(
+                &self.path,
+                self.state.segment,
+                input.x_m,
+                input.y_m,
+                input.u_mps.hypot(input.v_mps),
+                &self.config.design_model,
+                &self.config.helm,
             )
         } else {
-            (0.0, a)
-        };
-        let has_increment = st.has_previous;
+            self.path
+                .advance(self.state.segment, self.switching, input.x_m, input.y_m)
+        }
+    }
+
+    /// The increment of s since the previous step and A one step ago, both with
+    /// the previous sample re-expressed on the current segment, so a switch
+    /// injects no step into the increment or into the mean of A.
+    fn increment(
+        &self,
+        segment: usize,
+        e: &PathErrors,
+        input: &ControlInput,
+        a: f64,
+    ) -> (f64, f64) {
+        if !self.state.has_previous {
+            return (0.0, a);
+        }
+        let c = &self.config;
+        let [px, py, ppsi, pr, pu, pv] = self.state.previous;
+        let pe = self.path.errors(segment, px, py, ppsi);
+        (
+            c.surface.increment(
+                pe.cross_m,
+                pe.heading_error_rad,
+                pr,
+                e.cross_m,
+                e.heading_error_rad,
+                input.r_radps,
+            ),
+            c.surface
+                .a_term(&c.design_model, pu, pv, pe.heading_error_rad, pr),
+        )
+    }
+
+    /// The paper's reaching law on s, with its gains and their adaptation.
+    fn paper_step(&mut self, input: &ControlInput, out: &mut ControlOutput, dt_s: f64) {
+        let c = &self.config;
+        let st = &mut self.state;
+        let s = out.s;
         let (h, rho) = match self.kind {
             ControllerKind::Smc => (c.smc.h, c.smc.rho),
-            _ => (st.h_hat, c.fuzzy.rho(e.cross_m, e.heading_error_rad)),
+            _ => (
+                st.h_hat,
+                c.fuzzy
+                    .rho(out.errors.cross_m, out.errors.heading_error_rad),
+            ),
         };
         let delta_hat_used = if self.kind == ControllerKind::AfsmcFtdo {
             input.delta_hat
@@ -266,44 +366,62 @@ impl Controller {
         let demand = (-c.reaching.k_s_per_s * s
             - h * sw
             - rho * (s / c.reaching.eps).tanh()
-            - a
+            - out.a
             - delta_hat_used)
-            / b;
-        let command = demand.clamp(-self.rudder_limit_rad, self.rudder_limit_rad);
+            / out.b;
         if self.kind != ControllerKind::Smc {
             let g = &c.adaptive;
             let h_dot = g.eta * s.abs() - g.leakage_per_s * (st.h_hat - g.h_min);
             st.h_hat = (st.h_hat + h_dot * dt_s).clamp(g.h_min, g.h_max);
         }
-        st.previous = [
-            input.x_m,
-            input.y_m,
-            input.heading_rad,
-            input.r_radps,
-            input.u_mps,
-            input.v_mps,
-        ];
-        st.has_previous = true;
-        st.steps += 1;
-        ControlOutput {
-            command_rad: command,
-            demand_rad: demand,
-            saturated: demand.abs() > self.rudder_limit_rad,
-            errors: e,
-            s,
-            a,
-            b,
-            s_increment,
-            has_increment,
-            a_previous,
-            h,
-            rho,
-            delta_hat_used,
-            h_next: if self.kind == ControllerKind::Smc {
-                h
-            } else {
-                st.h_hat
-            },
-        }
+        out.command_rad = demand.clamp(-self.rudder_limit_rad, self.rudder_limit_rad);
+        out.demand_rad = demand;
+        out.saturated = demand.abs() > self.rudder_limit_rad;
+        out.h = h;
+        out.rho = rho;
+        out.delta_hat_used = delta_hat_used;
+        out.h_next = if self.kind == ControllerKind::Smc {
+            h
+        } else {
+            st.h_hat
+        };
+    }
+
+    /// The helm law ([`helm`]), its rudder limits, and its integral's anti-windup.
+    fn helm_step(&mut self, input: &ControlInput, out: &mut ControlOutput, dt_s: f64) {
+        let c = &self.config;
+        let st = &mut self.state;
+        let seen = helm::Seen {
+            cross_m: out.errors.cross_m,
+            direction_rad: out.errors.direction_rad,
+            heading_rad: input.heading_rad,
+            u_mps: input.u_mps,
+            v_mps: input.v_mps,
+            r_radps: input.r_radps,
+        };
+        let memory = HelmMemory {
+            integral_m: st.integral_m,
+            crab_rad: st.crab_rad,
+        };
+        let d = helm::demand(&seen, &memory, &c.design_model, &c.helm, &self.ship, dt_s);
+        let previous = st.has_previous.then_some(st.command_rad);
+        let (command, limited) = helm::limit(
+            d.demand_rad,
+            previous,
+            self.rudder_limit_rad,
+            &self.ship,
+            dt_s,
+        );
+        let kept = if limited { d.frozen } else { d.next };
+        st.integral_m = kept.integral_m;
+        st.crab_rad = kept.crab_rad;
+        out.command_rad = command;
+        out.demand_rad = d.demand_rad;
+        out.saturated = d.demand_rad.abs() > self.rudder_limit_rad;
+        out.h = st.h_hat;
+        out.h_next = st.h_hat;
+        out.heading_desired_rad = d.heading_desired_rad;
+        out.integral_m = kept.integral_m;
+        out.crab_rad = kept.crab_rad;
     }
 }

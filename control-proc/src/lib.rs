@@ -1,12 +1,15 @@
 //! # control-proc
 //!
 //! Path guidance and the three controllers of Li, Bao & Guo (2025): SMC, AF-SMC
-//! (adaptive switching gain + Mamdani fuzzy smoothing gain) and AF-SMC + FTDO.
+//! (adaptive switching gain + Mamdani fuzzy smoothing gain) and AF-SMC + FTDO;
+//! and helmsman's own, `helm` (integral LOS on the course, turn anticipation,
+//! pole placement on the design model).
 //! Pure: `Controller::step(input, dt)` with all state in a `Copy` struct. The
 //! shared maths (angles, path errors, sliding surface) is in `helm-math`.
 
 pub mod controller;
 pub mod fuzzy;
+pub mod helm;
 pub mod process;
 
 pub use controller::{
@@ -14,3 +17,4 @@ pub use controller::{
     ControllerState, ReachingLaw, SmcGains,
 };
 pub use fuzzy::FuzzyConfig;
+pub use helm::{HelmConfig, ShipFacts};

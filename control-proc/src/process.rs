@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::{
     ControlInput, ControlOutput, Controller, ControllerConfig, ControllerKind, ControllerState,
+    ShipFacts,
 };
 
 /// Configuration of the controller process.
@@ -23,6 +24,8 @@ pub struct ControllerProcessConfig {
     pub switching: SwitchRule,
     /// Rudder limit (rad).
     pub rudder_limit_rad: f64,
+    /// The ship's length and rudder rate (for `helm`).
+    pub ship: ShipFacts,
     /// The rudder ordered instead of a control step while the state lacks a fresh
     /// position, heading, velocity or yaw rate (rad).
     pub stale_input_rudder_rad: f64,
@@ -49,6 +52,7 @@ impl ControllerProcessConfig {
             Path::new(&self.waypoints_m)?,
             self.switching,
             self.rudder_limit_rad,
+            self.ship,
         );
         if let Some(s) = self.resume {
             c.set_state(s);
@@ -65,6 +69,9 @@ impl ControllerProcessConfig {
             has_previous: true,
             previous: [s.x_m, s.y_m, s.heading_rad, s.r_radps, s.u_mps, s.v_mps],
             steps: s.sequence + 1,
+            integral_m: c.integral_m,
+            crab_rad: c.crab_rad,
+            command_rad: c.command_rad,
         }
     }
 }
@@ -137,6 +144,9 @@ pub fn refusal_sample(
         delta_hat_input,
         h_hat: held.h_hat,
         h_hat_next: held.h_hat,
+        integral_m: held.integral_m,
+        crab_rad: held.crab_rad,
+        heading_desired_rad: f64::NAN,
         ..RudderCommand::default()
     }
 }
@@ -171,6 +181,9 @@ pub fn command_sample(out: &ControlOutput, s: &ShipState, delta_hat_input: f64) 
         e_psi_rad: out.errors.heading_error_rad,
         along_m: out.errors.along_m,
         h_hat_next: out.h_next,
+        heading_desired_rad: out.heading_desired_rad,
+        integral_m: out.integral_m,
+        crab_rad: out.crab_rad,
         ..RudderCommand::default()
     }
 }

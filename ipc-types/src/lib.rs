@@ -170,6 +170,12 @@ pub struct RudderCommand {
     /// States this controller process has refused so far (a sequence that went
     /// back, a stamp older than its predecessor's or from the future).
     pub refused_states: u64,
+    /// helm: the integral LOS state after this step (m), for a restart.
+    pub integral_m: f64,
+    /// helm: the filtered crab angle after this step (rad), for a restart.
+    pub crab_rad: f64,
+    /// helm: the desired heading (rad; NaN for the paper's controllers).
+    pub heading_desired_rad: f64,
 }
 
 /// Why the plant refused a command: values of [`ShipState::last_rejection`].

@@ -21,13 +21,14 @@ fn ship_state_layout() {
 
 #[test]
 fn rudder_command_layout() {
-    assert_eq!(size_of::<RudderCommand>(), 184);
+    assert_eq!(size_of::<RudderCommand>(), 208);
     assert_eq!(align_of::<RudderCommand>(), 8);
     assert_eq!(offset_of!(RudderCommand, state_sequence), 8);
     assert_eq!(offset_of!(RudderCommand, command_rad), 56);
     assert_eq!(offset_of!(RudderCommand, along_m), 160);
     assert_eq!(offset_of!(RudderCommand, h_hat_next), 168);
     assert_eq!(offset_of!(RudderCommand, refused_states), 176);
+    assert_eq!(offset_of!(RudderCommand, heading_desired_rad), 200);
 }
 
 #[test]

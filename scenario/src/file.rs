@@ -5,7 +5,7 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-use control_proc::{AdaptiveGain, ControllerKind, FuzzyConfig, ReachingLaw, SmcGains};
+use control_proc::{AdaptiveGain, ControllerKind, FuzzyConfig, HelmConfig, ReachingLaw, SmcGains};
 use helm_math::{NomotoModel, SlidingSurface, SwitchRule};
 use observer_proc::FtdoConfig;
 use plant_proc::EnvironmentConfig;
@@ -182,6 +182,8 @@ pub struct ControlSection {
     pub adaptive: AdaptiveGain,
     /// Fuzzy smoothing gain.
     pub fuzzy: FuzzyConfig,
+    /// helmsman's own controller.
+    pub helm: HelmConfig,
 }
 
 /// Time steps.

@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use control_proc::process::ControllerProcessConfig;
-use control_proc::{ControllerConfig, ControllerKind};
+use control_proc::{ControllerConfig, ControllerKind, ShipFacts};
 use helm_config::{read_toml_with_overrides, ConfigError, Validator};
 use observer_proc::process::ObserverProcessConfig;
 use plant_proc::bridge::{BridgeConfig, BridgeProcessConfig};
@@ -87,6 +87,7 @@ impl Scenario {
             smc: c.smc,
             adaptive: c.adaptive,
             fuzzy: c.fuzzy,
+            helm: c.helm,
         };
         let bridge = match file.plant.map(|p| p.source) {
             Some(PlantSource::Bridge) => {
@@ -158,6 +159,10 @@ impl Scenario {
             waypoints_m: self.file.guidance.waypoints_m.clone(),
             switching: self.file.guidance.switching,
             rudder_limit_rad: self.ship.file.steering_gear.max_angle_deg.to_radians(),
+            ship: ShipFacts {
+                length_m: self.ship.file.principal.length_pp_m,
+                rudder_rate_limit_radps: self.ship.file.steering_gear.max_rate_dps.to_radians(),
+            },
             period_s: self.file.timing.control_period_s,
             periods,
             initial_delta_hat: self.file.observer.initial_estimate,
@@ -352,6 +357,29 @@ fn validate_gains(v: &Validator, f: &ScenarioFile) -> Result<(), ConfigError> {
         180.0,
     )?;
     v.range("control.fuzzy.rho_max", c.fuzzy.rho_max, 0.0, 1e3)?;
+    let h = &c.helm;
+    v.range(
+        "control.helm.lookahead_ship_lengths",
+        h.lookahead_ship_lengths,
+        0.5,
+        20.0,
+    )?;
+    v.range("control.helm.integral_gain", h.integral_gain, 0.0, 10.0)?;
+    v.range(
+        "control.helm.integral_limit_m",
+        h.integral_limit_m,
+        0.0,
+        1e4,
+    )?;
+    v.range(
+        "control.helm.heading_speed_ratio",
+        h.heading_speed_ratio,
+        0.5,
+        20.0,
+    )?;
+    v.range("control.helm.heading_damping", h.heading_damping, 0.1, 3.0)?;
+    v.range("control.helm.crab_filter_s", h.crab_filter_s, 0.0, 1e3)?;
+    v.range("control.helm.turn_rudder_deg", h.turn_rudder_deg, 1.0, 90.0)?;
     let o = &f.observer;
     // The observer integrates its rates explicitly over sub-steps: a rate times
     // the sub-step beyond 1 diverges (a = 1e6 was accepted once and gave NaN).

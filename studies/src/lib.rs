@@ -10,5 +10,6 @@
 //!   scenario, the paper's metrics and figures 6-12, and the observer's settling
 //!   time against its initial error.
 
+pub mod campaign;
 pub mod paper;
 pub mod ship;

@@ -2,32 +2,13 @@
 //! Closed-loop tests of the three controllers and the observer on the MMG plant,
 //! through the same library code the real-time processes run.
 
-use std::path::{Path, PathBuf};
+mod common;
 
+use common::{env, load, run, scenario_path};
 use control_proc::ControllerKind;
-use plant_proc::Environment;
-use scenario::closed_loop::{self, ClosedLoop};
+use scenario::closed_loop::ClosedLoop;
 use scenario::Scenario;
 use studies::paper::metrics;
-
-fn scenario_path(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../scenarios")
-        .join(name)
-}
-
-fn load(name: &str, overrides: &[&str]) -> Scenario {
-    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
-    Scenario::load_with(&scenario_path(name), &o).unwrap_or_else(|e| panic!("{e}"))
-}
-
-fn env(s: &Scenario) -> Environment {
-    Environment::new(&s.file.environment, &s.ship, &s.path).unwrap_or_else(|e| panic!("{e}"))
-}
-
-fn run(s: &Scenario, kind: ControllerKind) -> Vec<scenario::Row> {
-    closed_loop::simulate(s, kind, env(s), |_| {}).unwrap_or_else(|e| panic!("{e}"))
-}
 
 /// Calm water, starting on a long straight segment at the equilibrium speed.
 const STRAIGHT: &[&str] = &[

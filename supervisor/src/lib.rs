@@ -6,6 +6,7 @@
 //! [`studies`] crate's; the runtime never reaches into it (checked by the test
 //! `the_runtime_does_not_reach_the_studies`).
 
+pub mod campaign;
 pub mod run;
 
 #[cfg(test)]

@@ -23,7 +23,11 @@ enum ControllerChoice {
     Afsmc,
     /// AF-SMC + FTDO.
     AfsmcFtdo,
-    /// All three.
+    /// helmsman's own controller.
+    Helm,
+    /// The paper's three.
+    Paper,
+    /// All four: the paper's three and helm.
     All,
 }
 
@@ -33,6 +37,8 @@ impl ControllerChoice {
             ControllerChoice::Smc => vec![ControllerKind::Smc],
             ControllerChoice::Afsmc => vec![ControllerKind::Afsmc],
             ControllerChoice::AfsmcFtdo => vec![ControllerKind::AfsmcFtdo],
+            ControllerChoice::Helm => vec![ControllerKind::Helm],
+            ControllerChoice::Paper => ControllerKind::PAPER.to_vec(),
             ControllerChoice::All => ControllerKind::ALL.to_vec(),
         }
     }
@@ -95,6 +101,9 @@ enum Kind {
 enum Command {
     /// Run the full loop as real processes over iceoryx2 (the main job).
     Run(supervisor::run::RunOptions),
+    /// Every controller on many drawn voyages (paths, sea states, currents,
+    /// model mismatch), in parallel; `campaign merge` joins shards.
+    Campaign(supervisor::campaign::CampaignArgs),
     /// Draw the figures of one or more trajectory.csv files, overlaid.
     Plot {
         /// `trajectory.csv` files from `run` or `simulate`.
@@ -201,6 +210,7 @@ enum Command {
 fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Run(opts) => run(opts),
+        Command::Campaign(a) => supervisor::campaign::campaign_cmd(&a),
         Command::Plot {
             files,
             labels,

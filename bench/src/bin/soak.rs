@@ -137,7 +137,7 @@ fn sample_memory(
             // A line a minute into a log; one line rewritten on a terminal.
             if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
                 eprint!("\rsoak: {done:5.1} %");
-            } else if next.as_secs() % 60 == 0 {
+            } else if next.as_secs().is_multiple_of(60) {
                 eprintln!("soak: {done:5.1} %");
             }
         }

@@ -15,7 +15,8 @@ type Panel<'a> = (&'a str, &'a str, &'a dyn Fn(&Row) -> f64);
 /// A run to draw: its name and rows.
 pub type Run<'a> = (&'a str, &'a [Row]);
 
-const COLOURS: [RGBColor; 4] = [
+/// One colour per run, in order.
+pub const COLOURS: [RGBColor; 4] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
@@ -226,13 +227,27 @@ fn path_figure(
     waypoints: &[[f64; 2]],
     zoom_m: f64,
 ) -> PlotResult {
-    let file = dir.join("fig06_path.png");
-    let root = BitMapBackend::new(&file, (1500, 900)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let root = root.titled(
+    track_figure(
+        &dir.join("fig06_path.png"),
         &format!("Fig. 6  path following - {scenario_name}"),
-        ("sans-serif", 24),
-    )?;
+        runs,
+        waypoints,
+        zoom_m,
+    )
+}
+
+/// The track of `runs` over `waypoints`, with a zoom of half-size `zoom_m` at
+/// each interior waypoint, in `file`.
+pub fn track_figure(
+    file: &Path,
+    title: &str,
+    runs: &[Run],
+    waypoints: &[[f64; 2]],
+    zoom_m: f64,
+) -> PlotResult {
+    let root = BitMapBackend::new(file, (1500, 900)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let root = root.titled(title, ("sans-serif", 24))?;
     let (main, side) = root.split_horizontally(950);
     let (e0, e1) = bounds(
         runs.iter()

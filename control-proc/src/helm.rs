@@ -1,0 +1,258 @@
+//! `helm`: helmsman's own track controller (issue 11), built from what the
+//! reproduction found (README "Beyond the paper"):
+//! - guidance is integral line-of-sight on the **course** (Borhaug, Pavlov &
+//!   Pettersen 2008, with the crab angle measured from the velocity over ground),
+//!   so a current or a wind drift leaves no steady cross-track offset: the crab
+//!   angle turns the bow into the drift at once, and the integral takes the rest;
+//! - the wheel-over point of each turn comes from the design model's own turning
+//!   (its advance and transfer through the turn at `turn_rudder_deg`), so the ship
+//!   enters the next leg instead of overshooting it;
+//! - the heading loop places the poles of the design model T r_dot + r = K delta
+//!   at a natural frequency tied to the guidance's own (`heading_speed_ratio`
+//!   times U / lookahead), so no gain is tuned to one path;
+//! - the command respects the rudder's limit and rate, and the integral stops
+//!   while either is reached (anti-windup).
+//!
+//! Pure functions of `Copy` data, called by [`crate::Controller::step`].
+
+use helm_math::{wrap_pi, NomotoModel, Path};
+use serde::{Deserialize, Serialize};
+
+/// The `[control.helm]` table of a scenario.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HelmConfig {
+    /// Line-of-sight lookahead Delta, in ship lengths.
+    pub lookahead_ship_lengths: f64,
+    /// Integral gain sigma of the integral LOS (dimensionless; 0: plain LOS); the
+    /// cross-track loop's damping is 1 / (2 sqrt(sigma)).
+    pub integral_gain: f64,
+    /// Largest |sigma y_int| (m): the integral's bound; it also integrates only
+    /// while |e_y| is within it.
+    pub integral_limit_m: f64,
+    /// The heading loop's natural frequency over the guidance's, U / Delta.
+    pub heading_speed_ratio: f64,
+    /// Damping ratio of the heading loop.
+    pub heading_damping: f64,
+    /// Time constant of the low-pass on the measured crab angle (s).
+    pub crab_filter_s: f64,
+    /// Rudder angle the wheel-over point is computed for (deg).
+    pub turn_rudder_deg: f64,
+}
+
+/// What `helm` needs to know of the ship besides its design model.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShipFacts {
+    /// Length between perpendiculars (m), the unit of the lookahead.
+    pub length_m: f64,
+    /// The steering gear's rate limit (rad/s).
+    pub rudder_rate_limit_radps: f64,
+}
+
+/// What the helm law keeps from step to step (in [`crate::ControllerState`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct HelmMemory {
+    /// The integral LOS state y_int (m).
+    pub integral_m: f64,
+    /// The filtered crab angle (rad).
+    pub crab_rad: f64,
+}
+
+/// One step of the helm law before the rudder's limits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HelmDemand {
+    /// Rudder demand (rad).
+    pub demand_rad: f64,
+    /// Desired heading (rad).
+    pub heading_desired_rad: f64,
+    /// The memory after this step if the integral runs.
+    pub next: HelmMemory,
+    /// The memory after this step if it is frozen (anti-windup).
+    pub frozen: HelmMemory,
+}
+
+/// The ship as the helm law sees it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Seen {
+    /// Cross-track error on the active segment (m).
+    pub cross_m: f64,
+    /// Direction of the active segment (rad).
+    pub direction_rad: f64,
+    /// Heading (rad).
+    pub heading_rad: f64,
+    /// Surge and sway over ground (m/s).
+    pub u_mps: f64,
+    /// Sway over ground (m/s).
+    pub v_mps: f64,
+    /// Yaw rate (rad/s).
+    pub r_radps: f64,
+}
+
+/// Advance and transfer (m) of the design model T r_dot + r = K delta turning
+/// through `turn_rad` at `speed_mps` from straight running, the rudder put to
+/// `rudder_rad` at once: the heading is psi(t) = K delta (t - T (1 - e^(-t/T))),
+/// and the track its integral (1 s steps, midpoint heading).
+pub fn advance_transfer(
+    speed_mps: f64,
+    model: &NomotoModel,
+    rudder_rad: f64,
+    turn_rad: f64,
+) -> (f64, f64) {
+    let rate = model.k_per_s * rudder_rad.abs();
+    let psi = |t: f64| rate * (t - model.t_s * (1.0 - (-t / model.t_s).exp()));
+    let (mut x, mut y, mut t) = (0.0, 0.0, 0.0);
+    // A turn that takes longer than an hour is not one this model makes.
+    while psi(t) < turn_rad && t < 3600.0 {
+        let (s, c) = psi(t + 0.5).sin_cos();
+        x += speed_mps * c;
+        y += speed_mps * s;
+        t += 1.0;
+    }
+    (x, y)
+}
+
+/// Distance before the end of segment `i` at which to put the rudder over for
+/// segment `i + 1` (m): from the design model's advance a and transfer r through
+/// the turn angle theta at `turn_rudder_deg`, the point from which the turn ends
+/// on the new leg, a - r / tan(theta). At most half of either leg, so that a
+/// short leg is not skipped.
+pub fn wheel_over_m(
+    path: &Path,
+    i: usize,
+    speed_mps: f64,
+    model: &NomotoModel,
+    cfg: &HelmConfig,
+) -> f64 {
+    if i + 1 >= path.segments() {
+        return 0.0;
+    }
+    let here = path.errors(i, 0.0, 0.0, 0.0);
+    let next = path.errors(i + 1, 0.0, 0.0, 0.0);
+    let turn = wrap_pi(next.direction_rad - here.direction_rad).abs();
+    if turn < 1e-6 {
+        return 0.0;
+    }
+    let (advance, transfer) =
+        advance_transfer(speed_mps, model, cfg.turn_rudder_deg.to_radians(), turn);
+    let d = advance - transfer / turn.tan();
+    d.clamp(0.0, here.segment_length_m / 2.0)
+        .min(next.segment_length_m / 2.0)
+}
+
+/// An upper bound of [`wheel_over_m`] that costs nothing: the whole turn's run.
+fn wheel_over_bound_m(speed_mps: f64, model: &NomotoModel, cfg: &HelmConfig) -> f64 {
+    let rate = model.k_per_s * cfg.turn_rudder_deg.to_radians();
+    speed_mps * (std::f64::consts::PI / rate + model.t_s + 60.0)
+}
+
+/// The segment to steer on: moves on while the distance left on the current one
+/// is below its wheel-over distance. The last segment is never left.
+pub fn advance(
+    path: &Path,
+    segment: usize,
+    x_m: f64,
+    y_m: f64,
+    speed_mps: f64,
+    model: &NomotoModel,
+    cfg: &HelmConfig,
+) -> usize {
+    let mut i = segment.min(path.segments() - 1);
+    while i + 1 < path.segments() {
+        let e = path.errors(i, x_m, y_m, 0.0);
+        let left = e.segment_length_m - e.along_m;
+        // The turn's own run bounds the wheel-over distance: the model's turn is
+        // computed only when the ship is within it.
+        if left >= wheel_over_bound_m(speed_mps, model, cfg)
+            || left >= wheel_over_m(path, i, speed_mps, model, cfg)
+        {
+            break;
+        }
+        i += 1;
+    }
+    i
+}
+
+/// The helm law for one step of `dt_s`.
+pub fn demand(
+    seen: &Seen,
+    memory: &HelmMemory,
+    model: &NomotoModel,
+    cfg: &HelmConfig,
+    ship: &ShipFacts,
+    dt_s: f64,
+) -> HelmDemand {
+    let lookahead = cfg.lookahead_ship_lengths * ship.length_m;
+    let speed = seen.u_mps.hypot(seen.v_mps);
+    // The crab angle over ground: the bow's offset from the course that current
+    // and wind drift impose. Filtered, so that sensor noise does not steer.
+    let crab = seen.v_mps.atan2(seen.u_mps.max(1e-3));
+    let alpha = dt_s / (cfg.crab_filter_s + dt_s);
+    let crab_next = memory.crab_rad + alpha * wrap_pi(crab - memory.crab_rad);
+    // Integral LOS on the course.
+    let sigma = cfg.integral_gain;
+    let z = seen.cross_m + sigma * memory.integral_m;
+    let course_desired = seen.direction_rad - (z / lookahead).atan();
+    // y_int in metres: near the path the course loop is e_y' = -U (e_y + sigma
+    // y_int) / Delta with y_int' = U e_y / Delta, a PI whose damping is
+    // 1 / (2 sqrt(sigma)) whatever the speed and the lookahead.
+    let integral_rate = speed * lookahead * seen.cross_m / (z * z + lookahead * lookahead);
+    let bound = if sigma > 0.0 {
+        cfg.integral_limit_m / sigma
+    } else {
+        0.0
+    };
+    // Integrating only near the path: the integral is for the small steady bias,
+    // and a turn's large transient error would wind it up and overshoot the leg.
+    let near = seen.cross_m.abs() <= cfg.integral_limit_m;
+    let integral_next = if near {
+        (memory.integral_m + integral_rate * dt_s).clamp(-bound, bound)
+    } else {
+        memory.integral_m
+    };
+    // The desired course turns as the cross-track error changes; its rate is the
+    // heading loop's feed-forward.
+    let course = seen.heading_rad + crab_next;
+    let cross_rate = speed * (course - seen.direction_rad).sin();
+    let course_rate =
+        -lookahead * (cross_rate + sigma * integral_rate) / (z * z + lookahead * lookahead);
+    let heading_desired = course_desired - crab_next;
+    // Poles of T r_dot + r = K delta at omega, zeta: r_dot = -2 zeta omega r~ -
+    // omega^2 e~ gives delta = (r - T (2 zeta omega r~ + omega^2 e~)) / K.
+    let omega = cfg.heading_speed_ratio * speed.max(0.5) / lookahead;
+    let e = wrap_pi(seen.heading_rad - heading_desired);
+    let r_err = seen.r_radps - course_rate;
+    let demand = (seen.r_radps
+        - model.t_s * (2.0 * cfg.heading_damping * omega * r_err + omega * omega * e))
+        / model.k_per_s;
+    HelmDemand {
+        demand_rad: demand,
+        heading_desired_rad: heading_desired,
+        next: HelmMemory {
+            integral_m: integral_next,
+            crab_rad: crab_next,
+        },
+        frozen: HelmMemory {
+            integral_m: memory.integral_m,
+            crab_rad: crab_next,
+        },
+    }
+}
+
+/// The command after the rudder's limit and the gear's rate over `dt_s` from
+/// `previous_rad` (none on the first step), and whether either was reached.
+pub fn limit(
+    demand_rad: f64,
+    previous_rad: Option<f64>,
+    limit_rad: f64,
+    ship: &ShipFacts,
+    dt_s: f64,
+) -> (f64, bool) {
+    let clipped = demand_rad.clamp(-limit_rad, limit_rad);
+    let Some(p) = previous_rad else {
+        return (clipped, clipped != demand_rad);
+    };
+    let step = ship.rudder_rate_limit_radps * dt_s;
+    let command = clipped.clamp(p - step, p + step);
+    (command, command != demand_rad)
+}

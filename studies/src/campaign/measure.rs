@@ -1,0 +1,112 @@
+//! One run's metrics, the same for every controller: the path error is the
+//! distance to the planned polyline, not a controller's own cross-track error
+//! (which is measured on whichever leg that controller has switched to, and
+//! `helm` switches at its own wheel-over point).
+
+use helm_math::Path;
+use scenario::Row;
+use serde::{Deserialize, Serialize};
+
+use crate::campaign::draw::Judge;
+
+/// What one controller did on one draw.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Measured {
+    /// RMS distance to the path over the run (m).
+    pub rms_path_error_m: f64,
+    /// Largest distance to the path (m).
+    pub max_path_error_m: f64,
+    /// Largest distance to the path within the turn window of an interior
+    /// waypoint (m; 0 with no interior waypoint or none reached).
+    pub max_near_turns_m: f64,
+    /// Mean distance to the path over the second halves of the legs, short of
+    /// the turn window of the leg's end (m).
+    pub mean_second_halves_m: f64,
+    /// Sum of |rudder change| between control steps (deg).
+    pub rudder_total_variation_deg: f64,
+    /// Time with the demand beyond the rudder limit (s).
+    pub time_saturated_s: f64,
+    /// Time the ship came within the turn window of the last waypoint (s).
+    pub time_to_last_waypoint_s: Option<f64>,
+    /// Distance to the path at the end (m).
+    pub final_path_error_m: f64,
+    /// It ended further than the judge's lost distance from the path, or a value
+    /// was not finite.
+    pub lost: bool,
+}
+
+/// The metrics of `rows` on the path `waypoints` with control period `dt_s`.
+pub fn measure(rows: &[Row], waypoints: &[[f64; 2]], dt_s: f64, judge: &Judge) -> Measured {
+    let Ok(path) = Path::new(waypoints) else {
+        return lost();
+    };
+    let error: Vec<f64> = rows.iter().map(|r| path.distance_m(r.x_m, r.y_m)).collect();
+    let finite = rows
+        .iter()
+        .all(|r| r.x_m.is_finite() && r.y_m.is_finite() && r.rudder_deg.is_finite());
+    if rows.is_empty() || !finite {
+        return lost();
+    }
+    let n = error.len() as f64;
+    let near = |r: &Row, wp: [f64; 2]| (r.x_m - wp[0]).hypot(r.y_m - wp[1]) <= judge.turn_window_m;
+    let interior = &waypoints[1..waypoints.len() - 1];
+    let max_near_turns_m = rows
+        .iter()
+        .zip(&error)
+        .filter(|(r, _)| interior.iter().any(|wp| near(r, *wp)))
+        .map(|(_, e)| *e)
+        .fold(0.0, f64::max);
+    let halves: Vec<f64> = rows
+        .iter()
+        .zip(&error)
+        .filter(|(r, _)| in_a_second_half(&path, r, judge.turn_window_m))
+        .map(|(_, e)| *e)
+        .collect();
+    let last = *waypoints.last().unwrap_or(&[0.0, 0.0]);
+    let final_path_error_m = *error.last().unwrap_or(&f64::INFINITY);
+    Measured {
+        rms_path_error_m: (error.iter().map(|e| e * e).sum::<f64>() / n).sqrt(),
+        max_path_error_m: error.iter().copied().fold(0.0, f64::max),
+        max_near_turns_m,
+        mean_second_halves_m: if halves.is_empty() {
+            f64::NAN
+        } else {
+            halves.iter().sum::<f64>() / halves.len() as f64
+        },
+        rudder_total_variation_deg: rows
+            .windows(2)
+            .map(|w| (w[1].rudder_deg - w[0].rudder_deg).abs())
+            .sum(),
+        time_saturated_s: rows.iter().filter(|r| r.saturated).count() as f64 * dt_s,
+        time_to_last_waypoint_s: rows.iter().find(|r| near(r, last)).map(|r| r.t_s),
+        final_path_error_m,
+        lost: final_path_error_m > judge.lost_distance_m,
+    }
+}
+
+/// Whether `r` is on the second half of some leg, short of the turn window of
+/// that leg's end (the last leg's end included): along its own leg, within the
+/// leg's corridor of the lost distance, not of any other.
+fn in_a_second_half(path: &Path, r: &Row, window_m: f64) -> bool {
+    (0..path.segments()).any(|i| {
+        let e = path.errors(i, r.x_m, r.y_m, 0.0);
+        let along = e.along_m;
+        along >= e.segment_length_m / 2.0
+            && along <= e.segment_length_m - window_m
+            && e.cross_m.abs() <= window_m
+    })
+}
+
+fn lost() -> Measured {
+    Measured {
+        rms_path_error_m: f64::INFINITY,
+        max_path_error_m: f64::INFINITY,
+        max_near_turns_m: f64::INFINITY,
+        mean_second_halves_m: f64::INFINITY,
+        rudder_total_variation_deg: f64::INFINITY,
+        time_saturated_s: f64::INFINITY,
+        time_to_last_waypoint_s: None,
+        final_path_error_m: f64::INFINITY,
+        lost: true,
+    }
+}

@@ -1,0 +1,172 @@
+//! `supervisor campaign`: every controller on thousands of voyages nobody tuned
+//! for (issue 11). Each run's draw depends on (seed, run index) alone
+//! ([`draw::draw`]), runs go in parallel over all cores, and a shard `I/N` runs the
+//! indices congruent to I modulo N, so shards merged ([`output::merge`]) are
+//! exactly one campaign.
+
+pub mod draw;
+pub mod figures;
+pub mod measure;
+pub mod output;
+pub mod summary;
+
+use std::path::{Path, PathBuf};
+
+use control_proc::ControllerKind;
+use plant_proc::{Environment, Ship};
+use rayon::prelude::*;
+use scenario::closed_loop::ClosedLoop;
+use scenario::{Row, Scenario};
+use serde::{Deserialize, Serialize};
+
+use crate::campaign::draw::{draw, CampaignFile, Draw};
+use crate::campaign::measure::{measure, Measured};
+
+/// One row of `runs.csv`: one controller on one draw.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunRow {
+    /// The draw.
+    pub draw: Draw,
+    /// The controller's name.
+    pub controller: String,
+    /// What it did.
+    pub measured: Measured,
+}
+
+/// A campaign to run.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    /// The campaign file.
+    pub file: CampaignFile,
+    /// Where it was read from (the base scenario is relative to it).
+    pub file_path: PathBuf,
+    /// Seed.
+    pub seed: u64,
+    /// Runs in the whole campaign.
+    pub runs: u64,
+    /// This shard: (index, count).
+    pub shard: (u64, u64),
+    /// The controllers.
+    pub controllers: Vec<ControllerKind>,
+}
+
+impl Plan {
+    /// The run indices of this shard.
+    pub fn indices(&self) -> Vec<u64> {
+        let (i, n) = self.shard;
+        (0..self.runs).filter(|k| k % n == i).collect()
+    }
+
+    /// The base scenario's path.
+    pub fn base_scenario(&self) -> PathBuf {
+        self.file_path
+            .parent()
+            .unwrap_or(Path::new("."))
+            .join(&self.file.base_scenario)
+    }
+}
+
+/// An error of one run: the draw it came from, and why.
+#[derive(Debug, thiserror::Error)]
+#[error("run {index}: {message}")]
+pub struct RunError {
+    /// Run index.
+    pub index: u64,
+    /// What went wrong.
+    pub message: String,
+}
+
+/// The base scenario changed to sail draw `d`, with the plant's mismatch.
+pub fn scenario_of(plan: &Plan, base_ship: &[f64; 5], d: &Draw) -> Result<Scenario, RunError> {
+    let err = |message: String| RunError {
+        index: d.index,
+        message,
+    };
+    let path = plan.base_scenario();
+    let mut s = Scenario::load_with(&path, &d.scenario_overrides(&plan.file))
+        .map_err(|e| err(e.to_string()))?;
+    let ship_path = path.parent().unwrap_or(Path::new(".")).join(&s.file.ship);
+    s.ship = Ship::load(
+        &ship_path,
+        &d.ship_overrides(base_ship),
+        s.file.rudder_variant.as_deref(),
+    )
+    .map_err(|e| err(e.to_string()))?;
+    Ok(s)
+}
+
+/// The rows of controller `kind` sailing scenario `s` (of draw `index`), until
+/// the ship has come within `window_m` of the last waypoint and then passed it,
+/// or until the scenario's duration.
+pub fn rows_of(
+    s: &Scenario,
+    kind: ControllerKind,
+    index: u64,
+    window_m: f64,
+) -> Result<Vec<Row>, RunError> {
+    let err = |message: String| RunError { index, message };
+    let env =
+        Environment::new(&s.file.environment, &s.ship, &s.path).map_err(|e| err(e.to_string()))?;
+    let mut lp = ClosedLoop::new(s, kind, env).map_err(|e| err(e.to_string()))?;
+    if kind != ControllerKind::AfsmcFtdo {
+        lp = lp.without_observer();
+    }
+    let wps = &s.file.guidance.waypoints_m;
+    let path = helm_math::Path::new(wps).map_err(|e| err(e.to_string()))?;
+    let (last, end) = (path.segments() - 1, wps[wps.len() - 1]);
+    let steps = s.periods(s.file.duration_s) as usize;
+    let mut rows = Vec::with_capacity(steps);
+    let mut arrived = false;
+    for _ in 0..steps {
+        let r = lp.step();
+        arrived |= (r.x_m - end[0]).hypot(r.y_m - end[1]) <= window_m;
+        let e = path.errors(last, r.x_m, r.y_m, 0.0);
+        rows.push(r);
+        if arrived && e.along_m >= e.segment_length_m {
+            break;
+        }
+    }
+    Ok(rows)
+}
+
+/// Sails every controller of `plan` on draw `d`.
+pub fn sail(plan: &Plan, base_ship: &[f64; 5], d: &Draw) -> Result<Vec<RunRow>, RunError> {
+    let s = scenario_of(plan, base_ship, d)?;
+    let dt = s.file.timing.control_period_s;
+    plan.controllers
+        .iter()
+        .map(|&kind| {
+            let rows = rows_of(&s, kind, d.index, plan.file.judge.turn_window_m)?;
+            Ok(RunRow {
+                draw: d.clone(),
+                controller: kind.name().to_string(),
+                measured: measure(&rows, &d.waypoints_m, dt, &plan.file.judge),
+            })
+        })
+        .collect()
+}
+
+/// The unperturbed values of the keys the mismatch changes, from the base
+/// scenario's ship file.
+pub fn base_ship_values(plan: &Plan) -> Result<[f64; 5], RunError> {
+    let err = |message: String| RunError { index: 0, message };
+    let s = Scenario::load(&plan.base_scenario()).map_err(|e| err(e.to_string()))?;
+    let h = &s.ship.file.hull;
+    Ok([h.y_v, h.y_r, h.n_v, h.n_r, s.ship.file.rudder.area_m2])
+}
+
+/// Runs this shard of `plan` in parallel; `progress` is called after each draw.
+/// Rows come sorted by run index, then in the order of `plan.controllers`.
+pub fn run(plan: &Plan, progress: &(dyn Fn() + Sync)) -> Result<Vec<RunRow>, RunError> {
+    let base = base_ship_values(plan)?;
+    let per_draw: Vec<Vec<RunRow>> = plan
+        .indices()
+        .par_iter()
+        .map(|&k| {
+            let rows = sail(plan, &base, &draw(&plan.file, plan.seed, k));
+            progress();
+            rows
+        })
+        .collect::<Result<_, _>>()?;
+    Ok(per_draw.into_iter().flatten().collect())
+}

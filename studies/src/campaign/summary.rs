@@ -1,0 +1,172 @@
+//! Per controller: the median and the 95th percentile of each metric over the
+//! campaign, how often it is the best on a draw, and the draws it lost.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+use helm_report::Table;
+use serde::Serialize;
+
+use crate::campaign::RunRow;
+
+/// How to read one metric from a row.
+pub type Metric = fn(&RunRow) -> f64;
+
+/// The metrics summarised, with how to read them from a row (lower is better
+/// for every one).
+pub const METRICS: [(&str, Metric); 7] = [
+    ("max_near_turns_m", |r| r.measured.max_near_turns_m),
+    ("mean_second_halves_m", |r| r.measured.mean_second_halves_m),
+    ("rms_path_error_m", |r| r.measured.rms_path_error_m),
+    ("max_path_error_m", |r| r.measured.max_path_error_m),
+    ("rudder_total_variation_deg", |r| {
+        r.measured.rudder_total_variation_deg
+    }),
+    ("time_saturated_s", |r| r.measured.time_saturated_s),
+    ("time_to_last_waypoint_s", |r| {
+        r.measured.time_to_last_waypoint_s.unwrap_or(f64::INFINITY)
+    }),
+];
+
+/// One metric of one controller.
+#[derive(Debug, Clone, Serialize)]
+pub struct Spread {
+    /// Median (NaN values left out).
+    pub median: f64,
+    /// 95th percentile.
+    pub p95: f64,
+    /// Draws on which this controller was the best (ties count for each).
+    pub wins: usize,
+}
+
+/// One controller over the campaign.
+#[derive(Debug, Clone, Serialize)]
+pub struct ControllerSummary {
+    /// Its name.
+    pub controller: String,
+    /// Runs.
+    pub runs: usize,
+    /// By metric.
+    pub metrics: BTreeMap<String, Spread>,
+    /// The draws it lost (run indices).
+    pub lost_runs: Vec<u64>,
+}
+
+/// The summary of a campaign.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    /// Seed.
+    pub seed: u64,
+    /// Draws.
+    pub draws: usize,
+    /// Per controller, in the campaign's order.
+    pub controllers: Vec<ControllerSummary>,
+}
+
+/// The `q` quantile (0..=1) of `xs` by the nearest rank, NaN left out.
+pub fn quantile(xs: &[f64], q: f64) -> f64 {
+    let mut v: Vec<f64> = xs.iter().copied().filter(|x| !x.is_nan()).collect();
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let rank = ((q * v.len() as f64).ceil() as usize).clamp(1, v.len());
+    v[rank - 1]
+}
+
+/// Summarises `rows` (as [`super::output::merge`] orders them).
+pub fn summarise(seed: u64, rows: &[RunRow]) -> Summary {
+    let mut names: Vec<String> = Vec::new();
+    for r in rows {
+        if !names.contains(&r.controller) {
+            names.push(r.controller.clone());
+        }
+    }
+    let mut by_run: BTreeMap<u64, Vec<&RunRow>> = BTreeMap::new();
+    for r in rows {
+        by_run.entry(r.draw.index).or_default().push(r);
+    }
+    let controllers = names
+        .iter()
+        .map(|name| {
+            let mine: Vec<&RunRow> = rows.iter().filter(|r| r.controller == *name).collect();
+            let metrics = METRICS
+                .iter()
+                .map(|(key, get)| {
+                    let values: Vec<f64> = mine.iter().map(|r| get(r)).collect();
+                    let wins = by_run
+                        .values()
+                        .filter(|run| {
+                            let best = run
+                                .iter()
+                                .map(|r| get(r))
+                                .filter(|x| !x.is_nan())
+                                .fold(f64::INFINITY, f64::min);
+                            run.iter().any(|r| r.controller == *name && get(r) == best)
+                        })
+                        .count();
+                    let spread = Spread {
+                        median: quantile(&values, 0.5),
+                        p95: quantile(&values, 0.95),
+                        wins,
+                    };
+                    (key.to_string(), spread)
+                })
+                .collect();
+            ControllerSummary {
+                controller: name.clone(),
+                runs: mine.len(),
+                metrics,
+                lost_runs: mine
+                    .iter()
+                    .filter(|r| r.measured.lost)
+                    .map(|r| r.draw.index)
+                    .collect(),
+            }
+        })
+        .collect();
+    Summary {
+        seed,
+        draws: by_run.len(),
+        controllers,
+    }
+}
+
+/// The summary as Markdown: one table of medians and 95th percentiles, one of
+/// wins, and the lost draws.
+pub fn markdown(s: &Summary) -> String {
+    let mut out = format!(
+        "# Campaign: {} draws, seed {}\n\nMedian / 95th percentile per controller (lower is better):\n\n",
+        s.draws, s.seed
+    );
+    let mut head = vec!["metric".to_string()];
+    head.extend(s.controllers.iter().map(|c| c.controller.clone()));
+    let mut spread = Table::new(head.clone());
+    let mut wins = Table::new(head);
+    for (key, _) in METRICS {
+        let mut a = vec![key.to_string()];
+        let mut b = vec![key.to_string()];
+        for c in &s.controllers {
+            let m = &c.metrics[key];
+            a.push(format!("{:.1} / {:.1}", m.median, m.p95));
+            b.push(m.wins.to_string());
+        }
+        spread.row(a);
+        wins.row(b);
+    }
+    out.push_str(&spread.markdown());
+    out.push_str("\nDraws on which each controller is the best (ties count for each):\n\n");
+    out.push_str(&wins.markdown());
+    out.push_str("\nLost (ended further than the judge's lost distance from the path):\n\n");
+    for c in &s.controllers {
+        let _ = writeln!(
+            out,
+            "- {}: {} of {} {:?}",
+            c.controller,
+            c.lost_runs.len(),
+            c.runs,
+            c.lost_runs
+        );
+    }
+    out
+}

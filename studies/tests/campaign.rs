@@ -1,0 +1,103 @@
+#![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on broken fixtures
+//! The campaign is a function of its seed: the same seed gives the same rows, a
+//! draw does not depend on which others are drawn, shards merged are exactly one
+//! campaign, and runs.csv reads back to the very rows that were written.
+
+use std::path::{Path, PathBuf};
+
+use control_proc::ControllerKind;
+use studies::campaign::draw::{draw, CampaignFile};
+use studies::campaign::{output, run, Plan};
+
+/// A small campaign: short paths, so that a test sails in seconds.
+fn small_file(dir: &Path) -> PathBuf {
+    let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/campaign.toml");
+    let text = std::fs::read_to_string(base)
+        .unwrap()
+        .replace(
+            "base_scenario = \"paper-retuned.toml\"",
+            &format!(
+                "base_scenario = \"{}\"",
+                Path::new(env!("CARGO_MANIFEST_DIR"))
+                    .join("../scenarios/paper-retuned.toml")
+                    .display()
+            ),
+        )
+        .replace("waypoints = [3, 6]", "waypoints = [3, 3]")
+        .replace("leg_m = [1500.0, 5000.0]", "leg_m = [1500.0, 1800.0]");
+    let p = dir.join("campaign.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn plan(file: &Path, runs: u64, shard: (u64, u64)) -> Plan {
+    Plan {
+        file: CampaignFile::load(file).unwrap_or_else(|e| panic!("{e}")),
+        file_path: file.to_path_buf(),
+        seed: 7,
+        runs,
+        shard,
+        controllers: vec![ControllerKind::Smc, ControllerKind::Helm],
+    }
+}
+
+fn temp(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("helmsman-campaign-{}-{tag}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn a_draw_depends_on_the_seed_and_its_index_only() {
+    let f = CampaignFile::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/campaign.toml"),
+    )
+    .unwrap();
+    assert_eq!(draw(&f, 3, 17), draw(&f, 3, 17));
+    assert_ne!(draw(&f, 3, 17), draw(&f, 3, 18));
+    assert_ne!(draw(&f, 3, 17), draw(&f, 4, 17));
+    for k in 0..200 {
+        let d = draw(&f, 1, k);
+        let n = d.waypoints_m.len();
+        assert!((3..=6).contains(&n), "{d:?}");
+        assert!(
+            (0.0..=1.5).contains(&d.current_mps) && d.beaufort <= 8,
+            "{d:?}"
+        );
+        for w in d.waypoints_m.windows(2) {
+            let leg = (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
+            assert!((1500.0..=5000.0).contains(&leg), "{leg}");
+        }
+    }
+}
+
+#[test]
+fn the_same_seed_gives_the_same_rows_and_shards_merge_into_one_campaign() {
+    let dir = temp("shards");
+    let file = small_file(&dir);
+    let whole = run(&plan(&file, 4, (0, 1)), &|| {}).unwrap();
+    assert_eq!(whole.len(), 8);
+    assert_eq!(whole, run(&plan(&file, 4, (0, 1)), &|| {}).unwrap());
+    let a = run(&plan(&file, 4, (0, 2)), &|| {}).unwrap();
+    let b = run(&plan(&file, 4, (1, 2)), &|| {}).unwrap();
+    assert_eq!(a.len(), 4);
+    // Through the files, as a batch engine's shards would come back.
+    let (pa, pb) = (dir.join("a.csv"), dir.join("b.csv"));
+    output::write_csv(&pa, &a).unwrap();
+    output::write_csv(&pb, &b).unwrap();
+    let merged = output::merge(vec![
+        output::read_csv(&pb).unwrap(),
+        output::read_csv(&pa).unwrap(),
+    ])
+    .unwrap();
+    // Merge keeps the first shard's controller order; both are smc then helm.
+    assert_eq!(merged, whole);
+    let text = |rows| {
+        let p = dir.join("x.csv");
+        output::write_csv(&p, rows).unwrap();
+        std::fs::read_to_string(p).unwrap()
+    };
+    assert_eq!(text(&merged), text(&whole), "byte for byte");
+    // A shard given twice is refused.
+    assert!(output::merge(vec![a.clone(), a]).is_err());
+}

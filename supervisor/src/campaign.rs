@@ -1,0 +1,247 @@
+//! `supervisor campaign`: the command line of the studies' campaign (issue 11):
+//! run a campaign or a shard of one, or merge shards, and write runs.csv,
+//! summary.md and .json, and the pictures.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context};
+use clap::{Args, Subcommand};
+use control_proc::ControllerKind;
+use studies::campaign::{self, draw::CampaignFile, output, summary, Plan, RunRow};
+
+/// `supervisor campaign ...`.
+#[derive(Args)]
+#[command(args_conflicts_with_subcommands = true)]
+pub struct CampaignArgs {
+    /// `merge DIR... --out DIR` joins shards.
+    #[command(subcommand)]
+    pub merge: Option<CampaignCommand>,
+    /// Draws in the whole campaign.
+    #[arg(long, default_value_t = 1000)]
+    pub runs: u64,
+    /// Seed of the draws.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output folder.
+    #[arg(long, default_value = "out/campaign")]
+    pub out: PathBuf,
+    /// Controllers, comma-separated (`smc,afsmc,afsmc-ftdo,helm`; default all).
+    #[arg(long, value_delimiter = ',')]
+    pub controllers: Vec<String>,
+    /// Run only shard I of N (`I/N`, I from 0): the runs whose index is I modulo N.
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// 50 draws, for a quick look or CI (overrides --runs).
+    #[arg(long)]
+    pub quick: bool,
+    /// The campaign file (what is drawn, and how runs are judged).
+    #[arg(long, default_value = "scenarios/campaign.toml")]
+    pub file: PathBuf,
+    /// Leave out the pictures.
+    #[arg(long)]
+    pub no_figures: bool,
+}
+
+/// Subcommands of `campaign`.
+#[derive(Subcommand)]
+pub enum CampaignCommand {
+    /// Join the shards in DIR... into one campaign in --out.
+    Merge {
+        /// Shard folders, each with its runs.csv and campaign.json.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(long, default_value = "out/campaign")]
+        out: PathBuf,
+        /// Leave out the pictures.
+        #[arg(long)]
+        no_figures: bool,
+    },
+}
+
+/// What a campaign folder records of how it was made (`campaign.json`), so a
+/// merge can check its shards belong together and draw the worst runs again.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize, PartialEq)]
+struct Made {
+    file: PathBuf,
+    seed: u64,
+    runs: u64,
+    shard: (u64, u64),
+    controllers: Vec<String>,
+}
+
+fn parse_shard(text: Option<&str>) -> anyhow::Result<(u64, u64)> {
+    let Some(t) = text else { return Ok((0, 1)) };
+    let (i, n) = t
+        .split_once('/')
+        .with_context(|| format!("--shard {t}: expected I/N, as 3/8"))?;
+    let (i, n): (u64, u64) = (
+        i.trim()
+            .parse()
+            .with_context(|| format!("--shard {t}: I is not a number"))?,
+        n.trim()
+            .parse()
+            .with_context(|| format!("--shard {t}: N is not a number"))?,
+    );
+    if n == 0 || i >= n {
+        bail!("--shard {t}: expected 0 <= I < N");
+    }
+    Ok((i, n))
+}
+
+fn controllers(names: &[String]) -> anyhow::Result<Vec<ControllerKind>> {
+    if names.is_empty() {
+        return Ok(ControllerKind::ALL.to_vec());
+    }
+    names
+        .iter()
+        .map(|n| {
+            ControllerKind::ALL
+                .into_iter()
+                .find(|k| k.name() == n)
+                .with_context(|| format!("--controllers: unknown controller `{n}`, expected one of smc, afsmc, afsmc-ftdo, helm"))
+        })
+        .collect()
+}
+
+/// Runs `supervisor campaign`.
+pub fn campaign_cmd(a: &CampaignArgs) -> anyhow::Result<()> {
+    if let Some(CampaignCommand::Merge {
+        dirs,
+        out,
+        no_figures,
+    }) = &a.merge
+    {
+        return merge_cmd(dirs, out, *no_figures);
+    }
+    let runs = if a.quick { 50 } else { a.runs };
+    if runs == 0 {
+        bail!("--runs 0: expected at least one draw");
+    }
+    let plan = Plan {
+        file: CampaignFile::load(&a.file)?,
+        file_path: a.file.clone(),
+        seed: a.seed,
+        runs,
+        shard: parse_shard(a.shard.as_deref())?,
+        controllers: controllers(&a.controllers)?,
+    };
+    let n = plan.indices().len() as u64;
+    eprintln!(
+        "campaign: {n} of {runs} draws (shard {}/{}), {} controllers, {} cores",
+        plan.shard.0,
+        plan.shard.1,
+        plan.controllers.len(),
+        std::thread::available_parallelism().map_or(1, usize::from)
+    );
+    let bar = indicatif::ProgressBar::new(n);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "  [{bar:40}] {pos}/{len} draws {elapsed} (eta {eta})",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    let t = std::time::Instant::now();
+    let rows = campaign::run(&plan, &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    eprintln!("campaign: {n} draws in {:.1} s", t.elapsed().as_secs_f64());
+    let made = Made {
+        file: a.file.clone(),
+        seed: a.seed,
+        runs,
+        shard: plan.shard,
+        controllers: plan
+            .controllers
+            .iter()
+            .map(|k| k.name().to_string())
+            .collect(),
+    };
+    write_all(&a.out, &plan, &made, &rows, !a.no_figures)
+}
+
+fn write_all(
+    out: &Path,
+    plan: &Plan,
+    made: &Made,
+    rows: &[RunRow],
+    figures: bool,
+) -> anyhow::Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    output::write_csv(&out.join("runs.csv"), rows)?;
+    std::fs::write(
+        out.join("campaign.json"),
+        serde_json::to_string_pretty(made)?,
+    )?;
+    let s = summary::summarise(plan.seed, rows);
+    std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(&s)?)?;
+    let md = summary::markdown(&s);
+    std::fs::write(out.join("summary.md"), &md)?;
+    println!("{md}");
+    if figures {
+        campaign::figures::cdfs(&out.join("cdf.png"), rows)?;
+        campaign::figures::against_sea(&out.join("against_sea.png"), rows)?;
+        campaign::figures::worst_draws(out, plan, rows)?;
+    }
+    println!(
+        "wrote {}/runs.csv, summary.md, summary.json, campaign.json{}",
+        out.display(),
+        if figures {
+            ", cdf.png, against_sea.png, worst_*.png"
+        } else {
+            ""
+        }
+    );
+    Ok(())
+}
+
+fn merge_cmd(dirs: &[PathBuf], out: &Path, no_figures: bool) -> anyhow::Result<()> {
+    let mut shards = Vec::new();
+    let mut first: Option<Made> = None;
+    let mut covered = Vec::new();
+    for d in dirs {
+        let p = d.join("campaign.json");
+        let text =
+            std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?;
+        let made: Made = serde_json::from_str(&text).with_context(|| format!("{}", p.display()))?;
+        if let Some(f) = &first {
+            if (f.seed, f.runs, &f.controllers, &f.file)
+                != (made.seed, made.runs, &made.controllers, &made.file)
+            {
+                bail!(
+                    "{}: another campaign (seed, runs, controllers or file differ from {})",
+                    p.display(),
+                    dirs[0].display()
+                );
+            }
+        }
+        covered.push(made.shard);
+        first.get_or_insert(made);
+        shards.push(output::read_csv(&d.join("runs.csv"))?);
+    }
+    let Some(made) = first else {
+        bail!("no shard given")
+    };
+    let rows = output::merge(shards)?;
+    let draws: std::collections::BTreeSet<u64> = rows.iter().map(|r| r.draw.index).collect();
+    if draws.len() as u64 != made.runs {
+        eprintln!(
+            "campaign merge: warning: {} of {} draws present (shards {covered:?})",
+            draws.len(),
+            made.runs
+        );
+    }
+    let plan = Plan {
+        file: CampaignFile::load(&made.file)?,
+        file_path: made.file.clone(),
+        seed: made.seed,
+        runs: made.runs,
+        shard: (0, 1),
+        controllers: controllers(&made.controllers)?,
+    };
+    let whole = Made {
+        shard: (0, 1),
+        ..made
+    };
+    write_all(out, &plan, &whole, &rows, !no_figures)
+}
