@@ -89,10 +89,14 @@ pub struct Seen {
     pub r_radps: f64,
 }
 
+/// The time step of the turn's integration (s): a numerical choice, not a
+/// property of the ship (a VLCC turns over minutes).
+const TURN_STEP_S: f64 = 1.0;
+
 /// Advance and transfer (m) of the design model T r_dot + r = K delta turning
 /// through `turn_rad` at `speed_mps` from straight running, the rudder put to
 /// `rudder_rad` at once: the heading is psi(t) = K delta (t - T (1 - e^(-t/T))),
-/// and the track its integral (1 s steps, midpoint heading).
+/// and the track its integral (steps of [`TURN_STEP_S`], midpoint heading).
 pub fn advance_transfer(
     speed_mps: f64,
     model: &NomotoModel,
@@ -102,12 +106,13 @@ pub fn advance_transfer(
     let rate = model.k_per_s * rudder_rad.abs();
     let psi = |t: f64| rate * (t - model.t_s * (1.0 - (-t / model.t_s).exp()));
     let (mut x, mut y, mut t) = (0.0, 0.0, 0.0);
-    // A turn that takes longer than an hour is not one this model makes.
-    while psi(t) < turn_rad && t < 3600.0 {
-        let (s, c) = psi(t + 0.5).sin_cos();
-        x += speed_mps * c;
-        y += speed_mps * s;
-        t += 1.0;
+    // psi(t) >= rate (t - T): the turn is over by turn / rate + T at the latest.
+    let end_s = turn_rad / rate + model.t_s + TURN_STEP_S;
+    while psi(t) < turn_rad && t < end_s {
+        let (s, c) = psi(t + 0.5 * TURN_STEP_S).sin_cos();
+        x += speed_mps * TURN_STEP_S * c;
+        y += speed_mps * TURN_STEP_S * s;
+        t += TURN_STEP_S;
     }
     (x, y)
 }
@@ -143,7 +148,7 @@ pub fn wheel_over_m(
 /// An upper bound of [`wheel_over_m`] that costs nothing: the whole turn's run.
 fn wheel_over_bound_m(speed_mps: f64, model: &NomotoModel, cfg: &HelmConfig) -> f64 {
     let rate = model.k_per_s * cfg.turn_rudder_deg.to_radians();
-    speed_mps * (std::f64::consts::PI / rate + model.t_s + 60.0)
+    speed_mps * (std::f64::consts::PI / rate + model.t_s + TURN_STEP_S)
 }
 
 /// The segment to steer on: moves on while the distance left on the current one
@@ -186,7 +191,7 @@ pub fn demand(
     let speed = seen.u_mps.hypot(seen.v_mps);
     // The crab angle over ground: the bow's offset from the course that current
     // and wind drift impose. Filtered, so that sensor noise does not steer.
-    let crab = seen.v_mps.atan2(seen.u_mps.max(1e-3));
+    let crab = seen.v_mps.atan2(seen.u_mps);
     let alpha = dt_s / (cfg.crab_filter_s + dt_s);
     let crab_next = memory.crab_rad + alpha * wrap_pi(crab - memory.crab_rad);
     // Integral LOS on the course.
@@ -219,7 +224,7 @@ pub fn demand(
     let heading_desired = course_desired - crab_next;
     // Poles of T r_dot + r = K delta at omega, zeta: r_dot = -2 zeta omega r~ -
     // omega^2 e~ gives delta = (r - T (2 zeta omega r~ + omega^2 e~)) / K.
-    let omega = cfg.heading_speed_ratio * speed.max(0.5) / lookahead;
+    let omega = cfg.heading_speed_ratio * speed / lookahead;
     let e = wrap_pi(seen.heading_rad - heading_desired);
     let r_err = seen.r_radps - course_rate;
     let demand = (seen.r_radps
