@@ -369,8 +369,12 @@ fn simulate_cmd(
     })?;
     bar.finish_and_clear();
     println!("{}", metrics::markdown(&scn, &all));
+    // The same measure for every controller: the distance to the planned path.
+    if let Ok(t) = std::fs::read_to_string(out.join("path_errors.md")) {
+        println!("{t}");
+    }
     println!(
-        "wrote {}/{{{}}}/trajectory.csv, metrics.json, metrics.md, fig06..fig12 PNGs",
+        "wrote {}/{{{}}}/trajectory.csv, metrics.json, metrics.md, path_errors.md, fig06..fig12 PNGs",
         out.display(),
         kinds.iter().map(|k| k.name()).collect::<Vec<_>>().join(",")
     );

@@ -35,6 +35,93 @@ pub struct Measured {
     pub lost: bool,
 }
 
+/// The rows up to the ship's passing the last waypoint (having come within
+/// `window_m` of it, then beyond it along the last leg), or all of them.
+pub fn until_past_the_end<'a>(rows: &'a [Row], waypoints: &[[f64; 2]], window_m: f64) -> &'a [Row] {
+    let Ok(path) = Path::new(waypoints) else {
+        return rows;
+    };
+    let (last, end) = (path.segments() - 1, waypoints[waypoints.len() - 1]);
+    let mut arrived = false;
+    for (i, r) in rows.iter().enumerate() {
+        arrived |= (r.x_m - end[0]).hypot(r.y_m - end[1]) <= window_m;
+        let e = path.errors(last, r.x_m, r.y_m, 0.0);
+        if arrived && e.along_m >= e.segment_length_m {
+            return &rows[..=i];
+        }
+    }
+    rows
+}
+
+/// The path errors of every run in `runs` on `waypoints`, as a Markdown table,
+/// each run up to its passing the last waypoint: the comparison that does not
+/// depend on where each controller switches legs.
+pub fn markdown(
+    runs: &[(&str, &[Row])],
+    waypoints: &[[f64; 2]],
+    dt_s: f64,
+    judge: &Judge,
+) -> String {
+    let mut head = vec!["distance to the planned path".to_string()];
+    head.extend(runs.iter().map(|(n, _)| n.to_string()));
+    let mut t = helm_report::Table::new(head);
+    let m: Vec<Measured> = runs
+        .iter()
+        .map(|(_, rows)| {
+            measure(
+                until_past_the_end(rows, waypoints, judge.turn_window_m),
+                waypoints,
+                dt_s,
+                judge,
+            )
+        })
+        .collect();
+    let line = |name: &str, f: &dyn Fn(&Measured) -> String| {
+        std::iter::once(name.to_string())
+            .chain(m.iter().map(f))
+            .collect::<Vec<_>>()
+    };
+    t.row(line("max within the turn window of a waypoint (m)", &|x| {
+        format!("{:.1}", x.max_near_turns_m)
+    }));
+    // Each turn on its own: on the paper's path the start's offset rules WP2.
+    let path = Path::new(waypoints).ok();
+    let interior = waypoints.len().saturating_sub(2);
+    for (k, wp) in waypoints.iter().enumerate().skip(1).take(interior) {
+        let mut cells = vec![format!("  of which near WP{} (m)", k + 1)];
+        for (_, rows) in runs {
+            let rows = until_past_the_end(rows, waypoints, judge.turn_window_m);
+            let max = rows
+                .iter()
+                .filter(|r| (r.x_m - wp[0]).hypot(r.y_m - wp[1]) <= judge.turn_window_m)
+                .filter_map(|r| path.map(|p| p.distance_m(r.x_m, r.y_m)))
+                .fold(f64::NAN, f64::max);
+            cells.push(if max.is_nan() {
+                "never near".into()
+            } else {
+                format!("{max:.1}")
+            });
+        }
+        t.row(cells);
+    }
+    t.row(line("mean on the legs' second halves (m)", &|x| {
+        format!("{:.1}", x.mean_second_halves_m)
+    }));
+    t.row(line("RMS (m)", &|x| format!("{:.1}", x.rms_path_error_m)));
+    t.row(line("max (m)", &|x| format!("{:.1}", x.max_path_error_m)));
+    t.row(line("rudder total variation (deg)", &|x| {
+        format!("{:.0}", x.rudder_total_variation_deg)
+    }));
+    t.row(line("time saturated (s)", &|x| {
+        format!("{:.0}", x.time_saturated_s)
+    }));
+    t.row(line("time to the last waypoint (s)", &|x| {
+        x.time_to_last_waypoint_s
+            .map_or("never".into(), |v| format!("{v:.0}"))
+    }));
+    t.markdown()
+}
+
 /// The metrics of `rows` on the path `waypoints` with control period `dt_s`.
 pub fn measure(rows: &[Row], waypoints: &[[f64; 2]], dt_s: f64, judge: &Judge) -> Measured {
     let Ok(path) = Path::new(waypoints) else {

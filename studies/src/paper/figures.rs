@@ -113,16 +113,27 @@ fn track(
         .x_desc("East (m)")
         .y_desc("North (m)")
         .draw()?;
-    chart
-        .draw_series(LineSeries::new(
-            waypoints.iter().map(|w| (w[1], w[0])),
-            BLACK.stroke_width(1),
-        ))?
-        .label("path")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+    // plotters clamps what lies outside the axes onto their border: each leg is
+    // clipped to the window first, and only the waypoints inside it are drawn, so
+    // a zoom shows no leg at a false angle and no false waypoint in a corner.
+    let legs: Vec<Vec<(f64, f64)>> = waypoints
+        .windows(2)
+        .filter_map(|w| clip((w[0][1], w[0][0]), (w[1][1], w[1][0]), east, north))
+        .map(|(a, b)| vec![a, b])
+        .collect();
+    for (i, leg) in legs.into_iter().enumerate() {
+        let s = chart.draw_series(LineSeries::new(leg, BLACK.stroke_width(1)))?;
+        if i == 0 {
+            s.label("path")
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+        }
+    }
+    let inside_window =
+        |e: f64, n: f64| (east.0..=east.1).contains(&e) && (north.0..=north.1).contains(&n);
     chart.draw_series(
         waypoints
             .iter()
+            .filter(|w| inside_window(w[1], w[0]))
             .map(|w| Circle::new((w[1], w[0]), 4, BLACK.filled())),
     )?;
     let inside =
@@ -154,6 +165,40 @@ fn track(
             .draw()?;
     }
     Ok(())
+}
+
+/// The part of segment a-b inside the window `x` by `y` (Liang-Barsky), if any.
+fn clip(
+    a: (f64, f64),
+    b: (f64, f64),
+    x: (f64, f64),
+    y: (f64, f64),
+) -> Option<((f64, f64), (f64, f64))> {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (p, q) in [
+        (-dx, a.0 - x.0),
+        (dx, x.1 - a.0),
+        (-dy, a.1 - y.0),
+        (dy, y.1 - a.1),
+    ] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return None;
+            }
+        } else {
+            let r = q / p;
+            if p < 0.0 {
+                t0 = t0.max(r);
+            } else {
+                t1 = t1.min(r);
+            }
+        }
+    }
+    (t0 <= t1).then_some((
+        (a.0 + t0 * dx, a.1 + t0 * dy),
+        (a.0 + t1 * dx, a.1 + t1 * dy),
+    ))
 }
 
 /// Writes fig06..fig12 into `dir`. `zoom_m` is the half-size of the turn zooms.
@@ -315,4 +360,26 @@ fn observer_figure(dir: &Path, scenario_name: &str, runs: &[Run]) -> PlotResult 
     }
     root.present()?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::clip;
+
+    #[test]
+    fn a_leg_is_clipped_to_the_window_and_one_outside_is_dropped() {
+        let w = ((0.0, 10.0), (0.0, 10.0));
+        // Through the window diagonally: cut at its edges, the angle kept.
+        let (a, b) = clip((-5.0, -5.0), (15.0, 15.0), w.0, w.1).unwrap();
+        assert_eq!((a, b), ((0.0, 0.0), (10.0, 10.0)));
+        // Entering from the left at y = 5.
+        let (a, _) = clip((-10.0, 0.0), (10.0, 10.0), w.0, w.1).unwrap();
+        assert!(
+            (a.0 - 0.0).abs() < 1e-12 && (a.1 - 5.0).abs() < 1e-12,
+            "{a:?}"
+        );
+        // Wholly outside.
+        assert!(clip((20.0, 0.0), (30.0, 10.0), w.0, w.1).is_none());
+        assert!(clip((-5.0, 11.0), (15.0, 12.0), w.0, w.1).is_none());
+    }
 }

@@ -13,7 +13,9 @@ use scenario::{Row, Scenario};
 use crate::paper::metrics::{self, Metrics};
 
 /// Runs `kinds` on `scenario`, writes `out/<controller>/trajectory.csv`,
-/// `out/metrics.json`, `out/metrics.md` and the figures; returns the metrics.
+/// `out/metrics.json`, `out/metrics.md`, `out/path_errors.md` (the distance to the
+/// planned path, the same measure for every controller) and the figures;
+/// returns the metrics.
 /// `progress(controller, fraction)` reports how far each run is.
 pub fn simulate_all(
     scenario: &Scenario,
@@ -52,6 +54,18 @@ pub fn simulate_all(
     std::fs::write(out.join("metrics.md"), metrics::markdown(scenario, &all))
         .context("writing metrics.md")?;
     let named: Vec<(&str, &[Row])> = runs.iter().map(|(k, r)| (k.name(), r.as_slice())).collect();
+    let judge = crate::campaign::draw::Judge {
+        speed_for_duration_mps: scenario.file.initial.u_mps.max(0.1),
+        lost_distance_m: scenario.file.metrics.corridor_m,
+        turn_window_m: scenario.file.metrics.turn_window_m,
+    };
+    let path_errors = crate::campaign::measure::markdown(
+        &named,
+        &scenario.file.guidance.waypoints_m,
+        scenario.file.timing.control_period_s,
+        &judge,
+    );
+    std::fs::write(out.join("path_errors.md"), path_errors).context("writing path_errors.md")?;
     crate::paper::figures::write_all(
         out,
         &scenario.file.name,
