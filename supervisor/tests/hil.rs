@@ -150,9 +150,13 @@ fn gpsd_reads_position_course_speed_and_heading_from_the_nmea_ship() {
         .lines()
         .filter_map(|l| serde_json::from_str(l).ok())
         .collect();
+    // gpsd reports a fix from a GGA before the cycle's RMC and VTG have given it a
+    // course (about one run in three here): the first report with all three.
     let tpv = reports
         .iter()
-        .find(|r| r["class"] == "TPV" && r["lat"].is_f64())
+        .find(|r| {
+            r["class"] == "TPV" && r["lat"].is_f64() && r["track"].is_f64() && r["speed"].is_f64()
+        })
         .expect(&text);
     let att = reports.iter().find(|r| r["class"] == "ATT").expect(&text);
     let s = &cfg.sensors;
