@@ -37,6 +37,11 @@ impl ControllerKind {
         ControllerKind::Helm,
     ];
 
+    /// The controller named `name` ([`ControllerKind::name`]), if any.
+    pub fn from_name(name: &str) -> Option<ControllerKind> {
+        ControllerKind::ALL.into_iter().find(|k| k.name() == name)
+    }
+
     /// The name used on the command line and in files.
     pub fn name(self) -> &'static str {
         match self {

@@ -87,7 +87,6 @@ fn control_loop(
     let mut delta_hat = cfg.initial_delta_hat;
     let mut estimate_seq: Option<u64> = None;
     let mut latest: Option<(ShipState, u64)> = None;
-    let mut last_seen: Option<LastSeen> = None;
     let mut refused_states = 0u64;
     let mut lateness = 0u64;
     let mut stop = false;
@@ -105,11 +104,12 @@ fn control_loop(
             }
             state_rx.drain(|s| {
                 let now = monotonic_ns();
-                if state_in_order(&s, last_seen, now) {
-                    last_seen = Some(LastSeen {
-                        sequence: s.sequence,
-                        stamp_ns: s.publish_stamp_ns,
-                    });
+                // The last state taken in is the one to check the next against.
+                let last = latest.map(|(l, _)| LastSeen {
+                    sequence: l.sequence,
+                    stamp_ns: l.publish_stamp_ns,
+                });
+                if state_in_order(&s, last, now) {
                     latest = Some((s, now));
                 } else {
                     refused_states += 1;

@@ -130,16 +130,22 @@ fn observer_loop(
             }
             // Copies, commands come back and forged stamps go; the first command
             // whose state is here is the next update.
-            commands.retain(|(c, _)| turn_of(c, done, &states) != Turn::Drop);
-            let ready = commands.iter().enumerate().find_map(|(i, (c, at))| {
-                match turn_of(c, done, &states) {
-                    Turn::Use(s) => Some((i, *c, *at, s)),
-                    Turn::Drop | Turn::Wait => None,
+            let mut i = 0;
+            let mut ready = None;
+            while i < commands.len() {
+                match turn_of(&commands[i].0, done, &states) {
+                    Turn::Drop => {
+                        commands.remove(i);
+                    }
+                    Turn::Wait => i += 1,
+                    Turn::Use(s) => {
+                        ready = commands.remove(i).map(|(c, at)| (c, at, s));
+                        break;
+                    }
                 }
-            });
-            if let Some((i, c, at, s)) = ready {
-                commands.remove(i);
-                break Some((c, at, s));
+            }
+            if ready.is_some() {
+                break ready;
             }
             req_rx.drain(|r| stop |= r.request == request::STOP);
             if stop

@@ -96,10 +96,13 @@ fn controllers(names: &[String]) -> anyhow::Result<Vec<ControllerKind>> {
     names
         .iter()
         .map(|n| {
-            ControllerKind::ALL
-                .into_iter()
-                .find(|k| k.name() == n)
-                .with_context(|| format!("--controllers: unknown controller `{n}`, expected one of smc, afsmc, afsmc-ftdo, helm"))
+            ControllerKind::from_name(n).with_context(|| {
+                let all: Vec<_> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
+                format!(
+                    "--controllers: unknown controller `{n}`, expected one of {}",
+                    all.join(", ")
+                )
+            })
         })
         .collect()
 }

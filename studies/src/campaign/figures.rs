@@ -10,18 +10,8 @@ use plotters::prelude::*;
 use helm_report::PlotResult;
 
 use crate::campaign::summary::{quantile, METRICS};
-use crate::campaign::RunRow;
+use crate::campaign::{controllers_of, RunRow};
 use crate::paper::figures::COLOURS;
-
-fn names(rows: &[RunRow]) -> Vec<String> {
-    let mut n: Vec<String> = Vec::new();
-    for r in rows {
-        if !n.contains(&r.controller) {
-            n.push(r.controller.clone());
-        }
-    }
-    n
-}
 
 /// One empirical CDF panel of metric `key`. The x axis ends at 1.5 times the
 /// largest 95th percentile, so the tails beyond it are cut (the summary has them).
@@ -31,7 +21,7 @@ fn cdf_panel(
     get: fn(&RunRow) -> f64,
     rows: &[RunRow],
 ) -> PlotResult {
-    let controllers = names(rows);
+    let controllers = controllers_of(rows);
     let values = |name: &str| {
         let mut v: Vec<f64> = rows
             .iter()
@@ -103,7 +93,7 @@ fn scatter(
     (y_label, y): (&str, fn(&RunRow) -> f64),
     rows: &[RunRow],
 ) -> PlotResult {
-    let controllers = names(rows);
+    let controllers = controllers_of(rows);
     let finite: Vec<&RunRow> = rows.iter().filter(|r| y(r).is_finite()).collect();
     let x_max = finite.iter().map(|r| x(r)).fold(1e-9, f64::max) + shift * 4.0;
     let ys: Vec<f64> = finite.iter().map(|r| y(r)).collect();
@@ -175,7 +165,7 @@ pub fn worst_draws(
     rows: &[RunRow],
 ) -> anyhow::Result<()> {
     let base = crate::campaign::base_ship_values(plan)?;
-    for name in names(rows) {
+    for name in controllers_of(rows) {
         let Some(worst) = rows.iter().filter(|r| r.controller == name).max_by(|a, b| {
             a.measured
                 .max_path_error_m

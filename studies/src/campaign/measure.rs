@@ -38,19 +38,43 @@ pub struct Measured {
 /// The rows up to the ship's passing the last waypoint (having come within
 /// `window_m` of it, then beyond it along the last leg), or all of them.
 pub fn until_past_the_end<'a>(rows: &'a [Row], waypoints: &[[f64; 2]], window_m: f64) -> &'a [Row] {
-    let Ok(path) = Path::new(waypoints) else {
+    let Some(mut end) = PastTheEnd::new(waypoints, window_m) else {
         return rows;
     };
-    let (last, end) = (path.segments() - 1, waypoints[waypoints.len() - 1]);
-    let mut arrived = false;
-    for (i, r) in rows.iter().enumerate() {
-        arrived |= (r.x_m - end[0]).hypot(r.y_m - end[1]) <= window_m;
-        let e = path.errors(last, r.x_m, r.y_m, 0.0);
-        if arrived && e.along_m >= e.segment_length_m {
-            return &rows[..=i];
-        }
+    match rows.iter().position(|r| end.passed(r)) {
+        Some(i) => &rows[..=i],
+        None => rows,
     }
-    rows
+}
+
+/// Whether a ship has passed the last waypoint: come within `window_m` of it,
+/// then beyond it along the last leg. Fed the rows in order.
+pub struct PastTheEnd {
+    path: Path,
+    end: [f64; 2],
+    window_m: f64,
+    arrived: bool,
+}
+
+impl PastTheEnd {
+    /// For the path `waypoints`; `None` if they make no path.
+    pub fn new(waypoints: &[[f64; 2]], window_m: f64) -> Option<PastTheEnd> {
+        Some(PastTheEnd {
+            path: Path::new(waypoints).ok()?,
+            end: *waypoints.last()?,
+            window_m,
+            arrived: false,
+        })
+    }
+
+    /// Takes the next row; true once the ship has passed the end.
+    pub fn passed(&mut self, r: &Row) -> bool {
+        self.arrived |= (r.x_m - self.end[0]).hypot(r.y_m - self.end[1]) <= self.window_m;
+        let e = self
+            .path
+            .errors(self.path.segments() - 1, r.x_m, r.y_m, 0.0);
+        self.arrived && e.along_m >= e.segment_length_m
+    }
 }
 
 /// The path errors of every run in `runs` on `waypoints`, as a Markdown table,

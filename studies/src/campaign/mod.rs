@@ -20,7 +20,7 @@ use scenario::{Row, Scenario};
 use serde::{Deserialize, Serialize};
 
 use crate::campaign::draw::{draw, CampaignFile, Draw};
-use crate::campaign::measure::{measure, Measured};
+use crate::campaign::measure::{measure, Measured, PastTheEnd};
 
 /// One row of `runs.csv`: one controller on one draw.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -31,6 +31,17 @@ pub struct RunRow {
     pub controller: String,
     /// What it did.
     pub measured: Measured,
+}
+
+/// The controllers of `rows`, in the order they first appear (the campaign's).
+pub fn controllers_of(rows: &[RunRow]) -> Vec<String> {
+    let mut names: Vec<String> = Vec::new();
+    for r in rows {
+        if !names.contains(&r.controller) {
+            names.push(r.controller.clone());
+        }
+    }
+    names
 }
 
 /// A campaign to run.
@@ -111,18 +122,15 @@ pub fn rows_of(
     if kind != ControllerKind::AfsmcFtdo {
         lp = lp.without_observer();
     }
-    let wps = &s.file.guidance.waypoints_m;
-    let path = helm_math::Path::new(wps).map_err(|e| err(e.to_string()))?;
-    let (last, end) = (path.segments() - 1, wps[wps.len() - 1]);
+    let mut end = PastTheEnd::new(&s.file.guidance.waypoints_m, window_m)
+        .ok_or_else(|| err("the scenario's waypoints make no path".into()))?;
     let steps = s.periods(s.file.duration_s) as usize;
     let mut rows = Vec::with_capacity(steps);
-    let mut arrived = false;
     for _ in 0..steps {
         let r = lp.step();
-        arrived |= (r.x_m - end[0]).hypot(r.y_m - end[1]) <= window_m;
-        let e = path.errors(last, r.x_m, r.y_m, 0.0);
+        let passed = end.passed(&r);
         rows.push(r);
-        if arrived && e.along_m >= e.segment_length_m {
+        if passed {
             break;
         }
     }

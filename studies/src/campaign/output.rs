@@ -166,17 +166,9 @@ fn parse_line(line: &str) -> anyhow::Result<RunRow> {
 /// in the controllers' order of the first shard; a run found twice is an error
 /// (overlapping shards), and so are shards of different controllers.
 pub fn merge(shards: Vec<Vec<RunRow>>) -> anyhow::Result<Vec<RunRow>> {
-    let order: Vec<String> = shards
+    let order = shards
         .first()
-        .map(|s| {
-            let mut names: Vec<String> = Vec::new();
-            for r in s {
-                if !names.contains(&r.controller) {
-                    names.push(r.controller.clone());
-                }
-            }
-            names
-        })
+        .map(|s| crate::campaign::controllers_of(s))
         .unwrap_or_default();
     let mut all: Vec<RunRow> = shards.into_iter().flatten().collect();
     for r in &all {

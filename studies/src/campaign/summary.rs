@@ -76,12 +76,7 @@ pub fn quantile(xs: &[f64], q: f64) -> f64 {
 
 /// Summarises `rows` (as [`super::output::merge`] orders them).
 pub fn summarise(seed: u64, rows: &[RunRow]) -> Summary {
-    let mut names: Vec<String> = Vec::new();
-    for r in rows {
-        if !names.contains(&r.controller) {
-            names.push(r.controller.clone());
-        }
-    }
+    let names = crate::campaign::controllers_of(rows);
     let mut by_run: BTreeMap<u64, Vec<&RunRow>> = BTreeMap::new();
     for r in rows {
         by_run.entry(r.draw.index).or_default().push(r);

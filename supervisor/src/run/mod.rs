@@ -388,14 +388,18 @@ impl Running<'_> {
         self.children.kill(p);
         // The dead process still holds its publisher slot until its node is reclaimed.
         rt_shell::ipc::cleanup_dead_nodes(&self.node);
-        if p == Process::Plant {
-            // Its last samples first, so its count is complete before the new one's.
-            w.drain(&self.inputs);
-            w.plant_restarted();
-        }
-        if p == Process::Controller {
-            w.drain(&self.inputs);
-            w.controller_restarted();
+        // A counting process's last samples first, so its counts are complete
+        // before the new one's start from 0.
+        match p {
+            Process::Plant => {
+                w.drain(&self.inputs);
+                w.plant_restarted();
+            }
+            Process::Controller => {
+                w.drain(&self.inputs);
+                w.controller_restarted();
+            }
+            Process::Observer => {}
         }
         let attempt = self.restarts;
         let text = self.source.resume(p, &w.samples)?;

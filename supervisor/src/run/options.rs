@@ -198,16 +198,13 @@ impl WaitArg {
 /// Parses a controller name as the scenario files spell it; `all` is refused here,
 /// because a loop runs one controller.
 fn parse_controller(text: &str) -> Result<ControllerKind, String> {
-    ControllerKind::ALL
-        .into_iter()
-        .find(|k| k.name() == text)
-        .ok_or_else(|| {
-            let names: Vec<_> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
-            format!(
-                "expected one of {} (the loop runs one controller)",
-                names.join(", ")
-            )
-        })
+    ControllerKind::from_name(text).ok_or_else(|| {
+        let names: Vec<_> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
+        format!(
+            "expected one of {} (the loop runs one controller)",
+            names.join(", ")
+        )
+    })
 }
 
 #[cfg(test)]

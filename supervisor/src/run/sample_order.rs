@@ -5,6 +5,7 @@
 use ipc_types::{RudderCommand, ShipState};
 
 use crate::run::faults::Fault;
+use crate::run::state_faults::RestartTally;
 use crate::run::watch::Found;
 
 /// The order of the samples seen so far.
@@ -17,10 +18,9 @@ pub struct SampleOrder {
     plant_restarted: bool,
     /// States never seen: the gaps in the sequence.
     lost_states: u64,
-    /// States the controllers have refused, counted over their restarts.
-    refused_before_restart: u64,
-    /// Of them, those already reported.
-    refused_reported: u64,
+    /// States the controllers have refused (and that are reported), counted
+    /// over their restarts.
+    refused: RestartTally,
 }
 
 impl SampleOrder {
@@ -36,7 +36,7 @@ impl SampleOrder {
 
     /// The controller was restarted: its count starts from 0 again.
     pub fn controller_restarted(&mut self) {
-        self.refused_before_restart = self.refused_reported;
+        self.refused.restarted();
     }
 
     /// Adds a fault to `found` when state `s` does not follow the last one.
@@ -79,12 +79,10 @@ impl SampleOrder {
     /// Adds a fault to `found` when command `c` reports states its controller
     /// refused since the last report.
     pub fn check_command(&mut self, c: &RudderCommand, found: &mut Vec<Found>) {
-        let total = self.refused_before_restart + c.refused_states;
-        if total <= self.refused_reported {
+        let n = self.refused.update(c.refused_states);
+        if n == 0 {
             return;
         }
-        let n = total - self.refused_reported;
-        self.refused_reported = total;
         found.push(Found {
             fault: Fault::BadState,
             ship_s: None,

@@ -7,18 +7,43 @@ use ipc_types::{rejection, state_flags, ShipState};
 use crate::run::faults::Fault;
 use crate::run::watch::Found;
 
+/// A count a process reports from its own start (misses, refusals), kept over
+/// its restarts: a restarted process counts from 0 again.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct RestartTally {
+    /// The count over all the process's runs.
+    total: u64,
+    /// What its earlier runs counted.
+    before_restart: u64,
+}
+
+impl RestartTally {
+    /// The count over all runs.
+    pub fn total(&self) -> u64 {
+        self.total
+    }
+
+    /// Takes the process's own count; returns how much the total grew.
+    pub fn update(&mut self, reported: u64) -> u64 {
+        let total = self.before_restart + reported;
+        let grew = total.saturating_sub(self.total);
+        self.total = self.total.max(total);
+        grew
+    }
+
+    /// The process was restarted: its own count starts from 0 again.
+    pub fn restarted(&mut self) {
+        self.before_restart = self.total;
+    }
+}
+
 /// What the states have reported so far.
 #[derive(Debug)]
 pub struct StateFaults {
     /// Deadline misses the plant has reported, over all its restarts.
-    misses: u64,
-    /// Misses counted by the plant's earlier runs (its counter starts at 0 again
-    /// when it is restarted).
-    misses_before_restart: u64,
+    misses: RestartTally,
     /// Commands the plant has refused, over all its restarts.
-    rejected: u64,
-    /// Refusals counted by the plant's earlier runs.
-    rejected_before_restart: u64,
+    rejected: RestartTally,
     /// Periods in a row run on a held command.
     held_in_a_row: u32,
     /// The steering inputs the sensors' state lacks, all reported.
@@ -33,10 +58,8 @@ impl StateFaults {
     /// Nothing reported yet.
     pub fn new(consecutive_miss_limit: u32, control_period_s: f64) -> Self {
         StateFaults {
-            misses: 0,
-            misses_before_restart: 0,
-            rejected: 0,
-            rejected_before_restart: 0,
+            misses: RestartTally::default(),
+            rejected: RestartTally::default(),
             held_in_a_row: 0,
             sensor_stale: 0,
             consecutive_miss_limit,
@@ -46,13 +69,13 @@ impl StateFaults {
 
     /// Deadline misses so far.
     pub fn misses(&self) -> u64 {
-        self.misses
+        self.misses.total()
     }
 
     /// The plant was restarted: its counter starts from 0 again.
     pub fn plant_restarted(&mut self) {
-        self.misses_before_restart = self.misses;
-        self.rejected_before_restart = self.rejected;
+        self.misses.restarted();
+        self.rejected.restarted();
     }
 
     /// Adds the faults state `s` reports to `found`.
@@ -67,12 +90,10 @@ impl StateFaults {
     /// flood makes one event per state, not one per sample). The state carries a
     /// running count, so two refusals within one period are two.
     fn rejected_commands(&mut self, s: &ShipState, found: &mut Vec<Found>) {
-        let total = self.rejected_before_restart + s.rejected_commands;
-        if total <= self.rejected {
+        let n = self.rejected.update(s.rejected_commands);
+        if n == 0 {
             return;
         }
-        let n = total - self.rejected;
-        self.rejected = total;
         found.push(Found {
             fault: Fault::BadCommand,
             ship_s: Some(s.t_s),
@@ -86,10 +107,8 @@ impl StateFaults {
     }
 
     fn deadline_misses(&mut self, s: &ShipState, found: &mut Vec<Found>) {
-        let total = self.misses_before_restart + s.deadline_misses;
-        if total > self.misses {
-            let d = total - self.misses;
-            self.misses = total;
+        let d = self.misses.update(s.deadline_misses);
+        if d > 0 {
             found.push(Found {
                 fault: Fault::DeadlineMiss,
                 ship_s: Some(s.t_s),
