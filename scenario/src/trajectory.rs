@@ -21,9 +21,13 @@ pub struct Row {
     /// Heading wrapped to (-180, 180] (deg).
     pub psi_deg: f64,
     /// Surge over ground (m/s).
-    pub u_mps: f64,
+    pub u_ground_mps: f64,
     /// Sway over ground (m/s).
-    pub v_mps: f64,
+    pub v_ground_mps: f64,
+    /// Surge through the water (m/s): what the scenario's `initial.u_mps` sets.
+    pub u_water_mps: f64,
+    /// Sway through the water (m/s).
+    pub v_water_mps: f64,
     /// Yaw rate (deg/s).
     pub r_dps: f64,
     /// Rudder command after saturation (deg).
@@ -76,8 +80,10 @@ pub fn assemble_row(
         x_m: s.x_m,
         y_m: s.y_m,
         psi_deg: helm_math::wrap_pi(s.heading_rad).to_degrees(),
-        u_mps: s.u_mps,
-        v_mps: s.v_mps,
+        u_ground_mps: s.u_mps,
+        v_ground_mps: s.v_mps,
+        u_water_mps: s.u_water_mps,
+        v_water_mps: s.v_water_mps,
         r_dps: s.r_radps.to_degrees(),
         rudder_cmd_deg: c.command_rad.to_degrees(),
         rudder_deg: s.rudder_rad.to_degrees(),
@@ -98,9 +104,21 @@ pub fn assemble_row(
 
 /// Column order of `trajectory.csv`; every name carries its unit (README,
 /// "The trajectory file").
-pub const CSV_HEADER: &str = "t_s,x_m,y_m,psi_deg,u_mps,v_mps,r_dps,rudder_cmd_deg,rudder_deg,e_y_m,e_psi_deg,s_rad,h_hat_radps,rho_hat_radps,delta_hat_radps,delta_true_radps,segment,rudder_demand_deg,saturated,rate_limited";
+pub const CSV_HEADER: &str = "t_s,x_m,y_m,psi_deg,u_ground_mps,v_ground_mps,u_water_mps,v_water_mps,r_dps,rudder_cmd_deg,rudder_deg,e_y_m,e_psi_deg,s_rad,h_hat_radps,rho_hat_radps,delta_hat_radps,delta_true_radps,segment,rudder_demand_deg,saturated,rate_limited";
 
-/// Writes rows as CSV at full precision, so two runs compare bit for bit.
+/// Time as written: to the nanosecond, which drops the binary noise of a sum of
+/// steps (0.30000000000000004 -> 0.3) and nothing a clock could tell apart.
+pub fn time_cell(t_s: f64) -> String {
+    let s = format!("{t_s:.9}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+/// Writes rows as CSV at full precision (time to the ns), so two runs compare bit
+/// for bit.
 pub fn write_csv(path: &Path, rows: &[Row]) -> std::io::Result<()> {
     let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
     writeln!(f, "{CSV_HEADER}")?;
@@ -114,13 +132,15 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> std::io::Result<()> {
 pub fn write_row(f: &mut impl std::io::Write, r: &Row) -> std::io::Result<()> {
     writeln!(
         f,
-        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-        r.t_s,
+        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+        time_cell(r.t_s),
         r.x_m,
         r.y_m,
         r.psi_deg,
-        r.u_mps,
-        r.v_mps,
+        r.u_ground_mps,
+        r.v_ground_mps,
+        r.u_water_mps,
+        r.v_water_mps,
         r.r_dps,
         r.rudder_cmd_deg,
         r.rudder_deg,
@@ -177,24 +197,82 @@ pub fn read_csv(path: &Path) -> Result<Vec<Row>, String> {
             x_m: v(1)?,
             y_m: v(2)?,
             psi_deg: v(3)?,
-            u_mps: v(4)?,
-            v_mps: v(5)?,
-            r_dps: v(6)?,
-            rudder_cmd_deg: v(7)?,
-            rudder_deg: v(8)?,
-            e_y_m: v(9)?,
-            e_psi_deg: v(10)?,
-            s_rad: v(11)?,
-            h_hat_radps: v(12)?,
-            rho_hat_radps: v(13)?,
-            delta_hat_radps: v(14)?,
-            delta_true_radps: v(15)?,
-            segment: v(16)? as usize,
-            rudder_demand_deg: v(17)?,
-            saturated: v(18)? != 0.0,
-            rate_limited: v(19)? != 0.0,
+            u_ground_mps: v(4)?,
+            v_ground_mps: v(5)?,
+            u_water_mps: v(6)?,
+            v_water_mps: v(7)?,
+            r_dps: v(8)?,
+            rudder_cmd_deg: v(9)?,
+            rudder_deg: v(10)?,
+            e_y_m: v(11)?,
+            e_psi_deg: v(12)?,
+            s_rad: v(13)?,
+            h_hat_radps: v(14)?,
+            rho_hat_radps: v(15)?,
+            delta_hat_radps: v(16)?,
+            delta_true_radps: v(17)?,
+            segment: v(18)? as usize,
+            rudder_demand_deg: v(19)?,
+            saturated: v(20)? != 0.0,
+            rate_limited: v(21)? != 0.0,
             along_m: 0.0,
         });
     }
     Ok(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn time_is_written_without_the_noise_of_a_sum_of_steps() {
+        let t = (0..3).fold(0.0, |t, _| t + 0.1);
+        assert_ne!(t, 0.3);
+        assert_eq!(time_cell(t), "0.3");
+        assert_eq!(time_cell(0.0), "0");
+        assert_eq!(time_cell(1200.0), "1200");
+        assert_eq!(time_cell(12.000000001), "12.000000001");
+        assert_eq!(time_cell(-1.5), "-1.5");
+    }
+
+    #[test]
+    fn a_row_reads_back_as_written_with_both_speeds() {
+        let row = Row {
+            t_s: 0.1 + 0.2,
+            x_m: 1.0,
+            y_m: -2.0,
+            psi_deg: 30.0,
+            u_ground_mps: 6.15,
+            v_ground_mps: -0.2,
+            u_water_mps: 6.0,
+            v_water_mps: 0.1,
+            r_dps: 0.01,
+            rudder_cmd_deg: 5.0,
+            rudder_deg: 4.0,
+            e_y_m: 3.0,
+            e_psi_deg: -1.0,
+            s_rad: 0.5,
+            h_hat_radps: 0.2,
+            rho_hat_radps: 0.3,
+            delta_hat_radps: 1e-5,
+            delta_true_radps: 2e-5,
+            segment: 2,
+            rudder_demand_deg: 40.0,
+            saturated: true,
+            rate_limited: false,
+            along_m: 0.0,
+        };
+        let path = std::env::temp_dir().join(format!("traj-{}.csv", std::process::id()));
+        write_csv(&path, &[row]).expect("write");
+        let back = read_csv(&path).expect("read");
+        let _ = std::fs::remove_file(&path);
+        assert_eq!(back.len(), 1);
+        let b = back[0];
+        assert_eq!(b.t_s, 0.3);
+        assert_eq!((b.u_ground_mps, b.u_water_mps), (6.15, 6.0));
+        assert_eq!((b.v_ground_mps, b.v_water_mps), (-0.2, 0.1));
+        assert_eq!((b.segment, b.saturated, b.rate_limited), (2, true, false));
+        assert_eq!(b.rudder_demand_deg, 40.0);
+    }
 }

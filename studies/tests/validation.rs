@@ -109,6 +109,16 @@ fn imo_msc_137_criteria_are_met() {
     } else {
         17.5 + 0.75 * l_over_v
     };
+    // What `validate` prints judges the same, on every criterion.
+    let judged = studies::ship::imo::judge(&ship, &setup).expect("judge");
+    assert_eq!(judged.len(), 12);
+    assert!(judged.iter().all(|c| c.pass), "{judged:?}");
+    assert!(judged
+        .iter()
+        .any(|c| c.criterion.starts_with("10/10") && c.limit == first_limit));
+    assert!(judged
+        .iter()
+        .any(|c| c.criterion.starts_with("10/10") && c.limit == second_limit));
     for side in [Side::Starboard, Side::Port] {
         let t = turning(&ship, &setup, 35.0, side).expect("turn");
         assert!(t.advance_l <= 4.5 && t.tactical_diameter_l <= 5.0);

@@ -12,7 +12,7 @@ use plant_proc::Ship;
 use scenario::Scenario;
 use studies::paper::{convergence, metrics, simulate};
 use studies::ship::manoeuvre::{self, ManoeuvreSetup, Side};
-use studies::ship::{figure, nomoto, report, sensitivity, validation};
+use studies::ship::{figure, imo, nomoto, report, sensitivity, validation};
 
 /// Which controller(s) `simulate` runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -138,12 +138,14 @@ enum Command {
         /// Print one JSON object instead of a table.
         #[arg(long)]
         json: bool,
-        /// Write a PNG of the track and of heading/rudder against time.
-        #[arg(long)]
-        plot: Option<PathBuf>,
-        /// Write the time series as CSV.
-        #[arg(long)]
-        csv: Option<PathBuf>,
+        /// Write a PNG of the track and of heading/rudder against time (default
+        /// file: out/manoeuvre/KIND-RUDDER-SIDE.png).
+        #[arg(long, value_name = "FILE")]
+        plot: Option<Option<PathBuf>>,
+        /// Write the time series as CSV (default file: out/manoeuvre/KIND-RUDDER-SIDE.csv;
+        /// columns in the README, "Standard manoeuvres").
+        #[arg(long, value_name = "FILE")]
+        csv: Option<Option<PathBuf>>,
     },
     /// Fit a first-order Nomoto model to the 10/10 and 20/20 zig-zags.
     IdentifyNomoto {
@@ -261,18 +263,40 @@ fn main() -> anyhow::Result<()> {
 
 /// The loop; the exit code says why it stopped (README, "Exit codes").
 fn run(mut opts: supervisor::run::RunOptions) -> anyhow::Result<()> {
-    opts.live_status = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    opts.status = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        supervisor::run::options::StatusStyle::Live
+    } else {
+        supervisor::run::options::StatusStyle::Plain
+    };
     let s = supervisor::run::run(&opts)?;
     println!("{}", supervisor::run::outputs::table(&s));
     println!(
         "wrote {}/summary.json, events.jsonl, trajectory.csv, latency/*.hgrm, latency/intervals.hlog, latency.png",
         opts.out.display()
     );
+    // The track and time-series figures come after the loop has stopped, from the
+    // file it wrote: drawing is offline work and never shares the loop's cores.
+    match run_figures(&opts) {
+        Ok(()) => println!("wrote {}/fig06_path.png ... fig12", opts.out.display()),
+        Err(e) => eprintln!("supervisor: warning: no figures for this run: {e:#}"),
+    }
     let code = s.stop_reason.exit_code();
     if code != 0 {
         std::process::exit(code);
     }
     Ok(())
+}
+
+fn run_figures(opts: &supervisor::run::RunOptions) -> anyhow::Result<()> {
+    let rows = scenario::trajectory::read_csv(&opts.out.join("trajectory.csv"))
+        .map_err(anyhow::Error::msg)?;
+    anyhow::ensure!(!rows.is_empty(), "trajectory.csv has no rows");
+    let scn = Scenario::load_with(&opts.scenario, &opts.overrides)?;
+    let label = format!(
+        "run ({})",
+        opts.controller.map_or(scn.file.controller, |c| c).name()
+    );
+    plot::draw(&opts.out, &[(label, rows)], Some(&scn))
 }
 
 struct ManoeuvreArgs {
@@ -281,8 +305,34 @@ struct ManoeuvreArgs {
     check_deg: Option<f64>,
     side: Side,
     json: bool,
-    plot: Option<PathBuf>,
-    csv: Option<PathBuf>,
+    plot: Option<Option<PathBuf>>,
+    csv: Option<Option<PathBuf>>,
+}
+
+impl ManoeuvreArgs {
+    /// `out/manoeuvre/turning-35-starboard.EXT`: beside the other commands' output,
+    /// never in the folder the command happens to be started from.
+    fn default_file(&self, ext: &str) -> PathBuf {
+        let kind = match self.kind {
+            Kind::Turning => "turning",
+            Kind::Zigzag => "zigzag",
+        };
+        let side = format!("{:?}", self.side).to_lowercase();
+        PathBuf::from("out/manoeuvre").join(format!("{kind}-{}-{side}.{ext}", self.rudder_deg))
+    }
+
+    fn file(&self, choice: &Option<Option<PathBuf>>, ext: &str) -> Option<PathBuf> {
+        choice
+            .as_ref()
+            .map(|f| f.clone().unwrap_or_else(|| self.default_file(ext)))
+    }
+}
+
+fn create_parent(path: &Path) -> anyhow::Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    Ok(())
 }
 
 fn manoeuvre_cmd(ship: &ShipArgs, m: &ManoeuvreArgs) -> anyhow::Result<()> {
@@ -320,11 +370,16 @@ fn manoeuvre_cmd(ship: &ShipArgs, m: &ManoeuvreArgs) -> anyhow::Result<()> {
         }
     };
     println!("{text}");
-    if let Some(path) = &m.csv {
-        report::write_csv(path, &log).with_context(|| format!("writing {}", path.display()))?;
+    if let Some(path) = m.file(&m.csv, "csv") {
+        create_parent(&path)?;
+        report::write_csv(&path, &log).with_context(|| format!("writing {}", path.display()))?;
+        if !m.json {
+            println!("time series written to {}", path.display());
+        }
     }
-    if let Some(path) = &m.plot {
-        figure::manoeuvre(path, &title, &log, ship.length_m())
+    if let Some(path) = m.file(&m.plot, "png") {
+        create_parent(&path)?;
+        figure::manoeuvre(&path, &title, &log, ship.length_m())
             .with_context(|| format!("writing {}", path.display()))?;
         if !m.json {
             println!("plot written to {}", path.display());
@@ -400,23 +455,34 @@ fn validate(ship: &ShipArgs, reference: &Path, json: bool) -> anyhow::Result<()>
     let (ship, setup) = ship.load()?;
     let reference = validation::Reference::load(reference)?;
     let rows = validation::compare(&ship, &setup, &reference)?;
+    let imo = imo::judge(&ship, &setup)?;
+    let l_over_v_s = ship.length_m() / setup.approach_speed_mps;
     if json {
-        println!("{}", serde_json::to_string_pretty(&rows)?);
+        let all =
+            serde_json::json!({ "comparison": rows, "imo_msc137": imo, "l_over_v_s": l_over_v_s });
+        println!("{}", serde_json::to_string_pretty(&all)?);
     } else {
         println!("{}", validation::markdown(&rows));
+        println!("{}", imo::markdown(&imo, l_over_v_s));
     }
     Ok(())
 }
 
 fn sensitivity_cmd(ship: &ShipArgs, study: &Path, json: bool) -> anyhow::Result<()> {
     let study_def = sensitivity::Study::load(study)?;
-    let rows = sensitivity::study(
-        &ship.ship,
-        ship.rudder_variant.as_deref(),
-        ship.step_s,
-        &study_def,
-        |i, n, name| eprintln!("[{i}/{n}] {name}"),
-    )?;
+    // The base ship, loaded once so that a bad --set or --speed-mps fails before
+    // the first variant, naming the command line's value.
+    ship.load()?;
+    let base = sensitivity::Base {
+        ship_path: &ship.ship,
+        overrides: &ship.overrides,
+        rudder_variant: ship.rudder_variant.as_deref(),
+        step_s: ship.step_s,
+        speed_mps: ship.speed_mps,
+    };
+    let rows = sensitivity::study(&base, &study_def, |i, n, name| {
+        eprintln!("[{i}/{n}] {name}")
+    })?;
     if json {
         println!("{}", serde_json::to_string_pretty(&rows)?);
     } else {

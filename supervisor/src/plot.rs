@@ -32,15 +32,28 @@ pub fn plot_cmd(
             Ok((label, rows))
         })
         .collect::<anyhow::Result<_>>()?;
+    let scenario = scenario.map(Scenario::load).transpose()?;
+    draw(out, &runs, scenario.as_ref())?;
+    println!(
+        "wrote {}/fig06_path.png ... fig12 for {} run(s)",
+        out.display(),
+        runs.len()
+    );
+    Ok(())
+}
+
+/// The figures of `runs` in `out`, over the scenario's waypoints when there is one.
+pub fn draw(
+    out: &Path,
+    runs: &[(String, Vec<Row>)],
+    scenario: Option<&Scenario>,
+) -> anyhow::Result<()> {
     let (title, waypoints, zoom_m) = match scenario {
-        Some(p) => {
-            let s = Scenario::load(p)?;
-            (
-                s.file.name.clone(),
-                s.file.guidance.waypoints_m.clone(),
-                s.file.metrics.turn_window_m,
-            )
-        }
+        Some(s) => (
+            s.file.name.clone(),
+            s.file.guidance.waypoints_m.clone(),
+            s.file.metrics.turn_window_m,
+        ),
         None => ("trajectories".to_string(), Vec::new(), 500.0),
     };
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
@@ -49,11 +62,6 @@ pub fn plot_cmd(
         .map(|(n, r)| (n.as_str(), r.as_slice()))
         .collect();
     studies::paper::figures::write_all(out, &title, &named, &waypoints, zoom_m)?;
-    println!(
-        "wrote {}/fig06_path.png ... fig12 for {} run(s)",
-        out.display(),
-        runs.len()
-    );
     Ok(())
 }
 

@@ -75,3 +75,32 @@ fn every_period_is_in_the_loop_histogram_and_the_files_follow_hdrhistogram() {
         ),
     }
 }
+
+#[test]
+fn a_log_gets_plain_progress_lines_and_the_run_its_figures() {
+    let out = temp_dir("plainstatus");
+    let p = prefix("plainstatus");
+    let args = ["--duration-s", "150", "--status-every-s", "0.5"];
+    let o = finish_ok(start_run(&args, &out, &p), Duration::from_secs(120));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    // stderr is a pipe here: no carriage-return redraws, whole lines instead.
+    assert!(!stderr.contains('\r'), "{stderr}");
+    let lines: Vec<&str> = stderr
+        .lines()
+        .filter(|l| l.starts_with("supervisor: t = "))
+        .collect();
+    assert!(lines.len() >= 2, "{stderr}");
+    assert!(
+        lines.iter().all(|l| l.contains("/ 150 s ship time")),
+        "{stderr}"
+    );
+    for f in [
+        "latency.png",
+        "fig06_path.png",
+        "fig07_cross_track.png",
+        "fig09_rudder.png",
+    ] {
+        let meta = std::fs::metadata(out.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+        assert!(meta.len() > 10_000, "{f}: {} bytes", meta.len());
+    }
+}

@@ -27,6 +27,34 @@ fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
     padded_bounds(values)
 }
 
+/// Width of the legend column beside the plots (px): legends never cover data.
+const LEGEND_PX: u32 = 230;
+
+/// A legend entry: its text and its line's colour and width.
+type Entry = (String, RGBColor, u32);
+
+/// The entries of `runs`, in their colours.
+fn run_entries(runs: &[Run]) -> Vec<Entry> {
+    runs.iter()
+        .enumerate()
+        .map(|(i, (name, _))| (name.to_string(), COLOURS[i % COLOURS.len()], 2))
+        .collect()
+}
+
+/// The legend as a list down `area`, from its top.
+fn legend(area: &DrawingArea<BitMapBackend, Shift>, entries: &[Entry]) -> PlotResult {
+    let font = ("sans-serif", 15).into_font();
+    for (k, (text, colour, width)) in entries.iter().enumerate() {
+        let y = 20 + 24 * k as i32;
+        area.draw(&PathElement::new(
+            vec![(8, y), (36, y)],
+            colour.stroke_width(*width),
+        ))?;
+        area.draw(&Text::new(text.clone(), (44, y - 8), font.clone()))?;
+    }
+    Ok(())
+}
+
 /// One time-series panel: every run's `value` against time.
 fn panel(
     area: &DrawingArea<BitMapBackend, Shift>,
@@ -57,35 +85,27 @@ fn panel(
         .x_desc("time (s)")
         .y_desc(y_label)
         .draw()?;
-    for (i, (name, rows)) in runs.iter().enumerate() {
+    for (i, (_, rows)) in runs.iter().enumerate() {
         let c = COLOURS[i % COLOURS.len()];
-        chart
-            .draw_series(LineSeries::new(
-                rows.iter().map(|r| (r.t_s, value(r))),
-                c.stroke_width(2),
-            ))?
-            .label(*name)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+        chart.draw_series(LineSeries::new(
+            rows.iter().map(|r| (r.t_s, value(r))),
+            c.stroke_width(2),
+        ))?;
     }
-    for (name, pts) in extra {
-        chart
-            .draw_series(LineSeries::new(pts.iter().copied(), BLACK.stroke_width(1)))?
-            .label(*name)
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+    for (_, pts) in extra {
+        chart.draw_series(LineSeries::new(pts.iter().copied(), BLACK.stroke_width(1)))?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
     Ok(())
 }
 
 fn series_figure(path: &Path, title: &str, panels: &[Panel], runs: &[Run]) -> PlotResult {
-    let root = BitMapBackend::new(path, (1200, 380 * panels.len() as u32 + 40)).into_drawing_area();
+    let root = BitMapBackend::new(path, (1200 + LEGEND_PX, 380 * panels.len() as u32 + 40))
+        .into_drawing_area();
     root.fill(&WHITE)?;
     let root = root.titled(title, ("sans-serif", 24))?;
-    for (area, (t, y, f)) in root.split_evenly((panels.len(), 1)).iter().zip(panels) {
+    let (plots, key) = root.split_horizontally(1200);
+    legend(&key, &run_entries(runs))?;
+    for (area, (t, y, f)) in plots.split_evenly((panels.len(), 1)).iter().zip(panels) {
         panel(area, t, y, runs, *f, &[])?;
     }
     root.present()?;
@@ -100,7 +120,6 @@ fn track(
     waypoints: &[[f64; 2]],
     east: (f64, f64),
     north: (f64, f64),
-    legend: bool,
 ) -> PlotResult {
     let mut chart = ChartBuilder::on(area)
         .margin(12)
@@ -121,12 +140,8 @@ fn track(
         .filter_map(|w| clip((w[0][1], w[0][0]), (w[1][1], w[1][0]), east, north))
         .map(|(a, b)| vec![a, b])
         .collect();
-    for (i, leg) in legs.into_iter().enumerate() {
-        let s = chart.draw_series(LineSeries::new(leg, BLACK.stroke_width(1)))?;
-        if i == 0 {
-            s.label("path")
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
-        }
+    for leg in legs {
+        chart.draw_series(LineSeries::new(leg, BLACK.stroke_width(1)))?;
     }
     let inside_window =
         |e: f64, n: f64| (east.0..=east.1).contains(&e) && (north.0..=north.1).contains(&n);
@@ -138,31 +153,16 @@ fn track(
     )?;
     let inside =
         |r: &Row| (east.0..=east.1).contains(&r.y_m) && (north.0..=north.1).contains(&r.x_m);
-    for (i, (name, rows)) in runs.iter().enumerate() {
+    for (i, (_, rows)) in runs.iter().enumerate() {
         let c = COLOURS[i % COLOURS.len()];
         // plotters clamps points outside the axes onto the border instead of clipping,
         // so draw only the runs of consecutive points inside the window.
-        let mut first = true;
         for piece in rows.split(|r| !inside(r)).filter(|p| p.len() > 1) {
-            let series = chart.draw_series(LineSeries::new(
+            chart.draw_series(LineSeries::new(
                 piece.iter().map(|r| (r.y_m, r.x_m)),
                 c.stroke_width(2),
             ))?;
-            if first {
-                series.label(*name).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
-                });
-                first = false;
-            }
         }
-    }
-    if legend {
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()?;
     }
     Ok(())
 }
@@ -213,15 +213,27 @@ pub fn write_all(
     series_figure(
         &dir.join("fig07_cross_track.png"),
         &format!("Fig. 7  cross-track error - {scenario_name}"),
-        &[("e_y", "m", &|r: &Row| r.e_y_m)],
+        &[(
+            "cross-track error e_y",
+            "e_y (m), + starboard of the path",
+            &|r: &Row| r.e_y_m,
+        )],
         runs,
     )?;
     series_figure(
         &dir.join("fig08_heading.png"),
         &format!("Fig. 8  heading - {scenario_name}"),
         &[
-            ("heading", "deg", &|r: &Row| r.psi_deg),
-            ("heading error e_psi", "deg", &|r: &Row| r.e_psi_deg),
+            (
+                "heading psi",
+                "psi (deg), from North, + clockwise",
+                &|r: &Row| r.psi_deg,
+            ),
+            (
+                "heading error e_psi = psi - leg course",
+                "e_psi (deg), + starboard",
+                &|r: &Row| r.e_psi_deg,
+            ),
         ],
         runs,
     )?;
@@ -229,10 +241,17 @@ pub fn write_all(
         &dir.join("fig09_rudder.png"),
         &format!("Fig. 9  rudder - {scenario_name}"),
         &[
-            ("applied rudder", "deg", &|r: &Row| r.rudder_deg),
+            (
+                "rudder command (after the limit)",
+                "deg, + starboard",
+                &|r: &Row| r.rudder_cmd_deg,
+            ),
+            ("applied rudder", "deg, + starboard", &|r: &Row| {
+                r.rudder_deg
+            }),
             (
                 "unsaturated demand (clipped to +-100 deg for display)",
-                "deg",
+                "deg, + starboard",
                 &|r: &Row| r.rudder_demand_deg.clamp(-100.0, 100.0),
             ),
         ],
@@ -242,9 +261,13 @@ pub fn write_all(
         &dir.join("fig10_velocities.png"),
         &format!("Fig. 10  u, v, r - {scenario_name}"),
         &[
-            ("surge u", "m/s", &|r: &Row| r.u_mps),
-            ("sway v", "m/s", &|r: &Row| r.v_mps),
-            ("yaw rate r", "deg/s", &|r: &Row| r.r_dps),
+            ("surge u over ground", "m/s, + ahead", &|r: &Row| {
+                r.u_ground_mps
+            }),
+            ("sway v over ground", "m/s, + to starboard", &|r: &Row| {
+                r.v_ground_mps
+            }),
+            ("yaw rate r", "deg/s, + to starboard", &|r: &Row| r.r_dps),
         ],
         runs,
     )?;
@@ -294,6 +317,12 @@ pub fn track_figure(
     root.fill(&WHITE)?;
     let root = root.titled(title, ("sans-serif", 24))?;
     let (main, side) = root.split_horizontally(950);
+    // The legend heads the zoom column, off every panel's data.
+    let rows_px = 24 * (runs.len() as u32 + 1) + 16;
+    let (key, side) = side.split_vertically(rows_px);
+    let mut entries = vec![("planned path, waypoints".to_string(), BLACK, 1)];
+    entries.extend(run_entries(runs));
+    legend(&key, &entries)?;
     let (e0, e1) = bounds(
         runs.iter()
             .flat_map(|(_, r)| r.iter().map(|x| x.y_m))
@@ -313,7 +342,6 @@ pub fn track_figure(
         waypoints,
         (ce - half, ce + half),
         (cn - half, cn + half),
-        true,
     )?;
     let interior: Vec<[f64; 2]> = waypoints
         .iter()
@@ -330,7 +358,6 @@ pub fn track_figure(
             waypoints,
             (w[1] - zoom_m, w[1] + zoom_m),
             (w[0] - zoom_m, w[0] + zoom_m),
-            false,
         )?;
     }
     root.present()?;
@@ -340,13 +367,17 @@ pub fn track_figure(
 /// Fig. 12: the estimate of the run that uses it, against the truth.
 fn observer_figure(dir: &Path, scenario_name: &str, runs: &[Run]) -> PlotResult {
     let file = dir.join("fig12_observer.png");
-    let root = BitMapBackend::new(&file, (1200, 800)).into_drawing_area();
+    let root = BitMapBackend::new(&file, (1200 + LEGEND_PX, 800)).into_drawing_area();
     root.fill(&WHITE)?;
     let root = root.titled(
         &format!("Fig. 12  FTDO estimate against the true Delta - {scenario_name}"),
         ("sans-serif", 24),
     )?;
-    let areas = root.split_evenly((runs.len().max(1), 1));
+    let (plots, key) = root.split_horizontally(1200);
+    let mut entries = run_entries(runs);
+    entries.push(("true Delta".to_string(), BLACK, 1));
+    legend(&key, &entries)?;
+    let areas = plots.split_evenly((runs.len().max(1), 1));
     for ((name, rows), area) in runs.iter().zip(areas.iter()) {
         let truth: Vec<(f64, f64)> = rows.iter().map(|r| (r.t_s, r.delta_true_radps)).collect();
         panel(

@@ -1,6 +1,7 @@
 //! The ship on its own: standard manoeuvres, validation, sensitivity, Nomoto.
 
 pub mod figure;
+pub mod imo;
 pub mod manoeuvre;
 pub mod nomoto;
 pub mod report;

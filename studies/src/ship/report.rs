@@ -146,7 +146,7 @@ pub fn write_csv(path: &Path, log: &[Sample]) -> std::io::Result<()> {
         writeln!(
             f,
             "{},{},{},{},{},{},{},{}",
-            s.t_s,
+            scenario::trajectory::time_cell(s.t_s),
             s.x_m,
             s.y_m,
             s.heading_deg,

@@ -80,11 +80,26 @@ pub enum StudyError {
     },
 }
 
-/// Runs every variant; `progress(i, n, name)` is called before each.
+/// The ship every variant starts from: the command line's ship, overrides, rudder,
+/// step and approach speed.
+#[derive(Debug, Clone, Copy)]
+pub struct Base<'a> {
+    /// Ship file.
+    pub ship_path: &'a Path,
+    /// Overrides applied to every variant before the variant's own.
+    pub overrides: &'a [String],
+    /// Rudder variant of the ship file.
+    pub rudder_variant: Option<&'a str>,
+    /// Integration step (s).
+    pub step_s: f64,
+    /// Approach speed (m/s); `None`: the ship's design speed.
+    pub speed_mps: Option<f64>,
+}
+
+/// Runs every variant; `progress(i, n, name)` is called before each. A variant's
+/// overrides come after the base's, so a variant's value wins on the same key.
 pub fn study(
-    ship_path: &Path,
-    rudder_variant: Option<&str>,
-    step_s: f64,
+    base: &Base<'_>,
     study: &Study,
     mut progress: impl FnMut(usize, usize, &str),
 ) -> Result<Vec<Row>, StudyError> {
@@ -92,12 +107,17 @@ pub fn study(
     let mut rows = Vec::with_capacity(n);
     for (i, v) in study.variant.iter().enumerate() {
         progress(i + 1, n, &v.name);
-        let ship =
-            Ship::load(ship_path, &v.set, rudder_variant).map_err(|source| StudyError::Ship {
+        let set: Vec<String> = base.overrides.iter().chain(&v.set).cloned().collect();
+        let ship = Ship::load(base.ship_path, &set, base.rudder_variant).map_err(|source| {
+            StudyError::Ship {
                 name: v.name.clone(),
                 source,
-            })?;
-        let setup = ManoeuvreSetup::standard(&ship, step_s);
+            }
+        })?;
+        let mut setup = ManoeuvreSetup::standard(&ship, base.step_s);
+        if let Some(speed) = base.speed_mps {
+            setup.approach_speed_mps = speed;
+        }
         let m = |source| StudyError::Manoeuvre {
             name: v.name.clone(),
             source,
@@ -150,4 +170,72 @@ pub fn markdown(rows: &[Row]) -> String {
         ]);
     }
     t.markdown()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn kvlcc2() -> std::path::PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/ships/kvlcc2.toml")
+    }
+
+    fn one_variant(set: &[&str]) -> Study {
+        Study {
+            variant: vec![Variant {
+                name: "v".into(),
+                source: "test".into(),
+                set: set.iter().map(|s| s.to_string()).collect(),
+            }],
+        }
+    }
+
+    fn base<'a>(path: &'a Path, overrides: &'a [String], speed_mps: Option<f64>) -> Base<'a> {
+        Base {
+            ship_path: path,
+            overrides,
+            rudder_variant: None,
+            step_s: 1.0,
+            speed_mps,
+        }
+    }
+
+    #[test]
+    fn the_base_overrides_and_speed_reach_every_variant() {
+        let path = kvlcc2();
+        let plain = study(&base(&path, &[], None), &one_variant(&[]), |_, _, _| {}).expect("run");
+        let slow = study(
+            &base(&path, &[], Some(4.0)),
+            &one_variant(&[]),
+            |_, _, _| {},
+        )
+        .expect("run");
+        assert_ne!(plain[0].advance_stbd_l, slow[0].advance_stbd_l);
+        let set = vec!["propeller.x_p_over_lpp=-0.40".to_string()];
+        let moved = study(&base(&path, &set, None), &one_variant(&[]), |_, _, _| {}).expect("run");
+        assert_ne!(plain[0].zz10_overshoots_deg, moved[0].zz10_overshoots_deg);
+        // The variant's own value comes last and wins.
+        let back = study(
+            &base(&path, &set, None),
+            &one_variant(&["propeller.x_p_over_lpp=-0.48"]),
+            |_, _, _| {},
+        )
+        .expect("run");
+        let direct = study(
+            &base(&path, &[], None),
+            &one_variant(&["propeller.x_p_over_lpp=-0.48"]),
+            |_, _, _| {},
+        )
+        .expect("run");
+        assert_eq!(back[0].zz10_overshoots_deg, direct[0].zz10_overshoots_deg);
+    }
+
+    #[test]
+    fn an_unknown_base_key_is_an_error_naming_it() {
+        let path = kvlcc2();
+        let set = vec!["propeller.no_such_key=1".to_string()];
+        let err = study(&base(&path, &set, None), &one_variant(&[]), |_, _, _| {})
+            .expect_err("an unknown key");
+        assert!(err.to_string().contains("no_such_key"), "{err}");
+    }
 }

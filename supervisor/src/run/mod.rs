@@ -37,7 +37,7 @@ use scenario::file::PlantSource;
 use scenario::Scenario;
 
 pub use faults::StopReason;
-pub use options::{Policy, RunOptions};
+pub use options::{Policy, RunOptions, StatusStyle};
 pub use outputs::Summary;
 
 use faults::{decide, Action, Decision, EventKind, Fault};
@@ -271,6 +271,7 @@ impl Running<'_> {
         let heartbeat_timeout = hang_timeout(self.opts, plan.period_ms);
         let grace_startup = Duration::from_millis(self.opts.startup_ms) + heartbeat_timeout;
         let mut last_status = Instant::now();
+        let mut last_plain = Instant::now();
         let mut all_finished_at: Option<Instant> = None;
         loop {
             self.inputs.states.wait(Duration::from_millis(2));
@@ -306,8 +307,15 @@ impl Running<'_> {
                 if let Some(j) = self.journal.as_mut() {
                     j.sync(w);
                 }
-                if self.opts.live_status {
-                    status_line(w, plan);
+                match self.opts.status {
+                    StatusStyle::Live => eprint!("\r{}   ", status_text(w, plan)),
+                    StatusStyle::Plain
+                        if last_plain.elapsed().as_secs_f64() >= self.opts.status_every_s =>
+                    {
+                        last_plain = Instant::now();
+                        eprintln!("supervisor: {}", status_text(w, plan).trim_start());
+                    }
+                    _ => {}
                 }
             }
         }
@@ -422,7 +430,7 @@ impl Running<'_> {
 
     /// Stops what still runs, takes the last samples, and settles the reason.
     fn finish(&mut self, w: &mut Watch, reason: StopReason, periods: u64) -> StopReason {
-        if self.opts.live_status {
+        if self.opts.status == StatusStyle::Live {
             eprintln!();
         }
         stop::stop_ladder(w, &mut self.children, &self.requests);
@@ -461,13 +469,13 @@ fn record(w: &mut Watch, f: &Found, action: Action) {
     });
 }
 
-fn status_line(w: &Watch, plan: &Plan) {
+fn status_text(w: &Watch, plan: &Plan) -> String {
     let t = w.ship_s().unwrap_or(0.0);
     let p99 = w.latency.loop_latency.total.value_at_quantile(0.99) as f64 / 1e3;
     let done = 100.0 * w.samples.next_row as f64 / plan.periods.max(1) as f64;
-    eprint!(
-        "\r  t = {t:7.1} / {:.0} s ship time  {done:5.1} %  misses {}  loop p99 {p99:8.1} us   ",
+    format!(
+        "  t = {t:7.1} / {:.0} s ship time  {done:5.1} %  misses {}  loop p99 {p99:8.1} us",
         plan.duration_s,
         w.misses()
-    );
+    )
 }

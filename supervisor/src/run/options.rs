@@ -99,9 +99,12 @@ pub struct RunOptions {
     /// Folder with plant-proc, control-proc, observer-proc (default: next to this program).
     #[arg(long)]
     pub bin_dir: Option<PathBuf>,
-    /// Print the live status line (set when stderr is a terminal).
+    /// Seconds between the plain progress lines when stderr is not a terminal.
+    #[arg(long, default_value_t = 5.0, value_parser = parse_status_every)]
+    pub status_every_s: f64,
+    /// How progress is shown on stderr (`main` picks from whether it is a terminal).
     #[arg(skip)]
-    pub live_status: bool,
+    pub status: StatusStyle,
     /// Override a scenario value (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub overrides: Vec<String>,
@@ -266,5 +269,24 @@ mod tests {
         );
         let e = parse_controller("all").unwrap_err();
         assert!(e.contains("smc, afsmc, afsmc-ftdo"), "{e}");
+    }
+}
+
+/// How `run` shows its progress on stderr.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum StatusStyle {
+    /// Nothing (the library's default: tests and embedders).
+    #[default]
+    Off,
+    /// One line redrawn four times a second (a terminal).
+    Live,
+    /// A plain line every few seconds (a log file, a pipe, a CI job).
+    Plain,
+}
+
+fn parse_status_every(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.01 => Ok(v),
+        _ => Err(format!("{s:?}: expected seconds, at least 0.01")),
     }
 }
