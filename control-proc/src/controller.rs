@@ -7,7 +7,7 @@ use crate::fuzzy::FuzzyConfig;
 use crate::helm::{self, HelmConfig, HelmMemory, ShipFacts};
 
 /// Which controller.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "kebab-case")]
 pub enum ControllerKind {
     /// Fixed gains h and rho.
@@ -54,7 +54,7 @@ impl ControllerKind {
 }
 
 /// The reaching law s_dot = -k_s s - h sw(s) - rho tanh(s / eps).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ReachingLaw {
     /// Proportional rate k_s (1/s).
@@ -66,7 +66,7 @@ pub struct ReachingLaw {
 }
 
 /// Fixed gains of the plain SMC.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SmcGains {
     /// Switching gain h (rad/s).
@@ -76,7 +76,7 @@ pub struct SmcGains {
 }
 
 /// Adaptive law h_hat_dot = eta |s| - sigma (h_hat - h_min), projected on [h_min, h_max].
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct AdaptiveGain {
     /// Adaptation rate eta (1/s^2 per rad of |s|... i.e. h_hat units per rad s).
@@ -92,7 +92,7 @@ pub struct AdaptiveGain {
 }
 
 /// Everything a controller needs.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerConfig {
     /// Sliding surface.
@@ -112,7 +112,7 @@ pub struct ControllerConfig {
 }
 
 /// What the controller sees of the ship.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ControlInput {
     /// Position north (m).
     pub x_m: f64,
@@ -131,7 +131,7 @@ pub struct ControlInput {
 }
 
 /// The controller's whole state: copy it to save, `set_state` to resume.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ControllerState {
     /// Active segment.
     pub segment: usize,
@@ -152,7 +152,7 @@ pub struct ControllerState {
 }
 
 /// One control step's result.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ControlOutput {
     /// Rudder command after saturation at the rudder limit (rad).
     pub command_rad: f64,

@@ -30,7 +30,7 @@ const OUT_PEAK: [f64; 5] = [0.0, 0.25, 0.5, 0.75, 1.0];
 const OUT_HALF_WIDTH: f64 = 0.25;
 
 /// Configuration of the fuzzy gain.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FuzzyConfig {
     /// Cross-track error that maps to +-1 (m); larger errors are clipped.

@@ -19,7 +19,7 @@ use helm_math::{wrap_pi, NomotoModel, Path};
 use serde::{Deserialize, Serialize};
 
 /// The `[control.helm]` table of a scenario.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct HelmConfig {
     /// Line-of-sight lookahead Delta, in ship lengths.
@@ -41,7 +41,7 @@ pub struct HelmConfig {
 }
 
 /// What `helm` needs to know of the ship besides its design model.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ShipFacts {
     /// Length between perpendiculars (m), the unit of the lookahead.

@@ -11,7 +11,7 @@ use crate::{
 };
 
 /// Configuration of the controller process.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerProcessConfig {
     /// Which controller.

@@ -7,6 +7,8 @@
 
 use std::path::PathBuf;
 
+pub mod shipped;
+
 /// A ship or environment description that could not be used.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
@@ -17,6 +19,16 @@ pub enum ConfigError {
         path: PathBuf,
         /// Underlying error.
         source: std::io::Error,
+    },
+    /// A file named on the command line is not where it was looked for.
+    #[error("{path}: not found (looked at {tried}); {hint}")]
+    NotFound {
+        /// The path as given.
+        path: PathBuf,
+        /// Every place looked at, in order.
+        tried: String,
+        /// What to do about it.
+        hint: String,
     },
     /// The file is not valid TOML, has an unknown key, or a value of the wrong type.
     #[error("{path}: {message}")]
@@ -40,13 +52,85 @@ pub enum ConfigError {
     },
 }
 
+/// One end of a range that depends on another value: the value and how it is
+/// named (`control.adaptive.h_min`, `0.2 principal.length_pp_m`).
+#[derive(Debug, Clone, Copy)]
+pub struct Bound<'a> {
+    /// The bound.
+    pub value: f64,
+    /// What it is, in words.
+    pub name: &'a str,
+}
+
+impl<'a> Bound<'a> {
+    /// The bound `value`, named `name`.
+    pub fn key(name: &'a str, value: f64) -> Bound<'a> {
+        Bound { value, name }
+    }
+}
+
 /// Range checks for one file, so each failure names the file and the key.
 pub struct Validator<'a> {
     /// File the values come from.
     pub path: &'a std::path::Path,
 }
 
+/// One range check as the code makes it, for the reference page
+/// ([`recording_checks`]): the file, the dotted key and the accepted values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Check {
+    /// File of the value.
+    pub path: PathBuf,
+    /// Dotted key, e.g. `timing.plant_step_s`.
+    pub key: String,
+    /// The accepted values in words.
+    pub expected: String,
+}
+
+thread_local! {
+    static CHECKS: std::cell::RefCell<Option<Vec<Check>>> = const { std::cell::RefCell::new(None) };
+}
+
+/// Runs `f` and returns, with its result, every check a [`Validator`] made on this
+/// thread meanwhile: the reference page takes the ranges from the code that
+/// enforces them, so the two cannot differ.
+pub fn recording_checks<R>(f: impl FnOnce() -> R) -> (R, Vec<Check>) {
+    CHECKS.with(|c| *c.borrow_mut() = Some(Vec::new()));
+    let r = f();
+    let checks = CHECKS.with(|c| c.borrow_mut().take()).unwrap_or_default();
+    (r, checks)
+}
+
 impl Validator<'_> {
+    fn note(&self, key: &str, expected: impl FnOnce() -> String) {
+        CHECKS.with(|c| {
+            if let Some(list) = c.borrow_mut().as_mut() {
+                list.push(Check {
+                    path: self.path.to_path_buf(),
+                    key: key.to_string(),
+                    expected: expected(),
+                });
+            }
+        });
+    }
+
+    /// Requires `ok`, a rule over more than one value or of a form (a whole
+    /// multiple, a table only with another), stated as `expected`.
+    pub fn require(
+        &self,
+        ok: bool,
+        key: &str,
+        value: impl std::fmt::Display,
+        expected: &str,
+    ) -> Result<(), ConfigError> {
+        self.note(key, || expected.to_string());
+        if ok {
+            Ok(())
+        } else {
+            Err(self.expected(key, expected, value))
+        }
+    }
+
     fn invalid(&self, key: &str, value: f64, expected: String) -> ConfigError {
         ConfigError::Invalid {
             path: self.path.to_path_buf(),
@@ -58,6 +142,7 @@ impl Validator<'_> {
 
     /// Requires a finite value within `[lo, hi]`.
     pub fn range(&self, key: &str, value: f64, lo: f64, hi: f64) -> Result<(), ConfigError> {
+        self.note(key, || format!("[{lo}, {hi}]"));
         if value.is_finite() && value >= lo && value <= hi {
             Ok(())
         } else {
@@ -65,8 +150,25 @@ impl Validator<'_> {
         }
     }
 
+    /// Requires a finite value within `[lo, hi]` where a bound is another key's
+    /// value (or derived from it), so the message and the reference page name it.
+    pub fn within(&self, key: &str, value: f64, lo: Bound, hi: Bound) -> Result<(), ConfigError> {
+        let text = format!("[{}, {}]", lo.name, hi.name);
+        self.note(key, || text.clone());
+        if value.is_finite() && value >= lo.value && value <= hi.value {
+            Ok(())
+        } else {
+            Err(self.invalid(
+                key,
+                value,
+                format!("a finite number in {text} = [{}, {}]", lo.value, hi.value),
+            ))
+        }
+    }
+
     /// Requires a finite value strictly greater than zero and at most `hi`.
     pub fn positive(&self, key: &str, value: f64, hi: f64) -> Result<(), ConfigError> {
+        self.note(key, || format!("(0, {hi}]"));
         if value.is_finite() && value > 0.0 && value <= hi {
             Ok(())
         } else {
@@ -92,6 +194,7 @@ impl Validator<'_> {
 
     /// Requires any finite value.
     pub fn finite(&self, key: &str, value: f64) -> Result<(), ConfigError> {
+        self.note(key, || "finite".to_string());
         if value.is_finite() {
             Ok(())
         } else {

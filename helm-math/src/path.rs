@@ -9,7 +9,7 @@ use crate::wrap_pi;
 pub const MAX_WAYPOINTS: usize = 32;
 
 /// When to move from segment i -> i+1 to the next one.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "rule", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum SwitchRule {
     /// Switch when the along-track distance left on the segment falls below
@@ -33,7 +33,7 @@ pub struct Path {
 }
 
 /// The ship's errors relative to one segment.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct PathErrors {
     /// Segment index (0 = from waypoint 0 to waypoint 1).
     pub segment: usize,

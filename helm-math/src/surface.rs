@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use crate::wrap_pi;
 
 /// First-order Nomoto design model T r_dot + r = K delta.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct NomotoModel {
     /// Gain K (1/s).
@@ -20,7 +20,7 @@ pub struct NomotoModel {
 }
 
 /// The surface coefficients.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SlidingSurface {
     /// Weight of the cross-track error (rad/m).

@@ -15,7 +15,7 @@
 use serde::{Deserialize, Serialize};
 
 /// How the observer is integrated over one control period.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "kebab-case")]
 pub enum Discretisation {
     /// `substeps` Euler sub-steps, trapezoidal A + B delta over the period.
@@ -25,7 +25,7 @@ pub enum Discretisation {
 }
 
 /// Observer gains (all positive; 0 < gamma < 1, 0 < alpha0 < 1 < beta0).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FtdoConfig {
     /// ISM weight on z_dot.
@@ -59,7 +59,7 @@ pub struct FtdoConfig {
 }
 
 /// The observer's whole state.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct FtdoState {
     /// z = s - mu (rad).
     pub z: f64,
@@ -76,7 +76,7 @@ pub struct FtdoState {
 }
 
 /// What the observer receives each control period.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ObserverInput {
     /// s now minus s one period ago, on one segment (rad).
     pub s_increment: f64,
@@ -93,7 +93,7 @@ pub struct ObserverInput {
 }
 
 /// The estimate after an update.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ObserverOutput {
     /// Delta_hat, for the controller's next step (rad/s).
     pub delta_hat: f64,

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::{FtdoConfig, FtdoState, ObserverInput, ObserverOutput};
 
 /// Configuration of the observer process.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ObserverProcessConfig {
     /// Observer gains.

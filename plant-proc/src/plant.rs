@@ -7,7 +7,7 @@ use crate::mmg::{BodyVelocity, MmgForces, MmgModel};
 use crate::steering::{GearStep, SteeringGear};
 
 /// Numerical settings of the integration.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct IntegrationSettings {
     /// Fixed RK4 step (s). 0.5 s reproduces 0.1 s results at full scale (spec 1.11).
@@ -17,7 +17,7 @@ pub struct IntegrationSettings {
 }
 
 /// The full plant state: everything needed to resume a run exactly.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct PlantState {
     /// Simulated time (s).
     pub t_s: f64,

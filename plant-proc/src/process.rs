@@ -14,7 +14,7 @@ use crate::{
 };
 
 /// Configuration of the plant process.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PlantProcessConfig {
     /// Ship file.

@@ -14,7 +14,7 @@ use crate::bridge::local_frame::LocalFrame;
 use crate::bridge::nmea0183::MPS_PER_KNOT;
 
 /// The `[nmea_ship.sensors]` table.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SensorConfig {
     /// Latitude of the local frame's origin (deg).
@@ -59,7 +59,7 @@ pub struct SensorConfig {
 
 /// The configuration file of `plant-proc nmea-ship` (written by the supervisor
 /// from a scenario's `[nmea_ship]` table).
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct NmeaShipConfig {
     /// The simulated ship, as the plant process would run it.

@@ -10,10 +10,10 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use helm_config::{read_toml_with_overrides, ConfigError, Validator};
+use helm_config::{read_toml_with_overrides, Bound, ConfigError, Validator};
 
 /// A ship file as written (`scenarios/ships/*.toml`).
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ShipFile {
     /// Human-readable name.
@@ -36,7 +36,7 @@ pub struct ShipFile {
 }
 
 /// Principal particulars, dimensional.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Principal {
     /// Length between perpendiculars (m).
@@ -62,7 +62,7 @@ pub struct Principal {
 }
 
 /// MMG hull coefficients (all non-dimensional, primes omitted).
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 #[allow(missing_docs)]
 pub struct HullCoefficients {
@@ -74,26 +74,42 @@ pub struct HullCoefficients {
     pub added_inertia_z: f64,
     /// Straight-running resistance coefficient R'_0.
     pub resistance_r0: f64,
+    /// Hull derivative X'_vv (non-dimensional, MMG 1.4).
     pub x_vv: f64,
+    /// Hull derivative X'_vr (non-dimensional, MMG 1.4).
     pub x_vr: f64,
+    /// Hull derivative X'_rr (non-dimensional, MMG 1.4).
     pub x_rr: f64,
+    /// Hull derivative X'_vvvv (non-dimensional, MMG 1.4).
     pub x_vvvv: f64,
+    /// Hull derivative Y'_v (non-dimensional, MMG 1.4).
     pub y_v: f64,
+    /// Hull derivative Y'_r (non-dimensional, MMG 1.4).
     pub y_r: f64,
+    /// Hull derivative Y'_vvv (non-dimensional, MMG 1.4).
     pub y_vvv: f64,
+    /// Hull derivative Y'_vvr (non-dimensional, MMG 1.4).
     pub y_vvr: f64,
+    /// Hull derivative Y'_vrr (non-dimensional, MMG 1.4).
     pub y_vrr: f64,
+    /// Hull derivative Y'_rrr (non-dimensional, MMG 1.4).
     pub y_rrr: f64,
+    /// Hull derivative N'_v (non-dimensional, MMG 1.4).
     pub n_v: f64,
+    /// Hull derivative N'_r (non-dimensional, MMG 1.4).
     pub n_r: f64,
+    /// Hull derivative N'_vvv (non-dimensional, MMG 1.4).
     pub n_vvv: f64,
+    /// Hull derivative N'_vvr (non-dimensional, MMG 1.4).
     pub n_vvr: f64,
+    /// Hull derivative N'_vrr (non-dimensional, MMG 1.4).
     pub n_vrr: f64,
+    /// Hull derivative N'_rrr (non-dimensional, MMG 1.4).
     pub n_rrr: f64,
 }
 
 /// Propeller, thrust polynomial and wake model.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PropellerConfig {
     /// Propeller diameter D_P (m).
@@ -115,7 +131,7 @@ pub struct PropellerConfig {
 }
 
 /// Rudder geometry and hull-rudder interaction.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RudderConfig {
     /// Movable rudder area A_R (m^2).
@@ -145,7 +161,7 @@ pub struct RudderConfig {
 }
 
 /// Steering gear limits (spec section 6).
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SteeringGearConfig {
     /// Largest rudder angle either side (deg); commands are saturated here too.
@@ -159,7 +175,7 @@ pub struct SteeringGearConfig {
 }
 
 /// Above-water geometry for Blendermann and Isherwood.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct WindageConfig {
     /// Length overall (m).
@@ -318,11 +334,11 @@ fn validate(v: &Validator, f: &ShipFile) -> Result<(), ConfigError> {
     v.positive("principal.length_pp_m", p.length_pp_m, 1000.0)?;
     v.positive("principal.beam_m", p.beam_m, 200.0)?;
     v.positive("principal.draft_m", p.draft_m, 50.0)?;
-    v.range(
+    v.within(
         "principal.x_g_m",
         p.x_g_m,
-        -0.2 * p.length_pp_m,
-        0.2 * p.length_pp_m,
+        Bound::key("-0.2 principal.length_pp_m", -0.2 * p.length_pp_m),
+        Bound::key("0.2 principal.length_pp_m", 0.2 * p.length_pp_m),
     )?;
     v.range(
         "principal.yaw_gyration_radius_over_lpp",
@@ -409,11 +425,11 @@ fn validate_gear_and_windage(v: &Validator, f: &ShipFile) -> Result<(), ConfigEr
     v.positive("windage.length_oa_m", w.length_oa_m, 1000.0)?;
     v.positive("windage.frontal_area_m2", w.frontal_area_m2, 1e5)?;
     v.positive("windage.lateral_area_m2", w.lateral_area_m2, 1e5)?;
-    v.range(
+    v.within(
         "windage.superstructure_lateral_area_m2",
         w.superstructure_lateral_area_m2,
-        0.0,
-        w.lateral_area_m2,
+        Bound::key("0", 0.0),
+        Bound::key("windage.lateral_area_m2", w.lateral_area_m2),
     )?;
     v.range(
         "windage.lateral_perimeter_m",
@@ -421,19 +437,19 @@ fn validate_gear_and_windage(v: &Validator, f: &ShipFile) -> Result<(), ConfigEr
         0.0,
         1e4,
     )?;
-    v.range(
+    v.within(
         "windage.lateral_centroid_from_bow_m",
         w.lateral_centroid_from_bow_m,
-        0.0,
-        w.length_oa_m,
+        Bound::key("0", 0.0),
+        Bound::key("windage.length_oa_m", w.length_oa_m),
     )?;
     v.range("windage.mast_groups", w.mast_groups, 0.0, 20.0)?;
     let half = 0.5 * w.length_oa_m;
-    v.range(
+    v.within(
         "windage.lateral_centroid_ahead_of_midship_m",
         w.lateral_centroid_ahead_of_midship_m,
-        -half,
-        half,
+        Bound::key("-0.5 windage.length_oa_m", -half),
+        Bound::key("0.5 windage.length_oa_m", half),
     )?;
     v.range("windage.blendermann_c_dt", w.blendermann_c_dt, 0.0, 2.0)?;
     v.range(

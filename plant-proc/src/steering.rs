@@ -15,7 +15,7 @@ pub struct SteeringGear {
 }
 
 /// What the gear did in one step.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct GearStep {
     /// Rudder angle at the end of the step (rad).
     pub rudder_rad: f64,

@@ -12,7 +12,7 @@ use plant_proc::EnvironmentConfig;
 use serde::{Deserialize, Serialize};
 
 /// A scenario file as written.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ScenarioFile {
     /// Short name.
@@ -56,6 +56,7 @@ pub struct ScenarioFile {
     /// The sensor bridge's settings, over `scenarios/bridge-defaults.toml` (read
     /// when `plant.source = "bridge"`).
     #[serde(default)]
+    #[schemars(with = "Option<plant_proc::bridge::BridgeConfig>")]
     pub bridge: Option<toml::Table>,
     /// A simulated ship that speaks NMEA (`plant-proc nmea-ship`), started before
     /// the loop for the bridge to steer: a hardware-in-the-loop run.
@@ -64,7 +65,7 @@ pub struct ScenarioFile {
 }
 
 /// The `[nmea_ship]` table.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct NmeaShipSection {
     /// `tcp:HOST:PORT` (serve clients) or `udp:HOST:PORT` (send there).
@@ -77,7 +78,9 @@ pub struct NmeaShipSection {
 }
 
 /// Where the ship state comes from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum PlantSource {
     /// The MMG model (`plant-proc run`).
@@ -88,7 +91,7 @@ pub enum PlantSource {
 }
 
 /// The `[plant]` table.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PlantSection {
     /// The simulation or the bridge.
@@ -99,7 +102,7 @@ pub struct PlantSection {
 }
 
 /// Real-time privileges the processes ask for (each falls back with a warning).
-#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RealtimeConfig {
     /// SCHED_FIFO priority (1-99); none = the default scheduler.
@@ -145,7 +148,9 @@ impl Default for RealtimeConfig {
 }
 
 /// How a receiver waits (the shells' `--wait`; README, "Waiting strategies").
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum WaitChoice {
     /// Sleep on the event until notified.
@@ -169,7 +174,7 @@ impl WaitChoice {
 }
 
 /// Controller gains (the design model is chosen by name, see `design_model`).
-#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ControlSection {
     /// Sliding surface.
@@ -187,7 +192,7 @@ pub struct ControlSection {
 }
 
 /// Time steps.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Timing {
     /// Plant RK4 step (s).
@@ -199,7 +204,7 @@ pub struct Timing {
 }
 
 /// Initial state and propulsion.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Initial {
     /// North (m).
@@ -221,7 +226,7 @@ pub struct Initial {
 }
 
 /// Path.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Guidance {
     /// Waypoints [north, east] (m).
@@ -231,7 +236,7 @@ pub struct Guidance {
 }
 
 /// Metric definitions.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MetricsConfig {
     /// Radius around each interior waypoint for the turn metrics (m).

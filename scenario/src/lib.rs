@@ -11,6 +11,7 @@
 
 pub mod closed_loop;
 pub mod file;
+pub mod reference;
 mod scenario;
 pub mod trajectory;
 

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use control_proc::process::ControllerProcessConfig;
 use control_proc::{ControllerConfig, ControllerKind, ShipFacts};
-use helm_config::{read_toml_with_overrides, ConfigError, Validator};
+use helm_config::{read_toml_with_overrides, Bound, ConfigError, Validator};
 use observer_proc::process::ObserverProcessConfig;
 use plant_proc::bridge::{BridgeConfig, BridgeProcessConfig};
 use plant_proc::process::PlantProcessConfig;
@@ -33,6 +33,27 @@ pub struct Scenario {
     pub bridge: Option<BridgeConfig>,
 }
 
+/// The scenario's ship file: relative to the scenario's folder; when it is not
+/// there and names a shipped ship (`ships/kvlcc2.toml`), that one, so a scenario
+/// written anywhere (`supervisor scenario new`) can name the shipped ships.
+fn ship_path_of(scenario: &Path, ship: &Path) -> Result<PathBuf, ConfigError> {
+    let beside = scenario.parent().unwrap_or(Path::new(".")).join(ship);
+    if beside.exists() || ship.is_absolute() {
+        return Ok(beside);
+    }
+    match helm_config::shipped::key_of(ship) {
+        Some(k) => helm_config::shipped::locate(&Path::new("scenarios").join(k)),
+        None => Err(ConfigError::NotFound {
+            path: ship.to_path_buf(),
+            tried: beside.display().to_string(),
+            hint: format!(
+                "`ship` in {} is relative to that file's folder",
+                scenario.display()
+            ),
+        }),
+    }
+}
+
 impl Scenario {
     /// Loads and validates `path`; the ship path is resolved against its folder.
     pub fn load(path: &Path) -> Result<Scenario, ConfigError> {
@@ -42,7 +63,7 @@ impl Scenario {
     /// Like [`Scenario::load`], with `key=value` overrides applied to the scenario.
     pub fn load_with(path: &Path, overrides: &[String]) -> Result<Scenario, ConfigError> {
         let file: ScenarioFile = read_toml_with_overrides(path, overrides)?;
-        let ship_path = path.parent().unwrap_or(Path::new(".")).join(&file.ship);
+        let ship_path = ship_path_of(path, &file.ship)?;
         let ship = Ship::load(&ship_path, &[], file.rudder_variant.as_deref())?;
         validate(path, &file)?;
         // The environment's own checks, here so that a bad value is refused before
@@ -50,11 +71,11 @@ impl Scenario {
         plant_proc::Environment::new(&file.environment, &ship, path)?;
         if let Some(p) = file.plant {
             let max = ship.file.steering_gear.max_angle_deg;
-            Validator { path }.range(
+            Validator { path }.within(
                 "plant.stale_input_rudder_deg",
                 p.stale_input_rudder_deg,
-                -max,
-                max,
+                Bound::key("-steering_gear.max_angle_deg (ship)", -max),
+                Bound::key("steering_gear.max_angle_deg (ship)", max),
             )?;
         }
         let mut h = Sha256::new();
@@ -225,12 +246,6 @@ impl Scenario {
 
 fn validate(path: &Path, f: &ScenarioFile) -> Result<(), ConfigError> {
     let v = Validator { path };
-    let invalid = |key: &str, value: String, expected: &str| ConfigError::Invalid {
-        path: path.to_path_buf(),
-        key: key.into(),
-        value,
-        expected: expected.into(),
-    };
     v.positive("duration_s", f.duration_s, 1e6)?;
     if let Some(p) = &f.plant {
         v.range(
@@ -240,23 +255,22 @@ fn validate(path: &Path, f: &ScenarioFile) -> Result<(), ConfigError> {
             90.0,
         )?;
     }
+    let bridge = f.plant.map(|p| p.source) == Some(PlantSource::Bridge);
+    v.require(
+        f.nmea_ship.is_none() || bridge,
+        "nmea_ship",
+        "an [nmea_ship] table",
+        "only with [plant] source = \"bridge\" (the bridge is what steers the NMEA ship)",
+    )?;
     if let Some(n) = &f.nmea_ship {
-        if f.plant.map(|p| p.source) != Some(PlantSource::Bridge) {
-            return Err(invalid(
-                "nmea_ship",
-                "an [nmea_ship] table".into(),
-                "[plant] source = \"bridge\" with it (the bridge is what steers the NMEA ship)",
-            ));
-        }
         n.sensors.validate(path)?;
     }
-    if f.bridge.is_some() && f.plant.map(|p| p.source) != Some(PlantSource::Bridge) {
-        return Err(invalid(
-            "bridge",
-            "a [bridge] table".into(),
-            "[plant] source = \"bridge\" with it (the simulated plant has no sensors)",
-        ));
-    }
+    v.require(
+        f.bridge.is_none() || bridge,
+        "bridge",
+        "a [bridge] table",
+        "only with [plant] source = \"bridge\" (the simulated plant has no sensors)",
+    )?;
     let t = &f.timing;
     v.positive("timing.plant_step_s", t.plant_step_s, 5.0)?;
     v.positive("timing.control_period_s", t.control_period_s, 60.0)?;
@@ -264,13 +278,12 @@ fn validate(path: &Path, f: &ScenarioFile) -> Result<(), ConfigError> {
     let ratio = t.control_period_s / t.plant_step_s;
     // At most 10,000 plant steps a period: a step of 1e-12 s was accepted once and
     // made one period 1e11 steps long, a run that never ends.
-    if (ratio - ratio.round()).abs() > 1e-9 || ratio.round() < 1.0 || ratio > 1e4 {
-        return Err(invalid(
-            "timing.control_period_s",
-            t.control_period_s.to_string(),
-            "a whole multiple of timing.plant_step_s, at most 10,000 of them",
-        ));
-    }
+    v.require(
+        (ratio - ratio.round()).abs() <= 1e-9 && ratio.round() >= 1.0 && ratio <= 1e4,
+        "timing.control_period_s",
+        t.control_period_s,
+        "a whole multiple of timing.plant_step_s, at most 10,000 of them",
+    )?;
     let i = &f.initial;
     for (key, x) in [
         ("initial.x_m", i.x_m),
@@ -287,13 +300,21 @@ fn validate(path: &Path, f: &ScenarioFile) -> Result<(), ConfigError> {
     v.range("initial.u_mps", i.u_mps, 0.0, 20.0)?;
     v.range("initial.rudder_deg", i.rudder_deg, -35.0, 35.0)?;
     v.range("initial.propeller_rpm", i.propeller_rpm, 0.0, 300.0)?;
-    helm_math::Path::new(&f.guidance.waypoints_m).map_err(|e| {
-        invalid(
-            "guidance.waypoints_m",
-            format!("{} points", f.guidance.waypoints_m.len()),
-            &e.to_string(),
-        )
-    })?;
+    let path_error = helm_math::Path::new(&f.guidance.waypoints_m).err();
+    v.require(
+        path_error.is_none(),
+        "guidance.waypoints_m",
+        format!("{} points", f.guidance.waypoints_m.len()),
+        &path_error.map_or_else(
+            || {
+                format!(
+                    "2 to {} finite [North_m, East_m] points, no two in a row equal",
+                    helm_math::MAX_WAYPOINTS
+                )
+            },
+            |e| e.to_string(),
+        ),
+    )?;
     validate_gains(&v, f)?;
     if let Some(ns) = f.realtime.timer_slack_ns {
         v.range("realtime.timer_slack_ns", ns as f64, 1.0, 1e9)?;
@@ -347,8 +368,15 @@ fn validate_gains(v: &Validator, f: &ScenarioFile) -> Result<(), ConfigError> {
     let a = &c.adaptive;
     v.range("control.adaptive.eta", a.eta, 0.0, 1e3)?;
     v.range("control.adaptive.h_min", a.h_min, 0.0, 1e3)?;
-    v.range("control.adaptive.h_max", a.h_max, a.h_min, 1e3)?;
-    v.range("control.adaptive.h_initial", a.h_initial, a.h_min, a.h_max)?;
+    let h_min = Bound::key("control.adaptive.h_min", a.h_min);
+    let h_max = Bound::key("control.adaptive.h_max", a.h_max);
+    v.within(
+        "control.adaptive.h_max",
+        a.h_max,
+        h_min,
+        Bound::key("1000", 1e3),
+    )?;
+    v.within("control.adaptive.h_initial", a.h_initial, h_min, h_max)?;
     v.range("control.adaptive.leakage_per_s", a.leakage_per_s, 0.0, 10.0)?;
     v.positive("control.fuzzy.e_y_scale_m", c.fuzzy.e_y_scale_m, 1e5)?;
     v.positive(

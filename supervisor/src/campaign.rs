@@ -121,9 +121,10 @@ pub fn campaign_cmd(a: &CampaignArgs) -> anyhow::Result<()> {
     if runs == 0 {
         bail!("--runs 0: expected at least one draw");
     }
+    let file_path = helm_config::shipped::locate(&a.file)?;
     let plan = Plan {
-        file: CampaignFile::load(&a.file)?,
-        file_path: a.file.clone(),
+        file: CampaignFile::load(&file_path)?,
+        file_path,
         seed: a.seed,
         runs,
         shard: parse_shard(a.shard.as_deref())?,
@@ -234,9 +235,10 @@ fn merge_cmd(dirs: &[PathBuf], out: &Path, no_figures: bool) -> anyhow::Result<(
             made.runs
         );
     }
+    let file_path = helm_config::shipped::locate(&made.file)?;
     let plan = Plan {
-        file: CampaignFile::load(&made.file)?,
-        file_path: made.file.clone(),
+        file: CampaignFile::load(&file_path)?,
+        file_path,
         seed: made.seed,
         runs: made.runs,
         shard: (0, 1),

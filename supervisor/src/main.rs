@@ -2,6 +2,7 @@
 //! offline studies, one short function per subcommand.
 
 mod plot;
+mod scenario_cmd;
 
 use std::path::{Path, PathBuf};
 
@@ -78,7 +79,11 @@ impl ShipArgs {
             "--step-s {}: expected a step in (0, 5] s",
             self.step_s
         );
-        let ship = Ship::load(&self.ship, &self.overrides, self.rudder_variant.as_deref())?;
+        let ship = Ship::load(
+            &found(&self.ship)?,
+            &self.overrides,
+            self.rudder_variant.as_deref(),
+        )?;
         let mut setup = ManoeuvreSetup::standard(&ship, self.step_s);
         if let Some(speed) = self.speed_mps {
             anyhow::ensure!(
@@ -104,6 +109,9 @@ enum Command {
     /// Every controller on many drawn voyages (paths, sea states, currents,
     /// model mismatch), in parallel; `campaign merge` joins shards.
     Campaign(supervisor::campaign::CampaignArgs),
+    /// Check a scenario, write a new one, or write the reference of every key.
+    #[command(subcommand)]
+    Scenario(scenario_cmd::ScenarioCmd),
     /// Draw the figures of one or more trajectory.csv files, overlaid.
     Plot {
         /// `trajectory.csv` files from `run` or `simulate`.
@@ -209,16 +217,26 @@ enum Command {
     },
 }
 
+/// A file named on the command line, found wherever the program is started
+/// (`helm_config::shipped`: as given, `$HELMSMAN_HOME`, the checkout, built in).
+fn found(path: &Path) -> anyhow::Result<PathBuf> {
+    Ok(helm_config::shipped::locate(path)?)
+}
+
 fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Run(opts) => run(opts),
         Command::Campaign(a) => supervisor::campaign::campaign_cmd(&a),
+        Command::Scenario(c) => scenario_cmd::scenario_cmd(&c),
         Command::Plot {
             files,
             labels,
             scenario,
             out,
-        } => plot::plot_cmd(&files, &labels, scenario.as_deref(), &out),
+        } => {
+            let scenario = scenario.as_deref().map(found).transpose()?;
+            plot::plot_cmd(&files, &labels, scenario.as_deref(), &out)
+        }
         Command::Manoeuvre {
             ship,
             kind,
@@ -246,23 +264,24 @@ fn main() -> anyhow::Result<()> {
             controller,
             out,
             overrides,
-        } => simulate_cmd(&scenario, controller, &out, &overrides),
+        } => simulate_cmd(&found(&scenario)?, controller, &out, &overrides),
         Command::FtdoConvergence {
             scenario,
             tolerance,
             plot,
-        } => ftdo_convergence(&scenario, tolerance, plot.as_deref()),
+        } => ftdo_convergence(&found(&scenario)?, tolerance, plot.as_deref()),
         Command::Validate {
             ship,
             reference,
             json,
-        } => validate(&ship, &reference, json),
-        Command::Sensitivity { ship, study, json } => sensitivity_cmd(&ship, &study, json),
+        } => validate(&ship, &found(&reference)?, json),
+        Command::Sensitivity { ship, study, json } => sensitivity_cmd(&ship, &found(&study)?, json),
     }
 }
 
 /// The loop; the exit code says why it stopped (README, "Exit codes").
 fn run(mut opts: supervisor::run::RunOptions) -> anyhow::Result<()> {
+    opts.scenario = found(&opts.scenario)?;
     opts.status = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
         supervisor::run::options::StatusStyle::Live
     } else {
@@ -474,7 +493,7 @@ fn sensitivity_cmd(ship: &ShipArgs, study: &Path, json: bool) -> anyhow::Result<
     // the first variant, naming the command line's value.
     ship.load()?;
     let base = sensitivity::Base {
-        ship_path: &ship.ship,
+        ship_path: &found(&ship.ship)?,
         overrides: &ship.overrides,
         rudder_variant: ship.rudder_variant.as_deref(),
         step_s: ship.step_s,

@@ -12,7 +12,7 @@ use super::fusion::FusionConfig;
 pub const DEFAULTS_TOML: &str = include_str!("../../../scenarios/bridge-defaults.toml");
 
 /// Input format.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "kebab-case")]
 pub enum LogFormat {
     /// NMEA 0183 sentences.
@@ -22,7 +22,7 @@ pub enum LogFormat {
 }
 
 /// A rudder-order sentence.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 pub enum OrderSentence {
     /// Heading/track control command, steering mode R (direct rudder).
     #[serde(rename = "HTC")]
@@ -33,7 +33,7 @@ pub enum OrderSentence {
 }
 
 /// The `[bridge]` table.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct BridgeConfig {
     /// `udp:PORT`, `tcp:HOST:PORT`, `serial:DEVICE@BAUD` or `replay:FILE`.
@@ -52,21 +52,22 @@ pub struct BridgeConfig {
     pub order_sentences: Vec<OrderSentence>,
     /// +1 or -1: the sign of a starboard rudder angle in the input.
     pub rudder_sign: f64,
-    /// Age limits (s).
+    /// A position older than this is stale (s).
     pub position_stale_s: f64,
-    /// See [`FusionConfig::heading_stale_s`].
+    /// A heading older than this is stale (s).
     pub heading_stale_s: f64,
-    /// See [`FusionConfig::velocity_stale_s`].
+    /// A speed or course over ground older than this is stale (s).
     pub velocity_stale_s: f64,
-    /// See [`FusionConfig::yaw_rate_stale_s`].
+    /// A rate of turn older than this is stale (s).
     pub yaw_rate_stale_s: f64,
-    /// See [`FusionConfig::rudder_stale_s`].
+    /// A rudder angle older than this is stale (s).
     pub rudder_stale_s: f64,
-    /// See [`FusionConfig::yaw_rate_window_s`].
+    /// Heading history the yaw rate is fitted over when no ROT arrives (s).
     pub yaw_rate_window_s: f64,
-    /// See [`FusionConfig::min_sog_for_cog_mps`].
+    /// Below this speed over ground the course is noise: drift is taken as zero (m/s).
     pub min_sog_for_cog_mps: f64,
-    /// See [`FusionConfig::magnetic_variation_deg`].
+    /// Variation for magnetic headings that carry none (deg, east positive); without
+    /// it, the variation last sent by the GNSS (RMC) is used.
     #[serde(default)]
     pub magnetic_variation_deg: Option<f64>,
     /// A line sent after each TCP connect, for servers that talk only when asked
@@ -82,7 +83,7 @@ pub struct BridgeConfig {
 }
 
 /// The configuration file of the bridge in a loop (written by the supervisor).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct BridgeProcessConfig {
     /// The `[bridge]` table, complete.

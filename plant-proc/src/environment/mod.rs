@@ -17,12 +17,12 @@ use serde::{Deserialize, Serialize};
 use crate::mmg::Forces;
 use crate::ship::Ship;
 pub use current::Current;
-use helm_config::{ConfigError, Validator};
+use helm_config::{Bound, ConfigError, Validator};
 pub use waves::Waves;
 pub use wind::{Wind, WindLoads};
 
 /// The `[environment]` table of a scenario.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct EnvironmentConfig {
     /// Seed for every random draw (wave and gust phases, frequency jitter).
@@ -69,7 +69,7 @@ fn yes() -> bool {
 }
 
 /// Which wind-coefficient model to use.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum WindModelKind {
     /// Blendermann (1994), tanker coefficients.
@@ -79,7 +79,7 @@ pub enum WindModelKind {
 }
 
 /// Wind description.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct WindConfig {
     /// Switch without deleting the table.
@@ -129,7 +129,7 @@ fn default_gust_length() -> f64 {
 }
 
 /// Wave spectrum family.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum SpectrumKind {
     /// JONSWAP with peak enhancement gamma.
@@ -139,7 +139,7 @@ pub enum SpectrumKind {
 }
 
 /// Wave description.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct WavesConfig {
     /// Switch without deleting the table.
@@ -198,7 +198,7 @@ fn default_lmax() -> f64 {
 }
 
 /// Current description.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CurrentConfig {
     /// Switch without deleting the table.
@@ -372,11 +372,11 @@ fn check_wind(v: &Validator, w: &WindConfig, speed: f64) -> Result<(), ConfigErr
         w.gust_freq_min_hz,
         10.0,
     )?;
-    v.range(
+    v.within(
         "environment.wind.gust_freq_max_hz",
         w.gust_freq_max_hz,
-        w.gust_freq_min_hz,
-        10.0,
+        Bound::key("environment.wind.gust_freq_min_hz", w.gust_freq_min_hz),
+        Bound::key("10", 10.0),
     )?;
     v.positive(
         "environment.wind.gust_surface_drag_coefficient",
@@ -404,22 +404,22 @@ fn check_waves(v: &Validator, w: &WavesConfig, hs: f64, tp: f64) -> Result<(), C
         1000.0,
     )?;
     v.positive("environment.waves.omega_min_radps", w.omega_min_radps, 10.0)?;
-    v.range(
+    v.within(
         "environment.waves.omega_max_radps",
         w.omega_max_radps,
-        w.omega_min_radps,
-        10.0,
+        Bound::key("environment.waves.omega_min_radps", w.omega_min_radps),
+        Bound::key("10", 10.0),
     )?;
     v.positive(
         "environment.waves.lambda_over_l_min",
         w.lambda_over_l_min,
         10.0,
     )?;
-    v.range(
+    v.within(
         "environment.waves.lambda_over_l_max",
         w.lambda_over_l_max,
-        w.lambda_over_l_min,
-        10.0,
+        Bound::key("environment.waves.lambda_over_l_min", w.lambda_over_l_min),
+        Bound::key("10", 10.0),
     )?;
     Ok(())
 }

@@ -13,7 +13,7 @@ use propeller::PropellerOutput;
 use rudder::{RudderInflow, RudderModel, RudderOutput};
 
 /// Surge force, sway force and yaw moment in body axes at midship.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Forces {
     /// Surge force, positive forward (N).
     pub x_n: f64,
@@ -35,7 +35,7 @@ impl std::ops::Add for Forces {
 }
 
 /// Velocities through the water at midship, body axes.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct BodyVelocity {
     /// Surge (m/s).
     pub u_mps: f64,

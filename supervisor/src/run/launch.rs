@@ -45,7 +45,12 @@ pub fn binaries(bin_dir: Option<&Path>) -> anyhow::Result<PerProcess<PathBuf>> {
     let paths = PerProcess(Process::ALL.map(|p| dir.join(p.binary())));
     for (_, b) in paths.iter() {
         if !b.is_file() {
-            bail!("{} not found next to the supervisor; build the process binaries: cargo build --release --workspace (or start the supervisor with cargo run, which builds them)", b.display());
+            bail!(
+                "{} not found next to the supervisor: the three process binaries must sit beside it. \
+                 In a checkout: cargo build --release --workspace (cargo run builds them itself); \
+                 installed: scripts/install puts all four in one folder; or give --bin-dir DIR",
+                b.display()
+            );
         }
     }
     Ok(paths)
