@@ -1,7 +1,8 @@
 //! What every latency binary does with its measurements: HdrHistogram files, one
 //! JSON summary with the conditions, a table on stdout and a percentile plot.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
 
 use anyhow::Context;
 use hdrhistogram::Histogram;
@@ -126,4 +127,76 @@ pub fn draw(
 fn plot(_: &Path, _: &str, _: &[Series]) -> anyhow::Result<()> {
     println!("(built without the `plots` feature: no percentiles.png)");
     Ok(())
+}
+
+/// The supervisor binary the latency binaries run: `given`, or the one beside
+/// this program (built first when cargo started it).
+pub fn supervisor_binary(given: Option<&Path>, who: &str) -> anyhow::Result<PathBuf> {
+    let supervisor = match given {
+        Some(p) => p.to_path_buf(),
+        None => {
+            let exe = std::env::current_exe()?;
+            build_loop_if_run_by_cargo(&exe, who)?;
+            exe.with_file_name("supervisor")
+        }
+    };
+    anyhow::ensure!(
+        supervisor.is_file(),
+        "{} not found: build it first (cargo build --release --workspace) or give --supervisor",
+        supervisor.display()
+    );
+    Ok(supervisor)
+}
+
+/// When started by `cargo run -p bench`, cargo built only this binary: build the
+/// supervisor and the three process binaries too, with the same profile, so the
+/// sweep runs the current loop. Nothing happens when cargo did not start it.
+fn build_loop_if_run_by_cargo(exe: &Path, who: &str) -> anyhow::Result<()> {
+    let (Ok(cargo), Ok(manifest)) = (std::env::var("CARGO"), std::env::var("CARGO_MANIFEST_DIR"))
+    else {
+        return Ok(());
+    };
+    let profile = exe
+        .parent()
+        .and_then(|d| d.file_name())
+        .and_then(|n| n.to_str())
+        .unwrap_or("debug");
+    let mut cmd = Command::new(cargo);
+    cmd.arg("build")
+        .arg("--manifest-path")
+        .arg(Path::new(&manifest).join("../Cargo.toml"));
+    match profile {
+        "debug" => {}
+        "release" => {
+            cmd.arg("--release");
+        }
+        other => {
+            cmd.args(["--profile", other]);
+        }
+    }
+    for p in ["supervisor", "plant-proc", "control-proc", "observer-proc"] {
+        cmd.args(["-p", p]);
+    }
+    eprintln!("{who}: building the supervisor and the process binaries");
+    let status = cmd.stdin(Stdio::null()).status()?;
+    anyhow::ensure!(
+        status.success(),
+        "cargo build of the loop's binaries failed"
+    );
+    Ok(())
+}
+
+/// The `summary.json` a `supervisor run` wrote in `dir`, or why there is none
+/// (its exit code and stderr).
+pub fn run_summary(dir: &Path, out: &std::process::Output) -> Result<serde_json::Value, String> {
+    std::fs::read_to_string(dir.join("summary.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .ok_or_else(|| {
+            format!(
+                "no summary.json (exit {:?}): {}",
+                out.status.code(),
+                String::from_utf8_lossy(&out.stderr).trim()
+            )
+        })
 }

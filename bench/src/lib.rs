@@ -11,7 +11,8 @@
 //! - `timer-floor`: the wake-up lateness of an absolute-deadline periodic thread
 //!   (the cyclictest measurement), beside cyclictest itself where installed;
 //! - `loop-sweep`: the real three-process loop over periods, schedules, privileges
-//!   and CPU load, with the timer floor measured in the same conditions.
+//!   and CPU load, with the timer floor measured in the same conditions;
+//! - `watch-effect`: the loop without and with `supervisor watch` attached.
 
 pub mod harness;
 pub mod hlog;

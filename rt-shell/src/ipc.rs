@@ -356,6 +356,36 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Receiver<T> {
     }
 }
 
+/// A subscriber without a listener, for an observer outside the loop (`supervisor
+/// watch`): it polls at its own pace, and since it has no listener the loop's
+/// notifications do not reach it; a publisher's only extra work is one more
+/// queue to put each sample's offset in. A watcher that falls behind loses its
+/// oldest samples (iceoryx2's safe overflow), never slows the publisher.
+pub struct Tap<T: Debug + ZeroCopySend + Copy + 'static> {
+    subscriber: Subscriber<ipc::Service, T, ()>,
+}
+
+impl<T: Debug + ZeroCopySend + Copy + 'static> Tap<T> {
+    /// Opens a tap on an existing topic, with the supervisor's deep buffer.
+    pub fn open(node: &IpcNode, name: &str) -> Result<Self, IpcError> {
+        let (ps, _) = open_services::<T>(node, name)?;
+        Ok(Tap {
+            subscriber: ps
+                .subscriber_builder()
+                .buffer_size(WATCHER_BUFFER)
+                .create()
+                .map_err(|e| err(format!("creating a subscriber on {name}"), e))?,
+        })
+    }
+
+    /// Calls `f` for every sample received since the last call, oldest first.
+    pub fn drain(&self, mut f: impl FnMut(T)) {
+        while let Ok(Some(sample)) = self.subscriber.receive() {
+            f(*sample);
+        }
+    }
+}
+
 /// Reclaims what dead processes of this run left (after a SIGKILL, say). Call on
 /// a live node before dropping it.
 pub fn cleanup_dead_nodes(node: &IpcNode) {

@@ -143,6 +143,23 @@ impl RtOptions {
     }
 }
 
+/// Puts the calling thread (and the threads it starts later, which inherit it)
+/// under SCHED_IDLE: it runs only when nothing else wants the CPU, so an observer
+/// of the loop (`supervisor watch`) never delays the loop's processes. Needs no
+/// privilege.
+pub fn run_only_when_idle() -> Result<(), String> {
+    use thread_priority::unix::{
+        set_thread_priority_and_policy, thread_native_id, NormalThreadSchedulePolicy,
+        ThreadSchedulePolicy,
+    };
+    set_thread_priority_and_policy(
+        thread_native_id(),
+        thread_priority::ThreadPriority::Min,
+        ThreadSchedulePolicy::Normal(NormalThreadSchedulePolicy::Idle),
+    )
+    .map_err(|e| format!("{e:?}"))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

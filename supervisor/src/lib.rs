@@ -7,6 +7,7 @@
 //! `the_runtime_does_not_reach_the_studies`).
 
 pub mod campaign;
+pub mod live;
 pub mod run;
 
 #[cfg(test)]

@@ -112,6 +112,8 @@ enum Command {
     /// Check a scenario, write a new one, or write the reference of every key.
     #[command(subcommand)]
     Scenario(scenario_cmd::ScenarioCmd),
+    /// Watch a running loop live: track, errors, rudder and latency in the terminal.
+    Watch(supervisor::live::WatchArgs),
     /// Draw the figures of one or more trajectory.csv files, overlaid.
     Plot {
         /// `trajectory.csv` files from `run` or `simulate`.
@@ -228,6 +230,7 @@ fn main() -> anyhow::Result<()> {
         Command::Run(opts) => run(opts),
         Command::Campaign(a) => supervisor::campaign::campaign_cmd(&a),
         Command::Scenario(c) => scenario_cmd::scenario_cmd(&c),
+        Command::Watch(a) => supervisor::live::watch(&a),
         Command::Plot {
             files,
             labels,

@@ -62,6 +62,16 @@ fn installed_programs_work_from_any_folder_with_the_built_in_scenarios() {
     let v = ok(&run(&["validate"]));
     assert!(v.contains("IMO MSC.137(76): PASS"), "{v}");
 
+    // A manoeuvre's files go under out/manoeuvre/ when no name is given.
+    ok(&run(&["manoeuvre", "--kind", "turning", "--plot", "--csv"]));
+    let csv = std::fs::read_to_string(work.join("out/manoeuvre/turning-35-starboard.csv")).unwrap();
+    assert!(
+        csv.starts_with("t_s,x_m,y_m,heading_deg,rudder_deg,command_deg,speed_mps,yaw_rate_dps\n")
+    );
+    assert!(work
+        .join("out/manoeuvre/turning-35-starboard.png")
+        .is_file());
+
     ok(&run(&[
         "simulate",
         "--controller",

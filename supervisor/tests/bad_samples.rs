@@ -66,18 +66,13 @@ fn run_to_the_end(mode: &str, tag: &str, duration_s: &str) -> PathBuf {
 /// Every row's position and heading finite, and its applied rudder (column 8)
 /// within the Tianjin's 35 deg; returns the number of rows.
 fn the_ship_came_to_no_harm(out: &Path) -> usize {
-    let text = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
     let mut rows = 0;
-    for line in text.lines().skip(1) {
-        let c: Vec<f64> = line
-            .split(',')
-            .map(|v| v.parse().unwrap_or(f64::NAN))
-            .collect();
+    for r in scenario::trajectory::read_csv(&out.join("trajectory.csv")).unwrap() {
         assert!(
-            c[1].is_finite() && c[2].is_finite() && c[3].is_finite(),
-            "{line}"
+            r.x_m.is_finite() && r.y_m.is_finite() && r.psi_deg.is_finite(),
+            "{r:?}"
         );
-        assert!(c[8].abs() <= 35.0 + 1e-9, "{line}");
+        assert!(r.rudder_deg.abs() <= 35.0 + 1e-9, "{r:?}");
         rows += 1;
     }
     rows

@@ -73,32 +73,22 @@ fn the_loop_steers_the_nmea_ship_through_the_bridge() {
         start_run(&args, &out, &prefix("hil")),
         Duration::from_secs(60),
     );
-    let text = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
-    let rows: Vec<Vec<f64>> = text
-        .lines()
-        .skip(1)
-        .map(|l| {
-            l.split(',')
-                .map(|c| c.parse().unwrap_or(f64::NAN))
-                .collect()
-        })
-        .collect();
+    let rows = scenario::trajectory::read_csv(&out.join("trajectory.csv")).unwrap();
     assert_eq!(rows.len(), 80);
-    // Columns: t_s, x_m, y_m, psi_deg, ..., rudder_cmd_deg (7), rudder_deg (8).
     let last = rows.last().unwrap();
     // The ship, seen through GNSS noise, is where paper-retuned starts and sails
     // north-east at 6 m/s.
     assert!(
-        (last[1] - 600.0).abs() < 60.0 && (last[2] - 500.0).abs() < 60.0,
+        (last.x_m - 600.0).abs() < 60.0 && (last.y_m - 500.0).abs() < 60.0,
         "{last:?}"
     );
-    assert!((last[3] - 30.0).abs() < 5.0, "{last:?}");
+    assert!((last.psi_deg - 30.0).abs() < 5.0, "{last:?}");
     // The controller's first orders are to port (on noisy data they chatter, so
     // on average), and the ship's rudder sensor (RSA, through the bridge) shows
     // its gear turning that way.
-    let mean_cmd = rows.iter().map(|r| r[7]).sum::<f64>() / rows.len() as f64;
+    let mean_cmd = rows.iter().map(|r| r.rudder_cmd_deg).sum::<f64>() / rows.len() as f64;
     assert!(mean_cmd < -5.0, "mean command {mean_cmd}");
-    assert!(last[8] < -2.0, "rudder {last:?}");
+    assert!(last.rudder_deg < -2.0, "rudder {last:?}");
 }
 
 #[test]

@@ -186,11 +186,10 @@ fn a_saturation_fault_puts_the_plant_in_the_safe_state() {
         "{events}"
     );
     // From 35 deg the gear needs 15 s at 2.32 deg/s: midships well before 40 s.
-    let text = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    let rows = scenario::trajectory::read_csv(&out.join("trajectory.csv")).unwrap();
     let mut checked = 0;
-    for line in text.lines().skip(1) {
-        let f: Vec<&str> = line.split(',').collect();
-        let (t, rudder): (f64, f64) = (f[0].parse().unwrap(), f[8].parse().unwrap());
+    for r in rows {
+        let (t, rudder) = (r.t_s, r.rudder_deg);
         if t > 40.0 {
             assert!(
                 rudder.abs() < 1e-9,

@@ -109,19 +109,7 @@ fn configs(a: &Args) -> Vec<Config> {
 fn main() -> anyhow::Result<()> {
     let a = Args::parse();
     let machine = helm_report::machine::Machine::at_start();
-    let supervisor = match &a.supervisor {
-        Some(p) => p.clone(),
-        None => {
-            let exe = std::env::current_exe()?;
-            build_loop_if_run_by_cargo(&exe)?;
-            exe.with_file_name("supervisor")
-        }
-    };
-    anyhow::ensure!(
-        supervisor.is_file(),
-        "{} not found: build it first (cargo build --release --workspace) or give --supervisor",
-        supervisor.display()
-    );
+    let supervisor = bench::harness::supervisor_binary(a.supervisor.as_deref(), "loop-sweep")?;
     if a.plot_only {
         return plot_groups(&a.out, &configs(&a));
     }
@@ -238,44 +226,6 @@ fn plot_groups(_: &Path, _: &[Config]) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// When started by `cargo run -p bench`, cargo built only this binary: build the
-/// supervisor and the three process binaries too, with the same profile, so the
-/// sweep runs the current loop. Nothing happens when cargo did not start it.
-fn build_loop_if_run_by_cargo(exe: &Path) -> anyhow::Result<()> {
-    let (Ok(cargo), Ok(manifest)) = (std::env::var("CARGO"), std::env::var("CARGO_MANIFEST_DIR"))
-    else {
-        return Ok(());
-    };
-    let profile = exe
-        .parent()
-        .and_then(|d| d.file_name())
-        .and_then(|n| n.to_str())
-        .unwrap_or("debug");
-    let mut cmd = Command::new(cargo);
-    cmd.arg("build")
-        .arg("--manifest-path")
-        .arg(Path::new(&manifest).join("../Cargo.toml"));
-    match profile {
-        "debug" => {}
-        "release" => {
-            cmd.arg("--release");
-        }
-        other => {
-            cmd.args(["--profile", other]);
-        }
-    }
-    for p in ["supervisor", "plant-proc", "control-proc", "observer-proc"] {
-        cmd.args(["-p", p]);
-    }
-    eprintln!("loop-sweep: building the supervisor and the process binaries");
-    let status = cmd.stdin(Stdio::null()).status()?;
-    anyhow::ensure!(
-        status.success(),
-        "cargo build of the loop's binaries failed"
-    );
-    Ok(())
-}
-
 /// Runs `supervisor run` for one configuration; returns the loop histogram, the
 /// misses and the periods.
 fn run_loop(
@@ -308,16 +258,7 @@ fn run_loop(
     let out = cmd
         .output()
         .map_err(|e| format!("starting {}: {e}", supervisor.display()))?;
-    let summary: serde_json::Value = std::fs::read_to_string(dir.join("summary.json"))
-        .ok()
-        .and_then(|t| serde_json::from_str(&t).ok())
-        .ok_or_else(|| {
-            format!(
-                "no summary.json (exit {:?}): {}",
-                out.status.code(),
-                String::from_utf8_lossy(&out.stderr).trim()
-            )
-        })?;
+    let summary = bench::harness::run_summary(dir, &out)?;
     let h = bench::hlog::merged(&dir.join("latency/intervals.hlog"), "loop")?;
     let misses = summary["deadline_misses"].as_u64().unwrap_or(0);
     let planned = summary["periods_planned"].as_u64().unwrap_or(0);

@@ -11,7 +11,7 @@ use helm_report::PlotResult;
 
 use crate::campaign::summary::{quantile, METRICS};
 use crate::campaign::{controllers_of, RunRow};
-use crate::paper::figures::COLOURS;
+use crate::paper::figures::{legend, Entry, COLOURS, LEGEND_PX};
 
 /// One empirical CDF panel of metric `key`. The x axis ends at 1.5 times the
 /// largest 95th percentile, so the tails beyond it are cut (the summary has them).
@@ -54,18 +54,18 @@ fn cdf_panel(
             .filter(|(_, x)| **x <= x_max)
             .map(|(k, x)| (*x, (k + 1) as f64 / n))
             .collect();
-        chart
-            .draw_series(LineSeries::new(pts, c.stroke_width(2)))?
-            .label(name.as_str())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+        chart.draw_series(LineSeries::new(pts, c.stroke_width(2)))?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
     Ok(())
+}
+
+/// One legend entry per controller, in the order and colours of the panels.
+fn entries(rows: &[RunRow], width: u32) -> Vec<Entry> {
+    controllers_of(rows)
+        .into_iter()
+        .enumerate()
+        .map(|(i, name)| (name, COLOURS[i % COLOURS.len()], width))
+        .collect()
 }
 
 /// `cdf.png`: every metric's CDF per controller.
@@ -79,6 +79,10 @@ pub fn cdfs(file: &Path, rows: &[RunRow]) -> PlotResult {
     let areas = root.split_evenly((4, 2));
     for (area, (key, get)) in areas.iter().zip(METRICS) {
         cdf_panel(area, key, get, rows)?;
+    }
+    // The one legend, in the panel the metrics leave free, off every curve.
+    if let Some(free) = areas.get(METRICS.len()) {
+        legend(free, &entries(rows, 2))?;
     }
     root.present()?;
     Ok(())
@@ -112,31 +116,24 @@ fn scatter(
     for (i, name) in controllers.iter().enumerate() {
         let c = COLOURS[i % COLOURS.len()];
         let dx = shift * (i as f64 - 1.5);
-        chart
-            .draw_series(
-                finite
-                    .iter()
-                    .filter(|r| r.controller == *name && y(r) <= y_max)
-                    .map(|r| Circle::new((x(r) + dx, y(r)), 2, c.filled())),
-            )?
-            .label(name.as_str())
-            .legend(move |(px, py)| Circle::new((px + 10, py), 4, c.filled()));
+        chart.draw_series(
+            finite
+                .iter()
+                .filter(|r| r.controller == *name && y(r) <= y_max)
+                .map(|r| Circle::new((x(r) + dx, y(r)), 2, c.filled())),
+        )?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
     Ok(())
 }
 
 /// `against_sea.png`: the turn error against the sea state, the straight-leg
 /// error against the current.
 pub fn against_sea(file: &Path, rows: &[RunRow]) -> PlotResult {
-    let root = BitMapBackend::new(file, (1500, 650)).into_drawing_area();
+    let root = BitMapBackend::new(file, (1500 + LEGEND_PX, 650)).into_drawing_area();
     root.fill(&WHITE)?;
-    let (a, b) = root.split_horizontally(750);
+    let (plots, key) = root.split_horizontally(1500);
+    legend(&key, &entries(rows, 6))?;
+    let (a, b) = plots.split_horizontally(750);
     scatter(
         &a,
         "max path error near the turns against the sea state",

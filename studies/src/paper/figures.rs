@@ -28,10 +28,10 @@ fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
 }
 
 /// Width of the legend column beside the plots (px): legends never cover data.
-const LEGEND_PX: u32 = 230;
+pub const LEGEND_PX: u32 = 230;
 
 /// A legend entry: its text and its line's colour and width.
-type Entry = (String, RGBColor, u32);
+pub type Entry = (String, RGBColor, u32);
 
 /// The entries of `runs`, in their colours.
 fn run_entries(runs: &[Run]) -> Vec<Entry> {
@@ -42,7 +42,7 @@ fn run_entries(runs: &[Run]) -> Vec<Entry> {
 }
 
 /// The legend as a list down `area`, from its top.
-fn legend(area: &DrawingArea<BitMapBackend, Shift>, entries: &[Entry]) -> PlotResult {
+pub fn legend(area: &DrawingArea<BitMapBackend, Shift>, entries: &[Entry]) -> PlotResult {
     let font = ("sans-serif", 15).into_font();
     for (k, (text, colour, width)) in entries.iter().enumerate() {
         let y = 20 + 24 * k as i32;

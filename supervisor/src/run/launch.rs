@@ -106,9 +106,11 @@ fn build_siblings_if_run_by_cargo(bin_dir: &Path) -> anyhow::Result<()> {
 /// publish states or commands), before any process starts. Dropping the owners
 /// removes the services.
 pub fn create_services(node: &IpcNode) -> anyhow::Result<Vec<TopicOwner>> {
+    // Two more subscribers than the loop and the supervisor use, kept for
+    // `supervisor watch` (a restarting process may hold a second port briefly).
     let data = TopicLimits {
         max_publishers: 1,
-        max_subscribers: 4,
+        max_subscribers: 6,
         history: 1,
     };
     let heartbeat = TopicLimits {

@@ -55,19 +55,27 @@ struct Plan {
     period_ms: f64,
 }
 
-fn plan(opts: &RunOptions) -> anyhow::Result<Plan> {
-    let scenario = Scenario::load_with(&opts.scenario, &opts.overrides)?;
-    let controller = opts.controller.unwrap_or(scenario.file.controller);
-    let duration_s = opts.duration_s.unwrap_or(scenario.file.duration_s);
-    options::check(opts, duration_s)?;
-    let control_period_s = scenario.file.timing.control_period_s;
+/// The wall-clock period (ms): `--period-ms`, or the control period at the
+/// real-time factor (1x for a bridge, which steers a real ship).
+pub fn period_ms(opts: &RunOptions, scenario: &Scenario) -> f64 {
     let bridge = scenario.plant_source() == PlantSource::Bridge;
     let factor = opts.realtime_factor.unwrap_or(if bridge {
         1.0
     } else {
         options::DEFAULT_REALTIME_FACTOR
     });
-    let period_ms = opts.period_ms.unwrap_or(1e3 * control_period_s / factor);
+    opts.period_ms
+        .unwrap_or(1e3 * scenario.file.timing.control_period_s / factor)
+}
+
+fn plan(opts: &RunOptions) -> anyhow::Result<Plan> {
+    let scenario = Scenario::load_with(&opts.scenario, &opts.overrides)?;
+    let controller = opts.controller.unwrap_or(scenario.file.controller);
+    let duration_s = opts.duration_s.unwrap_or(scenario.file.duration_s);
+    options::check(opts, duration_s)?;
+    let period_ms = period_ms(opts, &scenario);
+    let control_period_s = scenario.file.timing.control_period_s;
+    let bridge = scenario.plant_source() == PlantSource::Bridge;
     anyhow::ensure!(
         (0.05..=10_000.0).contains(&period_ms),
         "--period-ms {period_ms}: expected 0.05 to 10000 ms"

@@ -13,6 +13,26 @@ fn auto_prefix(name: &str) -> Option<(String, i32)> {
     Some((format!("hm{pid}x{clock}_"), pid.parse().ok()?))
 }
 
+/// Every automatic prefix in `/dev/shm`, with its supervisor's pid.
+fn auto_prefixes() -> std::collections::BTreeMap<String, i32> {
+    let names: Vec<String> = std::fs::read_dir("/dev/shm")
+        .map(|d| {
+            d.filter_map(|e| e.ok())
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
+    names.iter().filter_map(|n| auto_prefix(n)).collect()
+}
+
+/// The automatic prefixes of runs whose supervisor is alive, with its pid.
+pub fn live_runs() -> Vec<(String, i32)> {
+    auto_prefixes()
+        .into_iter()
+        .filter(|(_, pid)| nix::sys::signal::kill(nix::unistd::Pid::from_raw(*pid), None).is_ok())
+        .collect()
+}
+
 /// Whether any live process was started with `--prefix prefix`.
 fn prefix_in_use(prefix: &str) -> bool {
     let Ok(procs) = std::fs::read_dir("/proc") else {
@@ -29,15 +49,7 @@ fn prefix_in_use(prefix: &str) -> bool {
 /// processes are all gone too (they end with it: `PR_SET_PDEATHSIG`). Returns the
 /// prefixes cleaned.
 pub fn sweep_dead_runs() -> Vec<String> {
-    let names: Vec<String> = std::fs::read_dir("/dev/shm")
-        .map(|d| {
-            d.filter_map(|e| e.ok())
-                .map(|e| e.file_name().to_string_lossy().into_owned())
-                .collect()
-        })
-        .unwrap_or_default();
-    let prefixes: std::collections::BTreeMap<String, i32> =
-        names.iter().filter_map(|n| auto_prefix(n)).collect();
+    let prefixes = auto_prefixes();
     let mut cleaned = Vec::new();
     for (prefix, pid) in prefixes {
         let alive = nix::sys::signal::kill(nix::unistd::Pid::from_raw(pid), None).is_ok();

@@ -1,0 +1,256 @@
+//! `supervisor watch`: a live view of a running loop, in the terminal (ratatui,
+//! works over ssh) or as plain lines. It taps the state and command topics as one
+//! more subscriber without a listener, so the loop neither waits for it nor
+//! wakes it (`rt_shell::ipc::Tap`); its effect on the loop's latency is measured
+//! by `bench --bin watch-effect`.
+
+pub mod state;
+pub mod view;
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Context};
+use clap::Parser;
+use ipc_types::{service, RudderCommand, ShipState};
+use rt_shell::ipc::{node, termination_requested, Tap};
+use scenario::Scenario;
+
+use crate::run::RunOptions;
+use state::{Live, RunFacts};
+
+/// `supervisor watch` options.
+#[derive(clap::Args, Debug, Clone)]
+pub struct WatchArgs {
+    /// The run's iceoryx2 prefix (default: the one live run; `supervisor run`
+    /// prints nothing else, so with two runs this must be given).
+    #[arg(long)]
+    pub prefix: Option<String>,
+    /// One status line every `--every-s` instead of the terminal view (for logs).
+    #[arg(long)]
+    pub plain: bool,
+    /// Seconds between plain lines.
+    #[arg(long, default_value_t = 1.0)]
+    pub every_s: f64,
+    /// Frames a second of the terminal view: each frame is output the terminal
+    /// (sshd, the emulator) must process on the loop's cores; 4 is smooth for a ship.
+    #[arg(long, default_value_t = 4.0)]
+    pub fps: f64,
+    /// Seconds to wait for a run to appear.
+    #[arg(long, default_value_t = 10.0)]
+    pub wait_s: f64,
+    /// At the end, write the last screen as text to this file (140 x 45), for a
+    /// log or a bug report.
+    #[arg(long)]
+    pub snapshot: Option<PathBuf>,
+}
+
+/// Watches until the run ends or the user quits; prints the last status.
+pub fn watch(a: &WatchArgs) -> anyhow::Result<()> {
+    // The loop first: the view takes only CPU time nothing else wants.
+    if let Err(e) = rt_shell::realtime::run_only_when_idle() {
+        eprintln!("watch: warning: SCHED_IDLE not set ({e}); the view competes with the loop");
+    }
+    let (prefix, pid) = find_run(a)?;
+    let facts = pid.and_then(run_facts).unwrap_or_default();
+    let n = node(&prefix, "watch").context("joining the run")?;
+    // A run just started may not have made its topics yet.
+    let until = Instant::now() + Duration::from_secs_f64(a.wait_s.max(0.0));
+    let (states, commands) = loop {
+        let taps = Tap::<ShipState>::open(&n, service::SHIP_STATE)
+            .and_then(|s| Tap::<RudderCommand>::open(&n, service::RUDDER_COMMAND).map(|c| (s, c)));
+        match taps {
+            Ok(t) => break t,
+            Err(_) if Instant::now() < until => std::thread::sleep(Duration::from_millis(100)),
+            Err(e) => return Err(e).context(format!("no loop under the prefix {prefix}")),
+        }
+    };
+    let mut live = Live::new(facts);
+    let mut end = End {
+        pid,
+        seen: 0,
+        since: Instant::now(),
+    };
+    if a.plain {
+        let every = Duration::from_secs_f64(a.every_s.max(0.05));
+        while !end.over(&live) && !termination_requested(&n) {
+            std::thread::sleep(every);
+            take(&states, &commands, &mut live);
+            println!("watch: {}", live.status());
+        }
+    } else {
+        let frame = Duration::from_secs_f64(1.0 / a.fps.clamp(0.2, 30.0));
+        tui(
+            &states,
+            &commands,
+            &mut live,
+            (&prefix, frame),
+            &mut end,
+            &n,
+        )?;
+    }
+    take(&states, &commands, &mut live);
+    if let Some(file) = &a.snapshot {
+        std::fs::write(file, view::snapshot(&live, &prefix, 140, 45)?)
+            .with_context(|| format!("writing {}", file.display()))?;
+    }
+    println!(
+        "watch: {} ({} states seen, {} dropped by the watch)",
+        live.status(),
+        live.states,
+        live.missed_by_watch
+    );
+    Ok(())
+}
+
+fn tui(
+    states: &Tap<ShipState>,
+    commands: &Tap<RudderCommand>,
+    live: &mut Live,
+    (prefix, frame): (&str, Duration),
+    end: &mut End,
+    n: &rt_shell::ipc::IpcNode,
+) -> anyhow::Result<()> {
+    use ratatui::crossterm::event::{self, Event, KeyCode, KeyModifiers};
+    let mut term = ratatui::init();
+    let result = (|| -> anyhow::Result<()> {
+        while !end.over(live) && !termination_requested(n) {
+            let next = Instant::now() + frame;
+            take(states, commands, live);
+            term.draw(|f| view::draw(f, live, prefix))?;
+            // One frame each `frame`; a key ends the view.
+            if event::poll(next.saturating_duration_since(Instant::now()))? {
+                if let Event::Key(k) = event::read()? {
+                    let ctrl_c =
+                        k.code == KeyCode::Char('c') && k.modifiers.contains(KeyModifiers::CONTROL);
+                    if matches!(k.code, KeyCode::Char('q') | KeyCode::Esc) || ctrl_c {
+                        break;
+                    }
+                }
+            }
+        }
+        Ok(())
+    })();
+    ratatui::restore();
+    result
+}
+
+/// Drains both taps in sample order: each state, then the commands that answer it.
+fn take(states: &Tap<ShipState>, commands: &Tap<RudderCommand>, live: &mut Live) {
+    let mut ss = Vec::new();
+    let mut cs = Vec::new();
+    states.drain(|s| ss.push(s));
+    commands.drain(|c| cs.push(c));
+    let mut cs = cs.into_iter().peekable();
+    for s in ss {
+        while let Some(c) = cs.next_if(|c| c.state_sequence < s.sequence) {
+            live.on_command(c);
+        }
+        live.on_state(s);
+    }
+    cs.for_each(|c| live.on_command(c));
+}
+
+/// The run to watch: `--prefix`, or the one live run (waiting `--wait-s` for it).
+fn find_run(a: &WatchArgs) -> anyhow::Result<(String, Option<i32>)> {
+    if let Some(p) = &a.prefix {
+        return Ok((p.clone(), supervisor_of(p)));
+    }
+    let until = Instant::now() + Duration::from_secs_f64(a.wait_s.max(0.0));
+    loop {
+        let runs = crate::run::sweep::live_runs();
+        match runs.len() {
+            1 => return Ok((runs[0].0.clone(), Some(runs[0].1))),
+            0 if Instant::now() < until => std::thread::sleep(Duration::from_millis(200)),
+            0 => bail!("no running loop found in {:.0} s: start one with `supervisor run` (or give --prefix)", a.wait_s),
+            _ => bail!(
+                "{} runs are live: give --prefix, one of {}",
+                runs.len(),
+                runs.iter().map(|r| format!("{} (supervisor pid {})", r.0, r.1)).collect::<Vec<_>>().join(", ")
+            ),
+        }
+    }
+}
+
+/// The pid of the `supervisor run` started with `--prefix prefix`.
+fn supervisor_of(prefix: &str) -> Option<i32> {
+    std::fs::read_dir("/proc")
+        .ok()?
+        .filter_map(|e| e.ok())
+        .find_map(|e| {
+            let pid: i32 = e.file_name().to_str()?.parse().ok()?;
+            let raw = std::fs::read(e.path().join("cmdline")).ok()?;
+            let args: Vec<&[u8]> = raw.split(|b| *b == 0).collect();
+            let exe = Path::new(std::str::from_utf8(args.first()?).ok()?).file_name()?;
+            let ours = exe == "supervisor"
+                && args.contains(&b"run".as_slice())
+                && args
+                    .windows(2)
+                    .any(|w| w[0] == b"--prefix" && w[1] == prefix.as_bytes());
+            ours.then_some(pid)
+        })
+}
+
+/// Whether the run is over: its supervisor is gone, or (supervisor unknown) no
+/// state came for [`QUIET`] after some had.
+struct End {
+    pid: Option<i32>,
+    seen: u64,
+    since: Instant,
+}
+
+/// How long a run whose supervisor is unknown may be silent before it counts as over.
+const QUIET: Duration = Duration::from_secs(3);
+
+impl End {
+    fn over(&mut self, live: &Live) -> bool {
+        if live.states != self.seen {
+            self.seen = live.states;
+            self.since = Instant::now();
+        }
+        match self.pid {
+            Some(p) => nix::sys::signal::kill(nix::unistd::Pid::from_raw(p), None).is_err(),
+            None => self.seen > 0 && self.since.elapsed() > QUIET,
+        }
+    }
+}
+
+/// The run's scenario, read from its supervisor's command line and folder.
+fn run_facts(pid: i32) -> Option<RunFacts> {
+    #[derive(Parser)]
+    struct RunLine {
+        #[command(flatten)]
+        opts: RunOptions,
+    }
+    let raw = std::fs::read(format!("/proc/{pid}/cmdline")).ok()?;
+    let args: Vec<String> = raw
+        .split(|b| *b == 0)
+        .filter(|a| !a.is_empty())
+        .map(|a| String::from_utf8_lossy(a).into_owned())
+        .collect();
+    let at = args.iter().position(|a| a == "run")?;
+    let line = RunLine::try_parse_from(
+        std::iter::once("run".to_string()).chain(args[at + 1..].iter().cloned()),
+    )
+    .ok()?;
+    let cwd = std::fs::read_link(format!("/proc/{pid}/cwd")).ok()?;
+    let o = line.opts;
+    let path = scenario_path(&cwd, &o.scenario)?;
+    let s = Scenario::load_with(&path, &o.overrides).ok()?;
+    let controller = o.controller.unwrap_or(s.file.controller);
+    let period_ms = crate::run::period_ms(&o, &s);
+    Some(RunFacts {
+        title: format!("{} ({})", s.file.name, controller.name()),
+        waypoints: s.file.guidance.waypoints_m.clone(),
+        duration_s: o.duration_s.unwrap_or(s.file.duration_s),
+        period_us: 1000.0 * period_ms,
+    })
+}
+
+fn scenario_path(cwd: &Path, p: &Path) -> Option<PathBuf> {
+    let beside = cwd.join(p);
+    if beside.is_file() {
+        return Some(beside);
+    }
+    helm_config::shipped::locate(p).ok()
+}
