@@ -1,6 +1,8 @@
 //! Guidance plus the three sliding-mode controllers (spec controller.md 1, 3).
 
-use helm_math::{NomotoModel, Path, PathErrors, SlidingSurface, SwitchRule};
+use helm_math::{
+    GuidanceLaw, GuidedSurface, NomotoModel, Path, PathErrors, SlidingSurface, SwitchRule,
+};
 use serde::{Deserialize, Serialize};
 
 use crate::fuzzy::FuzzyConfig;
@@ -97,6 +99,9 @@ pub struct AdaptiveGain {
 pub struct ControllerConfig {
     /// Sliding surface.
     pub surface: SlidingSurface,
+    /// The paper's controllers' guidance law (helm has its own).
+    #[serde(default)]
+    pub law: GuidanceLaw,
     /// Design model.
     pub design_model: NomotoModel,
     /// Reaching law.
@@ -109,6 +114,22 @@ pub struct ControllerConfig {
     pub fuzzy: FuzzyConfig,
     /// helmsman's own controller.
     pub helm: HelmConfig,
+}
+
+impl ControllerConfig {
+    /// The surface `kind` reports to the observer and the trajectory: with the
+    /// configured law for the paper's three, the paper's own for helm (whose
+    /// guidance is its own and whose surface terms only feed the observer).
+    pub fn surface_for(&self, kind: ControllerKind) -> GuidedSurface {
+        GuidedSurface {
+            surface: self.surface,
+            law: if kind == ControllerKind::Helm {
+                GuidanceLaw::CrossTrack
+            } else {
+                self.law
+            },
+        }
+    }
 }
 
 /// What the controller sees of the ship.
@@ -251,19 +272,20 @@ impl Controller {
         let e = self
             .path
             .errors(segment, input.x_m, input.y_m, input.heading_rad);
-        // The paper's surface terms for every controller: the observer updates on
-        // them, and the trajectory shows them, whichever controller steers.
-        let surf = &c.surface;
-        let s = surf.s(e.cross_m, e.heading_error_rad, input.r_radps);
+        // The surface terms for every controller (helm's with the paper's law):
+        // the observer updates on them, and the trajectory shows them.
+        let surf = self.surface();
+        let (y_prev, y_int) = self.advance_integral(&e, input, dt_s);
+        let s = surf.s(e.cross_m, e.heading_error_rad, input.r_radps, y_int);
         let a = surf.a_term(
             &c.design_model,
-            input.u_mps,
-            input.v_mps,
-            e.heading_error_rad,
+            (input.u_mps, input.v_mps),
+            (e.cross_m, e.heading_error_rad),
             input.r_radps,
+            y_int,
         );
         let b = surf.b_term(&c.design_model);
-        let (s_increment, a_previous) = self.increment(segment, &e, input, a);
+        let (s_increment, a_previous) = self.increment(segment, &e, input, (a, y_prev, y_int));
         let has_increment = self.state.has_previous;
         let mut out = ControlOutput {
             errors: e,
@@ -296,6 +318,38 @@ impl Controller {
         out
     }
 
+    /// The surface and law the observer and the paper's reaching law work on.
+    pub fn surface(&self) -> GuidedSurface {
+        self.config.surface_for(self.kind)
+    }
+
+    /// The ILOS integral (paper's controllers): (the value step k-1 used, the one
+    /// this step uses), updated with this step's error. It holds while the last
+    /// command was at the rudder limit and outside |e_y| <= the limit (anti-windup).
+    fn advance_integral(&mut self, e: &PathErrors, input: &ControlInput, dt_s: f64) -> (f64, f64) {
+        let before = self.state.integral_m;
+        let GuidanceLaw::Ilos {
+            integral_gain,
+            integral_limit_m,
+            ..
+        } = self.surface().law
+        else {
+            return (before, before);
+        };
+        let saturated =
+            self.state.has_previous && self.state.command_rad.abs() >= self.rudder_limit_rad;
+        if saturated || e.cross_m.abs() > integral_limit_m {
+            return (before, before);
+        }
+        let rate = self
+            .surface()
+            .integral_rate(input.u_mps, input.v_mps, e.cross_m, before);
+        let bound = integral_limit_m / integral_gain.max(1e-12);
+        let now = (before + dt_s * rate).clamp(-bound, bound);
+        self.state.integral_m = now;
+        (before, now)
+    }
+
     /// The segment to steer on: the scenario's switching rule for the paper's
     /// controllers, the wheel-over point for `helm`.
     fn next_segment(&self, input: &ControlInput) -> usize {
@@ -323,25 +377,27 @@ impl Controller {
         segment: usize,
         e: &PathErrors,
         input: &ControlInput,
-        a: f64,
+        (a, y_prev, y_int): (f64, f64, f64),
     ) -> (f64, f64) {
         if !self.state.has_previous {
             return (0.0, a);
         }
         let c = &self.config;
+        let g = self.surface();
         let [px, py, ppsi, pr, pu, pv] = self.state.previous;
         let pe = self.path.errors(segment, px, py, ppsi);
         (
-            c.surface.increment(
-                pe.cross_m,
-                pe.heading_error_rad,
-                pr,
-                e.cross_m,
-                e.heading_error_rad,
-                input.r_radps,
+            g.increment(
+                [pe.cross_m, pe.heading_error_rad, pr, y_prev],
+                [e.cross_m, e.heading_error_rad, input.r_radps, y_int],
             ),
-            c.surface
-                .a_term(&c.design_model, pu, pv, pe.heading_error_rad, pr),
+            g.a_term(
+                &c.design_model,
+                (pu, pv),
+                (pe.cross_m, pe.heading_error_rad),
+                pr,
+                y_prev,
+            ),
         )
     }
 
@@ -390,6 +446,7 @@ impl Controller {
         } else {
             st.h_hat
         };
+        out.integral_m = st.integral_m;
     }
 
     /// The helm law ([`helm`]), its rudder limits, and its integral's anti-windup.

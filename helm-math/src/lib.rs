@@ -5,9 +5,11 @@
 //! sliding surface with its A and B terms (spec `controller.md` sections 1 and 3).
 //! Pure functions and `Copy` data; no allocation.
 
+pub mod guided;
 pub mod path;
 pub mod surface;
 
+pub use guided::{GuidanceLaw, GuidedSurface};
 pub use path::{Path, PathError, PathErrors, SwitchRule, MAX_WAYPOINTS};
 pub use surface::{NomotoModel, SlidingSurface};
 

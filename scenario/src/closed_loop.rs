@@ -9,7 +9,7 @@
 
 use control_proc::process as ctl;
 use control_proc::{Controller, ControllerKind};
-use helm_math::{NomotoModel, SlidingSurface};
+use helm_math::{GuidedSurface, NomotoModel};
 use observer_proc::process as obs;
 use observer_proc::Ftdo;
 use plant_proc::process::{self as plant, PeriodOutcome};
@@ -60,7 +60,7 @@ pub struct ClosedLoop {
     period_s: f64,
     /// Whether the observer is stepped ([`ClosedLoop::without_observer`]).
     observe: bool,
-    surface: SlidingSurface,
+    surface: GuidedSurface,
     design: NomotoModel,
 }
 
@@ -96,7 +96,7 @@ impl ClosedLoop {
             steps: pc.steps_per_period,
             period_s: cc.period_s,
             observe: true,
-            surface: cc.control.surface,
+            surface: cc.control.surface_for(kind),
             design: cc.control.design_model,
         })
     }

@@ -233,6 +233,34 @@ pub struct Guidance {
     pub waypoints_m: Vec<[f64; 2]>,
     /// Segment switching rule.
     pub switching: SwitchRule,
+    /// The guidance law of the paper's three controllers: `cross-track` (the
+    /// paper's surface), `los` or `ilos` (line of sight; helm has its own).
+    #[serde(default)]
+    pub law: LawName,
+    /// Line-of-sight lookahead Delta in ship lengths (`los`, `ilos`).
+    #[serde(default)]
+    pub lookahead_ship_lengths: Option<f64>,
+    /// Integral gain sigma of `ilos` (dimensionless).
+    #[serde(default)]
+    pub integral_gain: Option<f64>,
+    /// `ilos`: bound of |sigma y_int| and the |e_y| within which it integrates (m).
+    #[serde(default)]
+    pub integral_limit_m: Option<f64>,
+}
+
+/// The guidance law's name in a scenario.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, schemars::JsonSchema,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum LawName {
+    /// The paper's cross-track surface.
+    #[default]
+    CrossTrack,
+    /// Line of sight.
+    Los,
+    /// Integral line of sight.
+    Ilos,
 }
 
 /// Metric definitions.

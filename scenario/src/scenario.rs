@@ -101,8 +101,10 @@ impl Scenario {
                     expected: format!("one of {:?}", file.design_models.keys().collect::<Vec<_>>()),
                 })?;
         let c = &file.control;
+        let law = guidance_law(path, &file.guidance, ship.length_m())?;
         let control = ControllerConfig {
             surface: c.surface,
+            law,
             design_model,
             reaching: c.reaching,
             smc: c.smc,
@@ -242,6 +244,46 @@ impl Scenario {
             first_state_rudder_rad: None,
         }
     }
+}
+
+/// The paper's controllers' law from `[guidance]`, the lookahead in metres.
+fn guidance_law(
+    path: &Path,
+    g: &crate::file::Guidance,
+    length_m: f64,
+) -> Result<helm_math::GuidanceLaw, ConfigError> {
+    use crate::file::LawName;
+    use helm_math::GuidanceLaw;
+    let v = Validator { path };
+    let needed = |key: &str, x: Option<f64>| {
+        x.ok_or_else(|| v.expected(key, "a value: the law needs it", "nothing"))
+    };
+    // Checked whenever given, whichever law is in use: a later `--set` of the
+    // law must not meet a bad value.
+    if let Some(x) = g.lookahead_ship_lengths {
+        v.range("guidance.lookahead_ship_lengths", x, 0.5, 20.0)?;
+    }
+    if let Some(x) = g.integral_gain {
+        v.positive("guidance.integral_gain", x, 10.0)?;
+    }
+    if let Some(x) = g.integral_limit_m {
+        v.positive("guidance.integral_limit_m", x, 1e4)?;
+    }
+    if g.law == LawName::CrossTrack {
+        return Ok(GuidanceLaw::CrossTrack);
+    }
+    let lookahead = needed("guidance.lookahead_ship_lengths", g.lookahead_ship_lengths)?;
+    let lookahead_m = lookahead * length_m;
+    if g.law == LawName::Los {
+        return Ok(GuidanceLaw::Los { lookahead_m });
+    }
+    let integral_gain = needed("guidance.integral_gain", g.integral_gain)?;
+    let integral_limit_m = needed("guidance.integral_limit_m", g.integral_limit_m)?;
+    Ok(GuidanceLaw::Ilos {
+        lookahead_m,
+        integral_gain,
+        integral_limit_m,
+    })
 }
 
 fn validate(path: &Path, f: &ScenarioFile) -> Result<(), ConfigError> {

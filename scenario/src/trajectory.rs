@@ -5,7 +5,7 @@
 use std::io::Write as _;
 use std::path::Path;
 
-use helm_math::{NomotoModel, SlidingSurface};
+use helm_math::{GuidedSurface, NomotoModel};
 use ipc_types::{command_flags, RudderCommand, ShipState};
 use serde::Serialize;
 
@@ -66,14 +66,17 @@ pub fn assemble_row(
     s: &ShipState,
     c: &RudderCommand,
     rate_limited: bool,
-    surface: &SlidingSurface,
+    surface: &GuidedSurface,
     design: &NomotoModel,
 ) -> Row {
     // The truth, from the plant's own derivatives at state k.
     let e_y_dot = s.u_mps * c.e_psi_rad.sin() + s.v_mps * c.e_psi_rad.cos();
-    let s_dot = surface.lambda1_per_m * e_y_dot
-        + surface.lambda2 * s.r_radps
-        + surface.lambda3_s * s.r_dot_radps2;
+    let s_dot = surface.s_dot(
+        (c.e_y_m, e_y_dot),
+        (s.r_radps, s.r_dot_radps2),
+        (s.u_mps, s.v_mps),
+        c.integral_m,
+    );
     let delta_true = s_dot - c.a - surface.b_term(design) * s.rudder_rad;
     Row {
         t_s: s.t_s,

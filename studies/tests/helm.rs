@@ -6,33 +6,10 @@
 
 mod common;
 
-use common::{load, run};
-use control_proc::process::{command_sample, ControllerProcessConfig};
+use common::{load, mean_abs_e_y_after, run, CROSS_CURRENT};
 use control_proc::{ControlInput, ControllerKind};
-use ipc_types::ShipState;
 use plant_proc::Environment;
 use scenario::closed_loop::ClosedLoop;
-
-/// A straight leg north in calm water with a 1 m/s current setting east, across
-/// it; the ship starts on the leg.
-const CROSS_CURRENT: &[&str] = &[
-    "environment = { current = { speed_mps = 1.0, direction_to_deg = 90.0 } }",
-    "guidance.waypoints_m = [[0.0, 0.0], [30000.0, 0.0]]",
-    "initial.x_m = 0.0",
-    "initial.y_m = 0.0",
-    "initial.heading_deg = 0.0",
-    "initial.u_mps = 7.033",
-    "duration_s = 2000.0",
-];
-
-fn mean_abs_e_y_after(rows: &[scenario::Row], t_s: f64) -> f64 {
-    let tail: Vec<f64> = rows
-        .iter()
-        .filter(|r| r.t_s >= t_s)
-        .map(|r| r.e_y_m.abs())
-        .collect();
-    tail.iter().sum::<f64>() / tail.len() as f64
-}
 
 #[test]
 fn helm_leaves_no_steady_offset_under_a_constant_cross_current_in_calm_water() {
@@ -121,23 +98,7 @@ fn helm_resumes_bit_for_bit_from_a_saved_state_and_from_its_samples() {
     }
     // What a restarted controller process rebuilds from the last state and the
     // command that answered it is the controller's own state.
-    let cfg = s.controller_config(ControllerKind::Helm, 0);
-    let mut ctl = cfg.build().unwrap();
-    let mut state = ShipState {
-        x_m: 200.0,
-        y_m: 100.0,
-        u_mps: 7.0,
-        ..ShipState::default()
-    };
-    for k in 0..400u64 {
-        state.sequence = k;
-        state.y_m = 100.0 + 0.3 * k as f64;
-        state.heading_rad = 0.01 * (k as f64 * 0.05).sin();
-        let out = ctl.step(&control_proc::process::input_from(&state, 0.0), 0.1);
-        let c = command_sample(&out, &state, 0.0);
-        let rebuilt = ControllerProcessConfig::state_after(&state, &c);
-        assert_eq!(rebuilt, ctl.state(), "step {k}");
-    }
+    common::assert_rebuilt_state_is_the_controllers(&s, ControllerKind::Helm);
 }
 
 #[test]

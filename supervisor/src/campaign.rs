@@ -40,6 +40,10 @@ pub struct CampaignArgs {
     /// Leave out the pictures.
     #[arg(long)]
     pub no_figures: bool,
+    /// Override a value of the base scenario for every draw (repeatable), e.g.
+    /// `--set 'guidance.law="ilos"'`; after the campaign file's `base_set`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
 }
 
 /// Subcommands of `campaign`.
@@ -68,6 +72,9 @@ struct Made {
     runs: u64,
     shard: (u64, u64),
     controllers: Vec<String>,
+    /// The `--set` overrides of the base scenario.
+    #[serde(default)]
+    set: Vec<String>,
 }
 
 fn parse_shard(text: Option<&str>) -> anyhow::Result<(u64, u64)> {
@@ -122,8 +129,10 @@ pub fn campaign_cmd(a: &CampaignArgs) -> anyhow::Result<()> {
         bail!("--runs 0: expected at least one draw");
     }
     let file_path = helm_config::shipped::locate(&a.file)?;
+    let mut file = CampaignFile::load(&file_path)?;
+    file.base_set.extend(a.overrides.iter().cloned());
     let plan = Plan {
-        file: CampaignFile::load(&file_path)?,
+        file,
         file_path,
         seed: a.seed,
         runs,
@@ -160,6 +169,7 @@ pub fn campaign_cmd(a: &CampaignArgs) -> anyhow::Result<()> {
             .iter()
             .map(|k| k.name().to_string())
             .collect(),
+        set: a.overrides.clone(),
     };
     write_all(&a.out, &plan, &made, &rows, !a.no_figures)
 }
@@ -236,8 +246,10 @@ fn merge_cmd(dirs: &[PathBuf], out: &Path, no_figures: bool) -> anyhow::Result<(
         );
     }
     let file_path = helm_config::shipped::locate(&made.file)?;
+    let mut file = CampaignFile::load(&file_path)?;
+    file.base_set.extend(made.set.iter().cloned());
     let plan = Plan {
-        file: CampaignFile::load(&file_path)?,
+        file,
         file_path,
         seed: made.seed,
         runs: made.runs,

@@ -16,9 +16,12 @@ mod tests {
     /// say so inside one package, so this reads the runtime's sources.
     #[test]
     fn the_runtime_does_not_reach_the_studies() {
-        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/run");
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
         let mut read = 0;
-        for entry in std::fs::read_dir(&dir).unwrap() {
+        let files = ["src/run", "src/live"]
+            .iter()
+            .flat_map(|d| std::fs::read_dir(root.join(d)).unwrap());
+        for entry in files {
             let path = entry.unwrap().path();
             let text = std::fs::read_to_string(&path).unwrap();
             assert!(
@@ -28,6 +31,6 @@ mod tests {
             );
             read += 1;
         }
-        assert!(read >= 8, "read only {read} runtime files");
+        assert!(read >= 11, "read only {read} runtime files");
     }
 }

@@ -24,6 +24,11 @@ pub struct CampaignFile {
     pub mismatch: MismatchRanges,
     /// How runs are judged.
     pub judge: Judge,
+    /// `key=value` overrides of the base scenario applied to every draw, before
+    /// the draw's own (`campaign --set` adds to them), e.g. the paper's
+    /// controllers' guidance law.
+    #[serde(default)]
+    pub base_set: Vec<String>,
 }
 
 /// Waypoint paths.

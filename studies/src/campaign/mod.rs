@@ -94,8 +94,14 @@ pub fn scenario_of(plan: &Plan, base_ship: &[f64; 5], d: &Draw) -> Result<Scenar
         message,
     };
     let path = plan.base_scenario();
-    let mut s = Scenario::load_with(&path, &d.scenario_overrides(&plan.file))
-        .map_err(|e| err(e.to_string()))?;
+    let set: Vec<String> = plan
+        .file
+        .base_set
+        .iter()
+        .cloned()
+        .chain(d.scenario_overrides(&plan.file))
+        .collect();
+    let mut s = Scenario::load_with(&path, &set).map_err(|e| err(e.to_string()))?;
     let ship_path = path.parent().unwrap_or(Path::new(".")).join(&s.file.ship);
     s.ship = Ship::load(
         &ship_path,
@@ -158,7 +164,8 @@ pub fn sail(plan: &Plan, base_ship: &[f64; 5], d: &Draw) -> Result<Vec<RunRow>, 
 /// scenario's ship file.
 pub fn base_ship_values(plan: &Plan) -> Result<[f64; 5], RunError> {
     let err = |message: String| RunError { index: 0, message };
-    let s = Scenario::load(&plan.base_scenario()).map_err(|e| err(e.to_string()))?;
+    let s = Scenario::load_with(&plan.base_scenario(), &plan.file.base_set)
+        .map_err(|e| err(e.to_string()))?;
     let h = &s.ship.file.hull;
     Ok([h.y_v, h.y_r, h.n_v, h.n_r, s.ship.file.rudder.area_m2])
 }

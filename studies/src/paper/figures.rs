@@ -60,7 +60,7 @@ fn panel(
     area: &DrawingArea<BitMapBackend, Shift>,
     title: &str,
     y_label: &str,
-    runs: &[Run],
+    (runs, first): (&[Run], usize),
     value: &dyn Fn(&Row) -> f64,
     extra: &[(&str, Vec<(f64, f64)>)],
 ) -> PlotResult {
@@ -86,7 +86,8 @@ fn panel(
         .y_desc(y_label)
         .draw()?;
     for (i, (_, rows)) in runs.iter().enumerate() {
-        let c = COLOURS[i % COLOURS.len()];
+        // `first`: the run's place in the figure's legend, whose colour it takes.
+        let c = COLOURS[(first + i) % COLOURS.len()];
         chart.draw_series(LineSeries::new(
             rows.iter().map(|r| (r.t_s, value(r))),
             c.stroke_width(2),
@@ -106,7 +107,7 @@ fn series_figure(path: &Path, title: &str, panels: &[Panel], runs: &[Run]) -> Pl
     let (plots, key) = root.split_horizontally(1200);
     legend(&key, &run_entries(runs))?;
     for (area, (t, y, f)) in plots.split_evenly((panels.len(), 1)).iter().zip(panels) {
-        panel(area, t, y, runs, *f, &[])?;
+        panel(area, t, y, (runs, 0), *f, &[])?;
     }
     root.present()?;
     Ok(())
@@ -378,13 +379,13 @@ fn observer_figure(dir: &Path, scenario_name: &str, runs: &[Run]) -> PlotResult 
     entries.push(("true Delta".to_string(), BLACK, 1));
     legend(&key, &entries)?;
     let areas = plots.split_evenly((runs.len().max(1), 1));
-    for ((name, rows), area) in runs.iter().zip(areas.iter()) {
+    for (k, ((name, rows), area)) in runs.iter().zip(areas.iter()).enumerate() {
         let truth: Vec<(f64, f64)> = rows.iter().map(|r| (r.t_s, r.delta_true_radps)).collect();
         panel(
             area,
             &format!("{name}: Delta_hat (colour) and true Delta (black)"),
             "rad/s",
-            &[(name, rows)],
+            (&[(name, rows)], k),
             &|r: &Row| r.delta_hat_radps,
             &[("true Delta", truth)],
         )?;

@@ -185,7 +185,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
     let rules = Rules {
         control_period_s: plan.control_period_s,
         saturation_fault_s: opts.saturation_fault_s,
-        surface: plan.scenario.control.surface,
+        surface: plan.scenario.control.surface_for(plan.controller),
         design: plan.scenario.control.design_model,
         consecutive_miss_limit: opts.consecutive_miss_limit,
     };

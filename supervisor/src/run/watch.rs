@@ -5,7 +5,7 @@
 use std::collections::BTreeMap;
 use std::time::Instant;
 
-use helm_math::{NomotoModel, SlidingSurface};
+use helm_math::{GuidedSurface, NomotoModel};
 use ipc_types::{
     command_flags, heartbeat_state, state_flags, Heartbeat, ObserverEstimate, RudderCommand,
     ShipState, NO_LATE_COMMAND,
@@ -42,7 +42,7 @@ pub struct Rules {
     /// Rudder demand beyond the limit for longer than this is a fault (ship s).
     pub saturation_fault_s: f64,
     /// The sliding surface, for the rows' true Delta.
-    pub surface: SlidingSurface,
+    pub surface: GuidedSurface,
     /// The design model, for the rows' true Delta.
     pub design: NomotoModel,
     /// Misses in a row that make a fault (0: never).
@@ -421,11 +421,11 @@ mod tests {
             Rules {
                 control_period_s: 0.1,
                 saturation_fault_s: 120.0,
-                surface: SlidingSurface {
+                surface: GuidedSurface::cross_track(helm_math::SlidingSurface {
                     lambda1_per_m: 0.01,
                     lambda2: 1.0,
                     lambda3_s: 50.0,
-                },
+                }),
                 design: NomotoModel {
                     k_per_s: 0.03,
                     t_s: 60.0,
