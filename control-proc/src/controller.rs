@@ -268,6 +268,9 @@ impl Controller {
     pub fn step(&mut self, input: &ControlInput, dt_s: f64) -> ControlOutput {
         let c = self.config;
         let segment = self.next_segment(input);
+        if segment != self.state.segment && matches!(self.surface().law, GuidanceLaw::Ilos { .. }) {
+            self.state.integral_m = self.carried_integral(self.state.segment, segment);
+        }
         self.state.segment = segment;
         let e = self
             .path
@@ -321,6 +324,14 @@ impl Controller {
     /// The surface and law the observer and the paper's reaching law work on.
     pub fn surface(&self) -> GuidedSurface {
         self.config.surface_for(self.kind)
+    }
+
+    /// The ILOS integral taken to the next leg: it stands for the drift across the
+    /// old leg, of which y cos(phi_new - phi_old) lies across the new one (a 90 deg
+    /// turn starts the new leg from zero instead of steering the old correction).
+    fn carried_integral(&self, from: usize, to: usize) -> f64 {
+        let phi = |i: usize| self.path.errors(i, 0.0, 0.0, 0.0).direction_rad;
+        self.state.integral_m * helm_math::wrap_pi(phi(to) - phi(from)).cos()
     }
 
     /// The ILOS integral (paper's controllers): (the value step k-1 used, the one

@@ -72,3 +72,34 @@ fn the_integral_los_resumes_from_the_command_sample() {
     let out = ctl.step(&control_proc::process::input_from(&state, 0.0), 0.1);
     assert!(out.integral_m != 0.0 && ctl.state().integral_m == out.integral_m);
 }
+
+#[test]
+fn at_a_switch_the_integral_keeps_the_part_across_the_new_leg() {
+    // Legs north, then 60 deg to starboard: the integral built on the first leg
+    // goes on at cos 60 deg = 0.5 of itself.
+    let east = 2000.0 * 60f64.to_radians().sin();
+    let north = 3000.0 + 2000.0 * 60f64.to_radians().cos();
+    let set = format!("guidance.waypoints_m = [[0.0, 0.0], [3000.0, 0.0], [{north}, {east}]]");
+    let s = load("paper-retuned.toml", &[&set, "guidance.law = \"ilos\""]);
+    let mut ctl = s
+        .controller_config(ControllerKind::Afsmc, 0)
+        .build()
+        .unwrap();
+    let at = |x_m: f64, y_m: f64| control_proc::ControlInput {
+        x_m,
+        y_m,
+        u_mps: 7.0,
+        ..control_proc::ControlInput::default()
+    };
+    for k in 0..100 {
+        ctl.step(&at(1000.0 + 0.7 * k as f64, 20.0), 0.1);
+    }
+    let before = ctl.state().integral_m;
+    assert!(before.abs() > 1.0, "{before}");
+    // Past the along-track switching point (400 m before the waypoint), about on
+    // the new leg, so this step adds next to nothing of its own.
+    let out = ctl.step(&at(2800.0, -350.0), 0.1);
+    assert_eq!(ctl.state().segment, 1);
+    let ratio = out.integral_m / before;
+    assert!((ratio - 0.5).abs() < 0.05, "kept {ratio} of the integral");
+}
