@@ -102,9 +102,9 @@ pub fn scenario_of(plan: &Plan, base_ship: &[f64; 5], d: &Draw) -> Result<Scenar
         .chain(d.scenario_overrides(&plan.file))
         .collect();
     let mut s = Scenario::load_with(&path, &set).map_err(|e| err(e.to_string()))?;
-    let ship_path = path.parent().unwrap_or(Path::new(".")).join(&s.file.ship);
+    // The ship the scenario resolved (beside it, or the shipped one of that name).
     s.ship = Ship::load(
-        &ship_path,
+        &s.ship_path,
         &d.ship_overrides(base_ship),
         s.file.rudder_variant.as_deref(),
     )
