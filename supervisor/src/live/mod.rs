@@ -174,19 +174,15 @@ fn find_run(a: &WatchArgs) -> anyhow::Result<(String, Option<i32>)> {
 
 /// The pid of the `supervisor run` started with `--prefix prefix`.
 fn supervisor_of(prefix: &str) -> Option<i32> {
-    std::fs::read_dir("/proc")
-        .ok()?
-        .filter_map(|e| e.ok())
-        .find_map(|e| {
-            let pid: i32 = e.file_name().to_str()?.parse().ok()?;
-            let raw = std::fs::read(e.path().join("cmdline")).ok()?;
-            let args: Vec<&[u8]> = raw.split(|b| *b == 0).collect();
-            let exe = Path::new(std::str::from_utf8(args.first()?).ok()?).file_name()?;
+    crate::run::sweep::processes()?
+        .into_iter()
+        .find_map(|(pid, args)| {
+            let exe = Path::new(args.first()?).file_name()?;
             let ours = exe == "supervisor"
-                && args.contains(&b"run".as_slice())
+                && args.iter().any(|a| a == "run")
                 && args
                     .windows(2)
-                    .any(|w| w[0] == b"--prefix" && w[1] == prefix.as_bytes());
+                    .any(|w| w[0] == "--prefix" && w[1] == prefix);
             ours.then_some(pid)
         })
 }
@@ -222,12 +218,7 @@ fn run_facts(pid: i32) -> Option<RunFacts> {
         #[command(flatten)]
         opts: RunOptions,
     }
-    let raw = std::fs::read(format!("/proc/{pid}/cmdline")).ok()?;
-    let args: Vec<String> = raw
-        .split(|b| *b == 0)
-        .filter(|a| !a.is_empty())
-        .map(|a| String::from_utf8_lossy(a).into_owned())
-        .collect();
+    let args = crate::run::sweep::args_of(pid)?;
     let at = args.iter().position(|a| a == "run")?;
     let line = RunLine::try_parse_from(
         std::iter::once("run".to_string()).chain(args[at + 1..].iter().cloned()),

@@ -33,15 +33,37 @@ pub fn live_runs() -> Vec<(String, i32)> {
         .collect()
 }
 
+/// The arguments process `pid` was started with (`/proc/PID/cmdline`, program
+/// first), or `None` when it is gone or unreadable.
+pub fn args_of(pid: i32) -> Option<Vec<String>> {
+    let raw = std::fs::read(format!("/proc/{pid}/cmdline")).ok()?;
+    let raw = raw.strip_suffix(&[0]).unwrap_or(&raw);
+    Some(
+        raw.split(|b| *b == 0)
+            .map(|a| String::from_utf8_lossy(a).into_owned())
+            .collect(),
+    )
+}
+
+/// Every process with its arguments, or `None` when /proc cannot be read.
+pub fn processes() -> Option<Vec<(i32, Vec<String>)>> {
+    let procs = std::fs::read_dir("/proc").ok()?;
+    Some(
+        procs
+            .filter_map(|e| e.ok()?.file_name().to_str()?.parse().ok())
+            .filter_map(|pid| Some((pid, args_of(pid)?)))
+            .collect(),
+    )
+}
+
 /// Whether any live process was started with `--prefix prefix`.
 fn prefix_in_use(prefix: &str) -> bool {
-    let Ok(procs) = std::fs::read_dir("/proc") else {
+    let Some(procs) = processes() else {
         return true;
     };
-    procs.filter_map(|e| e.ok()).any(|e| {
-        std::fs::read(e.path().join("cmdline"))
-            .is_ok_and(|c| c.split(|b| *b == 0).any(|arg| arg == prefix.as_bytes()))
-    })
+    procs
+        .iter()
+        .any(|(_, args)| args.iter().any(|a| a == prefix))
 }
 
 /// Removes what supervisors that died (`kill -9`, a crash) left behind: the
