@@ -267,18 +267,18 @@ impl Controller {
     /// One control step of length `dt_s`.
     pub fn step(&mut self, input: &ControlInput, dt_s: f64) -> ControlOutput {
         let c = self.config;
+        // The surface terms for every controller (helm's with the paper's law):
+        // the observer updates on them, and the trajectory shows them.
+        let surf = self.surface();
         let segment = self.next_segment(input);
-        if segment != self.state.segment && matches!(self.surface().law, GuidanceLaw::Ilos { .. }) {
+        if segment != self.state.segment && matches!(surf.law, GuidanceLaw::Ilos { .. }) {
             self.state.integral_m = self.carried_integral(self.state.segment, segment);
         }
         self.state.segment = segment;
         let e = self
             .path
             .errors(segment, input.x_m, input.y_m, input.heading_rad);
-        // The surface terms for every controller (helm's with the paper's law):
-        // the observer updates on them, and the trajectory shows them.
-        let surf = self.surface();
-        let (y_prev, y_int) = self.advance_integral(&e, input, dt_s);
+        let (y_prev, y_int) = self.advance_integral(&surf, (&e, input), dt_s);
         let s = surf.s(e.cross_m, e.heading_error_rad, input.r_radps, y_int);
         let a = surf.a_term(
             &c.design_model,
@@ -288,7 +288,8 @@ impl Controller {
             y_int,
         );
         let b = surf.b_term(&c.design_model);
-        let (s_increment, a_previous) = self.increment(segment, &e, input, (a, y_prev, y_int));
+        let (s_increment, a_previous) =
+            self.increment(&surf, segment, (&e, input), (a, y_prev, y_int));
         let has_increment = self.state.has_previous;
         let mut out = ControlOutput {
             errors: e,
@@ -337,13 +338,18 @@ impl Controller {
     /// The ILOS integral (paper's controllers): (the value step k-1 used, the one
     /// this step uses), updated with this step's error. It holds while the last
     /// command was at the rudder limit and outside |e_y| <= the limit (anti-windup).
-    fn advance_integral(&mut self, e: &PathErrors, input: &ControlInput, dt_s: f64) -> (f64, f64) {
+    fn advance_integral(
+        &mut self,
+        surf: &GuidedSurface,
+        (e, input): (&PathErrors, &ControlInput),
+        dt_s: f64,
+    ) -> (f64, f64) {
         let before = self.state.integral_m;
         let GuidanceLaw::Ilos {
             integral_gain,
             integral_limit_m,
             ..
-        } = self.surface().law
+        } = surf.law
         else {
             return (before, before);
         };
@@ -352,9 +358,7 @@ impl Controller {
         if saturated || e.cross_m.abs() > integral_limit_m {
             return (before, before);
         }
-        let rate = self
-            .surface()
-            .integral_rate(input.u_mps, input.v_mps, e.cross_m, before);
+        let rate = surf.integral_rate(input.u_mps, input.v_mps, e.cross_m, before);
         let bound = integral_limit_m / integral_gain.max(1e-12);
         let now = (before + dt_s * rate).clamp(-bound, bound);
         self.state.integral_m = now;
@@ -385,16 +389,15 @@ impl Controller {
     /// injects no step into the increment or into the mean of A.
     fn increment(
         &self,
+        g: &GuidedSurface,
         segment: usize,
-        e: &PathErrors,
-        input: &ControlInput,
+        (e, input): (&PathErrors, &ControlInput),
         (a, y_prev, y_int): (f64, f64, f64),
     ) -> (f64, f64) {
         if !self.state.has_previous {
             return (0.0, a);
         }
         let c = &self.config;
-        let g = self.surface();
         let [px, py, ppsi, pr, pu, pv] = self.state.previous;
         let pe = self.path.errors(segment, px, py, ppsi);
         (
