@@ -206,11 +206,36 @@ impl Validator<'_> {
 /// Reads and parses a TOML file into `T`, refusing unknown keys (the types use
 /// `deny_unknown_fields`).
 pub fn read_toml<T: serde::de::DeserializeOwned>(path: &std::path::Path) -> Result<T, ConfigError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+    let text = read_config_text(path)?;
+    parse_toml(path, &text)
+}
+
+/// The largest configuration file read (bytes): the shipped ones are under 20 KiB.
+pub const MAX_CONFIG_BYTES: u64 = 16 << 20;
+
+/// The text of a configuration file: only a regular file of at most
+/// [`MAX_CONFIG_BYTES`], checked before it is opened, so that a FIFO (which
+/// would block the open) or `/dev/zero` (which never ends) named as a scenario
+/// or ship file is an error at once, not a hang or a machine out of memory.
+pub fn read_config_text(path: &std::path::Path) -> Result<String, ConfigError> {
+    let io = |source: std::io::Error| ConfigError::Io {
         path: path.to_path_buf(),
         source,
-    })?;
-    parse_toml(path, &text)
+    };
+    let meta = std::fs::metadata(path).map_err(io)?;
+    if !meta.is_file() {
+        return Err(io(std::io::Error::other(
+            "not a regular file (a folder, a FIFO or a device): a configuration is a file",
+        )));
+    }
+    if meta.len() > MAX_CONFIG_BYTES {
+        return Err(io(std::io::Error::other(format!(
+            "{} bytes: larger than any configuration ({} MiB at most)",
+            meta.len(),
+            MAX_CONFIG_BYTES >> 20
+        ))));
+    }
+    std::fs::read_to_string(path).map_err(io)
 }
 
 /// Parses TOML text that came from `path` (used for error messages only).
@@ -264,15 +289,59 @@ pub fn apply_overrides(
     Ok(())
 }
 
+/// Like [`read_toml_with_overrides`], for a format that has grown: each of
+/// `later` is a dotted table key with the TOML text of its documented defaults,
+/// filled in where the file lacks that table (a file written before the table
+/// existed). Returns the value and the keys that were filled.
+pub fn read_toml_filling<T: serde::de::DeserializeOwned>(
+    path: &std::path::Path,
+    overrides: &[String],
+    later: &[(&str, &str)],
+) -> Result<(T, Vec<String>), ConfigError> {
+    let text = read_config_text(path)?;
+    let mut doc: toml::Value = parse_toml(path, &text)?;
+    let mut filled = Vec::new();
+    for (key, defaults) in later {
+        let parts: Vec<&str> = key.split('.').collect();
+        let Some((last, parents)) = parts.split_last() else {
+            continue;
+        };
+        // Only where the table's parent is there: a file without `[control]` at
+        // all is refused for that, not half filled.
+        let parent = parents.iter().try_fold(&mut doc, |node, p| {
+            node.as_table_mut().and_then(|t| t.get_mut(*p))
+        });
+        let Some(table) = parent.and_then(|n| n.as_table_mut()) else {
+            continue;
+        };
+        if table.contains_key(*last) {
+            continue;
+        }
+        let value: toml::Table = toml::from_str(defaults).map_err(|e| ConfigError::Parse {
+            path: path.to_path_buf(),
+            message: format!("the built-in defaults of [{key}]: {e}"),
+        })?;
+        table.insert((*last).to_string(), toml::Value::Table(value));
+        filled.push((*key).to_string());
+    }
+    if filled.is_empty() {
+        return read_toml_with_overrides(path, overrides).map(|v| (v, filled));
+    }
+    apply_overrides(path, &mut doc, overrides)?;
+    serde_path_to_error::deserialize(doc)
+        .map(|v| (v, filled))
+        .map_err(|e| ConfigError::Parse {
+            path: path.to_path_buf(),
+            message: format!("{}: {}", e.path(), e.inner().to_string().trim_end()),
+        })
+}
+
 /// Reads a TOML file, applies overrides, and deserialises it into `T`.
 pub fn read_toml_with_overrides<T: serde::de::DeserializeOwned>(
     path: &std::path::Path,
     overrides: &[String],
 ) -> Result<T, ConfigError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text = read_config_text(path)?;
     if overrides.is_empty() {
         // Straight from the text, so errors keep their line and column.
         return parse_toml(path, &text);

@@ -45,6 +45,10 @@ pub const FILES: &[(&str, &str)] = &[
         include_str!("../../scenarios/reference/simman2008-marin-kvlcc2.toml"),
     ),
     (
+        "section-defaults.toml",
+        include_str!("../../scenarios/section-defaults.toml"),
+    ),
+    (
         "sharp-turns.toml",
         include_str!("../../scenarios/sharp-turns.toml"),
     ),

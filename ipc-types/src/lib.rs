@@ -11,7 +11,7 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of the sample layouts; bump it, and the type names, on any change.
-pub const LAYOUT_VERSION: u32 = 6;
+pub const LAYOUT_VERSION: u32 = 7;
 
 /// [`ShipState::late_command_sequence`] when no late command arrived.
 pub const NO_LATE_COMMAND: u64 = u64::MAX;
@@ -58,7 +58,7 @@ pub mod state_flags {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::ShipState::v6")
+    type_name("helmsman::ShipState::v7")
 )]
 #[repr(C)]
 pub struct ShipState {
@@ -110,6 +110,12 @@ pub struct ShipState {
     pub u_water_mps: f64,
     /// Sway through the water (m/s).
     pub v_water_mps: f64,
+    /// Sensor samples the bridge has rejected so far as implausible (a position,
+    /// heading, speed, course or rate of turn the ship cannot have reached since
+    /// the last one taken); 0 in simulation.
+    pub rejected_sensor_samples: u64,
+    /// What the last of them was: a [`sensor_rejection`] code (0 if none was).
+    pub last_sensor_rejection: u64,
 }
 
 /// Rudder command k, published by the controller in answer to state k.
@@ -117,7 +123,7 @@ pub struct ShipState {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::RudderCommand::v6")
+    type_name("helmsman::RudderCommand::v7")
 )]
 #[repr(C)]
 pub struct RudderCommand {
@@ -178,6 +184,33 @@ pub struct RudderCommand {
     pub heading_desired_rad: f64,
 }
 
+/// What the bridge rejected as implausible: values of
+/// [`ShipState::last_sensor_rejection`].
+pub mod sensor_rejection {
+    /// A position fix.
+    pub const POSITION: u64 = 1;
+    /// A heading.
+    pub const HEADING: u64 = 2;
+    /// A speed over ground.
+    pub const SPEED: u64 = 3;
+    /// A course over ground.
+    pub const COURSE: u64 = 4;
+    /// A rate of turn.
+    pub const RATE_OF_TURN: u64 = 5;
+
+    /// The quantity in words, for the supervisor's events.
+    pub fn describe(code: u64) -> &'static str {
+        match code {
+            POSITION => "a position fix",
+            HEADING => "a heading",
+            SPEED => "a speed over ground",
+            COURSE => "a course over ground",
+            RATE_OF_TURN => "a rate of turn",
+            _ => "an unknown quantity",
+        }
+    }
+}
+
 /// Why the plant refused a command: values of [`ShipState::last_rejection`].
 pub mod rejection {
     /// The command or its demand is not a finite number.
@@ -223,7 +256,7 @@ pub mod command_flags {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::ObserverEstimate::v6")
+    type_name("helmsman::ObserverEstimate::v7")
 )]
 #[repr(C)]
 pub struct ObserverEstimate {
@@ -264,7 +297,7 @@ pub mod process_id {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::Heartbeat::v6")
+    type_name("helmsman::Heartbeat::v7")
 )]
 #[repr(C)]
 pub struct Heartbeat {
@@ -315,7 +348,7 @@ pub mod rt_flags {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::SupervisorRequest::v6")
+    type_name("helmsman::SupervisorRequest::v7")
 )]
 #[repr(C)]
 pub struct SupervisorRequest {

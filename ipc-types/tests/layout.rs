@@ -8,7 +8,7 @@ use ipc_types::*;
 
 #[test]
 fn ship_state_layout() {
-    assert_eq!(size_of::<ShipState>(), 168);
+    assert_eq!(size_of::<ShipState>(), 184);
     assert_eq!(align_of::<ShipState>(), 8);
     assert_eq!(offset_of!(ShipState, sequence), 8);
     assert_eq!(offset_of!(ShipState, late_command_latency_ns), 56);
@@ -17,6 +17,8 @@ fn ship_state_layout() {
     assert_eq!(offset_of!(ShipState, t_s), 80);
     assert_eq!(offset_of!(ShipState, rudder_rad), 144);
     assert_eq!(offset_of!(ShipState, v_water_mps), 160);
+    assert_eq!(offset_of!(ShipState, rejected_sensor_samples), 168);
+    assert_eq!(offset_of!(ShipState, last_sensor_rejection), 176);
 }
 
 #[test]

@@ -40,6 +40,48 @@ pub struct PlantProcessConfig {
     /// command answering that publication is still an answer.
     #[serde(default)]
     pub resumed_state_stamp_ns: Option<u64>,
+    /// What the plant does on its own when commands stop coming.
+    #[serde(default)]
+    pub command_age: CommandAgeLimit,
+    /// A safe state in force before a restart: the rudder it holds (rad). The
+    /// restarted plant keeps it to the run's end and ignores every command.
+    #[serde(default)]
+    pub safe_rudder_rad: Option<f64>,
+}
+
+/// What a plant (simulated or the bridge) does on its own, whatever the
+/// supervisor does, when commands stop coming: after `limit_periods` periods in a
+/// row on a held command it takes `action` and keeps it to the run's end, as a
+/// safe state ordered by the supervisor would be kept. A frozen controller with a
+/// stopped supervisor then holds the rudder `limit_periods` periods, not for ever.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CommandAgeLimit {
+    /// Periods in a row without a command before the plant acts (0: never).
+    pub limit_periods: u32,
+    /// What it does then.
+    pub action: CommandAgeAction,
+}
+
+impl Default for CommandAgeLimit {
+    /// 50 periods (5 s of ship time at the scenarios' 0.1 s), then midships: what
+    /// the supervisor does by default at its consecutive-miss limit.
+    fn default() -> Self {
+        CommandAgeLimit {
+            limit_periods: 50,
+            action: CommandAgeAction::Midships,
+        }
+    }
+}
+
+/// The plant's own safe state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "kebab-case")]
+pub enum CommandAgeAction {
+    /// Rudder midships.
+    Midships,
+    /// Keep the last command.
+    Hold,
 }
 
 /// No rudder turns beyond a right angle: a command past it is not a command.

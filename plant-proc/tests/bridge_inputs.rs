@@ -31,13 +31,17 @@ fn temp(tag: &str) -> PathBuf {
 }
 
 fn bridge(input: &str, csv: &Path, extra: &[&str]) -> Child {
+    bridge_for("3", input, csv, extra)
+}
+
+fn bridge_for(seconds: &str, input: &str, csv: &Path, extra: &[&str]) -> Child {
     Command::new(env!("CARGO_BIN_EXE_plant-proc"))
         .args([
             "bridge",
             "--input",
             input,
             "--duration-s",
-            "3",
+            seconds,
             "--dump-csv",
         ])
         .arg(csv)
@@ -156,4 +160,101 @@ fn a_serial_port_is_read_through_a_pseudo_terminal() {
         std::thread::sleep(Duration::from_millis(100));
     }
     heard(&csv, &finish(child));
+}
+
+/// The peak resident memory of process `pid` (kB), from `/proc/PID/status`.
+fn peak_rss_kb(pid: u32) -> u64 {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
+    let line = status.lines().find(|l| l.starts_with("VmHWM:")).unwrap();
+    line.split_whitespace().nth(1).unwrap().parse().unwrap()
+}
+
+/// A TCP sender that streams 128 MiB without a newline, then good sentences: the
+/// line is cut and counted as too long, the bridge's memory stays far below what
+/// it was sent, and the sentences after it are read.
+#[test]
+fn a_stream_without_newlines_is_cut_and_memory_stays_bounded() {
+    let server = TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = server.local_addr().unwrap().port();
+    let dir = temp("no-newlines");
+    let csv = dir.join("tcp.csv");
+    // Long enough to still be reading when a loaded machine has sent it all.
+    let child = bridge_for("8", &format!("tcp:127.0.0.1:{port}"), &csv, &[]);
+    let (mut conn, _) = server.accept().unwrap();
+    let block = vec![b'A'; 1 << 20];
+    for _ in 0..128 {
+        conn.write_all(&block).unwrap();
+    }
+    conn.write_all(b"\r\n").unwrap();
+    for _ in 0..10 {
+        for l in second() {
+            conn.write_all(l.as_bytes()).unwrap();
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let peak_kb = peak_rss_kb(child.id());
+    let o = finish(child);
+    assert!(peak_kb < 48 * 1024, "peak resident {peak_kb} kB");
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("1 too long"), "{stdout}");
+    heard(&csv, &o);
+}
+
+/// The local address a UDP socket on `port` is bound to, from `/proc/net/udp`
+/// (hex, as the kernel writes it).
+fn udp_bound_address(port: u16) -> Option<String> {
+    let table = std::fs::read_to_string("/proc/net/udp").unwrap();
+    let needle = format!(":{port:04X}");
+    table.lines().skip(1).find_map(|l| {
+        let local = l.split_whitespace().nth(1)?;
+        local.ends_with(&needle).then(|| local.to_string())
+    })
+}
+
+/// By default a UDP input listens on loopback only, and with `allowed_senders`
+/// it takes datagrams from those senders only: a second loopback address's are
+/// dropped and counted, and the allowed sender's reach the states.
+#[test]
+fn udp_listens_on_loopback_and_takes_only_the_allowed_senders() {
+    let port = UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let dir = temp("udp-senders");
+    let settings = dir.join("settings.toml");
+    std::fs::write(&settings, "allowed_senders = [\"127.0.0.1\"]\n").unwrap();
+    let csv = dir.join("udp.csv");
+    let child = bridge(
+        &format!("udp:{port}"),
+        &csv,
+        &["--settings", settings.to_str().unwrap()],
+    );
+    let t = Instant::now();
+    let bound = loop {
+        if let Some(a) = udp_bound_address(port) {
+            break a;
+        }
+        assert!(t.elapsed() < Duration::from_secs(10), "no socket on {port}");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    assert_eq!(bound, format!("0100007F:{port:04X}"), "127.0.0.1 only");
+    let good = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let stranger = UdpSocket::bind("127.0.0.2:0").unwrap();
+    for _ in 0..20 {
+        let lie = framed("GPGGA,120000,1000.0000,N,01000.0000,E,1,12,0.6,0,M,0,M,,");
+        stranger
+            .send_to(lie.as_bytes(), ("127.0.0.1", port))
+            .unwrap();
+        good.send_to(second().concat().as_bytes(), ("127.0.0.1", port))
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let o = finish(child);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("; 20 datagrams from senders not allowed"),
+        "{stdout}"
+    );
+    heard(&csv, &o);
 }

@@ -135,15 +135,16 @@ fn bundg_positions_headings_and_rudder_come_from_the_log() {
             steerable += 1;
         }
     }
-    // Everything but the first second (before the first fix) has a position, and
-    // the yaw rate, with no ROT in this log, is fitted to the heading.
+    // Everything but the first two seconds (before the first fix, and the gate's
+    // three consistent fixes to acquire it) has a position, and the yaw rate, with
+    // no ROT in this log, is fitted to the heading.
     assert!(
-        with_position >= states.len() - 12,
+        with_position >= states.len() - 24,
         "{with_position} of {}",
         states.len()
     );
     assert!(
-        steerable >= states.len() - 15,
+        steerable >= states.len() - 24,
         "{steerable} of {}",
         states.len()
     );
@@ -268,4 +269,31 @@ fn our_n2k_sample_decodes_to_the_values_it_was_made_from() {
     // value and ages.
     let end = states.last().unwrap();
     assert_eq!(end.lat_deg, Some(lat));
+}
+
+/// The plausibility gates reject nothing a real boat sent: three logs from three
+/// boats (a motor yacht's Zeus plotter, a GoFree multiplexer, pypilot) pass the
+/// shipped limits without one rejection, so a rejection in the loop means a sample
+/// no boat of these could have produced.
+#[test]
+fn real_logs_pass_the_plausibility_gates() {
+    for (name, variation) in [
+        ("bundg_zeus_9.log", None),
+        ("gofree-merrimac.log", None),
+        ("pypilot.log", Some(1.0)),
+    ] {
+        let Some(bytes) = real_log(name) else { return };
+        let cfg = BridgeConfig {
+            magnetic_variation_deg: variation,
+            ..BridgeConfig::defaults()
+        };
+        let (_, states) = replay(&bytes, &cfg);
+        let last = states.last().unwrap();
+        assert_eq!(
+            (last.rejected_samples, last.last_rejected),
+            (0, 0),
+            "{name}: {} samples rejected",
+            last.rejected_samples
+        );
+    }
 }

@@ -49,9 +49,7 @@ pub fn node(prefix: &str, name: &str) -> Result<IpcNode, IpcError> {
     // iceoryx2 warns that no config file was loaded on every start; its defaults are
     // what we want. IOX2_LOG_LEVEL still raises the level.
     set_log_level_from_env_or(LogLevel::Error);
-    let mut config = Config::global_config().clone();
-    config.global.prefix =
-        FileName::new(prefix.as_bytes()).map_err(|e| err(format!("prefix `{prefix}`"), e))?;
+    let config = config_for(prefix)?;
     let node_name = NodeName::new(name).map_err(|e| err(format!("node name `{name}`"), e))?;
     let made = NodeBuilder::new()
         .config(&config)
@@ -60,6 +58,77 @@ pub fn node(prefix: &str, name: &str) -> Result<IpcNode, IpcError> {
         .map_err(|e| err(format!("creating node {name}"), e))?;
     restrict_domain_segment(prefix)?;
     Ok(made)
+}
+
+/// Moves the folder of a run's sockets and service files (iceoryx2's root,
+/// `/tmp/iceoryx2/` by default) elsewhere, e.g. to `$XDG_RUNTIME_DIR/iceoryx2`.
+/// Every process of a run inherits it from the supervisor.
+pub const IPC_ROOT_ENV: &str = "HELMSMAN_IPC_ROOT";
+
+/// iceoryx2's configuration for a run under `prefix`: its defaults, the root
+/// from [`IPC_ROOT_ENV`] if set, and only once that root has been checked.
+fn config_for(prefix: &str) -> Result<Config, IpcError> {
+    let mut config = Config::global_config().clone();
+    if let Some(root) = std::env::var_os(IPC_ROOT_ENV) {
+        use std::os::unix::ffi::OsStrExt;
+        let mut bytes = root.as_bytes().to_vec();
+        if !bytes.ends_with(b"/") {
+            bytes.push(b'/');
+        }
+        let path = <iceoryx2::prelude::Path as SemanticString<_>>::new(&bytes)
+            .map_err(|e| err(format!("{IPC_ROOT_ENV}={}", root.to_string_lossy()), e))?;
+        config.global.set_root_path(&path);
+    }
+    let root = {
+        use std::os::unix::ffi::OsStrExt;
+        std::path::PathBuf::from(std::ffi::OsStr::from_bytes(
+            config.global.root_path().as_bytes(),
+        ))
+    };
+    check_root(&root)?;
+    config.global.prefix =
+        FileName::new(prefix.as_bytes()).map_err(|e| err(format!("prefix `{prefix}`"), e))?;
+    Ok(config)
+}
+
+/// Refuses an IPC root that another user could change: one that is not a plain
+/// folder (a link, a file), belongs to someone else, or is writable by group or
+/// others. Whoever can write there can delete the run's event sockets and so
+/// silence its wake-ups. A root that does not exist yet is iceoryx2's to create
+/// (it makes it 0750).
+fn check_root(root: &std::path::Path) -> Result<(), IpcError> {
+    use std::os::unix::fs::MetadataExt;
+    let what = || format!("the IPC root {}", root.display());
+    let meta = match std::fs::symlink_metadata(root) {
+        Ok(m) => m,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(err(what(), e)),
+    };
+    let me = nix::unistd::geteuid().as_raw();
+    let problem = if meta.file_type().is_symlink() || !meta.is_dir() {
+        Some("is not a folder (a link or a file)".to_string())
+    } else if meta.uid() != me {
+        Some(format!(
+            "belongs to user {}, not to this one ({me})",
+            meta.uid()
+        ))
+    } else if meta.mode() & 0o022 != 0 {
+        Some(format!(
+            "is writable by others (mode {:o})",
+            meta.mode() & 0o7777
+        ))
+    } else {
+        None
+    };
+    match problem {
+        None => Ok(()),
+        Some(p) => Err(err(
+            what(),
+            std::io::Error::other(format!(
+                "{p}: another user could delete this run's sockets. Remove it if it is stale, or set {IPC_ROOT_ENV} to a folder of your own (e.g. {IPC_ROOT_ENV}=$XDG_RUNTIME_DIR/iceoryx2)"
+            )),
+        )),
+    }
 }
 
 /// iceoryx2 creates a domain's management segment world-writable (0666, whatever
@@ -398,9 +467,7 @@ pub fn cleanup_dead_nodes(node: &IpcNode) {
 /// was removed.
 #[allow(unsafe_code)]
 pub fn remove_domain_segment(prefix: &str) -> Result<bool, IpcError> {
-    let mut config = Config::global_config().clone();
-    config.global.prefix =
-        FileName::new(prefix.as_bytes()).map_err(|e| err(format!("prefix `{prefix}`"), e))?;
+    let config = config_for(prefix)?;
     // SAFETY: iceoryx2 requires that no other process uses the same domain. The
     // prefix is unique to one run (pid + clock, see the supervisor) and this is
     // called after all of that run's processes have exited and its nodes dropped.

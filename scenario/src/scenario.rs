@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use control_proc::process::ControllerProcessConfig;
 use control_proc::{ControllerConfig, ControllerKind, ShipFacts};
-use helm_config::{read_toml_with_overrides, Bound, ConfigError, Validator};
+use helm_config::{Bound, ConfigError, Validator};
 use observer_proc::process::ObserverProcessConfig;
 use plant_proc::bridge::{BridgeConfig, BridgeProcessConfig};
 use plant_proc::process::PlantProcessConfig;
@@ -31,6 +31,25 @@ pub struct Scenario {
     pub ship_path: PathBuf,
     /// The bridge's settings, complete, when the plant is the bridge.
     pub bridge: Option<BridgeConfig>,
+    /// What a program should tell its user about how the file was read (tables
+    /// an older file lacked, filled with their documented defaults).
+    pub notices: Vec<String>,
+}
+
+/// Tables added to the format after the first scenarios were written, with their
+/// documented defaults (`scenarios/section-defaults.toml`): an older file that
+/// lacks one still loads, and says so.
+fn later_sections() -> Vec<(&'static str, &'static str)> {
+    let all: &'static str = include_str!("../../scenarios/section-defaults.toml");
+    // The file holds `[control.helm]` and its keys; each table's text is what
+    // follows its header.
+    all.split("\n[")
+        .skip(1)
+        .filter_map(|t| {
+            let (key, body) = t.split_once("]\n")?;
+            Some((key, body))
+        })
+        .collect()
 }
 
 /// The scenario's ship file: relative to the scenario's folder; when it is not
@@ -62,7 +81,17 @@ impl Scenario {
 
     /// Like [`Scenario::load`], with `key=value` overrides applied to the scenario.
     pub fn load_with(path: &Path, overrides: &[String]) -> Result<Scenario, ConfigError> {
-        let file: ScenarioFile = read_toml_with_overrides(path, overrides)?;
+        let (file, filled): (ScenarioFile, _) =
+            helm_config::read_toml_filling(path, overrides, &later_sections())?;
+        let notices = filled
+            .iter()
+            .map(|k| {
+                format!(
+                    "{}: no [{k}] table (the file is older than it); using the defaults in scenarios/section-defaults.toml",
+                    path.display()
+                )
+            })
+            .collect();
         let ship_path = ship_path_of(path, &file.ship)?;
         let ship = Ship::load(&ship_path, &[], file.rudder_variant.as_deref())?;
         validate(path, &file)?;
@@ -128,6 +157,7 @@ impl Scenario {
             control,
             ship_path,
             bridge,
+            notices,
         })
     }
 
@@ -171,6 +201,8 @@ impl Scenario {
             periods,
             start_sequence: 0,
             resumed_state_stamp_ns: None,
+            command_age: Default::default(),
+            safe_rudder_rad: None,
         }
     }
 
@@ -230,6 +262,8 @@ impl Scenario {
             safe_order_rad: self.stale_input_rudder_deg().to_radians(),
             start_sequence: 0,
             resumed_state_stamp_ns: None,
+            command_age: Default::default(),
+            safe_rudder_rad: None,
         })
     }
 

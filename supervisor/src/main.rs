@@ -225,8 +225,18 @@ fn found(path: &Path) -> anyhow::Result<PathBuf> {
     Ok(helm_config::shipped::locate(path)?)
 }
 
-fn main() -> anyhow::Result<()> {
-    match Cli::parse().command {
+/// Errors are one line of causes, `error: what: why`, never Rust's debug form or
+/// a backtrace (`RUST_BACKTRACE` in the environment included): they are for the
+/// person at the terminal. Exit code 1 (README, "Exit codes").
+fn main() {
+    if let Err(e) = dispatch(Cli::parse()) {
+        eprintln!("supervisor: error: {e:#}");
+        std::process::exit(1);
+    }
+}
+
+fn dispatch(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
         Command::Run(opts) => run(opts),
         Command::Campaign(a) => supervisor::campaign::campaign_cmd(&a),
         Command::Scenario(c) => scenario_cmd::scenario_cmd(&c),
@@ -428,6 +438,9 @@ fn simulate_cmd(
     overrides: &[String],
 ) -> anyhow::Result<()> {
     let scn = Scenario::load_with(scenario, overrides)?;
+    for n in &scn.notices {
+        eprintln!("supervisor: notice: {n}");
+    }
     let kinds = controller.kinds();
     let bar = indicatif::ProgressBar::new(1000 * kinds.len() as u64);
     bar.set_style(

@@ -54,6 +54,9 @@ pub fn scenario_cmd(cmd: &ScenarioCmd) -> anyhow::Result<()> {
 /// The checks, and a summary of what the scenario is.
 pub fn check(path: &Path, overrides: &[String]) -> anyhow::Result<String> {
     let s = Scenario::load_with(path, overrides)?;
+    for n in &s.notices {
+        eprintln!("supervisor: notice: {n}");
+    }
     let f = &s.file;
     let plant = match f.plant.map(|p| p.source) {
         Some(scenario::file::PlantSource::Bridge) => "the sensor bridge",

@@ -152,10 +152,10 @@ fn a_controller_deaf_to_stop_and_sigterm_is_killed_by_the_ladder() {
     for kind in ["stop_request", "sigterm", "sigkill"] {
         assert_eq!(events_of(&out, kind).len(), 1, "{kind}: {stderr}");
     }
-    // Killed by a signal (exit code -1), and nothing of the run left running;
-    // the run itself was complete.
+    // Killed by SIGKILL (exit code 128 + 9, as shells report it), and nothing of
+    // the run left running; the run itself was complete.
     let s = common::summary(&out);
-    assert_eq!(s["exit_codes"]["controller"], -1, "{s}");
+    assert_eq!(s["exit_codes"]["controller"], 137, "{s}");
     assert_eq!(s["completed"], true, "{s}");
     assert!(common::processes_of_run(&out).is_empty());
     assert_eq!(the_ship_came_to_no_harm(&out), 100);

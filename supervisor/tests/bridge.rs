@@ -146,3 +146,85 @@ fn cutting_the_heading_stops_the_steering_and_records_a_sensor_fault() {
     let s = common::summary(&out);
     assert!(s["faults"]["sensor_stale"].as_u64().unwrap() >= 2, "{s}");
 }
+
+/// `$...*hh` with the checksum NMEA 0183 asks for: the sentence is well-formed,
+/// only its contents are false.
+fn with_checksum(body: &str) -> String {
+    let sum = body.bytes().fold(0u8, |a, b| a ^ b);
+    format!("${body}*{sum:02X}")
+}
+
+/// A false fix 1,000 km away and one at latitude `-0000.0000`, each with a valid
+/// checksum, in the middle of a real log: the bridge rejects both (a sensor fault
+/// in the events), the ship's position in the trajectory never jumps, and the
+/// steering goes on.
+#[test]
+fn a_false_fix_never_steers_the_ship() {
+    let Some(log) = bundg() else { return };
+    let text = std::fs::read_to_string(&log).unwrap();
+    let mut lines: Vec<String> = Vec::new();
+    let mut injected = 0;
+    for (i, l) in text.lines().enumerate() {
+        lines.push(l.to_string());
+        if i > 170 && injected < 2 && l.starts_with("$GPGGA,") {
+            let f: Vec<&str> = l.split('*').next().unwrap().split(',').collect();
+            let lie = if injected == 0 {
+                // Ten degrees north of the true fix: 1,112 km in no time.
+                format!(
+                    "GPGGA,{},6{},N,{},E,1,12,0.60,-5,M,46.8,M,,",
+                    f[1],
+                    &f[2][1..],
+                    f[4]
+                )
+            } else {
+                format!(
+                    "GPRMC,{},A,-0000.0000,N,{},E,5.9,235.6,200818,1.4,E,A",
+                    f[1], f[4]
+                )
+            };
+            lines.push(with_checksum(&lie));
+            injected += 1;
+        }
+    }
+    assert_eq!(injected, 2);
+    let dir = temp_dir("bridge-false-fix-log");
+    let lying_log = dir.join("two-false-fixes.log");
+    std::fs::write(&lying_log, lines.join("\n") + "\n").unwrap();
+    let (port, rx) = listener();
+    let out = run_bridge("bridge-false-fix", &lying_log, port, "9");
+    let sent = orders(&rx);
+    assert!(sent.len() > 60, "{} orders", sent.len());
+    let traj = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    let mut rows = traj.lines();
+    let header: Vec<&str> = rows.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (x, y) = (col("x_m"), col("y_m"));
+    let positions: Vec<(f64, f64)> = rows
+        .map(|r| {
+            let c: Vec<f64> = r
+                .split(',')
+                .map(|v| v.parse().unwrap_or(f64::NAN))
+                .collect();
+            (c[x], c[y])
+        })
+        .collect();
+    // The boat makes 3 m/s: 0.3 m a period; 30 m allows for GNSS noise.
+    for w in positions.windows(2) {
+        let step = (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1);
+        assert!(step < 30.0, "the position jumped {step} m: {w:?}");
+    }
+    let events = std::fs::read_to_string(out.join("events.jsonl")).unwrap();
+    let rejected: u64 = events
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .filter(|e| e["kind"] == "sensor_rejected")
+        .map(|e| e["count"].as_u64().unwrap())
+        .sum();
+    assert!(rejected >= 2, "{events}");
+    let s = common::summary(&out);
+    assert_eq!(
+        s["faults"]["sensor_rejected"].as_u64(),
+        Some(rejected),
+        "{s}"
+    );
+}

@@ -85,3 +85,80 @@ fn a_management_segment_planted_by_another_user_is_refused() {
     assert_eq!(o.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("owned by user 65534"), "{stderr}");
 }
+
+/// Every entry under `dir`, relative to it.
+fn walk(dir: &std::path::Path) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut todo = vec![dir.to_path_buf()];
+    while let Some(d) = todo.pop() {
+        for e in std::fs::read_dir(&d).unwrap().filter_map(|e| e.ok()) {
+            let p = e.path();
+            out.push(p.strip_prefix(dir).unwrap().display().to_string());
+            if p.is_dir() {
+                todo.push(p);
+            }
+        }
+    }
+    out
+}
+
+/// `supervisor run` under an IPC root made for the test, with its output.
+fn run_under_root(root: &std::path::Path, tag: &str) -> std::process::Output {
+    let out = temp_dir(tag);
+    let bin_dir = std::path::Path::new(env!("CARGO_BIN_EXE_supervisor"))
+        .parent()
+        .unwrap();
+    let child = common::supervisor()
+        .args(["run", "--duration-s", "1", "--bin-dir"])
+        .arg(bin_dir)
+        .arg("--out")
+        .arg(&out)
+        .args(["--prefix", &prefix(tag)])
+        .env("HELMSMAN_IPC_ROOT", root)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    common::watchdog(child, Duration::from_secs(30))
+}
+
+/// An IPC root that others can write to, or that another user owns, is refused
+/// before anything starts, with the folder named and what to do; one of the
+/// user's own with mode 0750 is used.
+#[test]
+fn an_ipc_root_others_can_change_is_refused() {
+    use std::os::unix::fs::PermissionsExt;
+    let base = temp_dir("ipc-roots");
+    let open = base.join("open");
+    std::fs::create_dir_all(&open).unwrap();
+    std::fs::set_permissions(&open, std::fs::Permissions::from_mode(0o777)).unwrap();
+    let o = run_under_root(&open, "rootopen");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains(&format!("the IPC root {}/", open.display()))
+            && stderr.contains("is writable by others (mode 777)")
+            && stderr.contains("HELMSMAN_IPC_ROOT"),
+        "{stderr}"
+    );
+    let own = base.join("own");
+    std::fs::create_dir_all(&own).unwrap();
+    std::fs::set_permissions(&own, std::fs::Permissions::from_mode(0o750)).unwrap();
+    let o = run_under_root(&own, "rootown");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // The run used it (iceoryx2 keeps its two folders there) and left nothing else.
+    let mut left: Vec<String> = walk(&own);
+    left.sort();
+    assert_eq!(left, ["nodes", "services"], "left in the root");
+    let foreign = base.join("foreign");
+    std::fs::create_dir_all(&foreign).unwrap();
+    std::fs::set_permissions(&foreign, std::fs::Permissions::from_mode(0o750)).unwrap();
+    if chown(&foreign, Some(65534), Some(65534)).is_err() {
+        eprintln!("SKIP: not root, cannot make a root that belongs to another user");
+        return;
+    }
+    let o = run_under_root(&foreign, "rootforeign");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("belongs to user 65534"), "{stderr}");
+}

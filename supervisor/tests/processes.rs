@@ -179,7 +179,20 @@ fn a_saturation_fault_puts_the_plant_in_the_safe_state() {
         &out,
         &p,
     );
-    finish_ok(child, Duration::from_secs(60));
+    // Every period ran, but in a safe state: not a success.
+    let o = common::watchdog(child, Duration::from_secs(60));
+    assert_eq!(
+        o.status.code(),
+        Some(6),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.starts_with("NOT COMPLETED, exit 6: ended in a safe state"),
+        "{stdout}"
+    );
+    assert_eq!(common::summary(&out)["stop_reason"]["reason"], "safe_state");
     let events = std::fs::read_to_string(out.join("events.jsonl")).unwrap();
     assert!(
         events.contains("\"saturation_fault\"") && events.contains("\"safe_state\""),
@@ -204,17 +217,7 @@ fn a_saturation_fault_puts_the_plant_in_the_safe_state() {
 
 /// SIGKILL for this run's `binary`, 1.5 s after it has started.
 fn kill_when_running(binary: &str, prefix: &str) {
-    let t = Instant::now();
-    let pid = loop {
-        if let Some(pid) = common::pid_with_arg(binary, prefix) {
-            break pid;
-        }
-        assert!(
-            t.elapsed() < Duration::from_secs(20),
-            "{binary} never started"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    };
+    let pid = common::pid_when_running(binary, prefix);
     std::thread::sleep(Duration::from_millis(1500));
     nix::sys::signal::kill(
         nix::unistd::Pid::from_raw(pid),

@@ -7,6 +7,7 @@ use helm_config::{ConfigError, Validator};
 use serde::{Deserialize, Serialize};
 
 use super::fusion::FusionConfig;
+use super::gate::GateConfig;
 
 /// The defaults, with their units and meaning, as shipped.
 pub const DEFAULTS_TOML: &str = include_str!("../../../scenarios/bridge-defaults.toml");
@@ -70,6 +71,13 @@ pub struct BridgeConfig {
     /// it, the variation last sent by the GNSS (RMC) is used.
     #[serde(default)]
     pub magnetic_variation_deg: Option<f64>,
+    /// The address a `udp:PORT` input listens on: loopback unless the data really
+    /// comes from another machine (then that interface's address, or 0.0.0.0).
+    pub listen_address: String,
+    /// Senders whose datagrams a `udp:PORT` input takes (IP addresses); empty:
+    /// every sender that reaches the listening address.
+    #[serde(default)]
+    pub allowed_senders: Vec<String>,
     /// A line sent after each TCP connect, for servers that talk only when asked
     /// (gpsd: `?WATCH={"enable":true,"nmea":true}`).
     #[serde(default)]
@@ -80,6 +88,9 @@ pub struct BridgeConfig {
     /// Origin longitude (deg).
     #[serde(default)]
     pub origin_lon_deg: Option<f64>,
+    /// What the ship can physically do, against which every sample is judged
+    /// (`[bridge.plausibility]`).
+    pub plausibility: GateConfig,
 }
 
 /// The configuration file of the bridge in a loop (written by the supervisor).
@@ -102,6 +113,12 @@ pub struct BridgeProcessConfig {
     /// The publish stamp state `start_sequence` had before a restart (ns).
     #[serde(default)]
     pub resumed_state_stamp_ns: Option<u64>,
+    /// What the bridge does on its own when commands stop coming.
+    #[serde(default)]
+    pub command_age: crate::process::CommandAgeLimit,
+    /// A safe state in force before a restart: the rudder it orders (rad).
+    #[serde(default)]
+    pub safe_rudder_rad: Option<f64>,
 }
 
 /// Where the sentences come from.
@@ -157,9 +174,7 @@ impl BridgeConfig {
                     path: origin.to_path_buf(),
                     message: e.to_string(),
                 })?;
-        for (k, v) in table.into_iter().flatten() {
-            merged.insert(k.clone(), v.clone());
-        }
+        merge(&mut merged, table.into_iter().flatten());
         let cfg: BridgeConfig =
             merged
                 .try_into()
@@ -199,6 +214,51 @@ impl BridgeConfig {
             ("bridge.yaw_rate_stale_s", self.yaw_rate_stale_s, 600.0),
             ("bridge.rudder_stale_s", self.rudder_stale_s, 600.0),
             ("bridge.yaw_rate_window_s", self.yaw_rate_window_s, 60.0),
+            (
+                "bridge.plausibility.max_speed_mps",
+                self.plausibility.max_speed_mps,
+                100.0,
+            ),
+            (
+                "bridge.plausibility.max_acceleration_mps2",
+                self.plausibility.max_acceleration_mps2,
+                50.0,
+            ),
+            (
+                "bridge.plausibility.max_yaw_rate_dps",
+                self.plausibility.max_yaw_rate_dps,
+                360.0,
+            ),
+            (
+                "bridge.plausibility.max_yaw_acceleration_dps2",
+                self.plausibility.max_yaw_acceleration_dps2,
+                3600.0,
+            ),
+            (
+                "bridge.plausibility.position_allowance_m",
+                self.plausibility.position_allowance_m,
+                10_000.0,
+            ),
+            (
+                "bridge.plausibility.heading_allowance_deg",
+                self.plausibility.heading_allowance_deg,
+                180.0,
+            ),
+            (
+                "bridge.plausibility.course_allowance_deg",
+                self.plausibility.course_allowance_deg,
+                180.0,
+            ),
+            (
+                "bridge.plausibility.speed_allowance_mps",
+                self.plausibility.speed_allowance_mps,
+                100.0,
+            ),
+            (
+                "bridge.plausibility.yaw_rate_allowance_dps",
+                self.plausibility.yaw_rate_allowance_dps,
+                360.0,
+            ),
         ] {
             v.positive(key, value, hi)?;
         }
@@ -236,12 +296,32 @@ impl BridgeConfig {
             ));
         }
         v.positive("bridge.untimed_baud", f64::from(self.untimed_baud), 1.0e7)?;
+        v.positive(
+            "bridge.plausibility.acquire_samples",
+            f64::from(self.plausibility.acquire_samples),
+            100.0,
+        )?;
+        self.validate_addresses(&v)
+    }
+
+    /// Checks the input, the output, the replay speed, the listening address and
+    /// the allowed senders against their forms.
+    fn validate_addresses(&self, v: &Validator) -> Result<(), ConfigError> {
         self.input()
             .map_err(|e| v.expected("bridge.input", &e, &self.input))?;
         self.output()
             .map_err(|e| v.expected("bridge.output", &e, &self.output))?;
         self.speed()
             .map_err(|e| v.expected("bridge.replay_speed", &e, &self.replay_speed))?;
+        self.listen()
+            .map_err(|e| v.expected("bridge.listen_address", &e, &self.listen_address))?;
+        self.senders().map_err(|e| {
+            v.expected(
+                "bridge.allowed_senders",
+                &e,
+                self.allowed_senders.join(", "),
+            )
+        })?;
         Ok(())
     }
 
@@ -267,6 +347,24 @@ impl BridgeConfig {
             "replay" if !rest.is_empty() => Ok(Input::Replay(PathBuf::from(rest))),
             _ => Err(form.to_string()),
         }
+    }
+
+    /// The listening address, parsed.
+    pub fn listen(&self) -> Result<std::net::IpAddr, String> {
+        self.listen_address
+            .parse()
+            .map_err(|_| "an IP address such as 127.0.0.1 or 0.0.0.0".to_string())
+    }
+
+    /// The allowed senders, parsed.
+    pub fn senders(&self) -> Result<Vec<std::net::IpAddr>, String> {
+        self.allowed_senders
+            .iter()
+            .map(|a| {
+                a.parse()
+                    .map_err(|_| format!("IP addresses such as 127.0.0.1 (not {a:?})"))
+            })
+            .collect()
     }
 
     /// The output, parsed.
@@ -314,6 +412,20 @@ impl BridgeConfig {
             min_sog_for_cog_mps: self.min_sog_for_cog_mps,
             magnetic_variation_deg: self.magnetic_variation_deg,
             origin_deg: self.origin_lat_deg.zip(self.origin_lon_deg),
+            gate: self.plausibility,
+        }
+    }
+}
+
+/// `over` on top of `base`, table by table: a scenario's `[bridge.plausibility]`
+/// that sets one key keeps the defaults of the others.
+fn merge<'a>(base: &mut toml::Table, over: impl Iterator<Item = (&'a String, &'a toml::Value)>) {
+    for (k, v) in over {
+        match (base.get_mut(k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o.iter()),
+            _ => {
+                base.insert(k.clone(), v.clone());
+            }
         }
     }
 }

@@ -6,6 +6,7 @@
 use ipc_types::state_flags;
 
 use super::fix::{Fix, Source};
+use super::gate::{AngleRule, Gate, GateConfig, PositionRule, Quantity, ScalarRule, Verdict};
 use super::local_frame::LocalFrame;
 
 /// Age limits and smoothing, from the `[bridge]` table.
@@ -28,8 +29,20 @@ pub struct FusionConfig {
     /// Variation for magnetic headings that carry none (deg, east positive);
     /// without it, the variation last sent by the GNSS (RMC) is used.
     pub magnetic_variation_deg: Option<f64>,
-    /// Origin of the local frame (deg); `None`: the first position received.
+    /// Origin of the local frame (deg); `None`: the first position accepted.
     pub origin_deg: Option<(f64, f64)>,
+    /// What the ship can physically do, against which every sample is judged.
+    pub gate: GateConfig,
+}
+
+/// The gates of the quantities the controller steers on.
+#[derive(Debug, Clone, Copy, Default)]
+struct Gates {
+    position: Gate<(f64, f64)>,
+    heading: Gate<f64>,
+    speed: Gate<f64>,
+    course: Gate<f64>,
+    rate: Gate<f64>,
 }
 
 /// A value with when it was measured and where it came from.
@@ -66,6 +79,11 @@ pub struct Fusion {
     /// (time s, unwrapped heading deg), oldest first, at most [`HISTORY`].
     history: [(f64, f64); HISTORY],
     history_len: usize,
+    gates: Gates,
+    /// Samples rejected as implausible so far.
+    rejected: u64,
+    /// The quantity of the last one ([`Quantity::code`]; 0 if none was).
+    last_rejected: u64,
 }
 
 impl Fusion {
@@ -86,7 +104,24 @@ impl Fusion {
             gnss_variation_deg: None,
             history: [(0.0, 0.0); HISTORY],
             history_len: 0,
+            gates: Gates::default(),
+            rejected: 0,
+            last_rejected: 0,
         }
+    }
+
+    /// Samples rejected as implausible so far, and the last one's quantity code.
+    pub fn rejections(&self) -> (u64, u64) {
+        (self.rejected, self.last_rejected)
+    }
+
+    /// Whether the gate takes `verdict`'s sample; a rejection is counted.
+    fn taken(&mut self, verdict: Verdict, q: Quantity) -> bool {
+        if verdict == Verdict::Reject {
+            self.rejected += 1;
+            self.last_rejected = q.code();
+        }
+        verdict == Verdict::Accept
     }
 
     /// The local frame, once an origin is known.
@@ -94,29 +129,71 @@ impl Fusion {
         self.frame
     }
 
-    /// Takes in what `fix` says, measured at bridge time `t_s`.
+    /// Takes in what `fix` says, measured at bridge time `t_s`: each quantity
+    /// only if its gate finds it plausible.
     pub fn apply(&mut self, t_s: f64, fix: &Fix) {
         let stamp = |v: f64| Stamped {
             value: v,
             at_s: t_s,
             source: fix.source,
         };
+        let (c, g) = (self.cfg, self.cfg.gate);
+        let acquire = g.acquire_samples;
         if let (Some(a), Some(o)) = (fix.lat_deg, fix.lon_deg) {
-            self.frame.get_or_insert(LocalFrame::new(a, o));
-            self.lat = Some(stamp(a));
-            self.lon = Some(stamp(o));
-            if fix.variation_deg.is_some() {
-                self.gnss_variation_deg = fix.variation_deg;
+            let v = self.gates.position.judge(
+                t_s,
+                (a, o),
+                c.position_stale_s,
+                &PositionRule(&g),
+                acquire,
+            );
+            if self.taken(v, Quantity::Position) {
+                self.frame.get_or_insert(LocalFrame::new(a, o));
+                self.lat = Some(stamp(a));
+                self.lon = Some(stamp(o));
+                if fix.variation_deg.is_some() {
+                    self.gnss_variation_deg = fix.variation_deg;
+                }
+            }
+        }
+        if let Some(sog) = fix.sog_mps {
+            let rule = ScalarRule {
+                min: 0.0,
+                max: g.max_speed_mps,
+                rate: g.max_acceleration_mps2,
+                allowance: g.speed_allowance_mps,
+            };
+            let v = self
+                .gates
+                .speed
+                .judge(t_s, sog, c.velocity_stale_s, &rule, acquire);
+            if self.taken(v, Quantity::Speed) {
+                self.sog = Some(stamp(sog));
+            }
+        }
+        if let Some(cog) = fix.cog_deg {
+            self.course_update(stamp(cog));
+        }
+        if let Some(rot) = fix.rot_dps {
+            let rule = ScalarRule {
+                min: -g.max_yaw_rate_dps,
+                max: g.max_yaw_rate_dps,
+                rate: g.max_yaw_acceleration_dps2,
+                allowance: g.yaw_rate_allowance_dps,
+            };
+            let v = self
+                .gates
+                .rate
+                .judge(t_s, rot, c.yaw_rate_stale_s, &rule, acquire);
+            if self.taken(v, Quantity::RateOfTurn) {
+                self.rot = Some(stamp(rot));
             }
         }
         let set = |slot: &mut Option<Stamped>, v: Option<f64>| {
-            if let Some(v) = v {
+            if let Some(v) = v.filter(|v| v.is_finite()) {
                 *slot = Some(stamp(v));
             }
         };
-        set(&mut self.cog, fix.cog_deg);
-        set(&mut self.sog, fix.sog_mps);
-        set(&mut self.rot, fix.rot_dps);
         set(&mut self.rudder, fix.rudder_deg);
         set(&mut self.stw, fix.stw_mps);
         set(&mut self.rudder_order, fix.rudder_order_deg);
@@ -134,6 +211,37 @@ impl Fusion {
         }
     }
 
+    /// A course over ground: gated by the rate of turn while the ship makes way;
+    /// below `min_sog_for_cog_mps` the course is noise, taken as it comes (the
+    /// drift is zero then) and judged afresh once the ship makes way again.
+    fn course_update(&mut self, cog: Stamped) {
+        let slow = self
+            .sog
+            .is_none_or(|s| s.value < self.cfg.min_sog_for_cog_mps);
+        if slow {
+            self.gates.course = Gate::default();
+            if cog.value.is_finite() {
+                self.cog = Some(cog);
+            }
+            return;
+        }
+        let g = self.cfg.gate;
+        let rule = AngleRule {
+            rate_dps: g.max_yaw_rate_dps,
+            allowance_deg: g.course_allowance_deg,
+        };
+        let v = self.gates.course.judge(
+            cog.at_s,
+            cog.value,
+            self.cfg.velocity_stale_s,
+            &rule,
+            g.acquire_samples,
+        );
+        if self.taken(v, Quantity::Course) {
+            self.cog = Some(cog);
+        }
+    }
+
     /// A new heading: a magnetic one is taken only while no true one is fresh.
     fn heading_update(&mut self, h: Stamped, is_true: bool) {
         if let Some((last, last_true)) = self.heading {
@@ -141,6 +249,23 @@ impl Fusion {
             if last_true && !is_true && fresh {
                 return;
             }
+        }
+        let g = self.cfg.gate;
+        let rule = AngleRule {
+            rate_dps: g.max_yaw_rate_dps,
+            allowance_deg: g.heading_allowance_deg,
+        };
+        let v = self.gates.heading.judge(
+            h.at_s,
+            h.value,
+            self.cfg.heading_stale_s,
+            &rule,
+            g.acquire_samples,
+        );
+        if !self.taken(v, Quantity::Heading) {
+            return;
+        }
+        if let Some((last, _)) = self.heading {
             let step = (h.value - last.value + 180.0).rem_euclid(360.0) - 180.0;
             self.heading = Some((
                 Stamped {
@@ -254,6 +379,8 @@ impl Fusion {
             heading_source: heading.map_or(Source::None, |h| h.source),
             yaw_rate_source: rate_source,
             flags,
+            rejected_samples: self.rejected,
+            last_rejected: self.last_rejected,
         }
     }
 
@@ -330,4 +457,8 @@ pub struct FusedState {
     pub yaw_rate_source: Source,
     /// [`state_flags`]: `FROM_SENSORS` and the fresh bits.
     pub flags: u32,
+    /// Samples rejected as implausible so far.
+    pub rejected_samples: u64,
+    /// The quantity of the last of them ([`ipc_types::sensor_rejection`]; 0: none).
+    pub last_rejected: u64,
 }

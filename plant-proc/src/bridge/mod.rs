@@ -6,6 +6,7 @@
 pub mod config;
 pub mod fix;
 pub mod fusion;
+pub mod gate;
 pub mod local_frame;
 pub mod n2k;
 pub mod nmea0183;
@@ -21,6 +22,7 @@ pub use config::{
 };
 pub use fix::{Decoded, Fix, LineCounts, Reject, Source};
 pub use fusion::{FusedState, Fusion, FusionConfig};
+pub use gate::GateConfig;
 pub use local_frame::LocalFrame;
 
 /// The state sample for `fused`. A field never received is 0 with its fresh flag
@@ -51,6 +53,8 @@ pub fn ship_state(fused: &FusedState, sequence: u64, order_rad: f64) -> ShipStat
         // No sway log: the water speed is the log's surge, or the ground speed's.
         u_water_mps: fused.stw_mps.unwrap_or(u),
         v_water_mps: 0.0,
+        rejected_sensor_samples: fused.rejected_samples,
+        last_sensor_rejection: fused.last_rejected,
         ..ShipState::default()
     }
 }

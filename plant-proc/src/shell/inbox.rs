@@ -6,7 +6,7 @@ use std::time::Duration;
 use ipc_types::{
     exit_code, request, service, state_flags, RudderCommand, ShipState, SupervisorRequest,
 };
-use plant_proc::process::Published;
+use plant_proc::process::{CommandAgeAction, CommandAgeLimit, Published};
 use rt_shell::ipc::{IpcError, IpcNode, Receiver, Sender, WaitMode};
 use rt_shell::{monotonic_ns, TimingArgs};
 
@@ -48,15 +48,23 @@ pub struct Book {
     pub lateness_ns: u64,
     /// The supervisor asked to stop.
     pub stop: bool,
-    /// A safe state ordered by the supervisor: the rudder angle from then on (rad).
+    /// A safe state (ordered by the supervisor, or the plant's own at the command
+    /// age limit, or in force before a restart): the rudder angle from then on (rad).
     pub safe: Option<f64>,
+    /// Periods in a row run on a held command.
+    pub held_in_a_row: u32,
+    /// What to do when they reach the limit.
+    pub age: CommandAgeLimit,
 }
 
 impl Book {
-    /// Starts with `order_rad` in force.
-    pub fn new(order_rad: f64) -> Book {
+    /// Starts with `order_rad` in force, `safe` (a safe state from before a
+    /// restart) and the plant's own command age limit.
+    pub fn new(order_rad: f64, safe: Option<f64>, age: CommandAgeLimit) -> Book {
         Book {
             order_rad,
+            safe,
+            age,
             ..Book::default()
         }
     }
@@ -112,6 +120,18 @@ impl Book {
                 self.latency_ns = 0;
                 self.held = true;
             }
+        }
+        self.held_in_a_row = if self.held {
+            self.held_in_a_row.saturating_add(1)
+        } else {
+            0
+        };
+        let limit = self.age.limit_periods;
+        if limit > 0 && self.held_in_a_row >= limit && self.safe.is_none() {
+            self.safe = Some(match self.age.action {
+                CommandAgeAction::Midships => 0.0,
+                CommandAgeAction::Hold => self.order_rad,
+            });
         }
     }
 

@@ -50,7 +50,7 @@ fn plant_loop(
         command_rx,
         req_rx,
     } = links;
-    let mut book = Book::new(cfg.initial.rudder_rad);
+    let mut book = Book::new(cfg.initial.rudder_rad, cfg.safe_rudder_rad, cfg.command_age);
     let mut last = PeriodOutcome::default();
     let mut inbox = Inbox::resuming(cfg.resumed_state_stamp_ns);
     let mut integrate_ns = 0u64;

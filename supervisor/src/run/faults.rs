@@ -16,6 +16,8 @@ pub enum EventKind {
     SaturationFault,
     /// The sensor bridge's state lost a fresh position, heading, velocity or yaw rate.
     SensorStale,
+    /// The sensor bridge rejected samples as implausible (a jump the ship cannot make).
+    SensorRejected,
     /// Deadlines missed in a row up to the limit.
     ConsecutiveMisses,
     /// The plant refused a command.
@@ -45,10 +47,11 @@ pub enum EventKind {
 
 impl EventKind {
     /// Every kind, for the README's table and its test.
-    pub const ALL: [EventKind; 15] = [
+    pub const ALL: [EventKind; 16] = [
         EventKind::DeadlineMiss,
         EventKind::SaturationFault,
         EventKind::SensorStale,
+        EventKind::SensorRejected,
         EventKind::ConsecutiveMisses,
         EventKind::BadCommand,
         EventKind::BadState,
@@ -166,6 +169,8 @@ pub enum Fault {
     Saturation,
     /// A steering input from the sensors went stale.
     SensorStale,
+    /// Sensor samples rejected as implausible by the bridge.
+    SensorRejected,
     /// `--consecutive-miss-limit` misses in a row.
     ConsecutiveMisses,
     /// A command the plant refused.
@@ -179,12 +184,28 @@ pub enum Fault {
 }
 
 impl Fault {
+    /// The fault in words, for messages and the summary.
+    pub fn describe(self) -> String {
+        match self {
+            Fault::DeadlineMiss => "a deadline miss".into(),
+            Fault::Saturation => "a saturation fault".into(),
+            Fault::SensorStale => "stale sensor data".into(),
+            Fault::SensorRejected => "implausible sensor data".into(),
+            Fault::ConsecutiveMisses => "deadlines missed in a row".into(),
+            Fault::BadCommand => "a refused command".into(),
+            Fault::BadState => "a state out of order".into(),
+            Fault::Died(p) => format!("the {} died", p.name()),
+            Fault::Hung(p) => format!("the {} hung", p.name()),
+        }
+    }
+
     /// The event that records it.
     pub fn event_kind(self) -> EventKind {
         match self {
             Fault::DeadlineMiss => EventKind::DeadlineMiss,
             Fault::Saturation => EventKind::SaturationFault,
             Fault::SensorStale => EventKind::SensorStale,
+            Fault::SensorRejected => EventKind::SensorRejected,
             Fault::ConsecutiveMisses => EventKind::ConsecutiveMisses,
             Fault::BadCommand => EventKind::BadCommand,
             Fault::BadState => EventKind::BadState,
@@ -195,7 +216,7 @@ impl Fault {
 }
 
 /// Why a run stopped; each reason has its own exit code.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 #[serde(rename_all = "snake_case", tag = "reason")]
 pub enum StopReason {
     /// Every process finished its run and every period has its row.
@@ -214,6 +235,13 @@ pub enum StopReason {
     Interrupted,
     /// Every process ended, but not every period has a row.
     Incomplete,
+    /// Every period ran, but the plant was in a safe state from ship time
+    /// `since_s` on (NaN: ordered, but no state reported it): the rudder no longer
+    /// followed the controller.
+    SafeState {
+        /// Ship time the plant first reported the safe state (s).
+        since_s: f64,
+    },
 }
 
 impl StopReason {
@@ -224,13 +252,14 @@ impl StopReason {
             StopReason::Policy { .. } => 3,
             StopReason::ProcessFault { .. } => 4,
             StopReason::Incomplete => 5,
+            StopReason::SafeState { .. } => 6,
             StopReason::Interrupted => 130,
         }
     }
 }
 
 /// What to do about a fault.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Decision {
     /// Write it down and carry on.
     Record,
@@ -269,6 +298,7 @@ pub fn decide(fault: Fault, opts: &RunOptions, restarts_used: u32) -> Decision {
         Fault::DeadlineMiss => by_policy(opts.on_deadline_miss),
         Fault::Saturation => by_policy(opts.on_saturation),
         Fault::SensorStale => by_policy(opts.on_sensor_stale),
+        Fault::SensorRejected => by_policy(opts.on_sensor_rejected),
         Fault::ConsecutiveMisses => by_policy(opts.on_consecutive_misses),
         Fault::BadCommand => by_policy(opts.on_bad_command),
         Fault::BadState => by_policy(opts.on_bad_state),
@@ -331,6 +361,7 @@ mod tests {
             StopReason::ProcessFault { fault: f },
             StopReason::Interrupted,
             StopReason::Incomplete,
+            StopReason::SafeState { since_s: 1.0 },
         ]
         .map(StopReason::exit_code);
         let mut unique = codes.to_vec();
@@ -361,18 +392,19 @@ mod tests {
                 EventKind::DeadlineMiss => 0,
                 EventKind::SaturationFault => 1,
                 EventKind::SensorStale => 2,
-                EventKind::ConsecutiveMisses => 3,
-                EventKind::BadCommand => 4,
-                EventKind::BadState => 5,
-                EventKind::Hung => 6,
-                EventKind::Died => 7,
-                EventKind::Interrupted => 8,
-                EventKind::Restart => 9,
-                EventKind::SafeState => 10,
-                EventKind::StopRequest => 11,
-                EventKind::Sigterm => 12,
-                EventKind::Sigkill => 13,
-                EventKind::Exit => 14,
+                EventKind::SensorRejected => 3,
+                EventKind::ConsecutiveMisses => 4,
+                EventKind::BadCommand => 5,
+                EventKind::BadState => 6,
+                EventKind::Hung => 7,
+                EventKind::Died => 8,
+                EventKind::Interrupted => 9,
+                EventKind::Restart => 10,
+                EventKind::SafeState => 11,
+                EventKind::StopRequest => 12,
+                EventKind::Sigterm => 13,
+                EventKind::Sigkill => 14,
+                EventKind::Exit => 15,
             };
             assert_eq!(at, i);
         }

@@ -44,6 +44,13 @@ pub fn binaries(bin_dir: Option<&Path>) -> anyhow::Result<PerProcess<PathBuf>> {
     };
     let paths = PerProcess(Process::ALL.map(|p| dir.join(p.binary())));
     for (_, b) in paths.iter() {
+        if !b.is_file() && bin_dir.is_some() {
+            bail!(
+                "{} not found: --bin-dir {} must hold plant-proc, control-proc and observer-proc",
+                b.display(),
+                dir.display()
+            );
+        }
         if !b.is_file() {
             bail!(
                 "{} not found next to the supervisor: the three process binaries must sit beside it. \
@@ -275,7 +282,10 @@ impl Children {
         for (p, slot) in self.0.iter_mut() {
             if let (Some(child), None) = (&mut slot.child, slot.code) {
                 if let Ok(Some(status)) = child.try_wait() {
-                    let c = status.code().unwrap_or(-1);
+                    // A killed child gets 128 + its signal, as shells report it.
+                    let c = status.code().unwrap_or_else(|| {
+                        128 + std::os::unix::process::ExitStatusExt::signal(&status).unwrap_or(0)
+                    });
                     slot.code = Some(c);
                     ended.push((p, c));
                 }
@@ -309,7 +319,7 @@ impl Children {
         let slot = &mut self.0[p];
         if let (Some(child), None) = (&mut slot.child, slot.code) {
             let _ = child.kill();
-            slot.code = child.wait().ok().and_then(|s| s.code()).or(Some(-9));
+            slot.code = child.wait().ok().and_then(|s| s.code()).or(Some(128 + 9));
         }
     }
 
@@ -327,6 +337,8 @@ pub struct ConfigSource<'a> {
     pub controller: ControllerKind,
     /// Periods in the run.
     pub periods: u64,
+    /// What the plant does on its own when commands stop coming.
+    pub command_age: plant_proc::process::CommandAgeLimit,
 }
 
 impl ConfigSource<'_> {
@@ -335,8 +347,14 @@ impl ConfigSource<'_> {
         let s = self.scenario;
         Ok(match p {
             Process::Plant => match s.bridge_config(self.periods) {
-                Some(b) => toml::to_string(&b)?,
-                None => toml::to_string(&s.plant_config(self.periods))?,
+                Some(b) => toml::to_string(&plant_proc::bridge::BridgeProcessConfig {
+                    command_age: self.command_age,
+                    ..b
+                })?,
+                None => toml::to_string(&plant_proc::process::PlantProcessConfig {
+                    command_age: self.command_age,
+                    ..s.plant_config(self.periods)
+                })?,
             },
             Process::Controller => {
                 toml::to_string(&s.controller_config(self.controller, self.periods))?
@@ -346,8 +364,13 @@ impl ConfigSource<'_> {
     }
 
     /// The configuration of `p` resuming from the last samples it and its peers
-    /// published, as TOML.
-    pub fn resume(&self, p: Process, samples: &Samples) -> anyhow::Result<String> {
+    /// published, as TOML; a plant keeps `safe_rudder_rad`, the safe state in force.
+    pub fn resume(
+        &self,
+        p: Process,
+        samples: &Samples,
+        safe_rudder_rad: Option<f64>,
+    ) -> anyhow::Result<String> {
         let s = self.scenario;
         Ok(match p {
             Process::Plant if s.bridge.is_some() => {
@@ -361,6 +384,8 @@ impl ConfigSource<'_> {
                 if let Some(c) = samples.commands.values().next_back() {
                     cfg.initial_order_rad = c.command_rad;
                 }
+                cfg.command_age = self.command_age;
+                cfg.safe_rudder_rad = safe_rudder_rad;
                 toml::to_string(&cfg)?
             }
             Process::Plant => {
@@ -370,6 +395,8 @@ impl ConfigSource<'_> {
                     cfg.start_sequence = st.sequence;
                     cfg.resumed_state_stamp_ns = Some(st.publish_stamp_ns);
                 }
+                cfg.command_age = self.command_age;
+                cfg.safe_rudder_rad = safe_rudder_rad;
                 toml::to_string(&cfg)?
             }
             Process::Controller => {

@@ -4,6 +4,9 @@
 //! ladder, and writes the run's files.
 //!
 //! - [`options`]: the command line and the policies;
+//! - [`setup`]: the plan, the privileges, the launcher and the output folder's lock;
+//! - [`sweep`]: what dead runs left in `/dev/shm`, removed without ever blocking;
+//! - [`journal`]: records and progress lines, written off the supervising thread;
 //! - [`process`]: the processes as a type;
 //! - [`launch`]: binaries, services, spawning, restart configurations;
 //! - [`watch`]: samples, rows, latencies and health while the loop runs;
@@ -20,106 +23,30 @@ pub mod options;
 pub mod outputs;
 pub mod process;
 pub mod sample_order;
+pub mod setup;
 pub mod state_faults;
 pub mod stop;
 pub mod sweep;
 pub mod watch;
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
-use control_proc::ControllerKind;
 use ipc_types::service;
 use rt_shell::ipc::{node, termination_requested, IpcNode, Receiver, Sender};
-use rt_shell::{monotonic_ns, Schedule};
-use scenario::file::PlantSource;
-use scenario::Scenario;
 
 pub use faults::StopReason;
 pub use options::{Policy, RunOptions, StatusStyle};
 pub use outputs::Summary;
 
 use faults::{decide, Action, Decision, EventKind, Fault};
-use launch::{Children, ConfigSource, Launcher, Privileges};
+use launch::{Children, ConfigSource, Launcher};
 use process::{PerProcess, Process};
 use watch::{Found, Inputs, Rules, Watch};
 
-/// A run's inputs, checked before anything is started.
-struct Plan {
-    scenario: Scenario,
-    controller: ControllerKind,
-    duration_s: f64,
-    periods: u64,
-    control_period_s: f64,
-    period_ms: f64,
-}
-
-/// The wall-clock period (ms): `--period-ms`, or the control period at the
-/// real-time factor (1x for a bridge, which steers a real ship).
-pub fn period_ms(opts: &RunOptions, scenario: &Scenario) -> f64 {
-    let bridge = scenario.plant_source() == PlantSource::Bridge;
-    let factor = opts.realtime_factor.unwrap_or(if bridge {
-        1.0
-    } else {
-        options::DEFAULT_REALTIME_FACTOR
-    });
-    opts.period_ms
-        .unwrap_or(1e3 * scenario.file.timing.control_period_s / factor)
-}
-
-fn plan(opts: &RunOptions) -> anyhow::Result<Plan> {
-    let scenario = Scenario::load_with(&opts.scenario, &opts.overrides)?;
-    let controller = opts.controller.unwrap_or(scenario.file.controller);
-    let duration_s = opts.duration_s.unwrap_or(scenario.file.duration_s);
-    options::check(opts, duration_s)?;
-    let period_ms = period_ms(opts, &scenario);
-    let control_period_s = scenario.file.timing.control_period_s;
-    let bridge = scenario.plant_source() == PlantSource::Bridge;
-    anyhow::ensure!(
-        (0.05..=10_000.0).contains(&period_ms),
-        "--period-ms {period_ms}: expected 0.05 to 10000 ms"
-    );
-    if bridge {
-        // A real ship neither waits for its commands nor runs faster than time.
-        anyhow::ensure!(
-            opts.schedule != Schedule::Lockstep,
-            "{}: [plant] source = \"bridge\" needs --schedule event or time: a real ship does not wait",
-            opts.scenario.display()
-        );
-        anyhow::ensure!(
-            (period_ms - 1e3 * control_period_s).abs() < 1e-9,
-            "{}: with the bridge the period is the scenario's control period ({} ms), not {period_ms} ms",
-            opts.scenario.display(),
-            1e3 * control_period_s
-        );
-    }
-    Ok(Plan {
-        periods: scenario.periods(duration_s),
-        scenario,
-        controller,
-        duration_s,
-        control_period_s,
-        period_ms,
-    })
-}
-
-/// `--rt` asks for SCHED_FIFO 50, pinning, mlockall and a 1 ns timer slack, on top
-/// of the scenario's `[realtime]` table. Not for /dev/cpu_dma_latency = 0: on this
-/// kind of VM (a KVM guest idling through haltpoll) it keeps the vCPUs out of halt,
-/// the host steals them back (290 ms of steal in a 30 s run, none without) and the
-/// loop misses 2-4 times as many deadlines (README, "The --rt tail"). The scenario
-/// can still ask for it (`dma_latency_zero = true`), as on bare metal.
-fn privileges(opts: &RunOptions, scn: &Scenario) -> Privileges {
-    let r = scn.file.realtime;
-    Privileges {
-        fifo_priority: if opts.rt { Some(50) } else { r.fifo_priority },
-        pin: opts.rt || r.pin,
-        mlockall: opts.rt || r.mlockall,
-        dma_latency_zero: r.dma_latency_zero,
-        timer_slack_ns: if opts.rt { Some(1) } else { r.timer_slack_ns },
-    }
-}
+pub use setup::period_ms;
+use setup::{hang_timeout, launcher, lock_out, plan, run_facts, write_config, Plan};
 
 /// A loop being watched: its processes and its ends of the services.
 struct Running<'a> {
@@ -132,7 +59,10 @@ struct Running<'a> {
     requests: Sender<ipc_types::SupervisorRequest>,
     node: IpcNode,
     restarts: u32,
-    safe_ordered: bool,
+    /// The safe state the supervisor ordered, if it did.
+    safe_ordered: Option<faults::SafeState>,
+    /// The ship time the plant first reported a safe state (ordered or its own).
+    safe_since_s: Option<f64>,
     /// Events and rows, written as the run goes.
     journal: Option<journal::Journal>,
 }
@@ -143,21 +73,34 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
     let machine = helm_report::machine::Machine::at_start();
     let out = &opts.out;
     let cfg_dir = out.join("config");
-    for d in [out.clone(), cfg_dir.clone(), out.join("latency")] {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let _lock = lock_out(out)?;
+    for d in [cfg_dir.clone(), out.join("latency")] {
         std::fs::create_dir_all(&d).with_context(|| format!("creating {}", d.display()))?;
     }
     let source = ConfigSource {
         scenario: &plan.scenario,
         controller: plan.controller,
         periods: plan.periods,
+        command_age: options::command_age(opts),
     };
     let mut configs = PerProcess::<PathBuf>::default();
     for p in Process::ALL {
         configs[p] = write_config(&cfg_dir, p.name(), &source.fresh(p)?)?;
     }
     let binaries = launch::binaries(opts.bin_dir.as_deref())?;
-    for dead in sweep::sweep_dead_runs() {
-        eprintln!("supervisor: removed what the dead run {dead} left in /dev/shm");
+    // After the build `cargo run` makes the supervisor do: the summary's CPU use
+    // is the loop's.
+    let cpu_before = outputs::CpuUse::children_so_far();
+    for swept in sweep::sweep_dead_runs() {
+        match swept {
+            sweep::Swept::Cleaned(dead) => {
+                eprintln!("supervisor: removed what the dead run {dead} left in /dev/shm")
+            }
+            sweep::Swept::Skipped(dead, why) => {
+                eprintln!("supervisor: warning: dead run {dead}: {why}")
+            }
+        }
     }
     let prefix = opts.prefix.clone().unwrap_or_else(launch::unique_prefix);
     let node = node(&prefix, "supervisor")?;
@@ -200,31 +143,21 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
         requests,
         node,
         restarts: 0,
-        safe_ordered: false,
+        safe_ordered: None,
+        safe_since_s: None,
         journal: Some(journal::Journal::create(out)?),
     };
     let reason = r.watch(&mut w, &plan)?;
     let reason = r.finish(&mut w, reason, plan.periods);
-    let facts = outputs::RunFacts {
-        scenario: &opts.scenario,
-        scenario_hash: &plan.scenario.hash,
-        controller: plan.controller.name(),
-        schedule: opts.schedule,
-        wait: r.launcher.wait.name(),
-        period_ms: plan.period_ms,
-        control_period_s: plan.control_period_s,
-        periods_planned: plan.periods,
-        rt_requested: {
-            let p = privileges(opts, &plan.scenario);
-            p.fifo_priority.is_some() || p.pin || p.mlockall || p.dma_latency_zero
-        },
-        prefix: &prefix,
-    };
+    let mut facts = run_facts(opts, &plan, r.launcher.wait.name(), &prefix);
+    facts.cpu_before = cpu_before;
+    let status_dropped = r.journal.as_ref().map_or(0, |j| j.status_dropped());
     if let Some(j) = r.journal.take() {
         j.finish(&w)?;
     }
     let exit_codes = r.children.exit_codes().0;
-    let summary = outputs::summary(&facts, &w, reason, exit_codes, machine.at_end());
+    let mut summary = outputs::summary(&facts, &w, reason, exit_codes, machine.at_end());
+    summary.status_lines_dropped = status_dropped;
     outputs::write_all(out, &w, &summary)?;
     let all_exited = r.children.all_exited();
     rt_shell::ipc::cleanup_dead_nodes(&r.node);
@@ -238,41 +171,6 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
     Ok(summary)
 }
 
-/// How this run's processes are started: tick 0 is `--startup-ms` from now.
-fn launcher(
-    opts: &RunOptions,
-    plan: &Plan,
-    binaries: PerProcess<PathBuf>,
-    prefix: &str,
-) -> Launcher {
-    Launcher {
-        binaries,
-        prefix: prefix.to_string(),
-        schedule: opts.schedule,
-        period_ns: (plan.period_ms * 1e6).round() as u64,
-        epoch_ns: monotonic_ns() + opts.startup_ms * 1_000_000,
-        privileges: privileges(opts, &plan.scenario),
-        wait: opts
-            .wait
-            .map_or(plan.scenario.file.realtime.wait, |w| w.choice()),
-        spin_us: plan.scenario.file.realtime.hybrid_spin_us,
-        plant_source: plan.scenario.plant_source(),
-    }
-}
-
-/// How long a process may be silent before it is hung: `--hang-periods` loop
-/// periods, never less than the `--heartbeat-timeout-ms` floor.
-fn hang_timeout(opts: &RunOptions, period_ms: f64) -> Duration {
-    let periods_ms = f64::from(opts.hang_periods) * period_ms;
-    Duration::from_secs_f64(periods_ms.max(opts.heartbeat_timeout_ms as f64) / 1e3)
-}
-
-fn write_config(dir: &Path, name: &str, text: &str) -> anyhow::Result<PathBuf> {
-    let p = dir.join(format!("{name}.toml"));
-    std::fs::write(&p, text).with_context(|| format!("writing {}", p.display()))?;
-    Ok(p)
-}
-
 impl Running<'_> {
     /// Watches until every process has finished or something stops the loop.
     fn watch(&mut self, w: &mut Watch, plan: &Plan) -> anyhow::Result<StopReason> {
@@ -281,10 +179,20 @@ impl Running<'_> {
         let mut last_status = Instant::now();
         let mut last_plain = Instant::now();
         let mut all_finished_at: Option<Instant> = None;
+        // Heartbeats are judged only over time the supervisor itself was awake: one
+        // that was stopped (SIGSTOP, a stalled VM) must not take its own silence
+        // for every process's and restart a healthy plant.
+        let mut last_pass = Instant::now();
+        let mut judged_from = Instant::now();
         loop {
+            if last_pass.elapsed() > heartbeat_timeout / 4 {
+                judged_from = Instant::now();
+            }
+            last_pass = Instant::now();
             self.inputs.states.wait(Duration::from_millis(2));
             w.drain(&self.inputs);
             w.close_interval(false);
+            self.notice_safe_state(w);
             self.find_exits(w);
             if Process::ALL.iter().all(|p| w.health[*p].finished) {
                 // A process that finished its run but does not exit is left to the
@@ -294,7 +202,7 @@ impl Running<'_> {
                     return Ok(StopReason::Finished);
                 }
             }
-            if w.started.elapsed() > grace_startup {
+            if w.started.elapsed() > grace_startup && judged_from.elapsed() > heartbeat_timeout {
                 self.find_hung(w, heartbeat_timeout);
             }
             let mut reason = self.decide_all(w)?;
@@ -315,27 +223,36 @@ impl Running<'_> {
                 if let Some(j) = self.journal.as_mut() {
                     j.sync(w);
                 }
-                match self.opts.status {
-                    StatusStyle::Live => eprint!("\r{}   ", status_text(w, plan)),
+                let line = match self.opts.status {
+                    StatusStyle::Live => Some(format!("\r{}   ", status_text(w, plan))),
                     StatusStyle::Plain
                         if last_plain.elapsed().as_secs_f64() >= self.opts.status_every_s =>
                     {
                         last_plain = Instant::now();
-                        eprintln!("supervisor: {}", status_text(w, plan).trim_start());
+                        Some(format!(
+                            "supervisor: {}\n",
+                            status_text(w, plan).trim_start()
+                        ))
                     }
-                    _ => {}
+                    _ => None,
+                };
+                if let (Some(l), Some(j)) = (line, self.journal.as_mut()) {
+                    j.status(l);
                 }
             }
         }
     }
 
+    /// Exits found: a process that exits 0 has finished its run by its own
+    /// account (the shells exit 0 only at their run's end), even when its last
+    /// heartbeat has not been read yet, which under load it often has not.
     fn find_exits(&mut self, w: &mut Watch) {
         for (p, code) in self.children.poll() {
-            if code != 0 || !w.health[p].finished {
+            if code != 0 {
                 w.found.push(Found {
                     fault: Fault::Died(p),
                     ship_s: w.ship_s(),
-                    detail: format!("exited with code {code} before finishing its run"),
+                    detail: exit_words(code),
                     count: 1,
                 });
             } else {
@@ -372,8 +289,8 @@ impl Running<'_> {
             record(w, &f, decision.action());
             match decision {
                 Decision::Record => {}
-                Decision::SafeState(s) if !self.safe_ordered => {
-                    self.safe_ordered = true;
+                Decision::SafeState(s) if self.safe_ordered.is_none() => {
+                    self.safe_ordered = Some(s);
                     stop::send_request(&self.requests, s.request());
                     w.event(
                         EventKind::SafeState,
@@ -418,7 +335,7 @@ impl Running<'_> {
             Process::Observer => {}
         }
         let attempt = self.restarts;
-        let text = self.source.resume(p, &w.samples)?;
+        let text = self.source.resume(p, &w.samples, self.safe_rudder_rad(w))?;
         let path = write_config(
             &self.cfg_dir,
             &format!("{}-restart{attempt}", p.name()),
@@ -436,10 +353,53 @@ impl Running<'_> {
         Ok(())
     }
 
+    /// The rudder of the safe state in force (rad), for a restarted plant to keep:
+    /// midships, or for a hold the rudder of the last state.
+    fn safe_rudder_rad(&self, w: &Watch) -> Option<f64> {
+        let last = w.samples.states.values().next_back();
+        let own = last.is_some_and(|s| s.flags & ipc_types::state_flags::SAFE_STATE != 0);
+        let hold = match self.safe_ordered {
+            Some(s) => s == faults::SafeState::HoldLast,
+            None if own => {
+                self.source.command_age.action == plant_proc::process::CommandAgeAction::Hold
+            }
+            None => return None,
+        };
+        Some(if hold {
+            last.map_or(0.0, |s| s.rudder_rad)
+        } else {
+            0.0
+        })
+    }
+
+    /// Records the first state that reports a safe state: ordered by the
+    /// supervisor, or the plant's own at its command age limit.
+    fn notice_safe_state(&mut self, w: &mut Watch) {
+        if self.safe_since_s.is_some() {
+            return;
+        }
+        let Some((sequence, t_s)) = w.safe_since() else {
+            return;
+        };
+        self.safe_since_s = Some(t_s);
+        if self.safe_ordered.is_none() {
+            let limit = self.source.command_age.limit_periods;
+            w.event(
+                EventKind::SafeState,
+                Some(Process::Plant),
+                format!(
+                    "the plant went to its own safe state by state {} (ship time {:.1} s) after {limit} periods in a row without a command; commands are ignored from now on",
+                    sequence, t_s
+                ),
+                Action::None,
+            );
+        }
+    }
+
     /// Stops what still runs, takes the last samples, and settles the reason.
     fn finish(&mut self, w: &mut Watch, reason: StopReason, periods: u64) -> StopReason {
-        if self.opts.status == StatusStyle::Live {
-            eprintln!();
+        if let (StatusStyle::Live, Some(j)) = (self.opts.status, self.journal.as_mut()) {
+            j.status("\n".into());
         }
         stop::stop_ladder(w, &mut self.children, &self.requests);
         w.drain(&self.inputs);
@@ -451,7 +411,14 @@ impl Running<'_> {
         w.resolve_missed_at_end();
         w.assemble(true);
         w.close_interval(true);
-        if reason == StopReason::Finished && w.samples.rows.len() as u64 != periods {
+        self.notice_safe_state(w);
+        if reason != StopReason::Finished {
+            reason
+        } else if let Some(since_s) = self.safe_since_s.or(self.safe_ordered.map(|_| f64::NAN)) {
+            // The rudder stopped following the controller: not a success, however
+            // many periods ran.
+            StopReason::SafeState { since_s }
+        } else if w.samples.rows.len() as u64 != periods {
             StopReason::Incomplete
         } else {
             reason
@@ -459,9 +426,21 @@ impl Running<'_> {
     }
 }
 
+/// A process's exit in words: its code, or the signal that killed it.
+fn exit_words(code: i32) -> String {
+    // `Children::poll` gives a killed child 128 + its signal, as shells do.
+    match nix::sys::signal::Signal::try_from(code - 128) {
+        Ok(sig) if code > 128 => format!("killed by {sig} before finishing its run"),
+        _ => format!("exited with code {code} before finishing its run"),
+    }
+}
+
 fn record(w: &mut Watch, f: &Found, action: Action) {
     let process = match f.fault {
-        Fault::DeadlineMiss | Fault::SensorStale | Fault::ConsecutiveMisses => Some(Process::Plant),
+        Fault::DeadlineMiss
+        | Fault::SensorStale
+        | Fault::SensorRejected
+        | Fault::ConsecutiveMisses => Some(Process::Plant),
         Fault::Saturation | Fault::BadCommand => Some(Process::Controller),
         Fault::BadState => Some(Process::Plant),
         Fault::Died(p) | Fault::Hung(p) => Some(p),

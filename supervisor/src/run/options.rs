@@ -89,6 +89,10 @@ pub struct RunOptions {
     /// controller already orders its stale-input rudder meanwhile).
     #[arg(long, value_enum, default_value_t = Policy::Record)]
     pub on_sensor_stale: Policy,
+    /// What to do when the sensor bridge rejects samples as implausible (it has
+    /// already dropped them: the controller never sees them).
+    #[arg(long, value_enum, default_value_t = Policy::Record)]
+    pub on_sensor_rejected: Policy,
     /// Restart a dead or hung process up to this many times in a run (0 = stop the
     /// loop instead). The restarted process resumes from the state in the samples.
     #[arg(long, default_value_t = 0)]
@@ -165,6 +169,21 @@ pub fn check(o: &RunOptions, duration_s: f64) -> anyhow::Result<()> {
         "periods",
     )?;
     Ok(())
+}
+
+/// What the plant does on its own when commands stop coming: the supervisor's
+/// consecutive-miss limit and its policy, so plant and supervisor agree; a policy
+/// that only records or stops still leaves the plant its midships (it must do
+/// something while nobody else can).
+pub fn command_age(o: &RunOptions) -> plant_proc::process::CommandAgeLimit {
+    use plant_proc::process::{CommandAgeAction, CommandAgeLimit};
+    CommandAgeLimit {
+        limit_periods: o.consecutive_miss_limit,
+        action: match o.on_consecutive_misses {
+            Policy::SafeHold => CommandAgeAction::Hold,
+            Policy::SafeMidships | Policy::Stop | Policy::Record => CommandAgeAction::Midships,
+        },
+    }
 }
 
 /// Ship seconds per wall second of a simulated run when `--realtime-factor` is not

@@ -69,6 +69,9 @@ pub struct Summary {
     pub exit_codes: BTreeMap<&'static str, Option<i32>>,
     /// iceoryx2 prefix of the run.
     pub prefix: String,
+    /// Progress lines dropped because stderr did not take them (a stopped
+    /// terminal, an unread pipe): supervision never waits for them.
+    pub status_lines_dropped: u64,
 }
 
 /// Real-time privileges.
@@ -116,10 +119,13 @@ pub struct RunFacts<'a> {
     pub rt_requested: bool,
     /// The run's prefix.
     pub prefix: &'a str,
+    /// The CPU time of the children reaped before the loop (s, user and system).
+    pub cpu_before: (f64, f64),
 }
 
 /// CPU time of the loop's processes, from getrusage(RUSAGE_CHILDREN) once they
-/// have been reaped: what a wait strategy costs.
+/// have been reaped, less what the children reaped before the loop started used
+/// (the `cargo build` of `cargo run`): what a wait strategy costs.
 #[derive(Debug, Clone, Copy, Default, Serialize)]
 pub struct CpuUse {
     /// User time (s).
@@ -131,14 +137,21 @@ pub struct CpuUse {
 }
 
 impl CpuUse {
-    /// The reaped children's CPU time over `wall_s`.
-    pub fn of_children(wall_s: f64) -> Self {
+    /// User and system time (s) of every child reaped so far.
+    pub fn children_so_far() -> (f64, f64) {
         use nix::sys::resource::{getrusage, UsageWho};
         let Ok(u) = getrusage(UsageWho::RUSAGE_CHILDREN) else {
-            return CpuUse::default();
+            return (0.0, 0.0);
         };
         let secs = |t: nix::sys::time::TimeVal| t.tv_sec() as f64 + t.tv_usec() as f64 * 1e-6;
-        let (user_s, system_s) = (secs(u.user_time()), secs(u.system_time()));
+        (secs(u.user_time()), secs(u.system_time()))
+    }
+
+    /// The CPU time of the children reaped since `before` ([`Self::children_so_far`])
+    /// over `wall_s`.
+    pub fn of_children_since(before: (f64, f64), wall_s: f64) -> Self {
+        let (u, s) = Self::children_so_far();
+        let (user_s, system_s) = ((u - before.0).max(0.0), (s - before.1).max(0.0));
         CpuUse {
             user_s,
             system_s,
@@ -156,6 +169,8 @@ pub struct FaultCounts {
     pub saturation: usize,
     /// Times a steering input from the sensors went stale.
     pub sensor_stale: usize,
+    /// Sensor samples the bridge rejected as implausible.
+    pub sensor_rejected: usize,
     /// Times the misses in a row reached `--consecutive-miss-limit`.
     pub consecutive_misses: usize,
     /// Commands the plant refused.
@@ -182,6 +197,7 @@ impl FaultCounts {
                 EventKind::DeadlineMiss => &mut c.deadline_miss_events,
                 EventKind::SaturationFault => &mut c.saturation,
                 EventKind::SensorStale => &mut c.sensor_stale,
+                EventKind::SensorRejected => &mut c.sensor_rejected,
                 EventKind::ConsecutiveMisses => &mut c.consecutive_misses,
                 EventKind::BadCommand => &mut c.bad_commands,
                 EventKind::BadState => &mut c.bad_states,
@@ -197,7 +213,9 @@ impl FaultCounts {
             };
             // One event may stand for several refused commands or bad states.
             *slot += match e.kind {
-                EventKind::BadCommand | EventKind::BadState => e.count as usize,
+                EventKind::BadCommand | EventKind::BadState | EventKind::SensorRejected => {
+                    e.count as usize
+                }
                 _ => 1,
             };
         }
@@ -257,8 +275,9 @@ pub fn summary(
             .map(|(p, c)| (p.name(), c))
             .collect(),
         machine,
-        cpu: CpuUse::of_children(w.wall_s()),
+        cpu: CpuUse::of_children_since(f.cpu_before, w.wall_s()),
         prefix: f.prefix.to_string(),
+        status_lines_dropped: 0,
     }
 }
 
@@ -312,8 +331,18 @@ pub fn table(s: &Summary) -> String {
     for (name, p) in s.latency.iter().filter_map(|(n, p)| Some((n, p.as_ref()?))) {
         t.row(std::iter::once(name.to_string()).chain(p.values.cells()));
     }
+    // A run that did not succeed says so before anything else.
+    let headline = if s.completed {
+        String::new()
+    } else {
+        format!(
+            "NOT COMPLETED, exit {}: {}\n",
+            s.stop_reason.exit_code(),
+            reason_words(s.stop_reason)
+        )
+    };
     format!(
-        "Loop: {} on {} ({} schedule, {} wait), {:.2} ms period = {:.0}x real time\n  periods {} of {}, {status}; the processes kept {:.2} cores busy\n  deadline misses {} (in the loop histogram: {} at their late arrival, {} never arrived, at their hold time)\n  faults: saturation {}, sensor {}, bad commands {}, bad states {} (states lost {}), process {} (died {}, hung {}), restarts {}, safe states {}\n  real-time: requested {}, in force {:?}\n{}\n  wall time {:.1} s",
+        "{headline}Loop: {} on {} ({} schedule, {} wait), {:.2} ms period = {:.0}x real time\n  periods {} of {}, {status}; the processes kept {:.2} cores busy\n  deadline misses {} (in the loop histogram: {} at their late arrival, {} never arrived, at their hold time)\n  faults: saturation {}, sensor stale {}, sensor rejected {}, bad commands {}, bad states {} (states lost {}), process {} (died {}, hung {}), restarts {}, safe states {}\n  real-time: requested {}, in force: {}\n{}\n  wall time {:.1} s",
         s.controller,
         s.scenario.display(),
         format!("{:?}", s.schedule).to_lowercase(),
@@ -328,6 +357,7 @@ pub fn table(s: &Summary) -> String {
         s.missed_periods.never_arrived,
         s.faults.saturation,
         s.faults.sensor_stale,
+        s.faults.sensor_rejected,
         s.faults.bad_commands,
         s.faults.bad_states,
         s.lost_states,
@@ -337,7 +367,15 @@ pub fn table(s: &Summary) -> String {
         s.faults.restarts,
         s.faults.safe_states,
         s.realtime.requested,
-        s.realtime.in_force,
+        s.realtime
+            .in_force
+            .iter()
+            .map(|(p, r)| format!(
+                "{p} {}",
+                if r.is_empty() { "none".into() } else { r.join("+") }
+            ))
+            .collect::<Vec<_>>()
+            .join(", "),
         t.text(),
         s.wall_s
     )
@@ -346,9 +384,17 @@ pub fn table(s: &Summary) -> String {
 fn reason_words(r: StopReason) -> String {
     match r {
         StopReason::Finished => "finished".into(),
-        StopReason::Policy { fault } => format!("stopped by policy on {fault:?}"),
-        StopReason::ProcessFault { fault } => format!("process fault: {fault:?}"),
+        StopReason::Policy { fault } => format!("stopped by policy on {}", fault.describe()),
+        StopReason::ProcessFault { fault } => {
+            format!("process fault: {}, and no restart was left", fault.describe())
+        }
         StopReason::Interrupted => "interrupted".into(),
         StopReason::Incomplete => "incomplete: some periods have no row".into(),
+        StopReason::SafeState { since_s } if since_s.is_finite() => format!(
+            "ended in a safe state: from {since_s:.1} s of ship time the rudder no longer followed the controller"
+        ),
+        StopReason::SafeState { .. } => {
+            "ended in a safe state: the rudder no longer followed the controller".into()
+        }
     }
 }

@@ -2,7 +2,7 @@
 //! the plant's restarts), misses in a row, commands the plant refused, and the
 //! sensors' stale steering inputs.
 
-use ipc_types::{rejection, state_flags, ShipState};
+use ipc_types::{rejection, sensor_rejection, state_flags, ShipState};
 
 use crate::run::faults::Fault;
 use crate::run::watch::Found;
@@ -44,10 +44,14 @@ pub struct StateFaults {
     misses: RestartTally,
     /// Commands the plant has refused, over all its restarts.
     rejected: RestartTally,
+    /// Sensor samples the bridge has rejected, over all its restarts.
+    sensor_rejected: RestartTally,
     /// Periods in a row run on a held command.
     held_in_a_row: u32,
     /// The steering inputs the sensors' state lacks, all reported.
     sensor_stale: u32,
+    /// The first state that reported a safe state: its sequence and ship time.
+    safe_since: Option<(u64, f64)>,
     /// Misses in a row that make a fault (0: never).
     consecutive_miss_limit: u32,
     /// Control period in ship time (s), for the messages.
@@ -60,8 +64,10 @@ impl StateFaults {
         StateFaults {
             misses: RestartTally::default(),
             rejected: RestartTally::default(),
+            sensor_rejected: RestartTally::default(),
             held_in_a_row: 0,
             sensor_stale: 0,
+            safe_since: None,
             consecutive_miss_limit,
             control_period_s,
         }
@@ -76,14 +82,42 @@ impl StateFaults {
     pub fn plant_restarted(&mut self) {
         self.misses.restarted();
         self.rejected.restarted();
+        self.sensor_rejected.restarted();
+    }
+
+    /// The first state that reported a safe state (sequence, ship time s).
+    pub fn safe_since(&self) -> Option<(u64, f64)> {
+        self.safe_since
     }
 
     /// Adds the faults state `s` reports to `found`.
     pub fn check(&mut self, s: &ShipState, found: &mut Vec<Found>) {
+        if s.flags & state_flags::SAFE_STATE != 0 && self.safe_since.is_none() {
+            self.safe_since = Some((s.sequence, s.t_s));
+        }
         self.deadline_misses(s, found);
         self.sensors(s, found);
         self.misses_in_a_row(s, found);
         self.rejected_commands(s, found);
+        self.rejected_sensor_samples(s, found);
+    }
+
+    /// The samples the bridge rejected since the last state, as one fault.
+    fn rejected_sensor_samples(&mut self, s: &ShipState, found: &mut Vec<Found>) {
+        let n = self.sensor_rejected.update(s.rejected_sensor_samples);
+        if n == 0 {
+            return;
+        }
+        found.push(Found {
+            fault: Fault::SensorRejected,
+            ship_s: Some(s.t_s),
+            detail: format!(
+                "the bridge rejected {n} implausible sensor sample(s) before state {} (the last {}): not taken, the ship is steered on what it can have done",
+                s.sequence,
+                sensor_rejection::describe(s.last_sensor_rejection)
+            ),
+            count: n,
+        });
     }
 
     /// The commands the plant refused since the last state, as one fault (a

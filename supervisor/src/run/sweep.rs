@@ -66,27 +66,96 @@ fn prefix_in_use(prefix: &str) -> bool {
         .any(|(_, args)| args.iter().any(|a| a == prefix))
 }
 
+/// What the sweep did with one dead run's prefix.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Swept {
+    /// Its iceoryx2 state was removed.
+    Cleaned(String),
+    /// It was left alone, and why.
+    Skipped(String, String),
+}
+
+/// How long the sweep waits for iceoryx2 to clean one dead run: a segment that
+/// passed the checks but still does not answer is given up on, never waited for.
+const SWEEP_WAIT: std::time::Duration = std::time::Duration::from_secs(2);
+
 /// Removes what supervisors that died (`kill -9`, a crash) left behind: the
 /// iceoryx2 state of every automatic prefix whose supervisor is gone and whose
-/// processes are all gone too (they end with it: `PR_SET_PDEATHSIG`). Returns the
-/// prefixes cleaned.
-pub fn sweep_dead_runs() -> Vec<String> {
-    let prefixes = auto_prefixes();
-    let mut cleaned = Vec::new();
-    for (prefix, pid) in prefixes {
+/// processes are all gone too (they end with it: `PR_SET_PDEATHSIG`). It never
+/// blocks: a prefix whose files are not plain, non-empty files of this user is
+/// left alone without being opened (an empty or foreign management segment made
+/// iceoryx2 wait for ever), and the cleaning itself runs on a thread given
+/// [`SWEEP_WAIT`]. Returns what it did with each prefix.
+pub fn sweep_dead_runs() -> Vec<Swept> {
+    let mut done = Vec::new();
+    for (prefix, pid) in auto_prefixes() {
         let alive = nix::sys::signal::kill(nix::unistd::Pid::from_raw(pid), None).is_ok();
         if alive || prefix_in_use(&prefix) {
             continue;
         }
-        if let Ok(n) = rt_shell::ipc::node(&prefix, "sweeper") {
-            rt_shell::ipc::cleanup_dead_nodes(&n);
+        if let Some(why) = unsafe_files(&prefix) {
+            done.push(Swept::Skipped(prefix, why));
+            continue;
         }
-        match rt_shell::ipc::remove_domain_segment(&prefix) {
-            Ok(_) => cleaned.push(prefix),
-            Err(e) => eprintln!("supervisor: warning: cleaning dead run {prefix}: {e}"),
-        }
+        let (tx, rx) = std::sync::mpsc::channel();
+        let p = prefix.clone();
+        let started = std::thread::Builder::new()
+            .name("sweep".into())
+            .spawn(move || {
+                if let Ok(n) = rt_shell::ipc::node(&p, "sweeper") {
+                    rt_shell::ipc::cleanup_dead_nodes(&n);
+                }
+                let _ = tx.send(rt_shell::ipc::remove_domain_segment(&p));
+            });
+        let outcome = match started.map(|_| rx.recv_timeout(SWEEP_WAIT)) {
+            Ok(Ok(Ok(_))) => Swept::Cleaned(prefix),
+            Ok(Ok(Err(e))) => Swept::Skipped(prefix, e.to_string()),
+            Ok(Err(_)) => Swept::Skipped(
+                prefix,
+                format!(
+                    "iceoryx2 did not answer within {} s; left as it is",
+                    SWEEP_WAIT.as_secs()
+                ),
+            ),
+            Err(e) => Swept::Skipped(prefix, format!("no thread for it: {e}")),
+        };
+        done.push(outcome);
     }
-    cleaned
+    done
+}
+
+/// Why the files of `prefix` in `/dev/shm` must not be handed to iceoryx2: one
+/// that is a link or not a plain file, belongs to another user (anyone can create
+/// a file of a dead run's name), or is empty (iceoryx2 waits for ever for an empty
+/// segment to be initialised). `None`: they look like what a dead run leaves. Age
+/// is no test: a run killed a moment ago has segments its processes touched as
+/// they ended, and a live run's segment is as old as the run.
+fn unsafe_files(prefix: &str) -> Option<String> {
+    use std::os::unix::fs::MetadataExt;
+    let me = nix::unistd::geteuid().as_raw();
+    let dir = std::fs::read_dir("/dev/shm").ok()?;
+    for e in dir.filter_map(|e| e.ok()) {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if !name.starts_with(prefix) {
+            continue;
+        }
+        let Ok(m) = std::fs::symlink_metadata(e.path()) else {
+            continue;
+        };
+        let why = if !m.file_type().is_file() {
+            "is not a plain file".to_string()
+        } else if m.uid() != me {
+            format!("belongs to user {}, not this one", m.uid())
+        } else if m.len() == 0 {
+            "is empty".to_string()
+        } else {
+            continue;
+        };
+        return Some(format!(
+            "/dev/shm/{name} {why}; left alone (remove it by hand if no run of yours uses it)"
+        ));
+    }
+    None
 }
 
 #[cfg(test)]

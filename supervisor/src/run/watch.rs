@@ -251,6 +251,11 @@ impl Watch {
         self.state_faults.misses()
     }
 
+    /// The first state that reported a safe state (sequence, ship time s).
+    pub fn safe_since(&self) -> Option<(u64, f64)> {
+        self.state_faults.safe_since()
+    }
+
     /// Every period enters the loop histogram once: on time, at its command's
     /// arrival; a missed one when its late command arrives, or, if it never does,
     /// at its hold time (state k's publish to the tick from which the plant had a
@@ -373,14 +378,32 @@ impl Watch {
     /// answered it and state k+1 (for the period's rate limit). A step without its
     /// own command (a deadline miss, or a step the time schedule skipped) gets the
     /// command that was in force, once a later command or the end of the run
-    /// (`finished`) shows it will not come.
+    /// (`finished`) shows it will not come. States the supervisor never received
+    /// (its buffer overflowed while it was starved) leave a gap: the rows after it
+    /// are assembled all the same, the gap shows in the times and in the
+    /// `bad_state` event that counts the states lost, and the rows are fewer than
+    /// the periods (the run is then incomplete).
     pub fn assemble(&mut self, finished: bool) {
         let s = &mut self.samples;
         loop {
             let k = s.next_row;
-            let (Some(state), Some(next)) = (s.states.get(&k), s.states.get(&(k + 1))) else {
-                break;
+            let Some(state) = s.states.get(&k) else {
+                // Lost for good once a later state has arrived (they come in order).
+                match s.states.range(k + 1..).next() {
+                    Some((&later, _)) => {
+                        s.next_row = later;
+                        continue;
+                    }
+                    None => break,
+                }
             };
+            let next = s.states.get(&(k + 1));
+            // Row k needs state k+1, unless k+1 was lost and a later one came; the
+            // last state of the run has no row of its own.
+            let next_lost = next.is_none() && s.states.range(k + 2..).next().is_some();
+            if next.is_none() && !next_lost {
+                break;
+            }
             let command = match s.commands.get(&k) {
                 Some(c) => *c,
                 None => {
@@ -391,7 +414,9 @@ impl Watch {
                     s.in_force.unwrap_or_else(|| held_before_any_command(state))
                 }
             };
-            let rate_limited = next.flags & state_flags::RUDDER_RATE_LIMITED != 0;
+            // Without state k+1 the period's rate limit is not known: not flagged.
+            let rate_limited =
+                next.is_some_and(|n| n.flags & state_flags::RUDDER_RATE_LIMITED != 0);
             let row = assemble_row(
                 state,
                 &command,
@@ -454,6 +479,33 @@ mod tests {
             state_sequence: k,
             ..RudderCommand::default()
         }
+    }
+
+    /// States 3 and 4 never reached the supervisor (its buffer overflowed): the
+    /// rows go on after the gap instead of stopping at it for the rest of the run.
+    #[test]
+    fn rows_go_on_after_states_the_supervisor_lost() {
+        let mut w = watch();
+        for k in [0, 1, 2, 5, 6, 7, 8] {
+            w.take_state(state(k, false, 100_000));
+            w.take_command(command(k));
+        }
+        w.assemble(false);
+        let times: Vec<f64> = w
+            .samples
+            .rows
+            .iter()
+            .map(|r| (r.t_s * 10.0).round())
+            .collect();
+        assert_eq!(times, [0.0, 1.0, 2.0, 5.0, 6.0, 7.0]);
+        assert_eq!(w.order.lost_states(), 2);
+        assert!(w
+            .found
+            .iter()
+            .any(|f| f.fault == Fault::BadState && f.detail.contains("2 state(s) never seen")));
+        // The last state has no row of its own, at the end as before.
+        w.assemble(true);
+        assert_eq!(w.samples.rows.len(), 6);
     }
 
     #[test]

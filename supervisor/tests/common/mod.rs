@@ -156,6 +156,22 @@ pub fn pid_with_arg(binary: &str, arg: &str) -> Option<i32> {
     })
 }
 
+/// The pid of this run's `binary` (the process given `prefix` as an argument)
+/// once it runs, waiting for it at most 20 s.
+pub fn pid_when_running(binary: &str, prefix: &str) -> i32 {
+    let t = Instant::now();
+    loop {
+        if let Some(pid) = pid_with_arg(binary, prefix) {
+            return pid;
+        }
+        assert!(
+            t.elapsed() < Duration::from_secs(20),
+            "{binary} never started"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
 /// The recorded NMEA log `name` (`HELMSMAN_NMEA_DIR`, or `../shared/data/nmea`
 /// beside the project), or `None` after saying plainly that `what` is not tested.
 pub fn nmea_log(name: &str, what: &str) -> Option<PathBuf> {

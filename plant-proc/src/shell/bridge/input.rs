@@ -16,6 +16,10 @@ use rt_shell::{monotonic_ns, sleep_until_ns};
 
 /// How long a blocking read waits before it looks at the stop flag.
 const POLL: Duration = Duration::from_millis(200);
+/// The longest line read from a stream (bytes, newline included): NMEA 0183 allows
+/// 82 characters, and a canboat line of the largest fast packet (223 data bytes at
+/// three characters each, after its time, priority, PGN and addresses) under 800.
+pub const MAX_LINE_BYTES: usize = 1024;
 /// Wait before reconnecting a TCP or serial source that went away.
 const RECONNECT: Duration = Duration::from_secs(1);
 
@@ -29,6 +33,7 @@ pub type Stamped = (f64, Fix);
 pub struct SharedCounts {
     lines: Mutex<LineCounts>,
     dropped: AtomicU64,
+    foreign: AtomicU64,
 }
 
 impl SharedCounts {
@@ -44,6 +49,11 @@ impl SharedCounts {
     /// Fixes dropped because the loop did not take them in time.
     pub fn dropped(&self) -> u64 {
         self.dropped.load(Ordering::Relaxed)
+    }
+
+    /// Datagrams dropped because their sender is not in `allowed_senders`.
+    pub fn foreign(&self) -> u64 {
+        self.foreign.load(Ordering::Relaxed)
     }
 
     /// The counts so far.
@@ -154,14 +164,21 @@ impl Reader {
         }
     }
 
+    /// Datagrams on `listen_address:port`; those from a sender not allowed are
+    /// dropped and counted.
     fn udp(&mut self, port: u16) -> std::io::Result<()> {
-        let sock = UdpSocket::bind(("0.0.0.0", port))?;
+        let address = self.cfg.listen().map_err(std::io::Error::other)?;
+        let allowed = self.cfg.senders().map_err(std::io::Error::other)?;
+        let sock = UdpSocket::bind((address, port))?;
         sock.set_read_timeout(Some(POLL))?;
         let mut buf = [0u8; 65_536];
         while !self.stopped() {
-            match sock.recv(&mut buf) {
+            match sock.recv_from(&mut buf) {
+                Ok((_, from)) if !allowed.is_empty() && !allowed.contains(&from.ip()) => {
+                    self.counts.foreign.fetch_add(1, Ordering::Relaxed);
+                }
                 // A datagram may carry several sentences.
-                Ok(n) => buf[..n]
+                Ok((n, _)) => buf[..n]
                     .split(|b| *b == b'\n')
                     .filter(|l| !l.is_empty())
                     .for_each(|l| self.line(l)),
@@ -199,19 +216,41 @@ impl Reader {
         Ok(())
     }
 
+    /// Reads lines until the stream ends, each at most [`MAX_LINE_BYTES`]: a
+    /// longer one (a stream without newlines, a hostile sender) is cut, skipped up
+    /// to its newline and counted as too long, so memory stays bounded whatever
+    /// comes in.
     fn lines(&mut self, mut r: impl BufRead) {
-        let mut line = Vec::with_capacity(256);
+        let mut line = Vec::with_capacity(MAX_LINE_BYTES);
+        let mut overlong = false;
         while !self.stopped() {
-            match r.read_until(b'\n', &mut line) {
-                Ok(0) => return,
-                Ok(_) if line.ends_with(b"\n") => {
-                    self.line(&line);
-                    line.clear();
-                }
+            let chunk = match r.fill_buf() {
+                Ok([]) => return,
+                Ok(c) => c,
                 // A partial line before a timeout: keep it and read on.
-                Ok(_) => {}
-                Err(e) if is_timeout(&e) => {}
+                Err(e) if is_timeout(&e) => continue,
                 Err(_) => return,
+            };
+            let (part, ends) = match chunk.iter().position(|b| *b == b'\n') {
+                Some(i) => (&chunk[..=i], true),
+                None => (chunk, false),
+            };
+            let used = part.len();
+            if !overlong && line.len() + used <= MAX_LINE_BYTES {
+                line.extend_from_slice(part);
+            } else if !overlong {
+                overlong = true;
+                line.clear();
+            }
+            r.consume(used);
+            if ends {
+                if overlong {
+                    self.counts.add(&Err(Reject::TooLong));
+                } else {
+                    self.line(&line);
+                }
+                line.clear();
+                overlong = false;
             }
         }
     }

@@ -66,9 +66,10 @@ pub fn run(common: &CommonArgs, timing: &TimingArgs) -> Result<i32, StartupError
     let _ = inp.handle.join();
     let counts = inp.counts.snapshot();
     eprintln!(
-        "plant-proc bridge: input {}: {counts}; {} fixes dropped",
+        "plant-proc bridge: input {}: {counts}; {} fixes dropped; {} datagrams from senders not allowed",
         cfg.bridge.input,
-        inp.counts.dropped()
+        inp.counts.dropped(),
+        inp.counts.foreign()
     );
     if let Some(o) = out {
         o.stop.store(true, std::sync::atomic::Ordering::Relaxed);
@@ -102,7 +103,11 @@ impl Loop<'_> {
             req_rx,
         } = self.links;
         let timing = self.timing;
-        let mut book = Book::new(self.cfg.initial_order_rad);
+        let mut book = Book::new(
+            self.cfg.initial_order_rad,
+            self.cfg.safe_rudder_rad,
+            self.cfg.command_age,
+        );
         let mut inbox = Inbox::resuming(self.cfg.resumed_state_stamp_ns);
         book.lateness_ns = sleep_until_ns(timing.epoch_ns);
         for k in self.cfg.start_sequence..=self.cfg.periods {

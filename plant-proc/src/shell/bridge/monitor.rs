@@ -77,7 +77,12 @@ pub fn monitor(
     if let Some(w) = csv.as_mut() {
         let _ = w.flush();
     }
-    println!("{}: {}", cfg.input, inp.counts.snapshot());
+    println!(
+        "{}: {}; {} datagrams from senders not allowed",
+        cfg.input,
+        inp.counts.snapshot(),
+        inp.counts.foreign()
+    );
     exit_code::OK
 }
 

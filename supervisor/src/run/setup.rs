@@ -1,0 +1,182 @@
+//! Before the loop starts: the run's plan (scenario, controller, periods, every
+//! option checked), the real-time privileges asked for, how processes are
+//! launched, the output folder taken, and the facts the summary reports.
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use anyhow::Context;
+use control_proc::ControllerKind;
+use rt_shell::{monotonic_ns, Schedule};
+use scenario::file::PlantSource;
+use scenario::Scenario;
+
+use super::launch::{Launcher, Privileges};
+use super::options::{self, RunOptions};
+use super::outputs;
+use super::process::PerProcess;
+
+/// A run's inputs, checked before anything is started.
+pub(super) struct Plan {
+    pub(super) scenario: Scenario,
+    pub(super) controller: ControllerKind,
+    pub(super) duration_s: f64,
+    pub(super) periods: u64,
+    pub(super) control_period_s: f64,
+    pub(super) period_ms: f64,
+}
+
+/// The wall-clock period (ms): `--period-ms`, or the control period at the
+/// real-time factor (1x for a bridge, which steers a real ship).
+pub fn period_ms(opts: &RunOptions, scenario: &Scenario) -> f64 {
+    let bridge = scenario.plant_source() == PlantSource::Bridge;
+    let factor = opts.realtime_factor.unwrap_or(if bridge {
+        1.0
+    } else {
+        options::DEFAULT_REALTIME_FACTOR
+    });
+    opts.period_ms
+        .unwrap_or(1e3 * scenario.file.timing.control_period_s / factor)
+}
+
+pub(super) fn plan(opts: &RunOptions) -> anyhow::Result<Plan> {
+    let scenario = Scenario::load_with(&opts.scenario, &opts.overrides)?;
+    for n in &scenario.notices {
+        eprintln!("supervisor: notice: {n}");
+    }
+    let controller = opts.controller.unwrap_or(scenario.file.controller);
+    let duration_s = opts.duration_s.unwrap_or(scenario.file.duration_s);
+    options::check(opts, duration_s)?;
+    let period_ms = period_ms(opts, &scenario);
+    let control_period_s = scenario.file.timing.control_period_s;
+    anyhow::ensure!(
+        scenario.periods(duration_s) >= 1,
+        "--duration-s {duration_s}: expected at least one control period ({control_period_s} s of ship time)"
+    );
+    let bridge = scenario.plant_source() == PlantSource::Bridge;
+    anyhow::ensure!(
+        (0.05..=10_000.0).contains(&period_ms),
+        "--period-ms {period_ms}: expected 0.05 to 10000 ms"
+    );
+    if bridge {
+        // A real ship neither waits for its commands nor runs faster than time.
+        anyhow::ensure!(
+            opts.schedule != Schedule::Lockstep,
+            "{}: [plant] source = \"bridge\" needs --schedule event or time: a real ship does not wait",
+            opts.scenario.display()
+        );
+        anyhow::ensure!(
+            (period_ms - 1e3 * control_period_s).abs() < 1e-9,
+            "{}: with the bridge the period is the scenario's control period ({} ms), not {period_ms} ms",
+            opts.scenario.display(),
+            1e3 * control_period_s
+        );
+    }
+    Ok(Plan {
+        periods: scenario.periods(duration_s),
+        scenario,
+        controller,
+        duration_s,
+        control_period_s,
+        period_ms,
+    })
+}
+
+/// `--rt` asks for SCHED_FIFO 50, pinning, mlockall and a 1 ns timer slack, on top
+/// of the scenario's `[realtime]` table. Not for /dev/cpu_dma_latency = 0: on this
+/// kind of VM (a KVM guest idling through haltpoll) it keeps the vCPUs out of halt,
+/// the host steals them back (290 ms of steal in a 30 s run, none without) and the
+/// loop misses 2-4 times as many deadlines (README, "The --rt tail"). The scenario
+/// can still ask for it (`dma_latency_zero = true`), as on bare metal.
+pub(super) fn privileges(opts: &RunOptions, scn: &Scenario) -> Privileges {
+    let r = scn.file.realtime;
+    Privileges {
+        fifo_priority: if opts.rt { Some(50) } else { r.fifo_priority },
+        pin: opts.rt || r.pin,
+        mlockall: opts.rt || r.mlockall,
+        dma_latency_zero: r.dma_latency_zero,
+        timer_slack_ns: if opts.rt { Some(1) } else { r.timer_slack_ns },
+    }
+}
+
+/// What the summary says of the run's set-up.
+pub(super) fn run_facts<'a>(
+    opts: &'a RunOptions,
+    plan: &'a Plan,
+    wait: &'static str,
+    prefix: &'a str,
+) -> outputs::RunFacts<'a> {
+    let p = privileges(opts, &plan.scenario);
+    outputs::RunFacts {
+        scenario: &opts.scenario,
+        scenario_hash: &plan.scenario.hash,
+        controller: plan.controller.name(),
+        schedule: opts.schedule,
+        wait,
+        period_ms: plan.period_ms,
+        control_period_s: plan.control_period_s,
+        periods_planned: plan.periods,
+        rt_requested: p.fifo_priority.is_some() || p.pin || p.mlockall || p.dma_latency_zero,
+        prefix,
+        cpu_before: (0.0, 0.0),
+    }
+}
+
+/// Takes the output folder for this run: two runs writing one folder would mix
+/// their configurations and interleave their trajectories. The lock is the
+/// kernel's (flock), so a run that died leaves nothing that blocks the next.
+pub(super) fn lock_out(out: &Path) -> anyhow::Result<std::fs::File> {
+    let path = out.join(".lock");
+    let f = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .with_context(|| format!("creating {}", path.display()))?;
+    match f.try_lock() {
+        Ok(()) => Ok(f),
+        Err(std::fs::TryLockError::WouldBlock) => anyhow::bail!(
+            "{} is being written by another run (it holds {}): give this one another --out",
+            out.display(),
+            path.display()
+        ),
+        Err(std::fs::TryLockError::Error(e)) => {
+            Err(e).with_context(|| format!("locking {}", path.display()))
+        }
+    }
+}
+
+/// How this run's processes are started: tick 0 is `--startup-ms` from now.
+pub(super) fn launcher(
+    opts: &RunOptions,
+    plan: &Plan,
+    binaries: PerProcess<PathBuf>,
+    prefix: &str,
+) -> Launcher {
+    Launcher {
+        binaries,
+        prefix: prefix.to_string(),
+        schedule: opts.schedule,
+        period_ns: (plan.period_ms * 1e6).round() as u64,
+        epoch_ns: monotonic_ns() + opts.startup_ms * 1_000_000,
+        privileges: privileges(opts, &plan.scenario),
+        wait: opts
+            .wait
+            .map_or(plan.scenario.file.realtime.wait, |w| w.choice()),
+        spin_us: plan.scenario.file.realtime.hybrid_spin_us,
+        plant_source: plan.scenario.plant_source(),
+    }
+}
+
+/// How long a process may be silent before it is hung: `--hang-periods` loop
+/// periods, never less than the `--heartbeat-timeout-ms` floor.
+pub(super) fn hang_timeout(opts: &RunOptions, period_ms: f64) -> Duration {
+    let periods_ms = f64::from(opts.hang_periods) * period_ms;
+    Duration::from_secs_f64(periods_ms.max(opts.heartbeat_timeout_ms as f64) / 1e3)
+}
+
+pub(super) fn write_config(dir: &Path, name: &str, text: &str) -> anyhow::Result<PathBuf> {
+    let p = dir.join(format!("{name}.toml"));
+    std::fs::write(&p, text).with_context(|| format!("writing {}", p.display()))?;
+    Ok(p)
+}
