@@ -358,6 +358,8 @@ pub struct SupervisorRequest {
     pub request: u32,
     /// Monotonic clock at publication (ns).
     pub stamp_ns: u64,
+    /// For [`request::RESTART_GRACE`]: the periods of grace (0 otherwise).
+    pub periods: u64,
 }
 
 /// Values of [`SupervisorRequest::request`].
@@ -368,6 +370,11 @@ pub mod request {
     pub const SAFE_MIDSHIPS: u32 = 2;
     /// Safe state: the plant holds the last command it had and ignores new ones.
     pub const SAFE_HOLD: u32 = 3;
+    /// The supervisor is restarting the controller: the plant holds the last
+    /// command for up to [`super::SupervisorRequest::periods`] periods (or until a
+    /// command comes) before its command age limit counts again, because a
+    /// process start takes longer than the limit at a fast real-time factor.
+    pub const RESTART_GRACE: u32 = 4;
 }
 
 /// Service names, all under one root so a prefix isolates a whole run.

@@ -40,7 +40,7 @@ fn observer_and_heartbeat_layout() {
     assert_eq!(size_of::<Heartbeat>(), 48);
     assert_eq!(offset_of!(Heartbeat, last_wake_lateness_ns), 32);
     assert_eq!(offset_of!(Heartbeat, rt_flags), 44);
-    assert_eq!(size_of::<SupervisorRequest>(), 16);
+    assert_eq!(size_of::<SupervisorRequest>(), 24);
 }
 
 #[test]

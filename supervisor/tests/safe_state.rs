@@ -146,3 +146,40 @@ fn with_the_supervisor_stopped_a_frozen_controller_holds_the_rudder_only_to_the_
         "not midships after the plant's own safe state"
     );
 }
+
+/// At 50x real time the miss limit (50 periods) is 100 ms of wall time, less than
+/// a process takes to start: the restart the supervisor asked for gets its start-up
+/// as grace, in the supervisor and in the plant, instead of putting the ship in
+/// its safe state.
+#[test]
+fn a_restart_the_supervisor_asked_for_is_not_a_run_of_misses() {
+    let out = temp_dir("restart-grace");
+    let p = prefix("rstgrace");
+    let child = start_run(
+        &[
+            "--period-ms",
+            "2",
+            "--duration-s",
+            "300",
+            "--max-restarts",
+            "1",
+        ],
+        &out,
+        &p,
+    );
+    let controller = common::pid_when_running("control-proc", &p);
+    std::thread::sleep(Duration::from_millis(1500));
+    kill(Pid::from_raw(controller), Signal::SIGKILL).unwrap();
+    let o = common::watchdog(child, Duration::from_secs(90));
+    let ev = events(&out);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        ev.iter()
+            .any(|e| e["kind"] == "restart" && e["process"] == "controller"),
+        "{ev:?}"
+    );
+    for kind in ["consecutive_misses", "safe_state"] {
+        assert!(!ev.iter().any(|e| e["kind"] == kind), "{kind}: {ev:?}");
+    }
+    assert_eq!(o.status.code(), Some(0), "{stderr}");
+}

@@ -55,6 +55,9 @@ pub struct Book {
     pub held_in_a_row: u32,
     /// What to do when they reach the limit.
     pub age: CommandAgeLimit,
+    /// Held periods that do not count towards the limit: the supervisor is
+    /// restarting the controller ([`request::RESTART_GRACE`]).
+    pub grace: u64,
 }
 
 impl Book {
@@ -103,6 +106,7 @@ impl Book {
             request::STOP => self.stop = true,
             request::SAFE_MIDSHIPS => self.safe = Some(0.0),
             request::SAFE_HOLD => self.safe = Some(self.safe.unwrap_or(self.order_rad)),
+            request::RESTART_GRACE => self.grace = r.periods,
             _ => {}
         });
     }
@@ -121,11 +125,14 @@ impl Book {
                 self.held = true;
             }
         }
-        self.held_in_a_row = if self.held {
-            self.held_in_a_row.saturating_add(1)
+        if !self.held {
+            self.held_in_a_row = 0;
+            self.grace = 0;
+        } else if self.grace > 0 {
+            self.grace -= 1;
         } else {
-            0
-        };
+            self.held_in_a_row = self.held_in_a_row.saturating_add(1);
+        }
         let limit = self.age.limit_periods;
         if limit > 0 && self.held_in_a_row >= limit && self.safe.is_none() {
             self.safe = Some(match self.age.action {

@@ -330,7 +330,12 @@ impl Running<'_> {
             }
             Process::Controller => {
                 w.drain(&self.inputs);
-                w.controller_restarted();
+                // A process start (40-120 ms) is longer than the miss limit at 50x
+                // real time (50 periods = 100 ms): the restart the supervisor asked
+                // for gets the hang timeout, after which the hang rule judges it.
+                let grace = self.restart_grace_periods();
+                w.controller_restarted(grace);
+                stop::send_request_for(&self.requests, ipc_types::request::RESTART_GRACE, grace);
             }
             Process::Observer => {}
         }
@@ -351,6 +356,12 @@ impl Running<'_> {
             Action::Restarted,
         );
         Ok(())
+    }
+
+    /// The periods a restarted controller has to start in: the hang timeout.
+    fn restart_grace_periods(&self) -> u64 {
+        let period_ms = self.launcher.period_ns as f64 / 1e6;
+        (hang_timeout(self.opts, period_ms).as_secs_f64() * 1e3 / period_ms).ceil() as u64
     }
 
     /// The rudder of the safe state in force (rad), for a restarted plant to keep:

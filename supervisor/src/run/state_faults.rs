@@ -48,6 +48,8 @@ pub struct StateFaults {
     sensor_rejected: RestartTally,
     /// Periods in a row run on a held command.
     held_in_a_row: u32,
+    /// Held periods that do not count: a restart of the controller is under way.
+    grace: u64,
     /// The steering inputs the sensors' state lacks, all reported.
     sensor_stale: u32,
     /// The first state that reported a safe state: its sequence and ship time.
@@ -66,6 +68,7 @@ impl StateFaults {
             rejected: RestartTally::default(),
             sensor_rejected: RestartTally::default(),
             held_in_a_row: 0,
+            grace: 0,
             sensor_stale: 0,
             safe_since: None,
             consecutive_miss_limit,
@@ -76,6 +79,13 @@ impl StateFaults {
     /// Deadline misses so far.
     pub fn misses(&self) -> u64 {
         self.misses.total()
+    }
+
+    /// The controller is being restarted: the next `periods` held periods do not
+    /// count as misses in a row (the plant is told the same).
+    pub fn grace(&mut self, periods: u64) {
+        self.grace = periods;
+        self.held_in_a_row = 0;
     }
 
     /// The plant was restarted: its counter starts from 0 again.
@@ -160,6 +170,11 @@ impl StateFaults {
     fn misses_in_a_row(&mut self, s: &ShipState, found: &mut Vec<Found>) {
         if s.flags & state_flags::COMMAND_HELD == 0 {
             self.held_in_a_row = 0;
+            self.grace = 0;
+            return;
+        }
+        if self.grace > 0 {
+            self.grace -= 1;
             return;
         }
         self.held_in_a_row += 1;

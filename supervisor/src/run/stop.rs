@@ -16,10 +16,16 @@ const RUNG: Duration = Duration::from_secs(2);
 
 /// Sends a request to every process.
 pub fn send_request(requests: &Sender<SupervisorRequest>, request: u32) {
+    send_request_for(requests, request, 0);
+}
+
+/// Sends a request that carries a number of periods.
+pub fn send_request_for(requests: &Sender<SupervisorRequest>, request: u32, periods: u64) {
     requests.send(SupervisorRequest {
         layout_version: LAYOUT_VERSION,
         request,
         stamp_ns: monotonic_ns(),
+        periods,
     });
 }
 

@@ -241,9 +241,12 @@ impl Watch {
         self.order.plant_restarted();
     }
 
-    /// The controller was restarted: its count of refused states starts from 0.
-    pub fn controller_restarted(&mut self) {
+    /// The controller was restarted: its count of refused states starts from 0,
+    /// and the next `grace_periods` held periods are its start-up, not misses in
+    /// a row.
+    pub fn controller_restarted(&mut self, grace_periods: u64) {
         self.order.controller_restarted();
+        self.state_faults.grace(grace_periods);
     }
 
     /// Deadline misses the plant has reported, over all its restarts.
