@@ -161,6 +161,16 @@ impl Scenario {
         })
     }
 
+    /// Checks what a run needs beyond the file itself: a bridge's replay log is
+    /// a non-empty regular file. Not part of loading, so that a scenario can be
+    /// read (for its reference page, say) where its log is absent.
+    pub fn check_for_run(&self) -> Result<(), ConfigError> {
+        match &self.bridge {
+            Some(b) => b.check_replay(&self.path),
+            None => Ok(()),
+        }
+    }
+
     /// Plant steps per control period.
     pub fn plant_steps_per_period(&self) -> usize {
         let t = &self.file.timing;

@@ -54,6 +54,7 @@ pub fn scenario_cmd(cmd: &ScenarioCmd) -> anyhow::Result<()> {
 /// The checks, and a summary of what the scenario is.
 pub fn check(path: &Path, overrides: &[String]) -> anyhow::Result<String> {
     let s = Scenario::load_with(path, overrides)?;
+    s.check_for_run()?;
     for n in &s.notices {
         eprintln!("supervisor: notice: {n}");
     }

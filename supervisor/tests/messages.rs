@@ -102,3 +102,92 @@ fn errors_are_one_plain_line_without_debug_text_or_backtrace() {
         "{stderr}"
     );
 }
+
+/// A replay log that is missing, empty or a folder is refused by `scenario check`
+/// and `run` before anything starts, naming the key and the file.
+#[test]
+fn a_missing_empty_or_folder_replay_is_refused_before_the_run() {
+    let dir = temp_dir("bad-replays");
+    let empty = dir.join("empty.log");
+    std::fs::write(&empty, b"").unwrap();
+    let cases = [
+        (dir.join("missing.log"), "cannot be read"),
+        (empty, "is empty"),
+        (dir.clone(), "is not a regular file"),
+    ];
+    for (log, why) in cases {
+        let set = format!("bridge.input=\"replay:{}\"", log.display());
+        for cmd in [
+            vec![
+                "scenario",
+                "check",
+                "scenarios/bridge-replay.toml",
+                "--set",
+                &set,
+            ],
+            vec![
+                "run",
+                "--scenario",
+                "scenarios/bridge-replay.toml",
+                "--set",
+                &set,
+                "--out",
+            ],
+        ] {
+            let mut args = cmd.clone();
+            let out = dir.join("out");
+            let out = out.to_str().unwrap();
+            if args.last() == Some(&"--out") {
+                args.push(out);
+            }
+            let o = supervisor(&args);
+            let stderr = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(1), "{args:?}: {stderr}");
+            assert!(
+                stderr.contains("bridge.input")
+                    && stderr.contains(&format!("{} {why}", log.display())),
+                "{args:?}: {stderr}"
+            );
+        }
+    }
+}
+
+/// A bridge whose log has a compass but never a position never steers: the run
+/// says so and exits 7 instead of "completed".
+#[test]
+fn a_bridge_that_never_had_data_does_not_exit_0() {
+    let dir = temp_dir("no-data");
+    let log = dir.join("compass-only.log");
+    let hdg: String = (0..200).map(|_| "$SDHDG,229.8,,,1.3,E*36\n").collect();
+    std::fs::write(&log, hdg).unwrap();
+    let out = dir.join("out");
+    let set = format!("bridge.input=\"replay:{}\"", log.display());
+    let child = common::start_run(
+        &[
+            "--scenario",
+            "scenarios/bridge-replay.toml",
+            "--duration-s",
+            "2",
+            "--set",
+            &set,
+        ],
+        &out,
+        &common::prefix("nodata"),
+    );
+    let o = common::watchdog(child, Duration::from_secs(60));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(
+        o.status.code(),
+        Some(7),
+        "{stdout}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        stdout.starts_with("NOT COMPLETED, exit 7: no sensor data"),
+        "{stdout}"
+    );
+    assert_eq!(
+        common::summary(&out)["stop_reason"]["reason"],
+        "no_sensor_data"
+    );
+}

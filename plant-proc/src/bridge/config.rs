@@ -390,6 +390,27 @@ impl BridgeConfig {
         }
     }
 
+    /// A `replay:FILE` input names a non-empty regular file: a missing, empty or
+    /// folder replay would otherwise start a loop that never has data. `origin`
+    /// names the scenario in the error.
+    pub fn check_replay(&self, origin: &Path) -> Result<(), ConfigError> {
+        let Ok(Input::Replay(p)) = self.input() else {
+            return Ok(());
+        };
+        let problem = match std::fs::metadata(&p) {
+            Err(e) => format!("cannot be read ({e})"),
+            Ok(m) if !m.is_file() => "is not a regular file".to_string(),
+            Ok(m) if m.len() == 0 => "is empty".to_string(),
+            Ok(_) => return Ok(()),
+        };
+        Err(ConfigError::Invalid {
+            path: origin.to_path_buf(),
+            key: "bridge.input".into(),
+            value: self.input.clone(),
+            expected: format!("a recorded log to replay: {} {problem}", p.display()),
+        })
+    }
+
     /// A relative replay path made relative to `base` (the folder of the file that
     /// named it), so a scenario works from any directory.
     pub fn resolve_paths(&mut self, base: &Path) {

@@ -242,6 +242,10 @@ pub enum StopReason {
         /// Ship time the plant first reported the safe state (s).
         since_s: f64,
     },
+    /// Every period ran, but no state ever had a fresh position, heading,
+    /// velocity and yaw rate together: the sensor bridge never had the data to
+    /// steer on, and the controller ordered its stale-input rudder throughout.
+    NoSensorData,
 }
 
 impl StopReason {
@@ -253,6 +257,7 @@ impl StopReason {
             StopReason::ProcessFault { .. } => 4,
             StopReason::Incomplete => 5,
             StopReason::SafeState { .. } => 6,
+            StopReason::NoSensorData => 7,
             StopReason::Interrupted => 130,
         }
     }
@@ -362,6 +367,7 @@ mod tests {
             StopReason::Interrupted,
             StopReason::Incomplete,
             StopReason::SafeState { since_s: 1.0 },
+            StopReason::NoSensorData,
         ]
         .map(StopReason::exit_code);
         let mut unique = codes.to_vec();

@@ -425,6 +425,8 @@ impl Running<'_> {
         self.notice_safe_state(w);
         if reason != StopReason::Finished {
             reason
+        } else if !w.steerable_seen() {
+            StopReason::NoSensorData
         } else if let Some(since_s) = self.safe_since_s.or(self.safe_ordered.map(|_| f64::NAN)) {
             // The rudder stopped following the controller: not a success, however
             // many periods ran.

@@ -396,5 +396,6 @@ fn reason_words(r: StopReason) -> String {
         StopReason::SafeState { .. } => {
             "ended in a safe state: the rudder no longer followed the controller".into()
         }
+        StopReason::NoSensorData => "no sensor data: no state ever had a fresh position, heading, velocity and yaw rate, so the ship was never steered".into(),
     }
 }

@@ -41,6 +41,7 @@ pub fn period_ms(opts: &RunOptions, scenario: &Scenario) -> f64 {
 
 pub(super) fn plan(opts: &RunOptions) -> anyhow::Result<Plan> {
     let scenario = Scenario::load_with(&opts.scenario, &opts.overrides)?;
+    scenario.check_for_run()?;
     for n in &scenario.notices {
         eprintln!("supervisor: notice: {n}");
     }

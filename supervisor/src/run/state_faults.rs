@@ -54,6 +54,8 @@ pub struct StateFaults {
     sensor_stale: u32,
     /// The first state that reported a safe state: its sequence and ship time.
     safe_since: Option<(u64, f64)>,
+    /// Some state had every steering input fresh (always so in simulation).
+    steerable_seen: bool,
     /// Misses in a row that make a fault (0: never).
     consecutive_miss_limit: u32,
     /// Control period in ship time (s), for the messages.
@@ -71,6 +73,7 @@ impl StateFaults {
             grace: 0,
             sensor_stale: 0,
             safe_since: None,
+            steerable_seen: false,
             consecutive_miss_limit,
             control_period_s,
         }
@@ -100,11 +103,18 @@ impl StateFaults {
         self.safe_since
     }
 
+    /// Whether any state had every steering input fresh.
+    pub fn steerable_seen(&self) -> bool {
+        self.steerable_seen
+    }
+
     /// Adds the faults state `s` reports to `found`.
     pub fn check(&mut self, s: &ShipState, found: &mut Vec<Found>) {
         if s.flags & state_flags::SAFE_STATE != 0 && self.safe_since.is_none() {
             self.safe_since = Some((s.sequence, s.t_s));
         }
+        let steering = state_flags::STEERING_INPUTS;
+        self.steerable_seen |= s.flags & steering == steering;
         self.deadline_misses(s, found);
         self.sensors(s, found);
         self.misses_in_a_row(s, found);

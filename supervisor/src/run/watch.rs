@@ -259,6 +259,12 @@ impl Watch {
         self.state_faults.safe_since()
     }
 
+    /// Whether any state had every steering input fresh: a bridge that never had
+    /// data has not steered the ship at all.
+    pub fn steerable_seen(&self) -> bool {
+        self.state_faults.steerable_seen()
+    }
+
     /// Every period enters the loop histogram once: on time, at its command's
     /// arrival; a missed one when its late command arrives, or, if it never does,
     /// at its hold time (state k's publish to the tick from which the plant had a
