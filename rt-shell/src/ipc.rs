@@ -167,9 +167,22 @@ fn restrict_domain_segment(prefix: &str) -> Result<(), IpcError> {
     Ok(())
 }
 
-/// True once SIGINT or SIGTERM has been received.
+/// Set once a termination request has been seen: iceoryx2 reports a signal to
+/// one `wait` only, and a loop that asks twice (whether to stop, then with which
+/// exit code) must get the same answer both times.
+static TERMINATION_SEEN: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// True once SIGINT or SIGTERM has been received, and from then on.
 pub fn termination_requested(node: &IpcNode) -> bool {
-    node.wait(Duration::ZERO).is_err()
+    use std::sync::atomic::Ordering;
+    if TERMINATION_SEEN.load(Ordering::Relaxed) {
+        return true;
+    }
+    let now = node.wait(Duration::ZERO).is_err();
+    if now {
+        TERMINATION_SEEN.store(true, Ordering::Relaxed);
+    }
+    now
 }
 
 /// How many publishers a topic allows.

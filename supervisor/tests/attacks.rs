@@ -164,3 +164,29 @@ fn planted_management_segments_never_block_the_next_run() {
         );
     }
 }
+
+/// SIGTERM is a stop for every process (exit code 1, as the README says), not a
+/// lost peer (4): iceoryx2 reports a signal once, and the controller asked twice.
+#[test]
+fn sigterm_stops_the_controller_and_the_observer_with_exit_code_1() {
+    use nix::sys::signal::{kill, Signal};
+    use nix::unistd::Pid;
+    let out = temp_dir("sigterm-codes");
+    let p = prefix("sigterm");
+    let run = start_run(&["--duration-s", "300"], &out, &p);
+    let controller = common::pid_when_running("control-proc", &p);
+    let observer = common::pid_when_running("observer-proc", &p);
+    wait_for_rows(&out, 100);
+    kill(Pid::from_raw(controller), Signal::SIGTERM).unwrap();
+    kill(Pid::from_raw(observer), Signal::SIGTERM).unwrap();
+    let o = common::watchdog(run, Duration::from_secs(60));
+    assert_eq!(
+        o.status.code(),
+        Some(4),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let s = common::summary(&out);
+    assert_eq!(s["exit_codes"]["controller"], 1, "{s}");
+    assert_eq!(s["exit_codes"]["observer"], 1, "{s}");
+}
