@@ -44,4 +44,35 @@ fn watch_follows_a_running_loop_to_its_end_without_disturbing_it() {
     assert_eq!(s["lost_states"].as_u64(), Some(0), "{s}");
     assert_eq!(s["faults"]["bad_states"].as_u64(), Some(0), "{s}");
     assert_eq!(s["faults"]["bad_commands"].as_u64(), Some(0), "{s}");
+    // The watcher outlived the run and took what was left of it with it.
+    assert!(shm_files(&p).is_empty(), "left behind: {:?}", shm_files(&p));
+    assert!(
+        String::from_utf8_lossy(&w.stderr)
+            .contains(&format!("attached to the run under prefix {p}")),
+        "{}",
+        String::from_utf8_lossy(&w.stderr)
+    );
+}
+
+/// A watcher given a prefix no run has says so and leaves nothing behind (it once
+/// left a management segment for every prefix it was given).
+#[test]
+fn watching_a_run_that_does_not_exist_leaves_nothing() {
+    let p = prefix("ghost");
+    let o = watchdog(
+        supervisor()
+            .args(["watch", "--plain", "--wait-s", "0.5", "--prefix", &p])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+        Duration::from_secs(30),
+    );
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains(&format!("no loop under the prefix {p}")),
+        "{stderr}"
+    );
+    assert!(shm_files(&p).is_empty(), "left behind: {:?}", shm_files(&p));
 }

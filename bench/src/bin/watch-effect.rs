@@ -138,7 +138,13 @@ fn run_once(
     let watcher = start_watcher(supervisor, mode, &prefix, dir)?;
     let out = run.wait_with_output().map_err(|e| e.to_string())?;
     if let Some(mut w) = watcher {
-        // It ends by itself 3 s after the states stop; do not wait for that.
+        // It ends by itself within a frame of the supervisor's end and then
+        // removes what it had of the run; a kill would leave its node and the
+        // services it held behind. Killed only if it has not ended in 5 s.
+        let until = std::time::Instant::now() + std::time::Duration::from_secs(5);
+        while matches!(w.try_wait(), Ok(None)) && std::time::Instant::now() < until {
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
         let _ = w.kill();
         let _ = w.wait();
     }

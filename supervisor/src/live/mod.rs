@@ -53,18 +53,39 @@ pub fn watch(a: &WatchArgs) -> anyhow::Result<()> {
     }
     let (prefix, pid) = find_run(a)?;
     let facts = pid.and_then(run_facts).unwrap_or_default();
-    let n = node(&prefix, "watch").context("joining the run")?;
-    // A run just started may not have made its topics yet.
+    // A run just started may not have made its topics yet; one that does not
+    // exist must not get a management segment from the watcher's node.
     let until = Instant::now() + Duration::from_secs_f64(a.wait_s.max(0.0));
-    let (states, commands) = loop {
+    while shm_files_of(&prefix) == 0 {
+        anyhow::ensure!(
+            Instant::now() < until,
+            "no loop under the prefix {prefix}: nothing of it in /dev/shm after {} s",
+            a.wait_s
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let n = node(&prefix, "watch").context("joining the run")?;
+    let taps = loop {
         let taps = Tap::<ShipState>::open(&n, service::SHIP_STATE)
             .and_then(|s| Tap::<RudderCommand>::open(&n, service::RUDDER_COMMAND).map(|c| (s, c)));
         match taps {
-            Ok(t) => break t,
+            Ok(t) => break Ok(t),
             Err(_) if Instant::now() < until => std::thread::sleep(Duration::from_millis(100)),
-            Err(e) => return Err(e).context(format!("no loop under the prefix {prefix}")),
+            Err(e) => break Err(e),
         }
     };
+    let (states, commands) = match taps {
+        Ok(t) => t,
+        Err(e) => {
+            drop(n);
+            clean_up_after(&prefix, pid);
+            return Err(anyhow::anyhow!("no loop under the prefix {prefix}: {e}"));
+        }
+    };
+    eprintln!(
+        "watch: attached to the run under prefix {prefix}{}",
+        pid.map_or(String::new(), |p| format!(" (supervisor pid {p})"))
+    );
     let mut live = Live::new(facts);
     let mut end = End {
         pid,
@@ -100,7 +121,34 @@ pub fn watch(a: &WatchArgs) -> anyhow::Result<()> {
         live.states,
         live.missed_by_watch
     );
+    drop((states, commands));
+    drop(n);
+    clean_up_after(&prefix, pid);
     Ok(())
+}
+
+/// Files of `prefix` in `/dev/shm`.
+fn shm_files_of(prefix: &str) -> usize {
+    std::fs::read_dir("/dev/shm").map_or(0, |d| {
+        d.filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().starts_with(prefix))
+            .count()
+    })
+}
+
+/// A watcher that outlives its run (or found none) removes the run's management
+/// segment, which the supervisor leaves while any node of the run, the watcher's
+/// included, is still there: only once the supervisor is gone and the segment is
+/// the prefix's last file, so no other node of the run can still need it.
+fn clean_up_after(prefix: &str, supervisor: Option<i32>) {
+    let alive = supervisor
+        .is_some_and(|p| nix::sys::signal::kill(nix::unistd::Pid::from_raw(p), None).is_ok());
+    if alive || shm_files_of(prefix) > 1 {
+        return;
+    }
+    if let Err(e) = rt_shell::ipc::remove_domain_segment(prefix) {
+        eprintln!("watch: warning: {e}");
+    }
 }
 
 fn tui(
