@@ -274,16 +274,16 @@ pub fn apply_overrides(
             let table = node
                 .as_table_mut()
                 .ok_or_else(|| bad(format!("`{part}` is not inside a table")))?;
+            // A key or table the file leaves out (an optional one) is added: a
+            // misspelt one is refused when the document is read into its types,
+            // which know every key and name the wrong one.
             if i + 1 == parts.len() {
-                if !table.contains_key(*part) {
-                    return Err(bad(format!("no key `{key}` in the file")));
-                }
                 table.insert((*part).to_string(), value.clone());
                 break;
             }
             node = table
-                .get_mut(*part)
-                .ok_or_else(|| bad(format!("no table `{part}` in the file")))?;
+                .entry((*part).to_string())
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
         }
     }
     Ok(())

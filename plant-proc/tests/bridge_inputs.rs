@@ -258,3 +258,35 @@ fn udp_listens_on_loopback_and_takes_only_the_allowed_senders() {
     );
     heard(&csv, &o);
 }
+
+/// A device or a folder given as a replay is refused at once: a replay is read
+/// whole, and `/dev/zero` never ends (it grew the bridge to 5.3 GB in 20 s).
+#[test]
+fn a_device_or_a_folder_as_a_replay_is_refused_at_once() {
+    let dir = temp("replay-devices");
+    for file in [Path::new("/dev/zero"), dir.as_path()] {
+        let csv = dir.join("out.csv");
+        let child = Command::new(env!("CARGO_BIN_EXE_plant-proc"))
+            .args(["bridge", "--speed", "max", "--replay"])
+            .arg(file)
+            .arg("--dump-csv")
+            .arg(&csv)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let t = Instant::now();
+        let mut child = child;
+        while child.try_wait().unwrap().is_none() {
+            if t.elapsed() > Duration::from_secs(20) {
+                let _ = child.kill();
+                panic!("watchdog: the bridge kept reading {}", file.display());
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let o = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{stderr}");
+        assert!(stderr.contains("not a regular file"), "{stderr}");
+    }
+}

@@ -191,3 +191,27 @@ fn a_bridge_that_never_had_data_does_not_exit_0() {
         "no_sensor_data"
     );
 }
+
+/// `--set` can give an optional key the file leaves out; a misspelt key is still
+/// refused, by name.
+#[test]
+fn set_adds_an_optional_key_and_refuses_a_misspelt_one() {
+    let o = supervisor(&[
+        "scenario",
+        "check",
+        "scenarios/paper-hil.toml",
+        "--set",
+        "bridge.magnetic_variation_deg=1.3",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = supervisor(&[
+        "scenario",
+        "check",
+        "scenarios/paper-hil.toml",
+        "--set",
+        "bridge.magnetic_variaton_deg=1.3",
+    ]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("magnetic_variaton_deg"), "{stderr}");
+}

@@ -92,6 +92,10 @@ fn build_siblings_if_run_by_cargo(bin_dir: &Path) -> anyhow::Result<()> {
         }
     }
     let names: Vec<&str> = Process::ALL.iter().map(|p| p.binary()).collect();
+    // The supervisor in the selection too: the same packages as the build that
+    // made it, so cargo finds every shared crate built with the same features and
+    // only links the three binaries.
+    cmd.arg("-p").arg("supervisor");
     for b in &names {
         cmd.arg("-p").arg(b);
     }

@@ -202,6 +202,10 @@ impl Running<'_> {
                     return Ok(StopReason::Finished);
                 }
             }
+            // Stopped within this pass (between the drain and here): not judged.
+            if last_pass.elapsed() > heartbeat_timeout / 4 {
+                judged_from = Instant::now();
+            }
             if w.started.elapsed() > grace_startup && judged_from.elapsed() > heartbeat_timeout {
                 self.find_hung(w, heartbeat_timeout);
             }

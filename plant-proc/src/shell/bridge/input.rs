@@ -257,7 +257,7 @@ impl Reader {
 
     /// A log replayed: each fix at its log time divided by the speed-up.
     fn replay(&mut self, path: &std::path::Path) -> std::io::Result<()> {
-        let bytes = std::fs::read(path)?;
+        let bytes = super::read_replay(path)?;
         let log = read_log(
             &bytes,
             self.cfg.format,

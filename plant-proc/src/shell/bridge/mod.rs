@@ -16,6 +16,30 @@ use plant_proc::bridge::{BridgeConfig, LogFormat, Speed};
 
 pub use live::run;
 
+/// The largest log a replay reads (bytes): a replay is read whole, so a device or
+/// an unbounded file would fill the memory (`replay:/dev/zero` grew to 5.3 GB in
+/// 20 s). A day of NMEA 0183 at 38,400 baud is under 400 MB.
+pub const REPLAY_MAX_BYTES: u64 = 1 << 30;
+
+/// The bytes of a log to replay: a regular file of at most [`REPLAY_MAX_BYTES`],
+/// checked before it is read.
+pub fn read_replay(path: &std::path::Path) -> std::io::Result<Vec<u8>> {
+    let meta = std::fs::metadata(path)?;
+    if !meta.is_file() {
+        return Err(std::io::Error::other(
+            "not a regular file (a folder, a FIFO or a device): a replay is a recorded log",
+        ));
+    }
+    if meta.len() > REPLAY_MAX_BYTES {
+        return Err(std::io::Error::other(format!(
+            "{} bytes: larger than a replay may be ({} MiB)",
+            meta.len(),
+            REPLAY_MAX_BYTES >> 20
+        )));
+    }
+    std::fs::read(path)
+}
+
 /// Input format, as `--format` takes it.
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
 pub enum FormatArg {

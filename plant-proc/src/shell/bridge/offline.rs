@@ -11,7 +11,7 @@ use plant_proc::bridge::{write_dump_csv, BridgeConfig};
 
 /// Replays `log` into `out`; prints what was read.
 pub fn dump(cfg: &BridgeConfig, log: &Path, out: &Path, period_s: f64) -> i32 {
-    let bytes = match std::fs::read(log) {
+    let bytes = match super::read_replay(log) {
         Ok(b) => b,
         Err(e) => {
             eprintln!("plant-proc bridge: {}: cannot read: {e}", log.display());
