@@ -290,3 +290,53 @@ fn a_device_or_a_folder_as_a_replay_is_refused_at_once() {
         assert!(stderr.contains("not a regular file"), "{stderr}");
     }
 }
+
+/// A real log with one sentence whose time of day is six hours ahead: the replay
+/// says its clock jumped and stays as long as the log is (143 s of bundg), where it
+/// once became six hours of states (a 546 MB dump).
+#[test]
+fn a_replay_whose_clock_jumps_stays_as_long_as_the_log() {
+    let Some(dir) = std::env::var_os("HELMSMAN_NMEA_DIR")
+        .map(PathBuf::from)
+        .or_else(|| Some(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/nmea")))
+        .filter(|d| d.join("bundg_zeus_9.log").is_file())
+    else {
+        eprintln!(
+            "SKIP: no ../shared/data/nmea/bundg_zeus_9.log; the clock-jump replay is not tested"
+        );
+        return;
+    };
+    let text = std::fs::read_to_string(dir.join("bundg_zeus_9.log")).unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let at = lines
+        .iter()
+        .position(|l| l.starts_with("$GPGGA,0948"))
+        .unwrap();
+    let f: Vec<&str> = lines[at].split('*').next().unwrap().split(',').collect();
+    let hour: u32 = f[1][..2].parse().unwrap();
+    let body = format!("GPGGA,{:02}{},{}", hour + 6, &f[1][2..], f[2..].join(","));
+    lines.insert(at + 1, framed(&body).trim_end().to_string());
+    let d = temp("clock-jump");
+    let log = d.join("jump.log");
+    std::fs::write(&log, lines.join("\n") + "\n").unwrap();
+    let csv = d.join("jump.csv");
+    let o = Command::new(env!("CARGO_BIN_EXE_plant-proc"))
+        .args(["bridge", "--speed", "max", "--replay"])
+        .arg(&log)
+        .arg("--dump-csv")
+        .arg(&csv)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        stdout.contains("the log's clock jumped 2 time(s)"),
+        "{stdout}"
+    );
+    let rows = std::fs::read_to_string(&csv).unwrap().lines().count();
+    assert!(rows < 1600, "{rows} rows for a 143 s log");
+}

@@ -37,7 +37,18 @@ pub struct Log {
     /// The first lines skipped as broken (not the well-formed unknown sentences):
     /// (line number from 1, reason), at most 10.
     pub first_rejects: Vec<(usize, Reject)>,
+    /// Times of day that jumped by more than [`MAX_CLOCK_STEP_S`] from the line
+    /// before (a wrong time in one sentence, a clock reset): each was taken as one
+    /// second on instead, so the log's time stays the time it took.
+    pub clock_jumps: u64,
 }
+
+/// The largest step between two timed lines taken as the log's own time (s): a
+/// receiver sends its time every second or more often, so a step of a minute
+/// forward or back is a broken clock, not time passing. Without the bound one
+/// wrong time of day made a 143 s log six hours long (a 546 MB dump), and times
+/// alternating across midnight added a day at every line.
+pub const MAX_CLOCK_STEP_S: f64 = 60.0;
 
 /// Decodes one line of `format`.
 pub fn decode(
@@ -84,6 +95,7 @@ pub fn read_log(
         })
         .collect();
     let times = line_times(&anchors, &lengths, untimed_baud);
+    log.clock_jumps = clock_steps(&anchors).1;
     for (d, t) in decoded.iter().zip(&times) {
         if let Ok(Decoded::Used(fix)) = d {
             log.events.push(Event { t_s: *t, fix: *fix });
@@ -96,22 +108,7 @@ pub fn read_log(
 /// The log time of every line (s from the first timed line), from the times of day
 /// some lines carry and the lengths of all (bytes, for untimed pacing).
 pub fn line_times(anchors: &[Option<f64>], lengths: &[usize], untimed_baud: u32) -> Vec<f64> {
-    // First line of every new second, on a clock that keeps counting past midnight.
-    let mut steps: Vec<(usize, f64)> = Vec::new();
-    let mut days = 0.0;
-    for (i, t) in anchors.iter().enumerate() {
-        let Some(t) = *t else { continue };
-        let last = steps.last().map(|s| s.1);
-        let mut t = t + days;
-        if last.is_some_and(|l| t < l - DAY_S / 2.0) {
-            days += DAY_S;
-            t += DAY_S;
-        }
-        // A sentence a second behind (an RMC sent after the next GGA) moves nothing.
-        if last.is_none_or(|l| t > l) {
-            steps.push((i, t));
-        }
-    }
+    let steps = clock_steps(anchors).0;
     let n = anchors.len();
     let Some(&(_, t0)) = steps.first() else {
         let per_byte = 10.0 / f64::from(untimed_baud.max(1));
@@ -138,6 +135,35 @@ pub fn line_times(anchors: &[Option<f64>], lengths: &[usize], untimed_baud: u32)
     }
     // Lines before the first timed one belong to its second.
     times
+}
+
+/// The first line of every new second, on a clock that keeps counting past
+/// midnight and steps over jumps of more than [`MAX_CLOCK_STEP_S`] (each taken as
+/// one second on); and how many jumps there were.
+fn clock_steps(anchors: &[Option<f64>]) -> (Vec<(usize, f64)>, u64) {
+    let mut steps: Vec<(usize, f64)> = Vec::new();
+    let (mut days, mut offset, mut jumps) = (0.0, 0.0, 0u64);
+    for (i, t) in anchors.iter().enumerate() {
+        let Some(t) = *t else { continue };
+        let last = steps.last().map(|s| s.1);
+        let mut t = t + days - offset;
+        if let Some(l) = last {
+            if t < l - DAY_S / 2.0 && t + DAY_S - l <= MAX_CLOCK_STEP_S {
+                days += DAY_S;
+                t += DAY_S;
+            }
+            if (t - l).abs() > MAX_CLOCK_STEP_S {
+                offset += t - l - 1.0;
+                t = l + 1.0;
+                jumps += 1;
+            }
+        }
+        // A sentence a second behind (an RMC sent after the next GGA) moves nothing.
+        if last.is_none_or(|l| t > l) {
+            steps.push((i, t));
+        }
+    }
+    (steps, jumps)
 }
 
 /// The states a bridge publishing every `period_s` would have published over the
@@ -200,6 +226,27 @@ mod tests {
         assert_eq!(t[3], 1.0);
         assert_eq!(t[4], 2.0);
         assert!(t.windows(2).all(|w| w[1] >= w[0]), "{t:?}");
+    }
+
+    /// One wrong time of day (six hours ahead) and times alternating across
+    /// midnight: each jump is taken as one second on, counted, and the log stays
+    /// as long as it took. Before, the first made the log six hours long and the
+    /// second added a day at every line.
+    #[test]
+    fn clock_jumps_are_stepped_over_and_counted() {
+        let mut a: Vec<Option<f64>> = (0..10).map(|k| Some(43_200.0 + f64::from(k))).collect();
+        a[5] = Some(43_200.0 + 6.0 * 3600.0);
+        let t = line_times(&a, &[10; 10], 4800);
+        assert!(*t.last().unwrap() < 12.0, "{t:?}");
+        assert!(t.windows(2).all(|w| w[1] >= w[0]), "{t:?}");
+        assert_eq!(clock_steps(&a).1, 2);
+        let alternating: Vec<Option<f64>> = (0..1000)
+            .map(|k| Some(if k % 2 == 0 { 86_399.0 } else { 1.0 }))
+            .collect();
+        // A few seconds a line at the most, not a day.
+        let t = line_times(&alternating, &[10; 1000], 4800);
+        assert!(*t.last().unwrap() <= 2.0 * 1000.0, "{}", t.last().unwrap());
+        assert!(clock_steps(&alternating).1 > 400);
     }
 
     #[test]

@@ -36,6 +36,13 @@ pub fn dump(cfg: &BridgeConfig, log: &Path, out: &Path, period_s: f64) -> i32 {
     for (line, reason) in &decoded.first_rejects {
         println!("  line {line}: {reason}");
     }
+    if decoded.clock_jumps > 0 {
+        println!(
+            "  warning: the log's clock jumped {} time(s) by more than {} s; each jump was taken as one second",
+            decoded.clock_jumps,
+            plant_proc::bridge::replay::MAX_CLOCK_STEP_S
+        );
+    }
     println!(
         "{} states over {:.1} s of log (every {period_s} s) -> {}",
         rows.len(),
