@@ -289,51 +289,69 @@ pub fn apply_overrides(
     Ok(())
 }
 
-/// Like [`read_toml_with_overrides`], for a format that has grown: each of
-/// `later` is a dotted table key with the TOML text of its documented defaults,
-/// filled in where the file lacks that table (a file written before the table
-/// existed). Returns the value and the keys that were filled.
+/// Like [`read_toml_with_overrides`], for a format that has grown: `defaults` is
+/// TOML holding the documented defaults of tables added later (`[control.helm]`),
+/// and each such table the file lacks is filled in from it (a file written before
+/// the table existed), where the file has the table's parent: a file without
+/// `[control]` at all is refused for that, not half filled. Returns the value and
+/// the dotted keys of the tables that were filled.
 pub fn read_toml_filling<T: serde::de::DeserializeOwned>(
     path: &std::path::Path,
     overrides: &[String],
-    later: &[(&str, &str)],
+    defaults: &str,
 ) -> Result<(T, Vec<String>), ConfigError> {
+    let defaults: toml::Table = toml::from_str(defaults).map_err(|e| ConfigError::Parse {
+        path: path.to_path_buf(),
+        message: format!("the built-in defaults of later tables: {e}"),
+    })?;
     let text = read_config_text(path)?;
     let mut doc: toml::Value = parse_toml(path, &text)?;
     let mut filled = Vec::new();
-    for (key, defaults) in later {
-        let parts: Vec<&str> = key.split('.').collect();
-        let Some((last, parents)) = parts.split_last() else {
-            continue;
-        };
-        // Only where the table's parent is there: a file without `[control]` at
-        // all is refused for that, not half filled.
-        let parent = parents.iter().try_fold(&mut doc, |node, p| {
-            node.as_table_mut().and_then(|t| t.get_mut(*p))
-        });
-        let Some(table) = parent.and_then(|n| n.as_table_mut()) else {
-            continue;
-        };
-        if table.contains_key(*last) {
-            continue;
+    if let Some(top) = doc.as_table_mut() {
+        for (k, v) in &defaults {
+            if let (Some(toml::Value::Table(t)), toml::Value::Table(d)) = (top.get_mut(k), v) {
+                fill_tables(t, d, k, &mut filled);
+            }
         }
-        let value: toml::Table = toml::from_str(defaults).map_err(|e| ConfigError::Parse {
-            path: path.to_path_buf(),
-            message: format!("the built-in defaults of [{key}]: {e}"),
-        })?;
-        table.insert((*last).to_string(), toml::Value::Table(value));
-        filled.push((*key).to_string());
     }
     if filled.is_empty() {
         return read_toml_with_overrides(path, overrides).map(|v| (v, filled));
     }
     apply_overrides(path, &mut doc, overrides)?;
-    serde_path_to_error::deserialize(doc)
-        .map(|v| (v, filled))
-        .map_err(|e| ConfigError::Parse {
-            path: path.to_path_buf(),
-            message: format!("{}: {}", e.path(), e.inner().to_string().trim_end()),
-        })
+    from_document(path, doc).map(|v| (v, filled))
+}
+
+/// Puts every table of `defaults` that `table` (at dotted key `at`) lacks into it,
+/// and goes down into the ones both have; keys that are not tables are the file's.
+fn fill_tables(
+    table: &mut toml::Table,
+    defaults: &toml::Table,
+    at: &str,
+    filled: &mut Vec<String>,
+) {
+    for (k, v) in defaults {
+        let key = format!("{at}.{k}");
+        match (table.get_mut(k), v) {
+            (None, toml::Value::Table(_)) => {
+                table.insert(k.clone(), v.clone());
+                filled.push(key);
+            }
+            (Some(toml::Value::Table(t)), toml::Value::Table(d)) => fill_tables(t, d, &key, filled),
+            _ => {}
+        }
+    }
+}
+
+/// A parsed document into `T`. It has no lines to point at: the error names the
+/// key instead (`environment.beaufort: invalid type: floating point, expected u8`).
+fn from_document<T: serde::de::DeserializeOwned>(
+    path: &std::path::Path,
+    doc: toml::Value,
+) -> Result<T, ConfigError> {
+    serde_path_to_error::deserialize(doc).map_err(|e| ConfigError::Parse {
+        path: path.to_path_buf(),
+        message: format!("{}: {}", e.path(), e.inner().to_string().trim_end()),
+    })
 }
 
 /// Reads a TOML file, applies overrides, and deserialises it into `T`.
@@ -348,10 +366,5 @@ pub fn read_toml_with_overrides<T: serde::de::DeserializeOwned>(
     }
     let mut doc: toml::Value = parse_toml(path, &text)?;
     apply_overrides(path, &mut doc, overrides)?;
-    // A parsed document has no lines to point at: the error names the key instead
-    // (`environment.beaufort: invalid type: floating point, expected u8`).
-    serde_path_to_error::deserialize(doc).map_err(|e| ConfigError::Parse {
-        path: path.to_path_buf(),
-        message: format!("{}: {}", e.path(), e.inner().to_string().trim_end()),
-    })
+    from_document(path, doc)
 }

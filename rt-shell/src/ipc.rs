@@ -68,9 +68,9 @@ pub const IPC_ROOT_ENV: &str = "HELMSMAN_IPC_ROOT";
 /// iceoryx2's configuration for a run under `prefix`: its defaults, the root
 /// from [`IPC_ROOT_ENV`] if set, and only once that root has been checked.
 fn config_for(prefix: &str) -> Result<Config, IpcError> {
+    use std::os::unix::ffi::OsStrExt;
     let mut config = Config::global_config().clone();
     if let Some(root) = std::env::var_os(IPC_ROOT_ENV) {
-        use std::os::unix::ffi::OsStrExt;
         let mut bytes = root.as_bytes().to_vec();
         if !bytes.ends_with(b"/") {
             bytes.push(b'/');
@@ -79,12 +79,9 @@ fn config_for(prefix: &str) -> Result<Config, IpcError> {
             .map_err(|e| err(format!("{IPC_ROOT_ENV}={}", root.to_string_lossy()), e))?;
         config.global.set_root_path(&path);
     }
-    let root = {
-        use std::os::unix::ffi::OsStrExt;
-        std::path::PathBuf::from(std::ffi::OsStr::from_bytes(
-            config.global.root_path().as_bytes(),
-        ))
-    };
+    let root = std::path::PathBuf::from(std::ffi::OsStr::from_bytes(
+        config.global.root_path().as_bytes(),
+    ));
     check_root(&root)?;
     config.global.prefix =
         FileName::new(prefix.as_bytes()).map_err(|e| err(format!("prefix `{prefix}`"), e))?;
@@ -138,16 +135,11 @@ fn check_root(root: &std::path::Path) -> Result<(), IpcError> {
 /// other files of a run are 0600 or 0400 already.
 fn restrict_domain_segment(prefix: &str) -> Result<(), IpcError> {
     use std::os::unix::fs::{MetadataExt, PermissionsExt};
-    let Ok(dir) = std::fs::read_dir("/dev/shm") else {
-        return Ok(());
-    };
     let me = nix::unistd::geteuid().as_raw();
-    for e in dir.filter_map(|e| e.ok()) {
-        let name = e.file_name().to_string_lossy().into_owned();
-        if !(name.starts_with(prefix) && name.ends_with("global_mgmt")) {
+    for path in shm_files(prefix) {
+        if !path.to_string_lossy().ends_with("global_mgmt") {
             continue;
         }
-        let path = e.path();
         let Ok(meta) = std::fs::metadata(&path) else {
             continue;
         };
@@ -171,6 +163,20 @@ fn restrict_domain_segment(prefix: &str) -> Result<(), IpcError> {
 /// one `wait` only, and a loop that asks twice (whether to stop, then with which
 /// exit code) must get the same answer both times.
 static TERMINATION_SEEN: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// The files in `/dev/shm` whose names start with `prefix`: a run's shared memory
+/// (its management segment, data segments and connections).
+pub fn shm_files(prefix: &str) -> Vec<std::path::PathBuf> {
+    std::fs::read_dir("/dev/shm").map_or_else(
+        |_| Vec::new(),
+        |d| {
+            d.filter_map(|e| e.ok())
+                .filter(|e| e.file_name().to_string_lossy().starts_with(prefix))
+                .map(|e| e.path())
+                .collect()
+        },
+    )
+}
 
 /// True once SIGINT or SIGTERM has been received, and from then on.
 pub fn termination_requested(node: &IpcNode) -> bool {

@@ -36,21 +36,9 @@ pub struct Scenario {
     pub notices: Vec<String>,
 }
 
-/// Tables added to the format after the first scenarios were written, with their
-/// documented defaults (`scenarios/section-defaults.toml`): an older file that
-/// lacks one still loads, and says so.
-fn later_sections() -> Vec<(&'static str, &'static str)> {
-    let all: &'static str = include_str!("../../scenarios/section-defaults.toml");
-    // The file holds `[control.helm]` and its keys; each table's text is what
-    // follows its header.
-    all.split("\n[")
-        .skip(1)
-        .filter_map(|t| {
-            let (key, body) = t.split_once("]\n")?;
-            Some((key, body))
-        })
-        .collect()
-}
+/// The documented defaults of the tables added to the format after the first
+/// scenarios were written: an older file that lacks one still loads, and says so.
+const LATER_TABLES: &str = include_str!("../../scenarios/section-defaults.toml");
 
 /// The scenario's ship file: relative to the scenario's folder; when it is not
 /// there and names a shipped ship (`ships/kvlcc2.toml`), that one, so a scenario
@@ -82,7 +70,7 @@ impl Scenario {
     /// Like [`Scenario::load`], with `key=value` overrides applied to the scenario.
     pub fn load_with(path: &Path, overrides: &[String]) -> Result<Scenario, ConfigError> {
         let (file, filled): (ScenarioFile, _) =
-            helm_config::read_toml_filling(path, overrides, &later_sections())?;
+            helm_config::read_toml_filling(path, overrides, LATER_TABLES)?;
         let notices = filled
             .iter()
             .map(|k| {

@@ -56,7 +56,7 @@ pub fn watch(a: &WatchArgs) -> anyhow::Result<()> {
     // A run just started may not have made its topics yet; one that does not
     // exist must not get a management segment from the watcher's node.
     let until = Instant::now() + Duration::from_secs_f64(a.wait_s.max(0.0));
-    while shm_files_of(&prefix) == 0 {
+    while rt_shell::ipc::shm_files(&prefix).is_empty() {
         anyhow::ensure!(
             Instant::now() < until,
             "no loop under the prefix {prefix}: nothing of it in /dev/shm after {} s",
@@ -127,15 +127,6 @@ pub fn watch(a: &WatchArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Files of `prefix` in `/dev/shm`.
-fn shm_files_of(prefix: &str) -> usize {
-    std::fs::read_dir("/dev/shm").map_or(0, |d| {
-        d.filter_map(|e| e.ok())
-            .filter(|e| e.file_name().to_string_lossy().starts_with(prefix))
-            .count()
-    })
-}
-
 /// A watcher that outlives its run (or found none) removes the run's management
 /// segment, which the supervisor leaves while any node of the run, the watcher's
 /// included, is still there: only once the supervisor is gone and the segment is
@@ -143,7 +134,7 @@ fn shm_files_of(prefix: &str) -> usize {
 fn clean_up_after(prefix: &str, supervisor: Option<i32>) {
     let alive = supervisor
         .is_some_and(|p| nix::sys::signal::kill(nix::unistd::Pid::from_raw(p), None).is_ok());
-    if alive || shm_files_of(prefix) > 1 {
+    if alive || rt_shell::ipc::shm_files(prefix).len() > 1 {
         return;
     }
     if let Err(e) = rt_shell::ipc::remove_domain_segment(prefix) {

@@ -44,21 +44,22 @@ pub fn binaries(bin_dir: Option<&Path>) -> anyhow::Result<PerProcess<PathBuf>> {
     };
     let paths = PerProcess(Process::ALL.map(|p| dir.join(p.binary())));
     for (_, b) in paths.iter() {
-        if !b.is_file() && bin_dir.is_some() {
+        if b.is_file() {
+            continue;
+        }
+        if bin_dir.is_some() {
             bail!(
                 "{} not found: --bin-dir {} must hold plant-proc, control-proc and observer-proc",
                 b.display(),
                 dir.display()
             );
         }
-        if !b.is_file() {
-            bail!(
-                "{} not found next to the supervisor: the three process binaries must sit beside it. \
-                 In a checkout: cargo build --release --workspace (cargo run builds them itself); \
-                 installed: scripts/install puts all four in one folder; or give --bin-dir DIR",
-                b.display()
-            );
-        }
+        bail!(
+            "{} not found next to the supervisor: the three process binaries must sit beside it. \
+             In a checkout: cargo build --release --workspace (cargo run builds them itself); \
+             installed: scripts/install puts all four in one folder; or give --bin-dir DIR",
+            b.display()
+        );
     }
     Ok(paths)
 }
@@ -286,10 +287,7 @@ impl Children {
         for (p, slot) in self.0.iter_mut() {
             if let (Some(child), None) = (&mut slot.child, slot.code) {
                 if let Ok(Some(status)) = child.try_wait() {
-                    // A killed child gets 128 + its signal, as shells report it.
-                    let c = status.code().unwrap_or_else(|| {
-                        128 + std::os::unix::process::ExitStatusExt::signal(&status).unwrap_or(0)
-                    });
+                    let c = exit_code_of(status);
                     slot.code = Some(c);
                     ended.push((p, c));
                 }
@@ -323,7 +321,7 @@ impl Children {
         let slot = &mut self.0[p];
         if let (Some(child), None) = (&mut slot.child, slot.code) {
             let _ = child.kill();
-            slot.code = child.wait().ok().and_then(|s| s.code()).or(Some(128 + 9));
+            slot.code = Some(child.wait().map_or(128 + 9, exit_code_of));
         }
     }
 
@@ -331,6 +329,14 @@ impl Children {
     pub fn exit_codes(&self) -> PerProcess<Option<i32>> {
         PerProcess(self.0 .0.each_ref().map(|s| s.code))
     }
+}
+
+/// A child's exit code; a killed child gets 128 + its signal, as shells report it.
+fn exit_code_of(status: std::process::ExitStatus) -> i32 {
+    use std::os::unix::process::ExitStatusExt;
+    status
+        .code()
+        .unwrap_or_else(|| 128 + status.signal().unwrap_or(0))
 }
 
 /// What a process's configuration is made from.

@@ -9,7 +9,8 @@
 //! - [`journal`]: records and progress lines, written off the supervising thread;
 //! - [`process`]: the processes as a type;
 //! - [`launch`]: binaries, services, spawning, restart configurations;
-//! - [`watch`]: samples, rows, latencies and health while the loop runs;
+//! - [`watch`]: samples, latencies and health while the loop runs;
+//! - [`rows`]: the trajectory's rows made of the samples;
 //! - [`faults`]: events, and the one place a fault becomes a decision;
 //! - [`stop`]: the stop ladder;
 //! - [`latency`]: HdrHistogram recorders and their files;
@@ -22,6 +23,7 @@ pub mod launch;
 pub mod options;
 pub mod outputs;
 pub mod process;
+pub mod rows;
 pub mod sample_order;
 pub mod setup;
 pub mod state_faults;
@@ -61,8 +63,9 @@ struct Running<'a> {
     restarts: u32,
     /// The safe state the supervisor ordered, if it did.
     safe_ordered: Option<faults::SafeState>,
-    /// The ship time the plant first reported a safe state (ordered or its own).
-    safe_since_s: Option<f64>,
+    /// The plant's first report of a safe state has been looked at (and, if it
+    /// was the plant's own, recorded).
+    safe_noticed: bool,
     /// Events and rows, written as the run goes.
     journal: Option<journal::Journal>,
 }
@@ -144,7 +147,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
         node,
         restarts: 0,
         safe_ordered: None,
-        safe_since_s: None,
+        safe_noticed: false,
         journal: Some(journal::Journal::create(out)?),
     };
     let reason = r.watch(&mut w, &plan)?;
@@ -180,15 +183,11 @@ impl Running<'_> {
         let mut last_plain = Instant::now();
         let mut all_finished_at: Option<Instant> = None;
         // Heartbeats are judged only over time the supervisor itself was awake: one
-        // that was stopped (SIGSTOP, a stalled VM) must not take its own silence
-        // for every process's and restart a healthy plant.
-        let mut last_pass = Instant::now();
+        // that was stopped (SIGSTOP, a stalled VM) anywhere between two checks must
+        // not take its own silence for every process's and restart a healthy plant.
+        let mut last_check = Instant::now();
         let mut judged_from = Instant::now();
         loop {
-            if last_pass.elapsed() > heartbeat_timeout / 4 {
-                judged_from = Instant::now();
-            }
-            last_pass = Instant::now();
             self.inputs.states.wait(Duration::from_millis(2));
             w.drain(&self.inputs);
             w.close_interval(false);
@@ -202,10 +201,10 @@ impl Running<'_> {
                     return Ok(StopReason::Finished);
                 }
             }
-            // Stopped within this pass (between the drain and here): not judged.
-            if last_pass.elapsed() > heartbeat_timeout / 4 {
+            if last_check.elapsed() > heartbeat_timeout / 4 {
                 judged_from = Instant::now();
             }
+            last_check = Instant::now();
             if w.started.elapsed() > grace_startup && judged_from.elapsed() > heartbeat_timeout {
                 self.find_hung(w, heartbeat_timeout);
             }
@@ -372,10 +371,9 @@ impl Running<'_> {
     /// midships, or for a hold the rudder of the last state.
     fn safe_rudder_rad(&self, w: &Watch) -> Option<f64> {
         let last = w.samples.states.values().next_back();
-        let own = last.is_some_and(|s| s.flags & ipc_types::state_flags::SAFE_STATE != 0);
         let hold = match self.safe_ordered {
             Some(s) => s == faults::SafeState::HoldLast,
-            None if own => {
+            None if w.safe_since().is_some() => {
                 self.source.command_age.action == plant_proc::process::CommandAgeAction::Hold
             }
             None => return None,
@@ -390,13 +388,13 @@ impl Running<'_> {
     /// Records the first state that reports a safe state: ordered by the
     /// supervisor, or the plant's own at its command age limit.
     fn notice_safe_state(&mut self, w: &mut Watch) {
-        if self.safe_since_s.is_some() {
+        if self.safe_noticed {
             return;
         }
         let Some((sequence, t_s)) = w.safe_since() else {
             return;
         };
-        self.safe_since_s = Some(t_s);
+        self.safe_noticed = true;
         if self.safe_ordered.is_none() {
             let limit = self.source.command_age.limit_periods;
             w.event(
@@ -431,7 +429,11 @@ impl Running<'_> {
             reason
         } else if !w.steerable_seen() {
             StopReason::NoSensorData
-        } else if let Some(since_s) = self.safe_since_s.or(self.safe_ordered.map(|_| f64::NAN)) {
+        } else if let Some(since_s) = w
+            .safe_since()
+            .map(|(_, t_s)| t_s)
+            .or(self.safe_ordered.map(|_| f64::NAN))
+        {
             // The rudder stopped following the controller: not a success, however
             // many periods ran.
             StopReason::SafeState { since_s }

@@ -133,13 +133,8 @@ pub fn sweep_dead_runs() -> Vec<Swept> {
 fn unsafe_files(prefix: &str) -> Option<String> {
     use std::os::unix::fs::MetadataExt;
     let me = nix::unistd::geteuid().as_raw();
-    let dir = std::fs::read_dir("/dev/shm").ok()?;
-    for e in dir.filter_map(|e| e.ok()) {
-        let name = e.file_name().to_string_lossy().into_owned();
-        if !name.starts_with(prefix) {
-            continue;
-        }
-        let Ok(m) = std::fs::symlink_metadata(e.path()) else {
+    for path in rt_shell::ipc::shm_files(prefix) {
+        let Ok(m) = std::fs::symlink_metadata(&path) else {
             continue;
         };
         let why = if !m.file_type().is_file() {
@@ -152,7 +147,8 @@ fn unsafe_files(prefix: &str) -> Option<String> {
             continue;
         };
         return Some(format!(
-            "/dev/shm/{name} {why}; left alone (remove it by hand if no run of yours uses it)"
+            "{} {why}; left alone (remove it by hand if no run of yours uses it)",
+            path.display()
         ));
     }
     None
