@@ -11,7 +11,7 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of the sample layouts; bump it, and the type names, on any change.
-pub const LAYOUT_VERSION: u32 = 7;
+pub const LAYOUT_VERSION: u32 = 8;
 
 /// [`ShipState::late_command_sequence`] when no late command arrived.
 pub const NO_LATE_COMMAND: u64 = u64::MAX;
@@ -58,7 +58,7 @@ pub mod state_flags {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::ShipState::v7")
+    type_name("helmsman::ShipState::v8")
 )]
 #[repr(C)]
 pub struct ShipState {
@@ -116,6 +116,12 @@ pub struct ShipState {
     pub rejected_sensor_samples: u64,
     /// What the last of them was: a [`sensor_rejection`] code (0 if none was).
     pub last_sensor_rejection: u64,
+    /// Rudder orders the bridge has sent to the steering system so far (HTC/ROR
+    /// sentences); 0 in simulation and when orders go nowhere.
+    pub orders_sent: u64,
+    /// Rudder orders the bridge could not send so far (the steering system's
+    /// link refused or failed them); 0 in simulation.
+    pub orders_failed: u64,
 }
 
 /// Rudder command k, published by the controller in answer to state k.
@@ -123,7 +129,7 @@ pub struct ShipState {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::RudderCommand::v7")
+    type_name("helmsman::RudderCommand::v8")
 )]
 #[repr(C)]
 pub struct RudderCommand {
@@ -256,7 +262,7 @@ pub mod command_flags {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::ObserverEstimate::v7")
+    type_name("helmsman::ObserverEstimate::v8")
 )]
 #[repr(C)]
 pub struct ObserverEstimate {
@@ -297,7 +303,7 @@ pub mod process_id {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::Heartbeat::v7")
+    type_name("helmsman::Heartbeat::v8")
 )]
 #[repr(C)]
 pub struct Heartbeat {
@@ -348,7 +354,7 @@ pub mod rt_flags {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::SupervisorRequest::v7")
+    type_name("helmsman::SupervisorRequest::v8")
 )]
 #[repr(C)]
 pub struct SupervisorRequest {

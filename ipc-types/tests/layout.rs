@@ -8,7 +8,7 @@ use ipc_types::*;
 
 #[test]
 fn ship_state_layout() {
-    assert_eq!(size_of::<ShipState>(), 184);
+    assert_eq!(size_of::<ShipState>(), 200);
     assert_eq!(align_of::<ShipState>(), 8);
     assert_eq!(offset_of!(ShipState, sequence), 8);
     assert_eq!(offset_of!(ShipState, late_command_latency_ns), 56);
@@ -19,6 +19,8 @@ fn ship_state_layout() {
     assert_eq!(offset_of!(ShipState, v_water_mps), 160);
     assert_eq!(offset_of!(ShipState, rejected_sensor_samples), 168);
     assert_eq!(offset_of!(ShipState, last_sensor_rejection), 176);
+    assert_eq!(offset_of!(ShipState, orders_sent), 184);
+    assert_eq!(offset_of!(ShipState, orders_failed), 192);
 }
 
 #[test]

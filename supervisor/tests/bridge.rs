@@ -40,6 +40,20 @@ fn listener() -> (u16, mpsc::Receiver<String>) {
 
 fn run_bridge(tag: &str, log: &std::path::Path, port: u16, seconds: &str) -> PathBuf {
     let out = temp_dir(tag);
+    finish_ok(
+        start_bridge(&out, tag, log, &format!("udp:127.0.0.1:{port}"), seconds),
+        Duration::from_secs(60),
+    );
+    out
+}
+
+fn start_bridge(
+    out: &std::path::Path,
+    tag: &str,
+    log: &std::path::Path,
+    output: &str,
+    seconds: &str,
+) -> std::process::Child {
     let args = [
         "--scenario".to_string(),
         "scenarios/bridge-replay.toml".into(),
@@ -48,14 +62,10 @@ fn run_bridge(tag: &str, log: &std::path::Path, port: u16, seconds: &str) -> Pat
         "--set".into(),
         format!("bridge.input=\"replay:{}\"", log.display()),
         "--set".into(),
-        format!("bridge.output=\"udp:127.0.0.1:{port}\""),
+        format!("bridge.output=\"{output}\""),
     ];
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
-    finish_ok(
-        start_run(&args, &out, &prefix(tag)),
-        Duration::from_secs(60),
-    );
-    out
+    start_run(&args, out, &prefix(tag))
 }
 
 /// The commanded rudder of every row of `trajectory.csv` (deg).
@@ -99,6 +109,58 @@ fn a_replayed_log_drives_the_loop_and_the_orders_reach_the_steering_system() {
         cmds.iter().any(|c| c.abs() > 0.5),
         "the controller steered: {cmds:?}"
     );
+    let summary = common::summary(&out);
+    assert_eq!(summary["orders_failed"], 0);
+    assert!(summary["orders_sent"].as_u64().unwrap() >= 55, "{summary}");
+}
+
+/// A steering system nobody listens for (a TCP port with no server): every
+/// order fails. The run must not look like a success: one `order_output_failed`
+/// event when the failures begin (not one a period), the counts in the summary,
+/// and exit 8 with the reason on the first line.
+#[test]
+fn orders_that_never_reach_the_steering_system_are_not_a_success() {
+    let Some(log) = bundg() else { return };
+    // A port that was free a moment ago and has no listener now.
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let out = temp_dir("bridge-no-orders");
+    let child = start_bridge(
+        &out,
+        "bridge-no-orders",
+        &log,
+        &format!("tcp:127.0.0.1:{port}"),
+        "4",
+    );
+    let o = common::watchdog(child, Duration::from_secs(60));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(
+        o.status.code(),
+        Some(8),
+        "{stdout}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        stdout.starts_with("NOT COMPLETED, exit 8: no rudder order reached the steering system"),
+        "{stdout}"
+    );
+    let summary = common::summary(&out);
+    assert_eq!(summary["stop_reason"]["reason"], "no_orders_sent");
+    assert_eq!(summary["orders_sent"], 0);
+    assert!(
+        summary["orders_failed"].as_u64().unwrap() >= 35,
+        "{summary}"
+    );
+    assert_eq!(summary["faults"]["order_output_failed"], 1, "{summary}");
+    let events = std::fs::read_to_string(out.join("events.jsonl")).unwrap();
+    let failed: Vec<&str> = events
+        .lines()
+        .filter(|l| l.contains("\"order_output_failed\""))
+        .collect();
+    assert_eq!(failed.len(), 1, "{events}");
 }
 
 #[test]

@@ -20,6 +20,8 @@ pub enum EventKind {
     SensorRejected,
     /// Deadlines missed in a row up to the limit.
     ConsecutiveMisses,
+    /// The bridge's rudder orders stopped reaching the steering system.
+    OrderOutputFailed,
     /// The plant refused a command.
     BadCommand,
     /// A state out of order: its sequence went back or jumped, its stamp went
@@ -47,12 +49,13 @@ pub enum EventKind {
 
 impl EventKind {
     /// Every kind, for the README's table and its test.
-    pub const ALL: [EventKind; 16] = [
+    pub const ALL: [EventKind; 17] = [
         EventKind::DeadlineMiss,
         EventKind::SaturationFault,
         EventKind::SensorStale,
         EventKind::SensorRejected,
         EventKind::ConsecutiveMisses,
+        EventKind::OrderOutputFailed,
         EventKind::BadCommand,
         EventKind::BadState,
         EventKind::Hung,
@@ -173,6 +176,8 @@ pub enum Fault {
     SensorRejected,
     /// `--consecutive-miss-limit` misses in a row.
     ConsecutiveMisses,
+    /// Rudder orders the bridge could not send to the steering system.
+    OrderOutputFailed,
     /// A command the plant refused.
     BadCommand,
     /// A state out of order, or refused by the controller.
@@ -192,6 +197,7 @@ impl Fault {
             Fault::SensorStale => "stale sensor data".into(),
             Fault::SensorRejected => "implausible sensor data".into(),
             Fault::ConsecutiveMisses => "deadlines missed in a row".into(),
+            Fault::OrderOutputFailed => "rudder orders not reaching the steering system".into(),
             Fault::BadCommand => "a refused command".into(),
             Fault::BadState => "a state out of order".into(),
             Fault::Died(p) => format!("the {} died", p.name()),
@@ -207,6 +213,7 @@ impl Fault {
             Fault::SensorStale => EventKind::SensorStale,
             Fault::SensorRejected => EventKind::SensorRejected,
             Fault::ConsecutiveMisses => EventKind::ConsecutiveMisses,
+            Fault::OrderOutputFailed => EventKind::OrderOutputFailed,
             Fault::BadCommand => EventKind::BadCommand,
             Fault::BadState => EventKind::BadState,
             Fault::Died(_) => EventKind::Died,
@@ -246,6 +253,9 @@ pub enum StopReason {
     /// velocity and yaw rate together: the sensor bridge never had the data to
     /// steer on, and the controller ordered its stale-input rudder throughout.
     NoSensorData,
+    /// Every period ran, but the bridge could not send a single rudder order to
+    /// the steering system: the loop never steered the ship.
+    NoOrdersSent,
 }
 
 impl StopReason {
@@ -258,6 +268,7 @@ impl StopReason {
             StopReason::Incomplete => 5,
             StopReason::SafeState { .. } => 6,
             StopReason::NoSensorData => 7,
+            StopReason::NoOrdersSent => 8,
             StopReason::Interrupted => 130,
         }
     }
@@ -305,6 +316,9 @@ pub fn decide(fault: Fault, opts: &RunOptions, restarts_used: u32) -> Decision {
         Fault::SensorStale => by_policy(opts.on_sensor_stale),
         Fault::SensorRejected => by_policy(opts.on_sensor_rejected),
         Fault::ConsecutiveMisses => by_policy(opts.on_consecutive_misses),
+        // Nothing the loop can order helps when its orders do not arrive: the
+        // event tells the operator, the exit code tells a script.
+        Fault::OrderOutputFailed => Decision::Record,
         Fault::BadCommand => by_policy(opts.on_bad_command),
         Fault::BadState => by_policy(opts.on_bad_state),
         Fault::Died(p) | Fault::Hung(p) if restarts_used < opts.max_restarts => {
@@ -368,6 +382,7 @@ mod tests {
             StopReason::Incomplete,
             StopReason::SafeState { since_s: 1.0 },
             StopReason::NoSensorData,
+            StopReason::NoOrdersSent,
         ]
         .map(StopReason::exit_code);
         let mut unique = codes.to_vec();
@@ -400,17 +415,18 @@ mod tests {
                 EventKind::SensorStale => 2,
                 EventKind::SensorRejected => 3,
                 EventKind::ConsecutiveMisses => 4,
-                EventKind::BadCommand => 5,
-                EventKind::BadState => 6,
-                EventKind::Hung => 7,
-                EventKind::Died => 8,
-                EventKind::Interrupted => 9,
-                EventKind::Restart => 10,
-                EventKind::SafeState => 11,
-                EventKind::StopRequest => 12,
-                EventKind::Sigterm => 13,
-                EventKind::Sigkill => 14,
-                EventKind::Exit => 15,
+                EventKind::OrderOutputFailed => 5,
+                EventKind::BadCommand => 6,
+                EventKind::BadState => 7,
+                EventKind::Hung => 8,
+                EventKind::Died => 9,
+                EventKind::Interrupted => 10,
+                EventKind::Restart => 11,
+                EventKind::SafeState => 12,
+                EventKind::StopRequest => 13,
+                EventKind::Sigterm => 14,
+                EventKind::Sigkill => 15,
+                EventKind::Exit => 16,
             };
             assert_eq!(at, i);
         }

@@ -429,6 +429,8 @@ impl Running<'_> {
             reason
         } else if !w.steerable_seen() {
             StopReason::NoSensorData
+        } else if let (0, 1..) = w.orders() {
+            StopReason::NoOrdersSent
         } else if let Some(since_s) = w
             .safe_since()
             .map(|(_, t_s)| t_s)
@@ -459,6 +461,7 @@ fn record(w: &mut Watch, f: &Found, action: Action) {
         Fault::DeadlineMiss
         | Fault::SensorStale
         | Fault::SensorRejected
+        | Fault::OrderOutputFailed
         | Fault::ConsecutiveMisses => Some(Process::Plant),
         Fault::Saturation | Fault::BadCommand => Some(Process::Controller),
         Fault::BadState => Some(Process::Plant),

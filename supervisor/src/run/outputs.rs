@@ -69,6 +69,11 @@ pub struct Summary {
     pub exit_codes: BTreeMap<&'static str, Option<i32>>,
     /// iceoryx2 prefix of the run.
     pub prefix: String,
+    /// Rudder orders the sensor bridge sent to the steering system (0 with the
+    /// simulated plant, or when orders go nowhere).
+    pub orders_sent: u64,
+    /// Rudder orders the sensor bridge could not send.
+    pub orders_failed: u64,
     /// Progress lines dropped because stderr did not take them (a stopped
     /// terminal, an unread pipe): supervision never waits for them.
     pub status_lines_dropped: u64,
@@ -173,6 +178,9 @@ pub struct FaultCounts {
     pub sensor_rejected: usize,
     /// Times the misses in a row reached `--consecutive-miss-limit`.
     pub consecutive_misses: usize,
+    /// Times the bridge's rudder orders started failing to reach the steering
+    /// system (each a run of failures; `orders_failed` counts the orders).
+    pub order_output_failed: usize,
     /// Commands the plant refused.
     pub bad_commands: usize,
     /// States out of order, or refused by the controller.
@@ -199,6 +207,7 @@ impl FaultCounts {
                 EventKind::SensorStale => &mut c.sensor_stale,
                 EventKind::SensorRejected => &mut c.sensor_rejected,
                 EventKind::ConsecutiveMisses => &mut c.consecutive_misses,
+                EventKind::OrderOutputFailed => &mut c.order_output_failed,
                 EventKind::BadCommand => &mut c.bad_commands,
                 EventKind::BadState => &mut c.bad_states,
                 EventKind::Died => &mut c.died,
@@ -277,6 +286,8 @@ pub fn summary(
         machine,
         cpu: CpuUse::of_children_since(f.cpu_before, w.wall_s()),
         prefix: f.prefix.to_string(),
+        orders_sent: w.orders().0,
+        orders_failed: w.orders().1,
         status_lines_dropped: 0,
     }
 }
@@ -342,7 +353,7 @@ pub fn table(s: &Summary) -> String {
         )
     };
     format!(
-        "{headline}Loop: {} on {} ({} schedule, {} wait), {:.2} ms period = {:.0}x real time\n  periods {} of {}, {status}; the processes kept {:.2} cores busy\n  deadline misses {} (in the loop histogram: {} at their late arrival, {} never arrived, at their hold time)\n  faults: saturation {}, sensor stale {}, sensor rejected {}, bad commands {}, bad states {} (states lost {}), process {} (died {}, hung {}), restarts {}, safe states {}\n  real-time: requested {}, in force: {}\n{}\n  wall time {:.1} s",
+        "{headline}Loop: {} on {} ({} schedule, {} wait), {:.2} ms period = {:.0}x real time\n  periods {} of {}, {status}; the processes kept {:.2} cores busy\n  deadline misses {} (in the loop histogram: {} at their late arrival, {} never arrived, at their hold time)\n  faults: saturation {}, sensor stale {}, sensor rejected {}, bad commands {}, bad states {} (states lost {}), orders not sent {} of {}, process {} (died {}, hung {}), restarts {}, safe states {}\n  real-time: requested {}, in force: {}\n{}\n  wall time {:.1} s",
         s.controller,
         s.scenario.display(),
         format!("{:?}", s.schedule).to_lowercase(),
@@ -361,6 +372,8 @@ pub fn table(s: &Summary) -> String {
         s.faults.bad_commands,
         s.faults.bad_states,
         s.lost_states,
+        s.orders_failed,
+        s.orders_sent + s.orders_failed,
         s.faults.process(),
         s.faults.died,
         s.faults.hung,
@@ -397,5 +410,6 @@ fn reason_words(r: StopReason) -> String {
             "ended in a safe state: the rudder no longer followed the controller".into()
         }
         StopReason::NoSensorData => "no sensor data: no state ever had a fresh position, heading, velocity and yaw rate, so the ship was never steered".into(),
+        StopReason::NoOrdersSent => "no rudder order reached the steering system: every one the bridge tried to send failed, so the loop never steered the ship".into(),
     }
 }

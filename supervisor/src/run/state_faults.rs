@@ -46,6 +46,12 @@ pub struct StateFaults {
     rejected: RestartTally,
     /// Sensor samples the bridge has rejected, over all its restarts.
     sensor_rejected: RestartTally,
+    /// Rudder orders the bridge sent, over all its restarts.
+    orders_sent: RestartTally,
+    /// Rudder orders the bridge could not send, over all its restarts.
+    orders_failed: RestartTally,
+    /// The last state showed orders failing (a fault is found when they start).
+    orders_failing: bool,
     /// Periods in a row run on a held command.
     held_in_a_row: u32,
     /// Held periods that do not count: a restart of the controller is under way.
@@ -69,6 +75,9 @@ impl StateFaults {
             misses: RestartTally::default(),
             rejected: RestartTally::default(),
             sensor_rejected: RestartTally::default(),
+            orders_sent: RestartTally::default(),
+            orders_failed: RestartTally::default(),
+            orders_failing: false,
             held_in_a_row: 0,
             grace: 0,
             sensor_stale: 0,
@@ -96,6 +105,13 @@ impl StateFaults {
         self.misses.restarted();
         self.rejected.restarted();
         self.sensor_rejected.restarted();
+        self.orders_sent.restarted();
+        self.orders_failed.restarted();
+    }
+
+    /// Rudder orders the bridge sent and could not send, over its restarts.
+    pub fn orders(&self) -> (u64, u64) {
+        (self.orders_sent.total(), self.orders_failed.total())
     }
 
     /// The first state that reported a safe state (sequence, ship time s).
@@ -120,6 +136,29 @@ impl StateFaults {
         self.misses_in_a_row(s, found);
         self.rejected_commands(s, found);
         self.rejected_sensor_samples(s, found);
+        self.order_output(s, found);
+    }
+
+    /// A fault when orders start failing to reach the steering system (once per
+    /// run of failures: a dead link fails every period, and one event says so).
+    fn order_output(&mut self, s: &ShipState, found: &mut Vec<Found>) {
+        let sent = self.orders_sent.update(s.orders_sent);
+        let failed = self.orders_failed.update(s.orders_failed);
+        let was_failing = self.orders_failing;
+        self.orders_failing = failed > 0 || (was_failing && sent == 0);
+        if failed == 0 || was_failing {
+            return;
+        }
+        found.push(Found {
+            fault: Fault::OrderOutputFailed,
+            ship_s: Some(s.t_s),
+            detail: format!(
+                "the bridge could not send {failed} rudder order(s) to the steering system before state {} ({} sent so far): the ship is not being steered by the loop while this lasts",
+                s.sequence,
+                self.orders_sent.total()
+            ),
+            count: failed,
+        });
     }
 
     /// The samples the bridge rejected since the last state, as one fault.

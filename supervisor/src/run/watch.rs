@@ -220,6 +220,11 @@ impl Watch {
         self.state_faults.steerable_seen()
     }
 
+    /// Rudder orders the bridge sent and could not send.
+    pub fn orders(&self) -> (u64, u64) {
+        self.state_faults.orders()
+    }
+
     /// Every period enters the loop histogram once: on time, at its command's
     /// arrival; a missed one when its late command arrives, or, if it never does,
     /// at its hold time (state k's publish to the tick from which the plant had a

@@ -4,6 +4,9 @@
 //! The input and the orders run on their own threads; this loop only drains and
 //! fills lock-free rings, so it makes no call but IPC and the clock.
 
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+
 use ipc_types::exit_code;
 use plant_proc::bridge::{ship_state, BridgeProcessConfig, Fusion};
 use rt_shell::ipc::{termination_requested, Heartbeats, IpcNode};
@@ -60,9 +63,10 @@ pub fn run(common: &CommonArgs, timing: &TimingArgs) -> Result<i32, StartupError
         beats: &heartbeats,
         timing,
         order_tx,
+        orders: out.as_ref().map(|o| (o.sent.clone(), o.failed.clone())),
     };
     let code = ctx.run(&mut fusion, &mut fix_rx);
-    inp.stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    inp.stop.store(true, Ordering::Relaxed);
     let _ = inp.handle.join();
     let counts = inp.counts.snapshot();
     eprintln!(
@@ -72,11 +76,11 @@ pub fn run(common: &CommonArgs, timing: &TimingArgs) -> Result<i32, StartupError
         inp.counts.foreign()
     );
     if let Some(o) = out {
-        o.stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        o.stop.store(true, Ordering::Relaxed);
         let _ = o.handle.join();
         let (sent, failed) = (
-            o.sent.load(std::sync::atomic::Ordering::Relaxed),
-            o.failed.load(std::sync::atomic::Ordering::Relaxed),
+            o.sent.load(Ordering::Relaxed),
+            o.failed.load(Ordering::Relaxed),
         );
         eprintln!(
             "plant-proc bridge: output {}: {sent} orders sent, {failed} failed",
@@ -93,6 +97,9 @@ struct Loop<'a> {
     beats: &'a Heartbeats,
     timing: &'a TimingArgs,
     order_tx: rtrb::Producer<f64>,
+    /// The order thread's counts (sent, failed), reported in every state so the
+    /// supervisor knows whether the steering system is being reached.
+    orders: Option<(Arc<AtomicU64>, Arc<AtomicU64>)>,
 }
 
 impl Loop<'_> {
@@ -118,6 +125,10 @@ impl Loop<'_> {
             let now_s = t0.saturating_sub(timing.epoch_ns) as f64 * 1e-9;
             let mut s = ship_state(&fusion.state(now_s), k, book.rudder_rad());
             book.stamp(&mut s, &mut inbox);
+            if let Some((sent, failed)) = &self.orders {
+                s.orders_sent = sent.load(Ordering::Relaxed);
+                s.orders_failed = failed.load(Ordering::Relaxed);
+            }
             s.publish_stamp_ns = monotonic_ns();
             state_tx.send(s);
             inbox.published(&s);
