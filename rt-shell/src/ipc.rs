@@ -46,6 +46,18 @@ fn err(what: impl Into<String>, e: impl std::error::Error + Send + Sync + 'stati
 /// parallel and crashed runs never meet). iceoryx2 handles SIGINT/SIGTERM: check
 /// [`termination_requested`].
 pub fn node(prefix: &str, name: &str) -> Result<IpcNode, IpcError> {
+    node_with(prefix, name, SignalHandlingMode::HandleTerminationRequests)
+}
+
+/// A node for a process that takes its signals itself (the supervisor, which
+/// must also see SIGHUP and a signal that arrives before any node exists):
+/// iceoryx2 installs no handler for it, and [`termination_requested`] never sees
+/// a signal through it.
+pub fn node_without_signal_handling(prefix: &str, name: &str) -> Result<IpcNode, IpcError> {
+    node_with(prefix, name, SignalHandlingMode::Disabled)
+}
+
+fn node_with(prefix: &str, name: &str, mode: SignalHandlingMode) -> Result<IpcNode, IpcError> {
     // iceoryx2 warns that no config file was loaded on every start; its defaults are
     // what we want. IOX2_LOG_LEVEL still raises the level.
     set_log_level_from_env_or(LogLevel::Error);
@@ -54,6 +66,7 @@ pub fn node(prefix: &str, name: &str) -> Result<IpcNode, IpcError> {
     let made = NodeBuilder::new()
         .config(&config)
         .name(&node_name)
+        .signal_handling_mode(mode)
         .create::<ipc::Service>()
         .map_err(|e| err(format!("creating node {name}"), e))?;
     restrict_domain_segment(prefix)?;

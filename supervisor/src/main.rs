@@ -4,6 +4,7 @@
 mod plot;
 mod scenario_cmd;
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
@@ -300,17 +301,39 @@ fn run(mut opts: supervisor::run::RunOptions) -> anyhow::Result<()> {
     } else {
         supervisor::run::options::StatusStyle::Plain
     };
-    let s = supervisor::run::run(&opts)?;
-    println!("{}", supervisor::run::outputs::table(&s));
-    println!(
-        "wrote {}/summary.json, events.jsonl, trajectory.csv, latency/*.hgrm, latency/intervals.hlog, latency.png",
+    let s = match supervisor::run::run(&opts) {
+        Ok(s) => s,
+        Err(e) => match e.downcast_ref::<supervisor::run::signals::InterruptedBeforeStart>() {
+            Some(i) => {
+                eprintln!("supervisor: {i}");
+                std::process::exit(supervisor::run::StopReason::Interrupted.exit_code());
+            }
+            None => return Err(e),
+        },
+    };
+    // The terminal may be gone (SIGHUP): the run's files hold all of this, and a
+    // failed print must not turn its exit code into a panic's.
+    let say = |text: String| {
+        let _ = writeln!(std::io::stdout(), "{text}");
+    };
+    say(supervisor::run::outputs::table(&s));
+    say(format!(
+        "wrote {}/summary.json, events.jsonl, trajectory.csv, processes.log, latency/*.hgrm, latency/intervals.hlog, latency.png",
         opts.out.display()
-    );
+    ));
     // The track and time-series figures come after the loop has stopped, from the
     // file it wrote: drawing is offline work and never shares the loop's cores.
     match run_figures(&opts) {
-        Ok(()) => println!("wrote {}/fig06_path.png ... fig12", opts.out.display()),
-        Err(e) => eprintln!("supervisor: warning: no figures for this run: {e:#}"),
+        Ok(()) => say(format!(
+            "wrote {}/fig06_path.png ... fig12",
+            opts.out.display()
+        )),
+        Err(e) => {
+            let _ = writeln!(
+                std::io::stderr(),
+                "supervisor: warning: no figures for this run: {e:#}"
+            );
+        }
     }
     let code = s.stop_reason.exit_code();
     if code != 0 {

@@ -161,6 +161,12 @@ fn orders_that_never_reach_the_steering_system_are_not_a_success() {
         .filter(|l| l.contains("\"order_output_failed\""))
         .collect();
     assert_eq!(failed.len(), 1, "{events}");
+    // The bridge's own words reach the run's folder, under its name.
+    let said = std::fs::read_to_string(out.join("processes.log")).unwrap();
+    assert!(
+        said.contains("plant: plant-proc bridge: cannot send rudder orders"),
+        "{said}"
+    );
 }
 
 #[test]

@@ -179,9 +179,30 @@ pub struct Launcher {
     pub spin_us: u64,
     /// The simulated plant or the sensor bridge in the plant's place.
     pub plant_source: PlantSource,
+    /// Where the processes' stderr goes (inherited when `None`).
+    pub voices: Option<crate::run::voices::Voices>,
 }
 
 impl Launcher {
+    /// Starts `cmd` for the process called `name`, its stderr to the voices.
+    fn start(&self, mut cmd: Command, name: &'static str, what: &Path) -> anyhow::Result<Child> {
+        // Own process group: a terminal's Ctrl-C reaches the supervisor only, which
+        // then stops the children by its ladder.
+        std::os::unix::process::CommandExt::process_group(&mut cmd, 0);
+        cmd.stdin(Stdio::null()).stdout(Stdio::null());
+        cmd.stderr(match self.voices {
+            Some(_) => Stdio::piped(),
+            None => Stdio::inherit(),
+        });
+        let mut child = cmd
+            .spawn()
+            .with_context(|| format!("starting {} ({name})", what.display()))?;
+        if let (Some(v), Some(pipe)) = (&self.voices, child.stderr.take()) {
+            v.follow(name, pipe);
+        }
+        Ok(child)
+    }
+
     /// Starts process `p` with configuration file `config`.
     pub fn spawn(&self, p: Process, config: &Path) -> anyhow::Result<Child> {
         let offset_ns = if self.schedule == Schedule::Time {
@@ -221,14 +242,7 @@ impl Launcher {
         if let Some(ns) = r.timer_slack_ns {
             cmd.arg("--timer-slack-ns").arg(ns.to_string());
         }
-        // Own process group: a terminal's Ctrl-C reaches the supervisor only, which
-        // then stops the children by its ladder.
-        std::os::unix::process::CommandExt::process_group(&mut cmd, 0);
-        cmd.stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(Stdio::inherit());
-        cmd.spawn()
-            .with_context(|| format!("starting {}", self.binaries[p].display()))
+        self.start(cmd, p.name(), &self.binaries[p])
     }
 }
 
@@ -245,16 +259,7 @@ impl Launcher {
             .arg(config)
             .arg("--epoch-ns")
             .arg(self.epoch_ns.to_string());
-        std::os::unix::process::CommandExt::process_group(&mut cmd, 0);
-        cmd.stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(Stdio::inherit());
-        let child = cmd.spawn().with_context(|| {
-            format!(
-                "starting {} nmea-ship",
-                self.binaries[Process::Plant].display()
-            )
-        })?;
+        let child = self.start(cmd, "nmea-ship", &self.binaries[Process::Plant])?;
         Ok(NmeaShip(child))
     }
 }

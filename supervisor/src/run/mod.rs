@@ -26,9 +26,11 @@ pub mod process;
 pub mod rows;
 pub mod sample_order;
 pub mod setup;
+pub mod signals;
 pub mod state_faults;
 pub mod stop;
 pub mod sweep;
+pub mod voices;
 pub mod watch;
 
 use std::path::PathBuf;
@@ -36,7 +38,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use ipc_types::service;
-use rt_shell::ipc::{node, termination_requested, IpcNode, Receiver, Sender};
+use rt_shell::ipc::{node_without_signal_handling, IpcNode, Sender};
 
 pub use faults::StopReason;
 pub use options::{Policy, RunOptions, StatusStyle};
@@ -48,7 +50,7 @@ use process::{PerProcess, Process};
 use watch::{Found, Inputs, Rules, Watch};
 
 pub use setup::period_ms;
-use setup::{hang_timeout, launcher, lock_out, plan, run_facts, write_config, Plan};
+use setup::{hang_timeout, launcher, plan, prepare_out, run_facts, write_config, Plan};
 
 /// A loop being watched: its processes and its ends of the services.
 struct Running<'a> {
@@ -68,19 +70,17 @@ struct Running<'a> {
     safe_noticed: bool,
     /// Events and rows, written as the run goes.
     journal: Option<journal::Journal>,
+    /// SIGINT, SIGTERM and SIGHUP.
+    signals: signals::Signals,
 }
 
 /// Runs the loop; returns the summary (also written to `out/summary.json`).
 pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
+    let signals = signals::Signals::install().context("installing the signal handlers")?;
     let plan = plan(opts)?;
     let machine = helm_report::machine::Machine::at_start();
     let out = &opts.out;
-    let cfg_dir = out.join("config");
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let _lock = lock_out(out)?;
-    for d in [cfg_dir.clone(), out.join("latency")] {
-        std::fs::create_dir_all(&d).with_context(|| format!("creating {}", d.display()))?;
-    }
+    let (_lock, cfg_dir) = prepare_out(out)?;
     let source = ConfigSource {
         scenario: &plan.scenario,
         controller: plan.controller,
@@ -92,30 +92,36 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
         configs[p] = write_config(&cfg_dir, p.name(), &source.fresh(p)?)?;
     }
     let binaries = launch::binaries(opts.bin_dir.as_deref())?;
+    signals.not_yet()?;
     // After the build `cargo run` makes the supervisor do: the summary's CPU use
     // is the loop's.
     let cpu_before = outputs::CpuUse::children_so_far();
-    for swept in sweep::sweep_dead_runs() {
-        match swept {
-            sweep::Swept::Cleaned(dead) => {
-                eprintln!("supervisor: removed what the dead run {dead} left in /dev/shm")
-            }
-            sweep::Swept::Skipped(dead, why) => {
-                eprintln!("supervisor: warning: dead run {dead}: {why}")
-            }
-        }
-    }
+    sweep::sweep_and_say();
     let prefix = opts.prefix.clone().unwrap_or_else(launch::unique_prefix);
-    let node = node(&prefix, "supervisor")?;
-    let services = launch::create_services(&node)?;
-    let inputs = Inputs {
-        states: Receiver::open_watcher(&node, service::SHIP_STATE)?,
-        commands: Receiver::open_watcher(&node, service::RUDDER_COMMAND)?,
-        estimates: Receiver::open_watcher(&node, service::OBSERVER_ESTIMATE)?,
-        heartbeats: Receiver::open_watcher(&node, service::HEARTBEAT)?,
+    signals.not_yet()?;
+    let node = node_without_signal_handling(&prefix, "supervisor")?;
+    let start = || -> anyhow::Result<_> {
+        let services = launch::create_services(&node)?;
+        let inputs = Inputs::open(&node)?;
+        let requests = Sender::open(&node, service::SUPERVISOR)?;
+        let journal = journal::Journal::create(out)?;
+        let voices = voices::Voices::create(out)?;
+        // The last moment nothing needs stopping; from the first spawn on, the
+        // watch answers a signal with the stop ladder.
+        signals.not_yet()?;
+        Ok((services, inputs, requests, journal, voices))
     };
-    let requests = Sender::open(&node, service::SUPERVISOR)?;
-    let launcher = launcher(opts, &plan, binaries, &prefix);
+    let (services, inputs, requests, journal, voices) = match start() {
+        Ok(started) => started,
+        Err(e) => {
+            // Nothing of the loop runs: what the node made goes with it.
+            drop(node);
+            let _ = rt_shell::ipc::remove_domain_segment(&prefix);
+            return Err(e);
+        }
+    };
+    let mut launcher = launcher(opts, &plan, binaries, &prefix);
+    launcher.voices = Some(voices.clone());
     // The ship first, so that the bridge finds it listening.
     let _ship = match plan.scenario.nmea_ship_config() {
         Some(c) => {
@@ -148,10 +154,12 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
         restarts: 0,
         safe_ordered: None,
         safe_noticed: false,
-        journal: Some(journal::Journal::create(out)?),
+        journal: Some(journal),
+        signals,
     };
     let reason = r.watch(&mut w, &plan)?;
     let reason = r.finish(&mut w, reason, plan.periods);
+    voices.settle(Duration::from_secs(2));
     let mut facts = run_facts(opts, &plan, r.launcher.wait.name(), &prefix);
     facts.cpu_before = cpu_before;
     let status_dropped = r.journal.as_ref().map_or(0, |j| j.status_dropped());
@@ -161,6 +169,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
     let exit_codes = r.children.exit_codes().0;
     let mut summary = outputs::summary(&facts, &w, reason, exit_codes, machine.at_end());
     summary.status_lines_dropped = status_dropped;
+    summary.process_lines_not_shown = voices.dropped();
     outputs::write_all(out, &w, &summary)?;
     let all_exited = r.children.all_exited();
     rt_shell::ipc::cleanup_dead_nodes(&r.node);
@@ -209,13 +218,8 @@ impl Running<'_> {
                 self.find_hung(w, heartbeat_timeout);
             }
             let mut reason = self.decide_all(w)?;
-            if termination_requested(&self.node) {
-                w.event(
-                    EventKind::Interrupted,
-                    None,
-                    "SIGINT or SIGTERM received by the supervisor".into(),
-                    Action::Stop,
-                );
+            if let Some(sig) = self.signals.received() {
+                self.interrupted(w, sig);
                 reason.get_or_insert(StopReason::Interrupted);
             }
             if let Some(r) = reason {
@@ -407,6 +411,20 @@ impl Running<'_> {
                 Action::None,
             );
         }
+    }
+
+    fn interrupted(&mut self, w: &mut Watch, sig: nix::sys::signal::Signal) {
+        if sig == nix::sys::signal::Signal::SIGHUP {
+            // The terminal is gone: a write to it would fail (and a failed print
+            // panics), so what is still said goes nowhere; the run's files keep it.
+            signals::detach_from_terminal();
+        }
+        w.event(
+            EventKind::Interrupted,
+            None,
+            format!("{} received by the supervisor", signals::describe(sig)),
+            Action::Stop,
+        );
     }
 
     /// Stops what still runs, takes the last samples, and settles the reason.

@@ -77,6 +77,9 @@ pub struct Summary {
     /// Progress lines dropped because stderr did not take them (a stopped
     /// terminal, an unread pipe): supervision never waits for them.
     pub status_lines_dropped: u64,
+    /// Lines of the processes' stderr that did not reach the terminal for the
+    /// same reason (every one is in `processes.log`).
+    pub process_lines_not_shown: u64,
 }
 
 /// Real-time privileges.
@@ -289,6 +292,7 @@ pub fn summary(
         orders_sent: w.orders().0,
         orders_failed: w.orders().1,
         status_lines_dropped: 0,
+        process_lines_not_shown: 0,
     }
 }
 

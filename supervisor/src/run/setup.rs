@@ -126,6 +126,18 @@ pub(super) fn run_facts<'a>(
 /// Takes the output folder for this run: two runs writing one folder would mix
 /// their configurations and interleave their trajectories. The lock is the
 /// kernel's (flock), so a run that died leaves nothing that blocks the next.
+/// Creates the output folder with its `config/` and `latency/`, locked for this
+/// run; returns the lock and `config/`.
+pub(super) fn prepare_out(out: &Path) -> anyhow::Result<(std::fs::File, PathBuf)> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let lock = lock_out(out)?;
+    let cfg_dir = out.join("config");
+    for d in [cfg_dir.clone(), out.join("latency")] {
+        std::fs::create_dir_all(&d).with_context(|| format!("creating {}", d.display()))?;
+    }
+    Ok((lock, cfg_dir))
+}
+
 pub(super) fn lock_out(out: &Path) -> anyhow::Result<std::fs::File> {
     let path = out.join(".lock");
     let f = std::fs::OpenOptions::new()
@@ -166,6 +178,7 @@ pub(super) fn launcher(
             .map_or(plan.scenario.file.realtime.wait, |w| w.choice()),
         spin_us: plan.scenario.file.realtime.hybrid_spin_us,
         plant_source: plan.scenario.plant_source(),
+        voices: None,
     }
 }
 

@@ -85,7 +85,22 @@ const SWEEP_WAIT: std::time::Duration = std::time::Duration::from_secs(2);
 /// blocks: a prefix whose files are not plain, non-empty files of this user is
 /// left alone without being opened (an empty or foreign management segment made
 /// iceoryx2 wait for ever), and the cleaning itself runs on a thread given
-/// [`SWEEP_WAIT`]. Returns what it did with each prefix.
+/// [`SWEEP_WAIT`]. Says on stderr what it did with each prefix.
+pub fn sweep_and_say() {
+    for swept in sweep_dead_runs() {
+        match swept {
+            Swept::Cleaned(dead) => {
+                eprintln!("supervisor: removed what the dead run {dead} left in /dev/shm")
+            }
+            Swept::Skipped(dead, why) => {
+                eprintln!("supervisor: warning: dead run {dead}: {why}")
+            }
+        }
+    }
+}
+
+/// Sweeps the dead runs (see [`sweep_and_say`]) and returns what it did with
+/// each prefix.
 pub fn sweep_dead_runs() -> Vec<Swept> {
     let mut done = Vec::new();
     for (prefix, pid) in auto_prefixes() {
@@ -102,7 +117,7 @@ pub fn sweep_dead_runs() -> Vec<Swept> {
         let started = std::thread::Builder::new()
             .name("sweep".into())
             .spawn(move || {
-                if let Ok(n) = rt_shell::ipc::node(&p, "sweeper") {
+                if let Ok(n) = rt_shell::ipc::node_without_signal_handling(&p, "sweeper") {
                     rt_shell::ipc::cleanup_dead_nodes(&n);
                 }
                 let _ = tx.send(rt_shell::ipc::remove_domain_segment(&p));

@@ -31,6 +31,19 @@ pub struct Inputs {
     pub heartbeats: Receiver<Heartbeat>,
 }
 
+impl Inputs {
+    /// Opens every topic as a watcher, which never wakes or slows the loop.
+    pub fn open(node: &rt_shell::ipc::IpcNode) -> Result<Inputs, rt_shell::ipc::IpcError> {
+        use ipc_types::service;
+        Ok(Inputs {
+            states: Receiver::open_watcher(node, service::SHIP_STATE)?,
+            commands: Receiver::open_watcher(node, service::RUDDER_COMMAND)?,
+            estimates: Receiver::open_watcher(node, service::OBSERVER_ESTIMATE)?,
+            heartbeats: Receiver::open_watcher(node, service::HEARTBEAT)?,
+        })
+    }
+}
+
 /// What the watch needs to know of the scenario and the options.
 #[derive(Debug, Clone, Copy)]
 pub struct Rules {
