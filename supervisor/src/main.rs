@@ -229,8 +229,33 @@ fn found(path: &Path) -> anyhow::Result<PathBuf> {
 /// Errors are one line of causes, `error: what: why`, never Rust's debug form or
 /// a backtrace (`RUST_BACKTRACE` in the environment included): they are for the
 /// person at the terminal. Exit code 1 (README, "Exit codes").
+/// The command line, every value-taking option of every subcommand accepting a
+/// negative number as its value (`--duration-s -5` reaches the range check with
+/// its message, instead of clap taking `-5` for an unknown flag).
+fn cli_command() -> clap::Command {
+    fn negatives_are_values(c: clap::Command) -> clap::Command {
+        c.mut_args(|a| {
+            if a.get_action().takes_values() && !a.is_positional() {
+                a.allow_negative_numbers(true)
+            } else {
+                a
+            }
+        })
+        .mut_subcommands(negatives_are_values)
+    }
+    negatives_are_values(<Cli as clap::CommandFactory>::command())
+}
+
+fn parse_cli() -> Cli {
+    let matches = cli_command().get_matches();
+    <Cli as clap::FromArgMatches>::from_arg_matches(&matches).unwrap_or_else(|e| e.exit())
+}
+
+#[cfg(test)]
+mod cli_tests;
+
 fn main() {
-    if let Err(e) = dispatch(Cli::parse()) {
+    if let Err(e) = dispatch(parse_cli()) {
         eprintln!("supervisor: error: {e:#}");
         std::process::exit(1);
     }

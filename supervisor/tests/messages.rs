@@ -215,3 +215,27 @@ fn set_adds_an_optional_key_and_refuses_a_misspelt_one() {
     assert_eq!(o.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("magnetic_variaton_deg"), "{stderr}");
 }
+
+/// A run says at once which IPC prefix it runs under (what `watch --prefix`
+/// needs), and the summary records the same one; `watch` then names the run it
+/// attached to.
+#[test]
+fn a_run_names_its_prefix_and_the_watch_names_the_run() {
+    let out = temp_dir("names-prefix");
+    let child = common::start_run(&["--duration-s", "400"], &out, &common::prefix("names"));
+    let given = common::prefix("names");
+    let pid = common::pid_when_running("plant-proc", &given);
+    // The watch ends with the run.
+    let watch = supervisor(&["watch", "--prefix", &given, "--plain"]);
+    let o = common::finish_ok(child, Duration::from_secs(60));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let line = format!("supervisor: run {given} into {}", out.display());
+    assert!(
+        stderr.lines().next().is_some_and(|l| l.starts_with(&line)),
+        "{stderr}"
+    );
+    assert_eq!(common::summary(&out)["prefix"], given.as_str());
+    let said = String::from_utf8_lossy(&watch.stderr).to_string()
+        + &String::from_utf8_lossy(&watch.stdout);
+    assert!(said.contains(&given), "pid {pid}: {said}");
+}

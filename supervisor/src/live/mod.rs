@@ -22,8 +22,8 @@ use state::{Live, RunFacts};
 /// `supervisor watch` options.
 #[derive(clap::Args, Debug, Clone)]
 pub struct WatchArgs {
-    /// The run's iceoryx2 prefix (default: the one live run; `supervisor run`
-    /// prints nothing else, so with two runs this must be given).
+    /// The run's iceoryx2 prefix, as `supervisor run` prints it when it starts
+    /// (default: the one live run; with two runs it must be given).
     #[arg(long)]
     pub prefix: Option<String>,
     /// One status line every `--every-s` instead of the terminal view (for logs).
@@ -132,8 +132,7 @@ pub fn watch(a: &WatchArgs) -> anyhow::Result<()> {
 /// included, is still there: only once the supervisor is gone and the segment is
 /// the prefix's last file, so no other node of the run can still need it.
 fn clean_up_after(prefix: &str, supervisor: Option<i32>) {
-    let alive = supervisor
-        .is_some_and(|p| nix::sys::signal::kill(nix::unistd::Pid::from_raw(p), None).is_ok());
+    let alive = supervisor.is_some_and(crate::run::process::alive);
     if alive || rt_shell::ipc::shm_files(prefix).len() > 1 {
         return;
     }
@@ -244,7 +243,7 @@ impl End {
             self.since = Instant::now();
         }
         match self.pid {
-            Some(p) => nix::sys::signal::kill(nix::unistd::Pid::from_raw(p), None).is_err(),
+            Some(p) => !crate::run::process::alive(p),
             None => self.seen > 0 && self.since.elapsed() > QUIET,
         }
     }

@@ -111,7 +111,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
         signals.not_yet()?;
         Ok((services, inputs, requests, journal, voices))
     };
-    let (services, inputs, requests, journal, voices) = match start() {
+    let (services, inputs, requests, mut journal, voices) = match start() {
         Ok(started) => started,
         Err(e) => {
             // Nothing of the loop runs: what the node made goes with it.
@@ -120,6 +120,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
             return Err(e);
         }
     };
+    journal.status(setup::announcement(&prefix, out));
     let mut launcher = launcher(opts, &plan, binaries, &prefix);
     launcher.voices = Some(voices.clone());
     // The ship first, so that the bridge finds it listening.

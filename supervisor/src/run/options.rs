@@ -34,14 +34,14 @@ pub struct RunOptions {
     #[arg(long, value_enum, default_value_t = Schedule::Event)]
     pub schedule: Schedule,
     /// Wall-clock period (ms); default: the control period / --realtime-factor.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long)]
     pub period_ms: Option<f64>,
     /// Ship seconds per wall second [default: 50; with the sensor bridge 1, the
     /// only speed a real ship has].
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long)]
     pub realtime_factor: Option<f64>,
     /// Ship time to run (s); default: the scenario's duration.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long)]
     pub duration_s: Option<f64>,
     /// Controller (one: the loop runs one); default: the scenario's `controller`.
     #[arg(long, value_parser = parse_controller)]
@@ -77,7 +77,7 @@ pub struct RunOptions {
     #[arg(long, value_enum, default_value_t = Policy::SafeMidships)]
     pub on_consecutive_misses: Policy,
     /// Rudder demand beyond the limit for longer than this is a fault (ship s).
-    #[arg(long, default_value_t = 120.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 120.0)]
     pub saturation_fault_s: f64,
     /// What to do on a deadline miss.
     #[arg(long, value_enum, default_value_t = Policy::Record)]
@@ -250,7 +250,8 @@ mod tests {
     fn bad_values_are_refused_with_the_option_and_its_limits() {
         let cases = [
             (
-                vec!["--duration-s", "-5"],
+                // `=`: this test's own parser lacks the binary's negative numbers.
+                vec!["--duration-s=-5"],
                 -5.0,
                 "--duration-s -5: expected more than 0",
             ),
@@ -261,7 +262,7 @@ mod tests {
                 "--heartbeat-timeout-ms 0: expected 10 to 600000 ms",
             ),
             (
-                vec!["--realtime-factor", "-1"],
+                vec!["--realtime-factor=-1"],
                 100.0,
                 "--realtime-factor -1: expected more than 0",
             ),

@@ -112,6 +112,23 @@ impl<T> IndexMut<Process> for PerProcess<T> {
     }
 }
 
+/// Whether process `pid` is alive: it exists and has not exited. A zombie (an
+/// exited process its parent has not reaped yet, as a test harness or a script
+/// holding the supervisor's handle leaves it) counts as gone.
+pub fn alive(pid: i32) -> bool {
+    if nix::sys::signal::kill(nix::unistd::Pid::from_raw(pid), None).is_err() {
+        return false;
+    }
+    // The state follows the command name, which is in parentheses and may hold any
+    // character: take the text after the last ')'.
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap_or_default();
+    let state = stat
+        .rsplit(')')
+        .next()
+        .and_then(|r| r.split_whitespace().next());
+    !matches!(state, Some("Z" | "X"))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -132,5 +149,21 @@ mod tests {
         assert_eq!(m.0, [0, 0, 7]);
         let names: Vec<_> = m.iter().map(|(p, _)| p.name()).collect();
         assert_eq!(names, ["plant", "controller", "observer"]);
+    }
+
+    #[test]
+    fn an_exited_child_not_yet_reaped_is_not_alive() {
+        assert!(alive(std::process::id() as i32));
+        let mut child = std::process::Command::new("true").spawn().unwrap();
+        let pid = child.id() as i32;
+        // Not reaped: a zombie until `wait`, which `kill(pid, 0)` still finds.
+        let t = std::time::Instant::now();
+        while alive(pid) && t.elapsed() < std::time::Duration::from_secs(20) {
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        assert!(nix::sys::signal::kill(nix::unistd::Pid::from_raw(pid), None).is_ok());
+        assert!(!alive(pid));
+        child.wait().unwrap();
+        assert!(!alive(pid));
     }
 }

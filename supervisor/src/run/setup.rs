@@ -126,6 +126,15 @@ pub(super) fn run_facts<'a>(
 /// Takes the output folder for this run: two runs writing one folder would mix
 /// their configurations and interleave their trajectories. The lock is the
 /// kernel's (flock), so a run that died leaves nothing that blocks the next.
+/// The line that says which prefix the run has (what `supervisor watch
+/// --prefix` needs) and where it writes.
+pub(super) fn announcement(prefix: &str, out: &Path) -> String {
+    format!(
+        "supervisor: run {prefix} into {} (watch it live: supervisor watch --prefix {prefix})\n",
+        out.display()
+    )
+}
+
 /// Creates the output folder with its `config/` and `latency/`, locked for this
 /// run; returns the lock and `config/`.
 pub(super) fn prepare_out(out: &Path) -> anyhow::Result<(std::fs::File, PathBuf)> {

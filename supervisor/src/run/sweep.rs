@@ -29,7 +29,7 @@ fn auto_prefixes() -> std::collections::BTreeMap<String, i32> {
 pub fn live_runs() -> Vec<(String, i32)> {
     auto_prefixes()
         .into_iter()
-        .filter(|(_, pid)| nix::sys::signal::kill(nix::unistd::Pid::from_raw(*pid), None).is_ok())
+        .filter(|(_, pid)| crate::run::process::alive(*pid))
         .collect()
 }
 
@@ -104,7 +104,7 @@ pub fn sweep_and_say() {
 pub fn sweep_dead_runs() -> Vec<Swept> {
     let mut done = Vec::new();
     for (prefix, pid) in auto_prefixes() {
-        let alive = nix::sys::signal::kill(nix::unistd::Pid::from_raw(pid), None).is_ok();
+        let alive = crate::run::process::alive(pid);
         if alive || prefix_in_use(&prefix) {
             continue;
         }

@@ -1,0 +1,162 @@
+//! The command line against what users type and what the docs say: negative
+//! numbers reach the range checks, and every `supervisor ...` command the README
+//! shows names options that exist.
+
+use super::cli_command;
+
+/// Every subcommand path with its command.
+fn commands() -> Vec<(Vec<String>, clap::Command)> {
+    fn walk(path: Vec<String>, c: &clap::Command, all: &mut Vec<(Vec<String>, clap::Command)>) {
+        all.push((path.clone(), c.clone()));
+        for s in c.get_subcommands() {
+            let mut p = path.clone();
+            p.push(s.get_name().to_string());
+            walk(p, s, all);
+        }
+    }
+    let mut all = Vec::new();
+    let mut root = cli_command();
+    root.build();
+    walk(Vec::new(), &root, &mut all);
+    all
+}
+
+#[test]
+fn every_option_that_takes_a_value_takes_a_negative_number() {
+    let mut checked = 0;
+    for (path, c) in commands() {
+        for a in c.get_arguments() {
+            let (Some(long), true) = (a.get_long(), a.get_action().takes_values()) else {
+                continue;
+            };
+            if a.is_positional() {
+                continue;
+            }
+            let mut argv = vec!["supervisor".to_string()];
+            argv.extend(path.iter().cloned());
+            argv.extend([format!("--{long}"), "-5".into()]);
+            if let Err(e) = cli_command().try_get_matches_from(&argv) {
+                let msg = e.to_string();
+                assert!(
+                    !msg.contains("unexpected argument '-5'")
+                        && !msg.contains("a value is required"),
+                    "{}: -5 was not taken as a value:\n{msg}",
+                    argv.join(" ")
+                );
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked > 40, "only {checked} options found");
+}
+
+/// The `supervisor ...` commands in a text: in code spans and code blocks, from
+/// the word `supervisor` (a path ending in it too) to the end of the command.
+fn shown_commands(text: &str) -> Vec<Vec<String>> {
+    let mut pieces: Vec<&str> = Vec::new();
+    let mut in_block = false;
+    for line in text.lines() {
+        if line.trim_start().starts_with("```") {
+            in_block = !in_block;
+            continue;
+        }
+        if in_block {
+            pieces.push(line);
+        } else {
+            pieces.extend(line.split('`').skip(1).step_by(2));
+        }
+    }
+    let mut found = Vec::new();
+    for p in pieces {
+        let words: Vec<&str> = p.split_whitespace().collect();
+        for (i, w) in words.iter().enumerate() {
+            if w.rsplit('/').next() != Some("supervisor") {
+                continue;
+            }
+            let cmd: Vec<String> = words[i + 1..]
+                .iter()
+                .take_while(|w| !matches!(**w, "|" | "&&" | ";" | "||" | ">" | "2>&1"))
+                .map(|w| w.to_string())
+                .collect();
+            found.push(cmd);
+        }
+    }
+    found
+}
+
+/// The options of the `supervisor ...` commands in `text` that their
+/// subcommand does not have, each as a sentence.
+fn unknown_options(text: &str) -> Vec<String> {
+    let all = commands();
+    let mut unknown = Vec::new();
+    for words in shown_commands(text) {
+        // The subcommand path: the longest run of words that names one.
+        let mut path: Vec<String> = Vec::new();
+        for w in words.iter().filter(|w| *w != "--") {
+            let mut longer = path.clone();
+            longer.push(w.clone());
+            if all.iter().any(|(p, _)| *p == longer) {
+                path = longer;
+            } else if !w.starts_with('-') {
+                break;
+            }
+        }
+        let Some((_, c)) = all.iter().find(|(p, _)| *p == path) else {
+            continue;
+        };
+        for w in words.iter().filter(|w| w.starts_with("--") && w.len() > 2) {
+            let name = w[2..]
+                .split('=')
+                .next()
+                .unwrap_or_default()
+                .trim_end_matches(|ch: char| !ch.is_ascii_alphanumeric());
+            // Placeholders (`--OPTION`, `--x.y`) are not option names.
+            if name.is_empty()
+                || name.contains('.')
+                || name.chars().any(|ch| ch.is_ascii_uppercase())
+            {
+                continue;
+            }
+            let exists = name == "help"
+                || name == "version"
+                || c.get_arguments().any(|a| a.get_long() == Some(name));
+            if !exists {
+                unknown.push(format!(
+                    "`supervisor {}` has --{name}, which `supervisor {}` does not have",
+                    words.join(" "),
+                    path.join(" ")
+                ));
+            }
+        }
+    }
+    unknown
+}
+
+#[test]
+fn the_readme_names_only_options_that_exist() {
+    let readme = include_str!("../../README.md");
+    assert!(shown_commands(readme).len() > 20, "too few commands found");
+    let unknown = unknown_options(readme);
+    assert!(unknown.is_empty(), "README:\n{}", unknown.join("\n"));
+    // The check itself finds a wrong option, also after a subcommand path.
+    let wrong = "`supervisor run --duraton-s 5` and `supervisor scenario check x --sett a=1`";
+    assert_eq!(
+        unknown_options(wrong).len(),
+        2,
+        "{:?}",
+        unknown_options(wrong)
+    );
+}
+
+#[test]
+fn commands_are_found_in_spans_and_blocks() {
+    let text = "Run `cargo run --release -p supervisor -- run --duration-s 5` or\n```\n./target/release/supervisor watch --plain | head\n```\n";
+    let found = shown_commands(text);
+    assert_eq!(
+        found,
+        vec![
+            vec!["--", "run", "--duration-s", "5"],
+            vec!["watch", "--plain"]
+        ]
+    );
+}
