@@ -267,7 +267,9 @@ pub enum LawName {
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MetricsConfig {
-    /// Radius around each interior waypoint for the turn metrics (m).
+    /// The extent of a turn for its metrics (m): from this far before the
+    /// waypoint, abeam on the leg in, to this far along the leg out, however far
+    /// off the path the ship is meanwhile.
     pub turn_window_m: f64,
     /// |e_y| band that counts as settled onto the first segment (m).
     pub settle_band_m: f64,

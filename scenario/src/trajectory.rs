@@ -10,7 +10,7 @@ use ipc_types::{command_flags, RudderCommand, ShipState};
 use serde::Serialize;
 
 /// One control step, as written to `trajectory.csv`.
-#[derive(Debug, Clone, Copy, Serialize)]
+#[derive(Debug, Clone, Copy, Default, Serialize)]
 pub struct Row {
     /// Time (s).
     pub t_s: f64,

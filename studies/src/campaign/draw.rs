@@ -85,7 +85,9 @@ pub struct Judge {
     pub speed_for_duration_mps: f64,
     /// A run that ends further than this from the path is lost (m).
     pub lost_distance_m: f64,
-    /// Within this of an interior waypoint is "near a turn" (m).
+    /// The extent of a turn for its metrics (m): from this far before the
+    /// waypoint, abeam on the leg in, to this far along the leg out, however far
+    /// off the path the ship is meanwhile.
     pub turn_window_m: f64,
 }
 

@@ -138,7 +138,9 @@ pub fn against_sea(file: &Path, rows: &[RunRow]) -> PlotResult {
         &a,
         "max path error near the turns against the sea state",
         ("Beaufort", |r| f64::from(r.draw.beaufort), 0.08),
-        ("max near turns (m)", |r| r.measured.max_near_turns_m),
+        ("max during the turns (m)", |r| {
+            r.measured.max_near_turns_m.unwrap_or(f64::NAN)
+        }),
         rows,
     )?;
     scatter(

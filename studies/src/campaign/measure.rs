@@ -8,6 +8,7 @@ use scenario::Row;
 use serde::{Deserialize, Serialize};
 
 use crate::campaign::draw::Judge;
+pub use crate::track::{until_past_the_end, PastTheEnd};
 
 /// What one controller did on one draw.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -16,9 +17,10 @@ pub struct Measured {
     pub rms_path_error_m: f64,
     /// Largest distance to the path (m).
     pub max_path_error_m: f64,
-    /// Largest distance to the path within the turn window of an interior
-    /// waypoint (m; 0 with no interior waypoint or none reached).
-    pub max_near_turns_m: f64,
+    /// Largest distance to the path during a turn ([`crate::track::turns`]: from
+    /// `turn_window_m` before its waypoint on the leg in to as far along the leg
+    /// out) (m); `None` with no interior waypoint, or none reached.
+    pub max_near_turns_m: Option<f64>,
     /// Mean distance to the path over the second halves of the legs, short of
     /// the turn window of the leg's end (m).
     pub mean_second_halves_m: f64,
@@ -26,55 +28,13 @@ pub struct Measured {
     pub rudder_total_variation_deg: f64,
     /// Time with the demand beyond the rudder limit (s).
     pub time_saturated_s: f64,
-    /// Time the ship came within the turn window of the last waypoint (s).
+    /// Time the ship passed the last waypoint (s; [`crate::track::time_to_last_waypoint_s`]).
     pub time_to_last_waypoint_s: Option<f64>,
     /// Distance to the path at the end (m).
     pub final_path_error_m: f64,
     /// It ended further than the judge's lost distance from the path, or a value
     /// was not finite.
     pub lost: bool,
-}
-
-/// The rows up to the ship's passing the last waypoint (having come within
-/// `window_m` of it, then beyond it along the last leg), or all of them.
-pub fn until_past_the_end<'a>(rows: &'a [Row], waypoints: &[[f64; 2]], window_m: f64) -> &'a [Row] {
-    let Some(mut end) = PastTheEnd::new(waypoints, window_m) else {
-        return rows;
-    };
-    match rows.iter().position(|r| end.passed(r)) {
-        Some(i) => &rows[..=i],
-        None => rows,
-    }
-}
-
-/// Whether a ship has passed the last waypoint: come within `window_m` of it,
-/// then beyond it along the last leg. Fed the rows in order.
-pub struct PastTheEnd {
-    path: Path,
-    end: [f64; 2],
-    window_m: f64,
-    arrived: bool,
-}
-
-impl PastTheEnd {
-    /// For the path `waypoints`; `None` if they make no path.
-    pub fn new(waypoints: &[[f64; 2]], window_m: f64) -> Option<PastTheEnd> {
-        Some(PastTheEnd {
-            path: Path::new(waypoints).ok()?,
-            end: *waypoints.last()?,
-            window_m,
-            arrived: false,
-        })
-    }
-
-    /// Takes the next row; true once the ship has passed the end.
-    pub fn passed(&mut self, r: &Row) -> bool {
-        self.arrived |= (r.x_m - self.end[0]).hypot(r.y_m - self.end[1]) <= self.window_m;
-        let e = self
-            .path
-            .errors(self.path.segments() - 1, r.x_m, r.y_m, 0.0);
-        self.arrived && e.along_m >= e.segment_length_m
-    }
 }
 
 /// The path errors of every run in `runs` on `waypoints`, as a Markdown table,
@@ -105,27 +65,21 @@ pub fn markdown(
             .chain(m.iter().map(f))
             .collect::<Vec<_>>()
     };
-    t.row(line("max within the turn window of a waypoint (m)", &|x| {
-        format!("{:.1}", x.max_near_turns_m)
+    let never = |v: Option<f64>| v.map_or("never near".into(), |v| format!("{v:.1}"));
+    t.row(line("max during the turns (m)", &|x| {
+        never(x.max_near_turns_m)
     }));
     // Each turn on its own: on the paper's path the start's offset rules WP2.
-    let path = Path::new(waypoints).ok();
-    let interior = waypoints.len().saturating_sub(2);
-    for (k, wp) in waypoints.iter().enumerate().skip(1).take(interior) {
-        let mut cells = vec![format!("  of which near WP{} (m)", k + 1)];
-        for (_, rows) in runs {
+    let turns: Vec<Vec<Option<f64>>> = runs
+        .iter()
+        .map(|(_, rows)| {
             let rows = until_past_the_end(rows, waypoints, judge.turn_window_m);
-            let max = rows
-                .iter()
-                .filter(|r| (r.x_m - wp[0]).hypot(r.y_m - wp[1]) <= judge.turn_window_m)
-                .filter_map(|r| path.map(|p| p.distance_m(r.x_m, r.y_m)))
-                .fold(f64::NAN, f64::max);
-            cells.push(if max.is_nan() {
-                "never near".into()
-            } else {
-                format!("{max:.1}")
-            });
-        }
+            Path::new(waypoints).map_or(Vec::new(), |p| max_per_turn(rows, &p, judge.turn_window_m))
+        })
+        .collect();
+    for k in 0..waypoints.len().saturating_sub(2) {
+        let mut cells = vec![format!("  of which the turn at WP{} (m)", k + 2)];
+        cells.extend(turns.iter().map(|t| never(t.get(k).copied().flatten())));
         t.row(cells);
     }
     t.row(line("mean on the legs' second halves (m)", &|x| {
@@ -159,21 +113,16 @@ pub fn measure(rows: &[Row], waypoints: &[[f64; 2]], dt_s: f64, judge: &Judge) -
         return lost();
     }
     let n = error.len() as f64;
-    let near = |r: &Row, wp: [f64; 2]| (r.x_m - wp[0]).hypot(r.y_m - wp[1]) <= judge.turn_window_m;
-    let interior = &waypoints[1..waypoints.len() - 1];
-    let max_near_turns_m = rows
-        .iter()
-        .zip(&error)
-        .filter(|(r, _)| interior.iter().any(|wp| near(r, *wp)))
-        .map(|(_, e)| *e)
-        .fold(0.0, f64::max);
+    let max_near_turns_m = max_per_turn(rows, &path, judge.turn_window_m)
+        .into_iter()
+        .flatten()
+        .reduce(f64::max);
     let halves: Vec<f64> = rows
         .iter()
         .zip(&error)
         .filter(|(r, _)| in_a_second_half(&path, r, judge.turn_window_m))
         .map(|(_, e)| *e)
         .collect();
-    let last = *waypoints.last().unwrap_or(&[0.0, 0.0]);
     let final_path_error_m = *error.last().unwrap_or(&f64::INFINITY);
     Measured {
         rms_path_error_m: (error.iter().map(|e| e * e).sum::<f64>() / n).sqrt(),
@@ -189,10 +138,29 @@ pub fn measure(rows: &[Row], waypoints: &[[f64; 2]], dt_s: f64, judge: &Judge) -
             .map(|w| (w[1].rudder_deg - w[0].rudder_deg).abs())
             .sum(),
         time_saturated_s: rows.iter().filter(|r| r.saturated).count() as f64 * dt_s,
-        time_to_last_waypoint_s: rows.iter().find(|r| near(r, last)).map(|r| r.t_s),
+        time_to_last_waypoint_s: crate::track::time_to_last_waypoint_s(
+            rows,
+            waypoints,
+            judge.turn_window_m,
+        ),
         final_path_error_m,
         lost: final_path_error_m > judge.lost_distance_m,
     }
+}
+
+/// The largest distance to the path during each turn (`None`: never reached).
+fn max_per_turn(rows: &[Row], path: &Path, window_m: f64) -> Vec<Option<f64>> {
+    crate::track::turns(rows, path, window_m)
+        .into_iter()
+        .map(|t| {
+            t.map(|t| {
+                rows[t]
+                    .iter()
+                    .map(|r| path.distance_m(r.x_m, r.y_m))
+                    .fold(0.0, f64::max)
+            })
+        })
+        .collect()
 }
 
 /// Whether `r` is on the second half of some leg, short of the turn window of
@@ -212,7 +180,7 @@ fn lost() -> Measured {
     Measured {
         rms_path_error_m: f64::INFINITY,
         max_path_error_m: f64::INFINITY,
-        max_near_turns_m: f64::INFINITY,
+        max_near_turns_m: Some(f64::INFINITY),
         mean_second_halves_m: f64::INFINITY,
         rudder_total_variation_deg: f64::INFINITY,
         time_saturated_s: f64::INFINITY,

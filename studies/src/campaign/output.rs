@@ -72,7 +72,7 @@ pub fn csv_line(r: &RunRow) -> String {
         d.environment_seed.to_string(),
         m.rms_path_error_m.to_string(),
         m.max_path_error_m.to_string(),
-        m.max_near_turns_m.to_string(),
+        opt(m.max_near_turns_m),
         m.mean_second_halves_m.to_string(),
         m.rudder_total_variation_deg.to_string(),
         m.time_saturated_s.to_string(),
@@ -151,7 +151,7 @@ fn parse_line(line: &str) -> anyhow::Result<RunRow> {
         measured: Measured {
             rms_path_error_m: f(17)?,
             max_path_error_m: f(18)?,
-            max_near_turns_m: f(19)?,
+            max_near_turns_m: if c[19].is_empty() { None } else { Some(f(19)?) },
             mean_second_halves_m: f(20)?,
             rudder_total_variation_deg: f(21)?,
             time_saturated_s: f(22)?,

@@ -15,7 +15,10 @@ pub type Metric = fn(&RunRow) -> f64;
 /// The metrics summarised, with how to read them from a row (lower is better
 /// for every one).
 pub const METRICS: [(&str, Metric); 7] = [
-    ("max_near_turns_m", |r| r.measured.max_near_turns_m),
+    // A turn never reached is no better than the worst: it counts as infinite.
+    ("max_near_turns_m", |r| {
+        r.measured.max_near_turns_m.unwrap_or(f64::INFINITY)
+    }),
     ("mean_second_halves_m", |r| r.measured.mean_second_halves_m),
     ("rms_path_error_m", |r| r.measured.rms_path_error_m),
     ("max_path_error_m", |r| r.measured.max_path_error_m),
@@ -127,11 +130,21 @@ pub fn summarise(seed: u64, rows: &[RunRow]) -> Summary {
     }
 }
 
+/// A median or percentile: infinite is a ship that never got there (the last
+/// waypoint never passed, no turn reached, the voyage lost).
+fn cell(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.1}")
+    } else {
+        "never".into()
+    }
+}
+
 /// The summary as Markdown: one table of medians and 95th percentiles, one of
 /// wins, and the lost draws.
 pub fn markdown(s: &Summary) -> String {
     let mut out = format!(
-        "# Campaign: {} draws, seed {}\n\nMedian / 95th percentile per controller (lower is better):\n\n",
+        "# Campaign: {} draws, seed {}\n\nMedian / 95th percentile per controller (lower is better; \"never\": more than half, or more than 5 %, of the ships never got there):\n\n",
         s.draws, s.seed
     );
     let mut head = vec!["metric".to_string()];
@@ -143,7 +156,7 @@ pub fn markdown(s: &Summary) -> String {
         let mut b = vec![key.to_string()];
         for c in &s.controllers {
             let m = &c.metrics[key];
-            a.push(format!("{:.1} / {:.1}", m.median, m.p95));
+            a.push(format!("{} / {}", cell(m.median), cell(m.p95)));
             b.push(m.wins.to_string());
         }
         spread.row(a);

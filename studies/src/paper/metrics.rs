@@ -1,4 +1,5 @@
-//! Per-controller metrics of a closed-loop run (issue 3, spec controller.md 6).
+//! Per-controller metrics of a closed-loop run: the paper's errors, the rudder's
+//! work, the observer's accuracy.
 
 use std::fmt::Write as _;
 
@@ -13,9 +14,11 @@ use scenario::Scenario;
 pub struct TurnMetrics {
     /// Waypoint number (1-based, as in the paper: WP2, WP3, ...).
     pub waypoint: usize,
-    /// RMS |e_y| while within the turn window (m); None if never within it.
+    /// RMS e_y during the turn ([`crate::track::turns`]: from `turn_window_m`
+    /// before the waypoint on the leg in to as far along the leg out) (m); None
+    /// if the ship never reached the turn.
     pub rms_e_y_m: Option<f64>,
-    /// Max |e_y| while within the turn window (m); None if never within it.
+    /// Max |e_y| during the turn (m); None if the ship never reached it.
     pub max_abs_e_y_m: Option<f64>,
 }
 
@@ -48,7 +51,7 @@ pub struct Metrics {
     pub ftdo_rms_error_after_100s: f64,
     /// RMS of delta_true itself (rad/s), the scale of the above.
     pub delta_true_rms: f64,
-    /// Time the ship passed the last waypoint (s).
+    /// Time the ship passed the last waypoint (s; [`crate::track::time_to_last_waypoint_s`]).
     pub time_to_last_waypoint_s: Option<f64>,
     /// Largest h_hat (rad/s).
     pub max_h_hat: f64,
@@ -79,19 +82,18 @@ pub fn compute(scenario: &Scenario, controller: &str, rows: &[Row]) -> Metrics {
     let f = &scenario.file;
     let dt = f.timing.control_period_s;
     let wps = &f.guidance.waypoints_m;
-    let turns = (1..wps.len().saturating_sub(1))
-        .map(|i| {
-            let [wx, wy] = wps[i];
-            let near: Vec<f64> = rows
-                .iter()
-                .filter(|r| (r.x_m - wx).hypot(r.y_m - wy) <= f.metrics.turn_window_m)
-                .map(|r| r.e_y_m)
-                .collect();
-            let reached = !near.is_empty();
+    let turns = helm_math::Path::new(wps)
+        .map(|p| crate::track::turns(rows, &p, f.metrics.turn_window_m))
+        .unwrap_or_default()
+        .into_iter()
+        .enumerate()
+        .map(|(k, t)| {
+            let e_y = |t: &std::ops::Range<usize>| rows[t.clone()].iter().map(|r| r.e_y_m);
             TurnMetrics {
-                waypoint: i + 1,
-                rms_e_y_m: reached.then(|| rms(near.iter().copied())),
-                max_abs_e_y_m: reached.then(|| max_abs(near.iter().copied())),
+                // The turn onto leg k + 1 is at the (k + 2)-th waypoint.
+                waypoint: k + 2,
+                rms_e_y_m: t.as_ref().map(|t| rms(e_y(t))),
+                max_abs_e_y_m: t.as_ref().map(|t| max_abs(e_y(t))),
             }
         })
         .collect();
@@ -107,11 +109,6 @@ pub fn compute(scenario: &Scenario, controller: &str, rows: &[Row]) -> Metrics {
         .map(|w| (w[1].rudder_deg - w[0].rudder_deg).abs())
         .sum();
     let duration = rows.len() as f64 * dt;
-    let last_seg = wps.len().saturating_sub(2);
-    let last_len = {
-        let (a, b) = (wps[last_seg], wps[last_seg + 1]);
-        (b[0] - a[0]).hypot(b[1] - a[1])
-    };
     let finite = rows.iter().all(|r| {
         [
             r.x_m,
@@ -129,10 +126,7 @@ pub fn compute(scenario: &Scenario, controller: &str, rows: &[Row]) -> Metrics {
         .iter()
         .all(|x| x.is_finite())
     });
-    let last_time = rows
-        .iter()
-        .find(|r| r.segment == last_seg && r.along_m >= last_len)
-        .map(|r| r.t_s);
+    let last_time = crate::track::time_to_last_waypoint_s(rows, wps, f.metrics.turn_window_m);
     Metrics {
         controller: controller.to_string(),
         rms_e_y_m: rms(rows.iter().map(|r| r.e_y_m)),
@@ -150,10 +144,7 @@ pub fn compute(scenario: &Scenario, controller: &str, rows: &[Row]) -> Metrics {
             .filter(|r| r.t_s >= 100.0)
             .map(|r| r.delta_hat_radps - r.delta_true_radps)),
         delta_true_rms: rms(rows.iter().map(|r| r.delta_true_radps)),
-        time_to_last_waypoint_s: rows
-            .iter()
-            .find(|r| r.segment == last_seg && r.along_m >= last_len)
-            .map(|r| r.t_s),
+        time_to_last_waypoint_s: last_time,
         max_h_hat: rows.iter().map(|r| r.h_hat_radps).fold(0.0, f64::max),
         max_distance_from_path_m: match helm_math::Path::new(wps) {
             Ok(path) => rows
@@ -194,7 +185,7 @@ pub fn markdown(scenario: &Scenario, all: &[Metrics]) -> String {
         let wp = all[0].turns[t].waypoint;
         row(
             &format!(
-                "RMS / max abs e_y within {:.0} m of WP{wp} (m)",
+                "RMS / max abs e_y in the turn at WP{wp}, {:.0} m either side (m)",
                 scenario.file.metrics.turn_window_m
             ),
             &|m| match (m.turns[t].rms_e_y_m, m.turns[t].max_abs_e_y_m) {
