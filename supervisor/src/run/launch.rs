@@ -114,6 +114,9 @@ fn build_siblings_if_run_by_cargo(bin_dir: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// States a process that joins the run receives at once.
+pub const STATE_HISTORY: usize = 4;
+
 /// Creates every service of the run, one publisher each (a second process cannot
 /// publish states or commands), before any process starts. Dropping the owners
 /// removes the services.
@@ -124,6 +127,15 @@ pub fn create_services(node: &IpcNode) -> anyhow::Result<Vec<TopicOwner>> {
         max_publishers: 1,
         max_subscribers: 6,
         history: 1,
+    };
+    // A restarted observer needs the state its first command answers. In lockstep
+    // the plant has published the next state by then (that command's answer does
+    // not wait for the observer), so one sample of history held only the next one
+    // and the observer waited for ever (4 runs in 12 under load); the loop is at
+    // most two states ahead of the observer, four leave a margin.
+    let states = TopicLimits {
+        history: STATE_HISTORY,
+        ..data
     };
     let heartbeat = TopicLimits {
         max_publishers: Process::ALL.len(),
@@ -136,7 +148,7 @@ pub fn create_services(node: &IpcNode) -> anyhow::Result<Vec<TopicOwner>> {
         history: 0,
     };
     Ok(vec![
-        create_topic::<ShipState>(node, service::SHIP_STATE, data)?,
+        create_topic::<ShipState>(node, service::SHIP_STATE, states)?,
         create_topic::<RudderCommand>(node, service::RUDDER_COMMAND, data)?,
         create_topic::<ObserverEstimate>(node, service::OBSERVER_ESTIMATE, data)?,
         create_topic::<Heartbeat>(node, service::HEARTBEAT, heartbeat)?,

@@ -345,7 +345,10 @@ impl Running<'_> {
                 w.controller_restarted(grace);
                 stop::send_request_for(&self.requests, ipc_types::request::RESTART_GRACE, grace);
             }
-            Process::Observer => {}
+            // Its last estimate and the states it answered are in shared memory
+            // already: the resume must start from them, not from what the watch
+            // had drained by chance (a missed last estimate repeats an update).
+            Process::Observer => w.drain(&self.inputs),
         }
         let attempt = self.restarts;
         let text = self.source.resume(p, &w.samples, self.safe_rudder_rad(w))?;
