@@ -342,10 +342,16 @@ fn run(mut opts: supervisor::run::RunOptions) -> anyhow::Result<()> {
         let _ = writeln!(std::io::stdout(), "{text}");
     };
     say(supervisor::run::outputs::table(&s));
-    say(format!(
-        "wrote {}/summary.json, events.jsonl, trajectory.csv, processes.log, latency/*.hgrm, latency/intervals.hlog, latency.png",
-        opts.out.display()
-    ));
+    match &s.records_error {
+        None => say(format!(
+            "wrote {}/summary.json, events.jsonl, trajectory.csv, processes.log, latency/*.hgrm, latency/intervals.hlog, latency.png",
+            opts.out.display()
+        )),
+        Some(e) => say(format!(
+            "the run's files in {} are incomplete: {e}",
+            opts.out.display()
+        )),
+    }
     // The track and time-series figures come after the loop has stopped, from the
     // file it wrote: drawing is offline work and never shares the loop's cores.
     match run_figures(&opts) {

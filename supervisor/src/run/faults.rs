@@ -256,6 +256,9 @@ pub enum StopReason {
     /// Every period ran, but the bridge could not send a single rudder order to
     /// the steering system: the loop never steered the ship.
     NoOrdersSent,
+    /// The loop finished, but the run's records could not all be written (a full
+    /// disk): `trajectory.csv` and `events.jsonl` end at the last whole line.
+    RecordsIncomplete,
 }
 
 impl StopReason {
@@ -269,6 +272,7 @@ impl StopReason {
             StopReason::SafeState { .. } => 6,
             StopReason::NoSensorData => 7,
             StopReason::NoOrdersSent => 8,
+            StopReason::RecordsIncomplete => 9,
             StopReason::Interrupted => 130,
         }
     }
@@ -383,6 +387,7 @@ mod tests {
             StopReason::SafeState { since_s: 1.0 },
             StopReason::NoSensorData,
             StopReason::NoOrdersSent,
+            StopReason::RecordsIncomplete,
         ]
         .map(StopReason::exit_code);
         let mut unique = codes.to_vec();

@@ -9,13 +9,14 @@
 //!   worth nothing;
 //! - `events.jsonl` and `trajectory.csv` go to the records thread through a
 //!   bounded queue too, but nothing is dropped: what does not fit now is handed
-//!   over at a later sync, and the thread appends and flushes each batch, so a
-//!   crash, a `kill -9` or a full disk keeps everything up to then. A write that
+//!   over at a later sync, and the thread appends each batch with one write per
+//!   file, so a crash, a `kill -9` or a full disk keeps everything up to then;
+//!   what a full disk took of a batch is cut back, so no file ends in half a line. A write that
 //!   fails is reported once and the loop keeps running: steering the ship matters
 //!   more than its record.
 
 use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::path::Path;
 use std::sync::mpsc::{sync_channel, Receiver, SyncSender, TrySendError};
 use std::thread::JoinHandle;
@@ -53,15 +54,12 @@ impl Journal {
     /// Creates `out/events.jsonl` and `out/trajectory.csv` (with its header) and
     /// starts the two threads.
     pub fn create(out: &Path) -> anyhow::Result<Journal> {
-        let open = |name: &str| -> anyhow::Result<BufWriter<File>> {
+        let open = |name: &str| -> anyhow::Result<File> {
             let p = out.join(name);
-            Ok(BufWriter::new(
-                File::create(&p).with_context(|| format!("creating {}", p.display()))?,
-            ))
+            File::create(&p).with_context(|| format!("creating {}", p.display()))
         };
         let mut rows = open("trajectory.csv")?;
         writeln!(rows, "{CSV_HEADER}").context("writing trajectory.csv")?;
-        rows.flush().context("writing trajectory.csv")?;
         let events = open("events.jsonl")?;
         let (records, batches) = sync_channel::<Batch>(RECORDS_QUEUE);
         let written = std::thread::Builder::new()
@@ -151,23 +149,56 @@ impl Journal {
     }
 }
 
-/// The records thread: appends and flushes each batch until the queue closes;
-/// after a failed write it reports once and takes no more.
-fn write_records(
-    batches: Receiver<Batch>,
-    mut events: BufWriter<File>,
-    mut rows: BufWriter<File>,
-) -> Result<(), String> {
+/// A record file written a batch at a time, that never keeps part of a line: a
+/// write that fails (a full disk) is cut back to the end of the last whole batch.
+struct Record {
+    file: File,
+    name: &'static str,
+    whole_len: u64,
+}
+
+impl Record {
+    fn append(&mut self, bytes: &[u8]) -> anyhow::Result<()> {
+        if bytes.is_empty() {
+            return Ok(());
+        }
+        match self.file.write_all(bytes) {
+            Ok(()) => {
+                self.whole_len += bytes.len() as u64;
+                Ok(())
+            }
+            Err(e) => {
+                // What the disk took of this batch is cut: no half a row.
+                let _ = self.file.set_len(self.whole_len);
+                Err(e).with_context(|| format!("writing {}", self.name))
+            }
+        }
+    }
+}
+
+/// The records thread: appends each batch until the queue closes; after a
+/// failed write it reports once and takes no more.
+fn write_records(batches: Receiver<Batch>, events: File, rows: File) -> Result<(), String> {
+    let open = |file: File, name| -> Result<Record, String> {
+        let whole_len = file.metadata().map_err(|e| format!("{name}: {e}"))?.len();
+        Ok(Record {
+            file,
+            name,
+            whole_len,
+        })
+    };
+    let (mut events, mut rows) = (open(events, "events.jsonl")?, open(rows, "trajectory.csv")?);
     let mut append = |(ev, rw): Batch| -> anyhow::Result<()> {
+        let mut text = Vec::new();
         for e in &ev {
-            writeln!(events, "{}", serde_json::to_string(e)?).context("writing events.jsonl")?;
+            writeln!(text, "{}", serde_json::to_string(e)?)?;
         }
+        events.append(&text)?;
+        text.clear();
         for r in &rw {
-            write_row(&mut rows, r).context("writing trajectory.csv")?;
+            write_row(&mut text, r)?;
         }
-        events.flush().context("writing events.jsonl")?;
-        rows.flush().context("writing trajectory.csv")?;
-        Ok(())
+        rows.append(&text)
     };
     for batch in batches {
         if let Err(e) = append(batch) {

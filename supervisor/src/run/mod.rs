@@ -99,6 +99,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
     sweep::sweep_and_say();
     let prefix = opts.prefix.clone().unwrap_or_else(launch::unique_prefix);
     signals.not_yet()?;
+    setup::check_shm_space()?;
     let node = node_without_signal_handling(&prefix, "supervisor")?;
     let start = || -> anyhow::Result<_> {
         let services = launch::create_services(&node)?;
@@ -163,15 +164,10 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
     voices.settle(Duration::from_secs(2));
     let mut facts = run_facts(opts, &plan, r.launcher.wait.name(), &prefix);
     facts.cpu_before = cpu_before;
-    let status_dropped = r.journal.as_ref().map_or(0, |j| j.status_dropped());
-    if let Some(j) = r.journal.take() {
-        j.finish(&w)?;
-    }
-    let exit_codes = r.children.exit_codes().0;
-    let mut summary = outputs::summary(&facts, &w, reason, exit_codes, machine.at_end());
-    summary.status_lines_dropped = status_dropped;
+    let codes = r.children.exit_codes().0;
+    let mut summary = outputs::summary(&facts, &w, reason, codes, machine.at_end());
     summary.process_lines_not_shown = voices.dropped();
-    outputs::write_all(out, &w, &summary)?;
+    r.conclude(&w, &mut summary);
     let all_exited = r.children.all_exited();
     rt_shell::ipc::cleanup_dead_nodes(&r.node);
     drop(r);
@@ -431,6 +427,28 @@ impl Running<'_> {
         );
     }
 
+    /// The run's records finished and its summary written. A full disk loses
+    /// records, not the run's end: the summary says so, and the exit code.
+    fn conclude(&mut self, w: &Watch, summary: &mut Summary) {
+        summary.status_lines_dropped = self.journal.as_ref().map_or(0, |j| j.status_dropped());
+        let lost = |e: String, summary: &mut Summary| {
+            summary.records_error.get_or_insert(e);
+            if summary.stop_reason == StopReason::Finished {
+                summary.stop_reason = StopReason::RecordsIncomplete;
+                summary.completed = false;
+            }
+        };
+        if let Some(Err(e)) = self.journal.take().map(|j| j.finish(w)) {
+            lost(format!("{e:#}"), summary);
+        }
+        if let Err(e) = outputs::write_all(&self.opts.out, w, summary) {
+            eprintln!(
+                "supervisor: error: {e:#}: what follows on stdout is the only summary of the run"
+            );
+            lost(format!("{e:#}"), summary);
+        }
+    }
+
     /// Stops what still runs, takes the last samples, and settles the reason.
     fn finish(&mut self, w: &mut Watch, reason: StopReason, periods: u64) -> StopReason {
         if let (StatusStyle::Live, Some(j)) = (self.opts.status, self.journal.as_mut()) {
@@ -473,6 +491,9 @@ impl Running<'_> {
 fn exit_words(code: i32) -> String {
     // `Children::poll` gives a killed child 128 + its signal, as shells do.
     match nix::sys::signal::Signal::try_from(code - 128) {
+        Ok(nix::sys::signal::Signal::SIGBUS) if code > 128 => {
+            "killed by SIGBUS before finishing its run (its shared memory could not be backed: is /dev/shm full?)".into()
+        }
         Ok(sig) if code > 128 => format!("killed by {sig} before finishing its run"),
         _ => format!("exited with code {code} before finishing its run"),
     }

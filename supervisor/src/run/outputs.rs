@@ -77,6 +77,8 @@ pub struct Summary {
     /// Progress lines dropped because stderr did not take them (a stopped
     /// terminal, an unread pipe): supervision never waits for them.
     pub status_lines_dropped: u64,
+    /// Why the run's records are incomplete (a full disk), if they are.
+    pub records_error: Option<String>,
     /// Lines of the processes' stderr that did not reach the terminal for the
     /// same reason (every one is in `processes.log`).
     pub process_lines_not_shown: u64,
@@ -293,12 +295,16 @@ pub fn summary(
         orders_failed: w.orders().1,
         status_lines_dropped: 0,
         process_lines_not_shown: 0,
+        records_error: None,
     }
 }
 
 /// Writes the summary, the latency files and figure into `out` (the journal has
 /// written the events and the rows as the run went).
 pub fn write_all(out: &Path, w: &Watch, s: &Summary) -> anyhow::Result<()> {
+    // The summary first: on a disk that takes little more, it matters most.
+    std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(s)?)
+        .context("writing summary.json")?;
     let lat_dir = out.join("latency");
     let recorders = w.latency.all();
     for r in recorders.iter().filter(|r| !r.total.is_empty()) {
@@ -307,8 +313,6 @@ pub fn write_all(out: &Path, w: &Watch, s: &Summary) -> anyhow::Result<()> {
     }
     latency::write_interval_log(&lat_dir.join("intervals.hlog"), &recorders)
         .context("writing intervals.hlog")?;
-    std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(s)?)
-        .context("writing summary.json")?;
     let schedule = format!("{:?}", s.schedule).to_lowercase();
     let h = &w.latency.loop_latency.total;
     PercentilePlot {
@@ -414,6 +418,7 @@ fn reason_words(r: StopReason) -> String {
             "ended in a safe state: the rudder no longer followed the controller".into()
         }
         StopReason::NoSensorData => "no sensor data: no state ever had a fresh position, heading, velocity and yaw rate, so the ship was never steered".into(),
+        StopReason::RecordsIncomplete => "the run's records are incomplete (see records_error): trajectory.csv and events.jsonl end at their last whole line".into(),
         StopReason::NoOrdersSent => "no rudder order reached the steering system: every one the bridge tried to send failed, so the loop never steered the ship".into(),
     }
 }

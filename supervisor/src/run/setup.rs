@@ -126,6 +126,34 @@ pub(super) fn run_facts<'a>(
 /// Takes the output folder for this run: two runs writing one folder would mix
 /// their configurations and interleave their trajectories. The lock is the
 /// kernel's (flock), so a run that died leaves nothing that blocks the next.
+/// Shared memory a run's iceoryx2 segments take at most (every process's ports
+/// and data segments, the supervisor's 8,192-sample buffers included): 38 MiB
+/// measured as the apparent size of one run's files in `/dev/shm`, rounded up.
+/// tmpfs gives a page only when it is first touched, and a page it cannot give
+/// kills the process with SIGBUS, so the whole of it must be free at the start.
+const SHM_NEEDED_BYTES: u64 = 40 << 20;
+
+/// Refuses to start when `/dev/shm` has less room than a run may touch: with a
+/// 2 MiB `/dev/shm` the plant and the controller died of SIGBUS in their first
+/// milliseconds.
+pub(super) fn check_shm_space() -> anyhow::Result<()> {
+    let Ok(v) = nix::sys::statvfs::statvfs("/dev/shm") else {
+        // No /dev/shm to measure: iceoryx2's own error will say what is wrong.
+        return Ok(());
+    };
+    // The C types differ across platforms (u32 on some 32-bit ones).
+    #[allow(clippy::unnecessary_cast)]
+    let free = v.blocks_available() as u64 * v.fragment_size() as u64;
+    let mib = |b: u64| b as f64 / f64::from(1u32 << 20);
+    anyhow::ensure!(
+        free >= SHM_NEEDED_BYTES,
+        "/dev/shm has {:.1} MiB free and a run's shared memory may take up to {:.0} MiB: free space there (`df -h /dev/shm`), or give the container more (`docker run --shm-size=256m`)",
+        mib(free),
+        mib(SHM_NEEDED_BYTES)
+    );
+    Ok(())
+}
+
 /// The line that says which prefix the run has (what `supervisor watch
 /// --prefix` needs) and where it writes.
 pub(super) fn announcement(prefix: &str, out: &Path) -> String {
