@@ -1,4 +1,4 @@
-//! Guidance plus the three sliding-mode controllers (spec controller.md 1, 3).
+//! Guidance plus the three sliding-mode controllers (docs/design/controller.md).
 
 use helm_math::{
     GuidanceLaw, GuidedSurface, NomotoModel, Path, PathErrors, SlidingSurface, SwitchRule,

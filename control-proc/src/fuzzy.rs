@@ -1,4 +1,4 @@
-//! Mamdani fuzzy smoothing gain rho_hat (spec controller.md 4): inputs e_y and
+//! Mamdani fuzzy smoothing gain rho_hat (docs/design/controller.md): inputs e_y and
 //! e_psi normalised to [-1, 1], five triangular sets each with shoulders at the
 //! ends; output on [0, 1] with five triangular sets VS..VL; min for AND, min
 //! implication, max aggregation, centroid defuzzification.

@@ -1,5 +1,5 @@
 //! `helm`: helmsman's own track controller (issue 11), built from what the
-//! reproduction found (README "Beyond the paper"):
+//! reproduction found (docs/beyond-the-paper.md):
 //! - guidance is integral line-of-sight on the **course** (Borhaug, Pavlov &
 //!   Pettersen 2008, with the crab angle measured from the velocity over ground),
 //!   so a current or a wind drift leaves no steady cross-track offset: the crab
@@ -96,7 +96,7 @@ const TURN_STEP_S: f64 = 1.0;
 /// Advance and transfer (m) of the design model T r_dot + r = K delta turning
 /// through `turn_rad` at `speed_mps` from straight running, the rudder put to
 /// `rudder_rad` at once: the heading is psi(t) = K delta (t - T (1 - e^(-t/T))),
-/// and the track its integral (steps of [`TURN_STEP_S`], midpoint heading).
+/// and the track its integral (steps of `TURN_STEP_S`, midpoint heading).
 pub fn advance_transfer(
     speed_mps: f64,
     model: &NomotoModel,

@@ -2,7 +2,7 @@
 //!
 //! The one home of the maths that the controller and the observer must agree on
 //! (ARCHITECTURE.md): angle wrapping, path errors and segment switching, and the
-//! sliding surface with its A and B terms (spec `controller.md` sections 1 and 3).
+//! sliding surface with its A and B terms (docs/design/controller.md, sections 1 and 3).
 //! Pure functions and `Copy` data; no allocation.
 
 pub mod guided;

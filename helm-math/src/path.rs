@@ -1,5 +1,5 @@
-//! Waypoint path, path errors and segment switching (spec controller.md 1,
-//! ship-model.md 7).
+//! Waypoint path, path errors and segment switching (docs/design/controller.md,
+//! section 1).
 
 use serde::{Deserialize, Serialize};
 

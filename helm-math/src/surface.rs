@@ -1,4 +1,4 @@
-//! The sliding surface and its A, B terms (spec controller.md 3).
+//! The sliding surface and its A, B terms (docs/design/controller.md).
 //!
 //! s = lambda1 e_y + lambda2 e_psi + lambda3 r, and with the first-order Nomoto
 //! design model s_dot = A + B delta + Delta, where
@@ -98,7 +98,7 @@ mod tests {
             lambda3_s: 3.0,
         };
         let [(re, im), _] = s.poles(6.0);
-        // Spec controller.md 7.1: -0.17 +- 0.41j at 6 m/s.
+        // docs/design/controller.md: -0.17 +- 0.41j at 6 m/s.
         assert!(
             (re + 0.1667).abs() < 1e-3 && (im.abs() - 0.415).abs() < 1e-3,
             "{re} {im}"

@@ -1,4 +1,4 @@
-//! The convergence experiment of spec controller.md 5: feed the observer the exact
+//! The convergence experiment of docs/design/controller.md: feed the observer the exact
 //! increments of s for a known disturbance and measure how long the estimate takes
 //! to settle, as a function of the initial error. Used by the tests and by
 //! `supervisor ftdo-convergence`.

@@ -1,12 +1,12 @@
 //! The FTDO and its discretisation.
 //!
 //! With z = s - mu and mu_dot = A + B delta_applied + Delta_hat, z_dot = Delta - Delta_hat.
-//! ISM manifold q = n z_dot + a z; observation law (signs reconstructed in the spec):
+//! ISM manifold q = n z_dot + a z; observation law (signs restored in docs/design/controller.md):
 //!   Delta_hat_dot = k1 |q|^alpha0 sat(q/phi) + k2 |q|^beta0 sat(q/phi) + w
 //!   w_dot         = k3 |q|^alpha0 sat(q/phi) + k4 |q|^beta0 sat(q/phi) - p w
 //! with sat(x) = x / (1 + |x|), phi = vartheta |q|^gamma, and sat(q/phi) = 0 at q = 0.
 //!
-//! Discretisation (spec 7 item 4): the control period brings one increment of s.
+//! Discretisation (docs/design/controller.md): the control period brings one increment of s.
 //! `SubstepsTrapezoidal` spreads it evenly over `substeps` Euler sub-steps and uses
 //! the trapezoidal mean of A + B delta_applied over the period; `Euler` takes one
 //! step per period with the value at the start of the period (the naive form,

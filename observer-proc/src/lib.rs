@@ -1,6 +1,6 @@
 //! # observer-proc
 //!
-//! The fixed-time disturbance observer (spec controller.md 5): an integral
+//! The fixed-time disturbance observer (docs/design/controller.md): an integral
 //! sliding-mode observer with a non-singular terminal super-twisting law,
 //! estimating the total matched uncertainty Delta in s_dot = A + B delta + Delta.
 //!

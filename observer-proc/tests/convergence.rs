@@ -1,6 +1,6 @@
 //! Convergence of the FTDO with the paper's gains from initial errors spanning
 //! seven orders of magnitude, on a constant and on a slowly varying disturbance
-//! (spec controller.md 5), and why the observer is sub-stepped.
+//! (docs/design/controller.md), and why the observer is sub-stepped.
 
 use observer_proc::convergence::Experiment;
 use observer_proc::{Discretisation, FtdoConfig};
@@ -62,7 +62,7 @@ fn converges_on_a_slowly_varying_disturbance() {
 }
 
 /// The fixed-time claim would make the time independent of the initial error. It
-/// is not: it grows with the logarithm of the error (spec controller.md 5, the
+/// is not: it grows with the logarithm of the error (docs/design/controller.md, the
 /// prototype's finding), because once q ~ 0 the error decays as exp(-(a/n) t).
 #[test]
 fn settling_time_grows_with_the_initial_error() {

@@ -7,7 +7,7 @@
 //! [`Plant::step`]. The real-time process (`main.rs`) and the supervisor's offline
 //! tools run this same code.
 //!
-//! Conventions (spec `ship-model.md` 1.1): earth frame x North, y East; body frame at
+//! Conventions (docs/design/ship-model.md): earth frame x North, y East; body frame at
 //! midship, x forward, y starboard; heading and yaw rate positive clockwise; a
 //! positive rudder angle turns the ship to starboard.
 

@@ -10,7 +10,7 @@ use crate::steering::{GearStep, SteeringGear};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct IntegrationSettings {
-    /// Fixed RK4 step (s). 0.5 s reproduces 0.1 s results at full scale (spec 1.11).
+    /// Fixed RK4 step (s). 0.5 s reproduces 0.1 s results at full scale (docs/design/ship-model.md).
     pub step_s: f64,
     /// Guard for U -> 0 in the non-dimensional velocities (m/s).
     pub speed_floor_mps: f64,

@@ -134,7 +134,7 @@ impl Default for Published {
 }
 
 impl Published {
-    /// Nothing published yet; `earlier_stamp_ns` as for [`Published::earlier_stamp_ns`].
+    /// Nothing published yet; `earlier_stamp_ns` as for the field of that name.
     pub fn resuming(earlier_stamp_ns: Option<u64>) -> Published {
         Published {
             latest: None,

@@ -160,7 +160,7 @@ pub struct RudderConfig {
     pub gamma_r_beta_pos: f64,
 }
 
-/// Steering gear limits (spec section 6).
+/// Steering gear limits (docs/design/ship-model.md).
 #[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SteeringGearConfig {

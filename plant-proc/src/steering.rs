@@ -1,4 +1,4 @@
-//! Steering gear (spec section 6): command saturation, rate limit, optional servo
+//! Steering gear (docs/design/ship-model.md): command saturation, rate limit, optional servo
 //! time constant and dead band.
 
 use serde::{Deserialize, Serialize};

@@ -278,7 +278,7 @@ type PubSubFactory<T> =
 type EventFactory = iceoryx2::service::port_factory::event::PortFactory<ipc::Service>;
 
 /// How a receiver waits for its next sample. Three processes share two cores,
-/// so spinning is a trade of CPU for latency (README, "Waiting strategies").
+/// so spinning is a trade of CPU for latency (docs/real-time-loop.md, "Waiting strategies").
 #[derive(
     Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize,
 )]

@@ -147,7 +147,7 @@ impl Default for RealtimeConfig {
     }
 }
 
-/// How a receiver waits (the shells' `--wait`; README, "Waiting strategies").
+/// How a receiver waits (the shells' `--wait`; docs/real-time-loop.md, "Waiting strategies").
 #[derive(
     Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
 )]

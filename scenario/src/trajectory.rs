@@ -105,8 +105,8 @@ pub fn assemble_row(
     }
 }
 
-/// Column order of `trajectory.csv`; every name carries its unit (README,
-/// "The trajectory file").
+/// Column order of `trajectory.csv`; every name carries its unit
+/// (docs/real-time-loop.md, "The trajectory file").
 pub const CSV_HEADER: &str = "t_s,x_m,y_m,psi_deg,u_ground_mps,v_ground_mps,u_water_mps,v_water_mps,r_dps,rudder_cmd_deg,rudder_deg,e_y_m,e_psi_deg,s_rad,h_hat_radps,rho_hat_radps,delta_hat_radps,delta_true_radps,segment,rudder_demand_deg,saturated,rate_limited";
 
 /// Time as written: to the nanosecond, which drops the binary noise of a sum of

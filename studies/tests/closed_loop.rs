@@ -105,7 +105,7 @@ fn the_observer_tracks_the_true_uncertainty_in_the_retuned_run() {
     );
 }
 
-/// Spec controller.md 7 item 4: one Euler step per control period makes the
+/// docs/design/controller.md: one Euler step per control period makes the
 /// observer-rudder loop chatter.
 #[test]
 fn plain_euler_observer_makes_the_rudder_chatter() {

@@ -1,6 +1,6 @@
 #![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on broken fixtures
 //! Validation of the KVLCC2 plant against the SIMMAN 2008 MARIN free-running tests
-//! and the IMO MSC.137(76) criteria (spec ship-model.md 2.1, 2.4, 2.5).
+//! and the IMO MSC.137(76) criteria (docs/design/ship-model.md).
 
 use std::path::Path;
 
@@ -79,7 +79,7 @@ fn zigzag_20_20_overshoots_within_3_deg_of_marin() {
 #[test]
 fn zigzag_10_10_first_overshoot_in_the_expected_band() {
     let (ship, setup) = kvlcc2();
-    // The standard coefficient set under-predicts it (spec 2.5): 4-11 deg.
+    // The standard coefficient set under-predicts it (docs/design/ship-model.md): 4-11 deg.
     for side in [Side::Starboard, Side::Port] {
         let r = zigzag(&ship, &setup, 10.0, 10.0, side).expect("zig-zag completes");
         assert!(
@@ -137,7 +137,7 @@ fn imo_msc_137_criteria_are_met() {
 
 #[test]
 fn halving_the_step_changes_little() {
-    // Spec 1.11: dt = 0.5 s reproduces 0.1 s within 0.05 deg and 0.003 L.
+    // docs/design/ship-model.md: dt = 0.5 s reproduces 0.1 s within 0.05 deg and 0.003 L.
     let (ship, coarse) = kvlcc2();
     let mut fine = coarse;
     fine.integration.step_s = 0.1;

@@ -132,12 +132,58 @@ fn unknown_options(text: &str) -> Vec<String> {
     unknown
 }
 
+/// The README and every page of the docs.
+const PAGES: [(&str, &str); 13] = [
+    ("README.md", include_str!("../../README.md")),
+    (
+        "docs/user-guide.md",
+        include_str!("../../docs/user-guide.md"),
+    ),
+    (
+        "docs/ship-model.md",
+        include_str!("../../docs/ship-model.md"),
+    ),
+    ("docs/paper.md", include_str!("../../docs/paper.md")),
+    (
+        "docs/beyond-the-paper.md",
+        include_str!("../../docs/beyond-the-paper.md"),
+    ),
+    (
+        "docs/real-time-loop.md",
+        include_str!("../../docs/real-time-loop.md"),
+    ),
+    ("docs/faults.md", include_str!("../../docs/faults.md")),
+    (
+        "docs/sensor-bridge.md",
+        include_str!("../../docs/sensor-bridge.md"),
+    ),
+    (
+        "docs/development.md",
+        include_str!("../../docs/development.md"),
+    ),
+    ("bench/README.md", include_str!("../../bench/README.md")),
+    (
+        "docs/design/controller.md",
+        include_str!("../../docs/design/controller.md"),
+    ),
+    (
+        "docs/design/ship-model.md",
+        include_str!("../../docs/design/ship-model.md"),
+    ),
+    (
+        "docs/design/ipc.md",
+        include_str!("../../docs/design/ipc.md"),
+    ),
+];
+
 #[test]
 fn the_readme_names_only_options_that_exist() {
-    let readme = include_str!("../../README.md");
-    assert!(shown_commands(readme).len() > 20, "too few commands found");
-    let unknown = unknown_options(readme);
-    assert!(unknown.is_empty(), "README:\n{}", unknown.join("\n"));
+    let shown: usize = PAGES.iter().map(|(_, t)| shown_commands(t).len()).sum();
+    assert!(shown > 20, "too few commands found: {shown}");
+    for (name, text) in PAGES {
+        let unknown = unknown_options(text);
+        assert!(unknown.is_empty(), "{name}:\n{}", unknown.join("\n"));
+    }
     // The check itself finds a wrong option, also after a subcommand path.
     let wrong = "`supervisor run --duraton-s 5` and `supervisor scenario check x --sett a=1`";
     assert_eq!(
@@ -159,4 +205,51 @@ fn commands_are_found_in_spans_and_blocks() {
             vec!["watch", "--plain"]
         ]
     );
+}
+
+/// GitHub's anchor for a heading: lower case, punctuation dropped, spaces to `-`.
+fn anchor(heading: &str) -> String {
+    heading
+        .trim()
+        .to_lowercase()
+        .chars()
+        .filter(|c| c.is_alphanumeric() || *c == ' ' || *c == '-' || *c == '_')
+        .map(|c| if c == ' ' { '-' } else { c })
+        .collect()
+}
+
+/// Every relative link of the README and the docs leads to a file of the
+/// checkout, and every `#anchor` to a heading of its page.
+#[test]
+fn every_link_in_the_docs_leads_somewhere() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut checked = 0;
+    for (name, text) in PAGES {
+        let dir = root.join(name).parent().unwrap().to_path_buf();
+        for (i, _) in text.match_indices("](") {
+            let rest = &text[i + 2..];
+            let Some(end) = rest.find(')') else { continue };
+            let target = &rest[..end];
+            if target.contains("://") || target.is_empty() {
+                continue;
+            }
+            let (file, frag) = target.split_once('#').unwrap_or((target, ""));
+            let path = if file.is_empty() {
+                root.join(name)
+            } else {
+                dir.join(file)
+            };
+            assert!(path.exists(), "{name}: the link ({target}) leads nowhere");
+            if !frag.is_empty() {
+                let page = std::fs::read_to_string(&path).unwrap();
+                let found = page
+                    .lines()
+                    .filter(|l| l.starts_with('#'))
+                    .any(|l| anchor(l.trim_start_matches('#')) == frag);
+                assert!(found, "{name}: no heading for ({target})");
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked > 30, "only {checked} links");
 }

@@ -1,5 +1,6 @@
 //! `supervisor`: the helmsman command line: `run` (the real-time loop) and the
 //! offline studies, one short function per subcommand.
+#![allow(clippy::disallowed_methods)] // the supervisor owns the clock and its threads
 
 mod plot;
 mod scenario_cmd;
@@ -154,7 +155,7 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         plot: Option<Option<PathBuf>>,
         /// Write the time series as CSV (default file: out/manoeuvre/KIND-RUDDER-SIDE.csv;
-        /// columns in the README, "Standard manoeuvres").
+        /// columns in docs/ship-model.md, "Standard manoeuvres").
         #[arg(long, value_name = "FILE")]
         csv: Option<Option<PathBuf>>,
     },
@@ -207,7 +208,7 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Manoeuvre indices for the uncertain coefficients (spec 1.10 item 5).
+    /// Manoeuvre indices for the uncertain coefficients (docs/design/ship-model.md).
     Sensitivity {
         #[command(flatten)]
         ship: ShipArgs,
@@ -228,7 +229,7 @@ fn found(path: &Path) -> anyhow::Result<PathBuf> {
 
 /// Errors are one line of causes, `error: what: why`, never Rust's debug form or
 /// a backtrace (`RUST_BACKTRACE` in the environment included): they are for the
-/// person at the terminal. Exit code 1 (README, "Exit codes").
+/// person at the terminal. Exit code 1 (docs/faults.md, "Exit codes").
 /// The command line, every value-taking option of every subcommand accepting a
 /// negative number as its value (`--duration-s -5` reaches the range check with
 /// its message, instead of clap taking `-5` for an unknown flag).
@@ -318,7 +319,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
     }
 }
 
-/// The loop; the exit code says why it stopped (README, "Exit codes").
+/// The loop; the exit code says why it stopped (docs/faults.md, "Exit codes").
 fn run(mut opts: supervisor::run::RunOptions) -> anyhow::Result<()> {
     opts.scenario = found(&opts.scenario)?;
     opts.status = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {

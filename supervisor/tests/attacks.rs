@@ -1,4 +1,4 @@
-#![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on broken fixtures
+#![allow(clippy::disallowed_methods, clippy::expect_used, clippy::unwrap_used)] // tests keep their own time and may panic on broken fixtures
 //! Regression tests of attacks on a running loop from the same machine: a second
 //! run into the same output folder, a terminal or pipe that stops taking output,
 //! and planted management segments that once made the start-up sweep wait for ever.
@@ -165,7 +165,7 @@ fn planted_management_segments_never_block_the_next_run() {
     }
 }
 
-/// SIGTERM is a stop for every process (exit code 1, as the README says), not a
+/// SIGTERM is a stop for every process (exit code 1, as docs/faults.md says), not a
 /// lost peer (4): iceoryx2 reports a signal once, and the controller asked twice.
 #[test]
 fn sigterm_stops_the_controller_and_the_observer_with_exit_code_1() {

@@ -1,4 +1,4 @@
-//! Uniform steady current (spec 4.3). The plant integrates velocities relative to
+//! Uniform steady current (docs/design/ship-model.md). The plant integrates velocities relative to
 //! the water, so the current enters only the position kinematics and the wind.
 
 /// A uniform current flowing *towards* `direction_to_rad` (clockwise from North).

@@ -1,5 +1,5 @@
 //! Isherwood (1972) wind coefficients, as tabulated in MSS `isherwood72.m`
-//! (spec 4.1 b). Rows every 10 deg of apparent wind angle from 0 (head) to 180.
+//! (docs/design/ship-model.md). Rows every 10 deg of apparent wind angle from 0 (head) to 180.
 
 /// A0..A6 (surge). The 3.14 in the 150 deg row is Isherwood's coefficient, not pi.
 #[allow(clippy::approx_constant)]

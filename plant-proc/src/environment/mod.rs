@@ -1,4 +1,4 @@
-//! Environmental loads (spec section 4): wind, waves and current, each switchable
+//! Environmental loads (docs/design/ship-model.md): wind, waves and current, each switchable
 //! and seeded. A realised environment is a pure function of time and the ship's
 //! pose and velocity, so runs are reproducible bit for bit and restartable.
 

@@ -1,4 +1,4 @@
-//! Irregular long-crested waves (spec 4.2): a JONSWAP or ITTC spectrum cut into N
+//! Irregular long-crested waves (docs/design/ship-model.md): a JONSWAP or ITTC spectrum cut into N
 //! components with seeded phases, mean drift loads from the Daidola-type drift
 //! polynomials with lambda/L clamped, and an optional oscillating part.
 //!

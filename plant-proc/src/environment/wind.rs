@@ -1,4 +1,4 @@
-//! Wind loads (spec 4.1): apparent wind, Blendermann (1994) or Isherwood (1972)
+//! Wind loads (docs/design/ship-model.md): apparent wind, Blendermann (1994) or Isherwood (1972)
 //! coefficients, and gusts as a seeded sum of sinusoids drawn from the Harris
 //! spectrum (Fossen 2021, ch. 10), so the wind is a pure function of time.
 
@@ -139,7 +139,7 @@ impl Wind {
         let den = 1.0 - 0.5 * w.blendermann_delta * (1.0 - c_dl / w.blendermann_c_dt) * s2 * s2;
         let cx = -c_dl_af * gamma.cos() / den;
         let cy = w.blendermann_c_dt * gamma.sin() / den;
-        // |gamma| keeps C_N odd in gamma (spec 4.1 note ii).
+        // |gamma| keeps C_N odd in gamma (docs/design/ship-model.md).
         let cn = (w.lateral_centroid_ahead_of_midship_m / w.length_oa_m
             - 0.18 * (gamma.abs() - PI / 2.0))
             * cy;

@@ -1,4 +1,4 @@
-//! Hull forces of the MMG standard method (spec 1.4).
+//! Hull forces of the MMG standard method (docs/design/ship-model.md).
 
 use crate::mmg::Forces;
 use crate::ship::HullCoefficients;

@@ -1,4 +1,4 @@
-//! The MMG standard method at midship (spec section 1): hull, propeller and rudder
+//! The MMG standard method at midship (docs/design/ship-model.md): hull, propeller and rudder
 //! forces and the coupled equations of motion.
 
 pub mod hull;
@@ -84,7 +84,7 @@ pub struct MmgModel {
 
 impl MmgModel {
     /// Builds the model; `speed_floor_mps` is the U -> 0 guard used in the
-    /// non-dimensional velocities (spec 1.11).
+    /// non-dimensional velocities (docs/design/ship-model.md).
     pub fn new(ship: Ship, speed_floor_mps: f64) -> Self {
         let p = &ship.file.principal;
         let rho = p.water_density_kgpm3;
@@ -165,7 +165,7 @@ impl MmgModel {
     }
 
     /// Accelerations (u_dot, v_dot, r_dot) from the equations of motion at midship
-    /// (spec 1.3) for total external forces `f`, solving the coupled sway/yaw pair.
+    /// (docs/design/ship-model.md) for total external forces `f`, solving the coupled sway/yaw pair.
     pub fn accelerations(&self, vel: &BodyVelocity, f: &Forces) -> BodyVelocity {
         let BodyVelocity {
             u_mps: u,
@@ -187,7 +187,7 @@ impl MmgModel {
     }
 
     /// Propeller revolutions (rev/s) that hold `speed_mps` straight ahead in calm water
-    /// with zero rudder: the positive root of X_H + X_P = 0 (spec 1.11).
+    /// with zero rudder: the positive root of X_H + X_P = 0 (docs/design/ship-model.md).
     pub fn equilibrium_rps(&self, speed_mps: f64) -> f64 {
         let p = &self.ship.file.principal;
         let pr = &self.ship.file.propeller;

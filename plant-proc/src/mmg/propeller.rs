@@ -1,4 +1,4 @@
-//! Propeller thrust and the manoeuvring wake (spec 1.5).
+//! Propeller thrust and the manoeuvring wake (docs/design/ship-model.md).
 
 use crate::ship::PropellerConfig;
 

@@ -1,4 +1,4 @@
-//! Rudder forces (spec 1.6).
+//! Rudder forces (docs/design/ship-model.md).
 
 use crate::mmg::Forces;
 use crate::ship::RudderConfig;
@@ -56,7 +56,7 @@ impl RudderModel {
             half_rho_area: 0.5 * rho * cfg.area_m2,
             lift_slope,
             eta: prop_diameter_m / cfg.span_m,
-            // x_R and x_H are dimensional here (spec 1.10 item 2).
+            // x_R and x_H are dimensional here (docs/design/ship-model.md).
             yaw_lever_m: (cfg.x_r_over_lpp + cfg.force_increase_a_h * cfg.x_h_over_lpp) * length_m,
             rho_pi_d2: rho * std::f64::consts::PI * prop_diameter_m * prop_diameter_m,
         }

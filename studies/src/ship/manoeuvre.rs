@@ -1,4 +1,4 @@
-//! Standard manoeuvres (IMO MSC.137(76) definitions, spec ship-model.md 2):
+//! Standard manoeuvres (IMO MSC.137(76) definitions, docs/design/ship-model.md):
 //! turning circle and zig-zag, run on the plant library in calm water.
 
 use plant_proc::{Environment, IntegrationSettings, MmgModel, Plant, Ship};

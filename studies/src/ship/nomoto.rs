@@ -1,4 +1,4 @@
-//! First-order Nomoto identification (spec ship-model.md 5): linear least squares
+//! First-order Nomoto identification (docs/design/ship-model.md): linear least squares
 //! of r = -T r_dot + K delta + c over 10/10 and 20/20 zig-zags of the plant.
 
 use nalgebra::{Matrix3, Vector3};

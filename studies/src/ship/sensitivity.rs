@@ -1,5 +1,5 @@
 //! Sensitivity of the manoeuvre indices to the coefficients the sources disagree on
-//! (spec ship-model.md 1.10 item 5). A study file lists variants as overrides.
+//! (docs/design/ship-model.md). A study file lists variants as overrides.
 
 use std::path::Path;
 

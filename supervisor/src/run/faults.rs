@@ -48,7 +48,7 @@ pub enum EventKind {
 }
 
 impl EventKind {
-    /// Every kind, for the README's table and its test.
+    /// Every kind, for the table in docs/faults.md and its test.
     pub const ALL: [EventKind; 17] = [
         EventKind::DeadlineMiss,
         EventKind::SaturationFault,
@@ -262,7 +262,7 @@ pub enum StopReason {
 }
 
 impl StopReason {
-    /// The supervisor's exit code for this reason (README, "Exit codes").
+    /// The supervisor's exit code for this reason (docs/faults.md, "Exit codes").
     pub fn exit_code(self) -> i32 {
         match self {
             StopReason::Finished => 0,
@@ -397,16 +397,14 @@ mod tests {
         assert_eq!(StopReason::Finished.exit_code(), 0);
     }
 
-    /// The README's table of events names every kind `events.jsonl` can hold, and
+    /// The faults page's table of events names every kind `events.jsonl` can hold, and
     /// nothing else: a kind added without its row fails here.
     #[test]
     fn the_readme_table_names_every_event_kind() {
-        let readme = include_str!("../../../README.md");
-        let start = readme
-            .find("### When things go wrong")
-            .expect("the section");
+        let readme = include_str!("../../../docs/faults.md");
+        let start = readme.find("## When things go wrong").expect("the section");
         let section = &readme[start..];
-        let end = section[4..].find("\n### ").map_or(section.len(), |i| i + 4);
+        let end = section[4..].find("\n## ").map_or(section.len(), |i| i + 4);
         let rows: Vec<&str> = section[..end]
             .lines()
             .filter_map(|l| l.strip_prefix("| `"))
@@ -437,12 +435,15 @@ mod tests {
         }
         let names: Vec<String> = EventKind::ALL.iter().map(|k| k.name()).collect();
         for n in &names {
-            assert!(rows.contains(&n.as_str()), "README: no row for event `{n}`");
+            assert!(
+                rows.contains(&n.as_str()),
+                "docs/faults.md: no row for event `{n}`"
+            );
         }
         for r in &rows {
             assert!(
                 names.iter().any(|n| n == r),
-                "README: `{r}` is not an event kind"
+                "docs/faults.md: `{r}` is not an event kind"
             );
         }
     }

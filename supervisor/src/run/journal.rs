@@ -116,7 +116,7 @@ impl Journal {
         self.status_dropped
     }
 
-    /// The last records, then waits (at most [`FINISH_WAIT`]) for them to reach
+    /// The last records, then waits (at most `FINISH_WAIT`, 30 s) for them to reach
     /// the disk; an error if any write failed or the disk did not take them.
     pub fn finish(mut self, w: &Watch) -> anyhow::Result<()> {
         let deadline = Instant::now() + FINISH_WAIT;

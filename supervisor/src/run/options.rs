@@ -48,7 +48,7 @@ pub struct RunOptions {
     pub controller: Option<ControllerKind>,
     /// Ask for SCHED_FIFO 50, core pinning, mlockall and a 1 ns timer slack (not
     /// /dev/cpu_dma_latency = 0: on a VM it costs more than it gives; the scenario's
-    /// [realtime] table can still ask for it).
+    /// `[realtime]` table can still ask for it).
     #[arg(long)]
     pub rt: bool,
     /// How the processes' receivers wait; default: the scenario's `realtime.wait`.

@@ -87,7 +87,7 @@ pub(super) fn plan(opts: &RunOptions) -> anyhow::Result<Plan> {
 /// of the scenario's `[realtime]` table. Not for /dev/cpu_dma_latency = 0: on this
 /// kind of VM (a KVM guest idling through haltpoll) it keeps the vCPUs out of halt,
 /// the host steals them back (290 ms of steal in a 30 s run, none without) and the
-/// loop misses 2-4 times as many deadlines (README, "The --rt tail"). The scenario
+/// loop misses 2-4 times as many deadlines (docs/real-time-loop.md, "The --rt tail"). The scenario
 /// can still ask for it (`dma_latency_zero = true`), as on bare metal.
 pub(super) fn privileges(opts: &RunOptions, scn: &Scenario) -> Privileges {
     let r = scn.file.realtime;

@@ -85,7 +85,7 @@ const SWEEP_WAIT: std::time::Duration = std::time::Duration::from_secs(2);
 /// blocks: a prefix whose files are not plain, non-empty files of this user is
 /// left alone without being opened (an empty or foreign management segment made
 /// iceoryx2 wait for ever), and the cleaning itself runs on a thread given
-/// [`SWEEP_WAIT`]. Says on stderr what it did with each prefix.
+/// `SWEEP_WAIT` (2 s). Says on stderr what it did with each prefix.
 pub fn sweep_and_say() {
     for swept in sweep_dead_runs() {
         match swept {
