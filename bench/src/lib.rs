@@ -13,6 +13,7 @@
 //! - `loop-sweep`: the real three-process loop over periods, schedules, privileges
 //!   and CPU load, with the timer floor measured in the same conditions;
 //! - `watch-effect`: the loop without and with `supervisor watch` attached.
+#![allow(clippy::disallowed_methods)] // benchmarks time things
 
 pub mod harness;
 pub mod hlog;

@@ -1,4 +1,4 @@
-#![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on broken fixtures
+#![allow(clippy::disallowed_methods, clippy::expect_used, clippy::unwrap_used)] // tests keep their own time and may panic on broken fixtures
 //! The bridge's live inputs, each with a real socket or terminal: sentences sent
 //! by UDP, by a TCP server, and through a pseudo-terminal as a serial port reach
 //! the states (`plant-proc bridge --input ... --dump-csv`).

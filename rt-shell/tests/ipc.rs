@@ -1,4 +1,5 @@
 //! rt-shell's links over real iceoryx2 services, each test under its own prefix.
+#![allow(clippy::disallowed_methods)] // tests keep their own time and threads
 
 use std::time::{Duration, Instant};
 

@@ -5,6 +5,7 @@
 //! latencies and writing the run's files ([`run`]). The offline commands are the
 //! [`studies`] crate's; the runtime never reaches into it (checked by the test
 //! `the_runtime_does_not_reach_the_studies`).
+#![allow(clippy::disallowed_methods)] // the supervisor owns the clock and its threads
 
 pub mod campaign;
 pub mod live;

@@ -1,4 +1,4 @@
-#![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on broken fixtures
+#![allow(clippy::disallowed_methods, clippy::expect_used, clippy::unwrap_used)] // tests keep their own time and may panic on broken fixtures
 //! The programs as a user who installed them meets them: the four binaries in a
 //! folder of their own, started from a folder that is not the checkout, with no
 //! scenario files on disk: the shipped ones are built in.

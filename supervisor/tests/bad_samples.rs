@@ -1,4 +1,4 @@
-#![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on broken fixtures
+#![allow(clippy::disallowed_methods, clippy::expect_used, clippy::unwrap_used)] // tests keep their own time and may panic on broken fixtures
 //! Real runs with the test-only fixture `liar-controller` in the controller's
 //! place: its lies (NaN, absurd, foreign-layout commands, answers to states not
 //! yet published, stamps that are not their state's) and its floods are refused

@@ -1,4 +1,4 @@
-#![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on broken fixtures
+#![allow(clippy::disallowed_methods, clippy::expect_used, clippy::unwrap_used)] // tests keep their own time and may panic on broken fixtures
 //! The full loop with the sensor bridge in the plant's place, on a real recorded
 //! log (`../shared/data/nmea/`; the tests say so and skip when it is absent): the
 //! rudder orders reach a UDP listener as HTC/ROR, and a heading cut mid-run stops

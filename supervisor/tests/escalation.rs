@@ -1,4 +1,4 @@
-#![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on broken fixtures
+#![allow(clippy::disallowed_methods, clippy::expect_used, clippy::unwrap_used)] // tests keep their own time and may panic on broken fixtures
 //! A controller frozen on purpose (SIGSTOP) in a real run: the misses in a row put
 //! the plant in its safe state within --consecutive-miss-limit periods, and the
 //! silence is a hang after --hang-periods periods or the floor, not seconds later.

@@ -1,4 +1,4 @@
-#![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on broken fixtures
+#![allow(clippy::disallowed_methods, clippy::expect_used, clippy::unwrap_used)] // tests keep their own time and may panic on broken fixtures
 //! A full `/dev/shm` and a full disk, made on purpose: a small tmpfs mounted in
 //! the test's own mount namespace (so nothing else on the machine sees it), over
 //! `/dev/shm` or over the run's output folder. Needs root and `unshare`; each test

@@ -1,4 +1,4 @@
-#![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on broken fixtures
+#![allow(clippy::disallowed_methods, clippy::expect_used, clippy::unwrap_used)] // tests keep their own time and may panic on broken fixtures
 //! Hardware in the loop: the simulated ship speaking only NMEA (`plant-proc
 //! nmea-ship`), steered by the full loop through the sensor bridge; and a real
 //! NMEA client, gpsd, reading the same ship (where gpsd is installed; the test

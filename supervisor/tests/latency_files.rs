@@ -1,4 +1,4 @@
-#![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on broken fixtures
+#![allow(clippy::disallowed_methods, clippy::expect_used, clippy::unwrap_used)] // tests keep their own time and may panic on broken fixtures
 //! The run's latency files are what the HdrHistogram ecosystem expects, and they
 //! tell the whole truth: every period is in the loop histogram, misses included.
 

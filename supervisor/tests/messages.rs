@@ -1,4 +1,4 @@
-#![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on broken fixtures
+#![allow(clippy::disallowed_methods, clippy::expect_used, clippy::unwrap_used)] // tests keep their own time and may panic on broken fixtures
 //! What a user meets at the terminal when the input is wrong, old or hostile:
 //! one line naming the file, the option or the key and what was expected, never
 //! Rust's debug text or a backtrace, and never a hang.

@@ -1,4 +1,4 @@
-#![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on broken fixtures
+#![allow(clippy::disallowed_methods, clippy::expect_used, clippy::unwrap_used)] // tests keep their own time and may panic on broken fixtures
 //! Every iceoryx2 file of a run is its owner's alone, checked by mode while the
 //! loop runs; a management segment planted by another user is refused.
 

@@ -1,4 +1,4 @@
-#![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on broken fixtures
+#![allow(clippy::disallowed_methods, clippy::expect_used, clippy::unwrap_used)] // tests keep their own time and may panic on broken fixtures
 //! The real process set: the supervisor binary starts plant-proc, control-proc and
 //! observer-proc over iceoryx2. Every test uses its own iceoryx2 prefix (so they run
 //! in parallel and after a crashed run) and runs its children under a watchdog.

@@ -1,4 +1,4 @@
-#![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on broken fixtures
+#![allow(clippy::disallowed_methods, clippy::expect_used, clippy::unwrap_used)] // tests keep their own time and may panic on broken fixtures
 //! What a process that joins a run late receives at once, on the services as the
 //! supervisor creates them: a restarted observer in lockstep needs the state its
 //! first command answers, which the plant may already have followed with the next.

@@ -1,4 +1,4 @@
-#![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on broken fixtures
+#![allow(clippy::disallowed_methods, clippy::expect_used, clippy::unwrap_used)] // tests keep their own time and may panic on broken fixtures
 //! A safe state is a latch: once the plant is in it, it stays there to the run's
 //! end, through a restart of the plant, and the plant enters it on its own when
 //! commands stop coming, whatever the supervisor does (stopped, here). A run that

@@ -1,4 +1,4 @@
-#![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on broken fixtures
+#![allow(clippy::disallowed_methods, clippy::expect_used, clippy::unwrap_used)] // tests keep their own time and may panic on broken fixtures
 //! The signals that end a run, sent to the real supervisor at every moment of
 //! its start and in the loop: SIGINT, SIGTERM and SIGHUP each end it with exit
 //! 130, say which signal it was, stop every process and leave nothing in

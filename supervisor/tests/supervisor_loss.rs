@@ -1,4 +1,4 @@
-#![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on broken fixtures
+#![allow(clippy::disallowed_methods, clippy::expect_used, clippy::unwrap_used)] // tests keep their own time and may panic on broken fixtures
 //! The supervisor killed with SIGKILL mid-run: its processes stop within a bounded
 //! time (the kernel tells them, `PR_SET_PDEATHSIG`), the records up to then are on
 //! disk, the bridge leaves the steering system on the safe rudder, and the next

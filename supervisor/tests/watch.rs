@@ -1,4 +1,4 @@
-#![allow(clippy::expect_used, clippy::unwrap_used)] // tests may panic on broken fixtures
+#![allow(clippy::disallowed_methods, clippy::expect_used, clippy::unwrap_used)] // tests keep their own time and may panic on broken fixtures
 //! `supervisor watch` beside a real loop: it sees the run, follows it to its end,
 //! and the run it watched is as clean as one nobody watched.
 

@@ -2,6 +2,7 @@
 //! controller on every draw, over all cores (issue 11's target: 1,000 draws with
 //! the four controllers in under two minutes on two cores). No figures: the
 //! draws, the sailing and the metrics only, as `supervisor campaign` runs them.
+#![allow(clippy::disallowed_methods)] // benchmarks time things
 
 use std::path::PathBuf;
 use std::time::Instant;

@@ -1,6 +1,7 @@
 //! `ipc-pingpong`: round trips between two processes for the ship-state sample,
 //! 1 KiB and 64 KiB, over iceoryx2 (polling, event with ppoll, WaitSet), Unix
 //! domain datagram sockets and UDP on loopback, one harness for all.
+#![allow(clippy::disallowed_methods)] // benchmarks time things
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};

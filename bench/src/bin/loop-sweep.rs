@@ -2,6 +2,7 @@
 //! periods, schedules, real-time privileges and a CPU load on both cores, with the
 //! timer floor measured just before each run under the same conditions, so the
 //! loop's overhead over the operating system is a ratio taken side by side.
+#![allow(clippy::disallowed_methods)] // benchmarks time things
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};

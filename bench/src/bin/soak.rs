@@ -5,6 +5,7 @@
 //! between the plant and the supervisor (gaps in their sequence), the commands
 //! refused and the states out of order (none in a sound loop), and each
 //! process's memory at the start and the end.
+#![allow(clippy::disallowed_methods)] // benchmarks time things
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};

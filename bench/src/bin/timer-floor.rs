@@ -1,6 +1,7 @@
 //! `timer-floor`: the wake-up lateness of an absolute-deadline periodic thread,
 //! the operating system's own floor under the loop (cyclictest's measurement),
 //! with cyclictest's figure from the same invocation where it is installed.
+#![allow(clippy::disallowed_methods)] // benchmarks time things
 
 use std::path::PathBuf;
 use std::time::Duration;

@@ -4,6 +4,7 @@
 //! (in a pseudo-terminal made by `script`, so it draws as it would over ssh),
 //! the order turned each round so a drift of the machine does not favour one.
 //! Every period of every run is in the histograms, misses included.
+#![allow(clippy::disallowed_methods)] // benchmarks time things
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};

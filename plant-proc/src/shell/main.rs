@@ -2,6 +2,7 @@
 //! `run`: the simulated plant of a loop (`sim.rs`); `bridge`: a real ship's
 //! sensors in its place (`bridge/`); `nmea-ship`: the simulated ship speaking
 //! NMEA (`nmea_ship.rs`); `check`: a ship file (`check.rs`).
+#![allow(clippy::disallowed_methods)] // the shell owns the clock and its threads
 
 mod bridge;
 mod check;
