@@ -91,6 +91,16 @@ pub struct Judge {
     pub turn_window_m: f64,
 }
 
+impl Judge {
+    /// What a track is measured with.
+    pub fn limits(&self) -> crate::track::measure::Limits {
+        crate::track::measure::Limits {
+            turn_window_m: self.turn_window_m,
+            lost_distance_m: self.lost_distance_m,
+        }
+    }
+}
+
 impl CampaignFile {
     /// Reads and checks the campaign file at `path`.
     pub fn load(path: &Path) -> Result<CampaignFile, ConfigError> {

@@ -11,7 +11,7 @@ use helm_report::PlotResult;
 
 use crate::campaign::summary::{quantile, METRICS};
 use crate::campaign::{controllers_of, RunRow};
-use crate::paper::figures::{legend, Entry, COLOURS, LEGEND_PX};
+use crate::track::figures::{legend, Entry, COLOURS, LEGEND_PX};
 
 /// One empirical CDF panel of metric `key`. The x axis ends at 1.5 times the
 /// largest 95th percentile, so the tails beyond it are cut (the summary has them).
@@ -190,7 +190,7 @@ pub fn worst_draws(
             worst.draw.current_mps,
             worst.measured.max_path_error_m
         );
-        crate::paper::figures::track_figure(
+        crate::track::figures::track_figure(
             &dir.join(format!("worst_{name}.png")),
             &title,
             &view,

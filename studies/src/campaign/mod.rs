@@ -6,7 +6,6 @@
 
 pub mod draw;
 pub mod figures;
-pub mod measure;
 pub mod output;
 pub mod summary;
 
@@ -20,7 +19,7 @@ use scenario::{Row, Scenario};
 use serde::{Deserialize, Serialize};
 
 use crate::campaign::draw::{draw, CampaignFile, Draw};
-use crate::campaign::measure::{measure, Measured, PastTheEnd};
+use crate::track::measure::{measure, Measured, PastTheEnd};
 
 /// One row of `runs.csv`: one controller on one draw.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -154,7 +153,7 @@ pub fn sail(plan: &Plan, base_ship: &[f64; 5], d: &Draw) -> Result<Vec<RunRow>, 
             Ok(RunRow {
                 draw: d.clone(),
                 controller: kind.name().to_string(),
-                measured: measure(&rows, &d.waypoints_m, dt, &plan.file.judge),
+                measured: measure(&rows, &d.waypoints_m, dt, &plan.file.judge.limits()),
             })
         })
         .collect()

@@ -7,8 +7,8 @@ use std::path::Path;
 use anyhow::{bail, Context};
 
 use crate::campaign::draw::Draw;
-use crate::campaign::measure::Measured;
 use crate::campaign::RunRow;
+use crate::track::measure::Measured;
 
 /// The columns of `runs.csv`, in order.
 pub const COLUMNS: [&str; 26] = [

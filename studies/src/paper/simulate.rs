@@ -54,16 +54,15 @@ pub fn simulate_all(
     std::fs::write(out.join("metrics.md"), metrics::markdown(scenario, &all))
         .context("writing metrics.md")?;
     let named: Vec<(&str, &[Row])> = runs.iter().map(|(k, r)| (k.name(), r.as_slice())).collect();
-    let judge = crate::campaign::draw::Judge {
-        speed_for_duration_mps: scenario.file.initial.u_mps.max(0.1),
+    let limits = crate::track::measure::Limits {
         lost_distance_m: scenario.file.metrics.corridor_m,
         turn_window_m: scenario.file.metrics.turn_window_m,
     };
-    let path_errors = crate::campaign::measure::markdown(
+    let path_errors = crate::track::measure::markdown(
         &named,
         &scenario.file.guidance.waypoints_m,
         scenario.file.timing.control_period_s,
-        &judge,
+        &limits,
     );
     std::fs::write(out.join("path_errors.md"), path_errors).context("writing path_errors.md")?;
     crate::paper::figures::write_all(

@@ -222,6 +222,19 @@ impl Fault {
     }
 }
 
+/// A fault found in the samples, waiting for its decision.
+#[derive(Debug, Clone)]
+pub struct Found {
+    /// The fault.
+    pub fault: Fault,
+    /// Ship time of the fault, if known.
+    pub ship_s: Option<f64>,
+    /// Details for the event.
+    pub detail: String,
+    /// How many of it (see [`Event::count`]).
+    pub count: u64,
+}
+
 /// Why a run stopped; each reason has its own exit code.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 #[serde(rename_all = "snake_case", tag = "reason")]

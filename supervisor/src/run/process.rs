@@ -112,6 +112,36 @@ impl<T> IndexMut<Process> for PerProcess<T> {
     }
 }
 
+/// A count a process reports from its own start (misses, refusals), kept over
+/// its restarts: a restarted process counts from 0 again.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct RestartTally {
+    /// The count over all the process's runs.
+    total: u64,
+    /// What its earlier runs counted.
+    before_restart: u64,
+}
+
+impl RestartTally {
+    /// The count over all runs.
+    pub fn total(&self) -> u64 {
+        self.total
+    }
+
+    /// Takes the process's own count; returns how much the total grew.
+    pub fn update(&mut self, reported: u64) -> u64 {
+        let total = self.before_restart + reported;
+        let grew = total.saturating_sub(self.total);
+        self.total = self.total.max(total);
+        grew
+    }
+
+    /// The process was restarted: its own count starts from 0 again.
+    pub fn restarted(&mut self) {
+        self.before_restart = self.total;
+    }
+}
+
 /// Whether process `pid` is alive: it exists and has not exited. A zombie (an
 /// exited process its parent has not reaped yet, as a test harness or a script
 /// holding the supervisor's handle leaves it) counts as gone.

@@ -5,8 +5,8 @@
 use ipc_types::{RudderCommand, ShipState};
 
 use crate::run::faults::Fault;
-use crate::run::state_faults::RestartTally;
-use crate::run::watch::Found;
+use crate::run::faults::Found;
+use crate::run::process::RestartTally;
 
 /// The order of the samples seen so far.
 #[derive(Debug, Default)]

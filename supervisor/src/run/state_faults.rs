@@ -5,37 +5,8 @@
 use ipc_types::{rejection, sensor_rejection, state_flags, ShipState};
 
 use crate::run::faults::Fault;
-use crate::run::watch::Found;
-
-/// A count a process reports from its own start (misses, refusals), kept over
-/// its restarts: a restarted process counts from 0 again.
-#[derive(Debug, Default, Clone, Copy)]
-pub struct RestartTally {
-    /// The count over all the process's runs.
-    total: u64,
-    /// What its earlier runs counted.
-    before_restart: u64,
-}
-
-impl RestartTally {
-    /// The count over all runs.
-    pub fn total(&self) -> u64 {
-        self.total
-    }
-
-    /// Takes the process's own count; returns how much the total grew.
-    pub fn update(&mut self, reported: u64) -> u64 {
-        let total = self.before_restart + reported;
-        let grew = total.saturating_sub(self.total);
-        self.total = self.total.max(total);
-        grew
-    }
-
-    /// The process was restarted: its own count starts from 0 again.
-    pub fn restarted(&mut self) {
-        self.before_restart = self.total;
-    }
-}
+use crate::run::faults::Found;
+pub use crate::run::process::RestartTally;
 
 /// What the states have reported so far.
 #[derive(Debug)]

@@ -12,6 +12,7 @@ use ipc_types::{
 };
 use rt_shell::ipc::Receiver;
 
+pub use crate::run::faults::Found;
 use crate::run::faults::{Action, Event, EventKind, Fault};
 use crate::run::latency::Latencies;
 use crate::run::process::{PerProcess, Process};
@@ -77,19 +78,6 @@ pub struct MissedPeriods {
     pub late: u64,
     /// At the hold time: the command never came.
     pub never_arrived: u64,
-}
-
-/// A fault found in the samples, waiting for its decision.
-#[derive(Debug, Clone)]
-pub struct Found {
-    /// The fault.
-    pub fault: Fault,
-    /// Ship time of the fault, if known.
-    pub ship_s: Option<f64>,
-    /// Details for the event.
-    pub detail: String,
-    /// How many of it (see [`Event::count`]).
-    pub count: u64,
 }
 
 /// The state of a run while it is watched.

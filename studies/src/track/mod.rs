@@ -10,6 +10,9 @@
 //! abeam of the point `window_m` along the leg out, however far off the path it
 //! is meanwhile.
 
+pub mod figures;
+pub mod measure;
+
 use std::ops::Range;
 
 use helm_math::Path;

@@ -7,8 +7,16 @@ use helm_math::Path;
 use scenario::Row;
 use serde::{Deserialize, Serialize};
 
-use crate::campaign::draw::Judge;
 pub use crate::track::{until_past_the_end, PastTheEnd};
+
+/// What a track is measured with.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    /// The extent of a turn ([`crate::track::turns`]) (m).
+    pub turn_window_m: f64,
+    /// A run that ends further than this from the path is lost (m).
+    pub lost_distance_m: f64,
+}
 
 /// What one controller did on one draw.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -32,7 +40,7 @@ pub struct Measured {
     pub time_to_last_waypoint_s: Option<f64>,
     /// Distance to the path at the end (m).
     pub final_path_error_m: f64,
-    /// It ended further than the judge's lost distance from the path, or a value
+    /// It ended further than the lost distance from the path, or a value
     /// was not finite.
     pub lost: bool,
 }
@@ -44,7 +52,7 @@ pub fn markdown(
     runs: &[(&str, &[Row])],
     waypoints: &[[f64; 2]],
     dt_s: f64,
-    judge: &Judge,
+    limits: &Limits,
 ) -> String {
     let mut head = vec!["distance to the planned path".to_string()];
     head.extend(runs.iter().map(|(n, _)| n.to_string()));
@@ -53,10 +61,10 @@ pub fn markdown(
         .iter()
         .map(|(_, rows)| {
             measure(
-                until_past_the_end(rows, waypoints, judge.turn_window_m),
+                until_past_the_end(rows, waypoints, limits.turn_window_m),
                 waypoints,
                 dt_s,
-                judge,
+                limits,
             )
         })
         .collect();
@@ -73,8 +81,9 @@ pub fn markdown(
     let turns: Vec<Vec<Option<f64>>> = runs
         .iter()
         .map(|(_, rows)| {
-            let rows = until_past_the_end(rows, waypoints, judge.turn_window_m);
-            Path::new(waypoints).map_or(Vec::new(), |p| max_per_turn(rows, &p, judge.turn_window_m))
+            let rows = until_past_the_end(rows, waypoints, limits.turn_window_m);
+            Path::new(waypoints)
+                .map_or(Vec::new(), |p| max_per_turn(rows, &p, limits.turn_window_m))
         })
         .collect();
     for k in 0..waypoints.len().saturating_sub(2) {
@@ -101,7 +110,7 @@ pub fn markdown(
 }
 
 /// The metrics of `rows` on the path `waypoints` with control period `dt_s`.
-pub fn measure(rows: &[Row], waypoints: &[[f64; 2]], dt_s: f64, judge: &Judge) -> Measured {
+pub fn measure(rows: &[Row], waypoints: &[[f64; 2]], dt_s: f64, limits: &Limits) -> Measured {
     let Ok(path) = Path::new(waypoints) else {
         return lost();
     };
@@ -113,14 +122,14 @@ pub fn measure(rows: &[Row], waypoints: &[[f64; 2]], dt_s: f64, judge: &Judge) -
         return lost();
     }
     let n = error.len() as f64;
-    let max_near_turns_m = max_per_turn(rows, &path, judge.turn_window_m)
+    let max_near_turns_m = max_per_turn(rows, &path, limits.turn_window_m)
         .into_iter()
         .flatten()
         .reduce(f64::max);
     let halves: Vec<f64> = rows
         .iter()
         .zip(&error)
-        .filter(|(r, _)| in_a_second_half(&path, r, judge.turn_window_m))
+        .filter(|(r, _)| in_a_second_half(&path, r, limits.turn_window_m))
         .map(|(_, e)| *e)
         .collect();
     let final_path_error_m = *error.last().unwrap_or(&f64::INFINITY);
@@ -141,10 +150,10 @@ pub fn measure(rows: &[Row], waypoints: &[[f64; 2]], dt_s: f64, judge: &Judge) -
         time_to_last_waypoint_s: crate::track::time_to_last_waypoint_s(
             rows,
             waypoints,
-            judge.turn_window_m,
+            limits.turn_window_m,
         ),
         final_path_error_m,
-        lost: final_path_error_m > judge.lost_distance_m,
+        lost: final_path_error_m > limits.lost_distance_m,
     }
 }
 
