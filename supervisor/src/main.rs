@@ -227,9 +227,6 @@ fn found(path: &Path) -> anyhow::Result<PathBuf> {
     Ok(helm_config::shipped::locate(path)?)
 }
 
-/// Errors are one line of causes, `error: what: why`, never Rust's debug form or
-/// a backtrace (`RUST_BACKTRACE` in the environment included): they are for the
-/// person at the terminal. Exit code 1 (docs/faults.md, "Exit codes").
 /// The command line, every value-taking option of every subcommand accepting a
 /// negative number as its value (`--duration-s -5` reaches the range check with
 /// its message, instead of clap taking `-5` for an unknown flag).
@@ -255,6 +252,9 @@ fn parse_cli() -> Cli {
 #[cfg(test)]
 mod cli_tests;
 
+/// Errors are one line of causes, `error: what: why`, never Rust's debug form or
+/// a backtrace (`RUST_BACKTRACE` in the environment included): they are for the
+/// person at the terminal. Exit code 1 (docs/faults.md, "Exit codes").
 fn main() {
     if let Err(e) = dispatch(parse_cli()) {
         eprintln!("supervisor: error: {e:#}");

@@ -69,9 +69,16 @@ fn the_loop_steers_the_nmea_ship_through_the_bridge() {
         format!("bridge.output={tcp}"),
     ];
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
-    finish_ok(
+    let o = finish_ok(
         start_run(&args, &out, &prefix("hil")),
         Duration::from_secs(60),
+    );
+    // The NMEA ship ends with the loop, so its words are all read at once (the
+    // supervisor used to wait 2 s for its still open pipe and warn).
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !stderr.contains("may be missing from processes.log"),
+        "{stderr}"
     );
     let rows = scenario::trajectory::read_csv(&out.join("trajectory.csv")).unwrap();
     assert_eq!(rows.len(), 80);

@@ -57,16 +57,13 @@ pub fn markdown(
     let mut head = vec!["distance to the planned path".to_string()];
     head.extend(runs.iter().map(|(n, _)| n.to_string()));
     let mut t = helm_report::Table::new(head);
-    let m: Vec<Measured> = runs
+    let cut: Vec<&[Row]> = runs
         .iter()
-        .map(|(_, rows)| {
-            measure(
-                until_past_the_end(rows, waypoints, limits.turn_window_m),
-                waypoints,
-                dt_s,
-                limits,
-            )
-        })
+        .map(|(_, rows)| until_past_the_end(rows, waypoints, limits.turn_window_m))
+        .collect();
+    let m: Vec<Measured> = cut
+        .iter()
+        .map(|rows| measure(rows, waypoints, dt_s, limits))
         .collect();
     let line = |name: &str, f: &dyn Fn(&Measured) -> String| {
         std::iter::once(name.to_string())
@@ -78,10 +75,9 @@ pub fn markdown(
         never(x.max_near_turns_m)
     }));
     // Each turn on its own: on the paper's path the start's offset rules WP2.
-    let turns: Vec<Vec<Option<f64>>> = runs
+    let turns: Vec<Vec<Option<f64>>> = cut
         .iter()
-        .map(|(_, rows)| {
-            let rows = until_past_the_end(rows, waypoints, limits.turn_window_m);
+        .map(|rows| {
             Path::new(waypoints)
                 .map_or(Vec::new(), |p| max_per_turn(rows, &p, limits.turn_window_m))
         })

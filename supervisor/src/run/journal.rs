@@ -11,9 +11,9 @@
 //!   bounded queue too, but nothing is dropped: what does not fit now is handed
 //!   over at a later sync, and the thread appends each batch with one write per
 //!   file, so a crash, a `kill -9` or a full disk keeps everything up to then;
-//!   what a full disk took of a batch is cut back, so no file ends in half a line. A write that
-//!   fails is reported once and the loop keeps running: steering the ship matters
-//!   more than its record.
+//!   what a full disk took of a batch is cut back, so no file ends in half a
+//!   line. A write that fails is reported once and the loop keeps running:
+//!   steering the ship matters more than its record.
 
 use std::fs::File;
 use std::io::Write;

@@ -125,7 +125,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
     let mut launcher = launcher(opts, &plan, binaries, &prefix);
     launcher.voices = Some(voices.clone());
     // The ship first, so that the bridge finds it listening.
-    let _ship = match plan.scenario.nmea_ship_config() {
+    let ship = match plan.scenario.nmea_ship_config() {
         Some(c) => {
             let path = write_config(&cfg_dir, "nmea-ship", &toml::to_string(&c)?)?;
             Some(launcher.spawn_ship(&path)?)
@@ -161,6 +161,9 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
     };
     let reason = r.watch(&mut w, &plan)?;
     let reason = r.finish(&mut w, reason, plan.periods);
+    // The simulated NMEA ship ends with the loop (SIGTERM, waited for): its pipe
+    // must close too before the voices are settled, or they wait for it in vain.
+    drop(ship);
     voices.settle(Duration::from_secs(2));
     let mut facts = run_facts(opts, &plan, r.launcher.wait.name(), &prefix);
     facts.cpu_before = cpu_before;

@@ -256,6 +256,7 @@ pub fn summary(
         .into_iter()
         .map(|r| (r.name, (!r.total.is_empty()).then(|| r.percentiles())))
         .collect();
+    let (orders_sent, orders_failed) = w.orders();
     Summary {
         scenario: f.scenario.to_path_buf(),
         scenario_hash: f.scenario_hash.to_string(),
@@ -291,8 +292,8 @@ pub fn summary(
         machine,
         cpu: CpuUse::of_children_since(f.cpu_before, w.wall_s()),
         prefix: f.prefix.to_string(),
-        orders_sent: w.orders().0,
-        orders_failed: w.orders().1,
+        orders_sent,
+        orders_failed,
         status_lines_dropped: 0,
         process_lines_not_shown: 0,
         records_error: None,

@@ -123,9 +123,6 @@ pub(super) fn run_facts<'a>(
     }
 }
 
-/// Takes the output folder for this run: two runs writing one folder would mix
-/// their configurations and interleave their trajectories. The lock is the
-/// kernel's (flock), so a run that died leaves nothing that blocks the next.
 /// Shared memory a run's iceoryx2 segments take at most (every process's ports
 /// and data segments, the supervisor's 8,192-sample buffers included): 38 MiB
 /// measured as the apparent size of one run's files in `/dev/shm`, rounded up.
@@ -175,6 +172,9 @@ pub(super) fn prepare_out(out: &Path) -> anyhow::Result<(std::fs::File, PathBuf)
     Ok((lock, cfg_dir))
 }
 
+/// Takes the output folder for this run: two runs writing one folder would mix
+/// their configurations and interleave their trajectories. The lock is the
+/// kernel's (flock), so a run that died leaves nothing that blocks the next.
 pub(super) fn lock_out(out: &Path) -> anyhow::Result<std::fs::File> {
     let path = out.join(".lock");
     let f = std::fs::OpenOptions::new()
