@@ -5,16 +5,17 @@
 use libfuzzer_sys::fuzz_target;
 use plant_proc::bridge::nmea0183::{decode_line, Decoding};
 use plant_proc::bridge::replay::{read_log, states};
-use plant_proc::bridge::{BridgeConfig, LogFormat};
+use plant_proc::bridge::BridgeConfig;
 
 fuzz_target!(|data: &[u8]| {
     let decoding = Decoding { rudder_sign: 1.0 };
     if let Ok(s) = std::str::from_utf8(data) {
         let _ = decode_line(s, &decoding);
     }
-    let log = read_log(data, LogFormat::Nmea0183, &decoding, 4800);
+    let cfg = BridgeConfig::defaults();
+    let log = read_log(data, &cfg);
     if log.duration_s < 600.0 {
-        for s in states(&log, BridgeConfig::defaults().fusion(), 0.1) {
+        for s in states(&log, cfg.fusion(), 0.1) {
             assert!(s.heading_deg.is_none_or(f64::is_finite));
             assert!(s.rot_dps.is_none_or(f64::is_finite));
         }

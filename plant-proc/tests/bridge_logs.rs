@@ -6,7 +6,6 @@
 use std::path::PathBuf;
 
 use ipc_types::state_flags;
-use plant_proc::bridge::nmea0183::Decoding;
 use plant_proc::bridge::replay::{read_log, states, Log};
 use plant_proc::bridge::{BridgeConfig, FusedState, LogFormat};
 
@@ -34,10 +33,7 @@ fn real_log(name: &str) -> Option<Vec<u8>> {
 }
 
 fn replay(bytes: &[u8], cfg: &BridgeConfig) -> (Log, Vec<FusedState>) {
-    let decoding = Decoding {
-        rudder_sign: cfg.rudder_sign,
-    };
-    let log = read_log(bytes, cfg.format, &decoding, cfg.untimed_baud);
+    let log = read_log(bytes, cfg);
     let s = states(&log, cfg.fusion(), PERIOD_S);
     (log, s)
 }

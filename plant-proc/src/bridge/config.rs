@@ -12,6 +12,9 @@ use super::gate::GateConfig;
 /// The defaults, with their units and meaning, as shipped.
 pub const DEFAULTS_TOML: &str = include_str!("../../../scenarios/bridge-defaults.toml");
 
+/// Half a day bounds a clock step: beyond it, midnight is ambiguous.
+const DAY_S: f64 = 86_400.0;
+
 /// Input format.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "kebab-case")]
@@ -45,6 +48,9 @@ pub struct BridgeConfig {
     pub replay_speed: String,
     /// Pacing of untimed logs (baud, 10 bits per character).
     pub untimed_baud: u32,
+    /// A step of a log's time of day larger than this is a broken clock, taken as
+    /// one second on (s).
+    pub max_clock_step_s: f64,
     /// `udp:HOST:PORT`, `tcp:HOST:PORT` or `none`.
     pub output: String,
     /// Talker ID of the orders (two letters).
@@ -214,6 +220,7 @@ impl BridgeConfig {
             ("bridge.yaw_rate_stale_s", self.yaw_rate_stale_s, 600.0),
             ("bridge.rudder_stale_s", self.rudder_stale_s, 600.0),
             ("bridge.yaw_rate_window_s", self.yaw_rate_window_s, 60.0),
+            ("bridge.max_clock_step_s", self.max_clock_step_s, DAY_S / 2.0),
             (
                 "bridge.plausibility.max_speed_mps",
                 self.plausibility.max_speed_mps,

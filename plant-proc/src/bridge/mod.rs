@@ -7,6 +7,7 @@ pub mod config;
 pub mod fix;
 pub mod fusion;
 pub mod gate;
+pub mod lines;
 pub mod local_frame;
 pub mod n2k;
 pub mod nmea0183;

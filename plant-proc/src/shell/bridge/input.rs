@@ -9,17 +9,14 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::Duration;
 
+use plant_proc::bridge::lines::{Line, Lines};
 use plant_proc::bridge::nmea0183::Decoding;
-use plant_proc::bridge::replay::{decode, read_log};
+use plant_proc::bridge::replay::{decode, LogReader};
 use plant_proc::bridge::{BridgeConfig, Decoded, Fix, Input, LineCounts, Reject, Speed};
 use rt_shell::{monotonic_ns, sleep_until_ns};
 
 /// How long a blocking read waits before it looks at the stop flag.
 const POLL: Duration = Duration::from_millis(200);
-/// The longest line read from a stream (bytes, newline included): NMEA 0183 allows
-/// 82 characters, and a canboat line of the largest fast packet (223 data bytes at
-/// three characters each, after its time, priority, PGN and addresses) under 800.
-pub const MAX_LINE_BYTES: usize = 1024;
 /// Wait before reconnecting a TCP or serial source that went away.
 const RECONNECT: Duration = Duration::from_secs(1);
 
@@ -216,55 +213,34 @@ impl Reader {
         Ok(())
     }
 
-    /// Reads lines until the stream ends, each at most [`MAX_LINE_BYTES`]: a
+    /// Reads lines until the stream ends, each at most
+    /// [`plant_proc::bridge::lines::MAX_LINE_BYTES`]: a
     /// longer one (a stream without newlines, a hostile sender) is cut, skipped up
     /// to its newline and counted as too long, so memory stays bounded whatever
     /// comes in.
     fn lines(&mut self, mut r: impl BufRead) {
-        let mut line = Vec::with_capacity(MAX_LINE_BYTES);
-        let mut overlong = false;
+        let mut lines = Lines::default();
         while !self.stopped() {
             let chunk = match r.fill_buf() {
                 Ok([]) => return,
                 Ok(c) => c,
-                // A partial line before a timeout: keep it and read on.
+                // A partial line before a timeout: kept, and read on.
                 Err(e) if is_timeout(&e) => continue,
                 Err(_) => return,
             };
-            let (part, ends) = match chunk.iter().position(|b| *b == b'\n') {
-                Some(i) => (&chunk[..=i], true),
-                None => (chunk, false),
-            };
-            let used = part.len();
-            if !overlong && line.len() + used <= MAX_LINE_BYTES {
-                line.extend_from_slice(part);
-            } else if !overlong {
-                overlong = true;
-                line.clear();
-            }
+            let used = chunk.len();
+            lines.push(chunk, &mut |l| match l {
+                Line::Kept(bytes) => self.line(bytes),
+                Line::TooLong(_) => self.counts.add(&Err(Reject::TooLong)),
+            });
             r.consume(used);
-            if ends {
-                if overlong {
-                    self.counts.add(&Err(Reject::TooLong));
-                } else {
-                    self.line(&line);
-                }
-                line.clear();
-                overlong = false;
-            }
         }
     }
 
-    /// A log replayed: each fix at its log time divided by the speed-up.
+    /// A log replayed as it streams in: each fix at its log time divided by the
+    /// speed-up.
     fn replay(&mut self, path: &std::path::Path) -> std::io::Result<()> {
-        let bytes = super::read_replay(path)?;
-        let log = read_log(
-            &bytes,
-            self.cfg.format,
-            &self.decoding,
-            self.cfg.untimed_baud,
-        );
-        *self.counts.lines() = log.counts;
+        let file = super::open_replay(path)?;
         let factor = match self.cfg.speed().map_err(std::io::Error::other)? {
             Speed::Factor(f) => f,
             Speed::Max => {
@@ -273,18 +249,30 @@ impl Reader {
                 ))
             }
         };
+        let mut log = LogReader::new(&self.cfg);
         // The log's first line at the loop's tick 0.
         let start = monotonic_ns().max(self.epoch_ns);
-        for e in &log.events {
-            if self.stopped() {
-                break;
+        let mut jumps = 0;
+        super::stream_log(file, &mut log, |log| {
+            *self.counts.lines() = log.counts();
+            if log.clock_jumps() > jumps {
+                jumps = log.clock_jumps();
+                eprintln!(
+                    "plant-proc bridge: {}: the log's clock jumped by more than {} s ({jumps} so far); taken as one second",
+                    path.display(),
+                    self.cfg.max_clock_step_s
+                );
             }
-            let at = start + (e.t_s / factor * 1e9) as u64;
-            sleep_until_ns(at);
-            let t = self.now_s();
-            self.push(t, e.fix);
-        }
-        Ok(())
+            while let Some(e) = log.pop() {
+                if self.stopped() {
+                    return false;
+                }
+                sleep_until_ns(start + (e.t_s / factor * 1e9) as u64);
+                let t = self.now_s();
+                self.push(t, e.fix);
+            }
+            !self.stopped()
+        })
     }
 }
 

@@ -16,28 +16,42 @@ use plant_proc::bridge::{BridgeConfig, LogFormat, Speed};
 
 pub use live::run;
 
-/// The largest log a replay reads (bytes): a replay is read whole, so a device or
-/// an unbounded file would fill the memory (`replay:/dev/zero` grew to 5.3 GB in
-/// 20 s). A day of NMEA 0183 at 38,400 baud is under 400 MB.
-pub const REPLAY_MAX_BYTES: u64 = 1 << 30;
-
-/// The bytes of a log to replay: a regular file of at most [`REPLAY_MAX_BYTES`],
-/// checked before it is read.
-pub fn read_replay(path: &std::path::Path) -> std::io::Result<Vec<u8>> {
+/// A log to replay, open: a regular file (a folder, a FIFO or a device such as
+/// `/dev/zero` is not a recorded log). It is read as a stream, so its size does
+/// not bound the memory.
+pub fn open_replay(path: &std::path::Path) -> std::io::Result<std::fs::File> {
     let meta = std::fs::metadata(path)?;
     if !meta.is_file() {
         return Err(std::io::Error::other(
             "not a regular file (a folder, a FIFO or a device): a replay is a recorded log",
         ));
     }
-    if meta.len() > REPLAY_MAX_BYTES {
-        return Err(std::io::Error::other(format!(
-            "{} bytes: larger than a replay may be ({} MiB)",
-            meta.len(),
-            REPLAY_MAX_BYTES >> 20
-        )));
+    std::fs::File::open(path)
+}
+
+/// Feeds `file` to `reader` a buffer at a time; `each` runs after every buffer
+/// (to take the events it made ready) and may stop the reading by returning false.
+pub fn stream_log(
+    mut file: impl std::io::Read,
+    reader: &mut plant_proc::bridge::replay::LogReader,
+    mut each: impl FnMut(&mut plant_proc::bridge::replay::LogReader) -> bool,
+) -> std::io::Result<()> {
+    let mut buf = vec![0u8; 64 * 1024];
+    loop {
+        let n = match file.read(&mut buf) {
+            Ok(0) => break,
+            Ok(n) => n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(e),
+        };
+        reader.push(&buf[..n]);
+        if !each(reader) {
+            return Ok(());
+        }
     }
-    std::fs::read(path)
+    reader.finish();
+    each(reader);
+    Ok(())
 }
 
 /// Input format, as `--format` takes it.

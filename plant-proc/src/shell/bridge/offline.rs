@@ -1,59 +1,98 @@
 //! `--replay FILE --speed max --dump-csv OUT`: the states a bridge would have
-//! published over a log, computed as fast as possible, one CSV row each.
+//! published over a log, computed as fast as possible, one CSV row each, as the
+//! log streams in.
 
 use std::io::Write;
 use std::path::Path;
 
 use ipc_types::exit_code;
-use plant_proc::bridge::nmea0183::Decoding;
-use plant_proc::bridge::replay::{read_log, states};
-use plant_proc::bridge::{write_dump_csv, BridgeConfig};
+use plant_proc::bridge::replay::{LogReader, States};
+use plant_proc::bridge::{write_dump_row, BridgeConfig, FusedState, DUMP_HEADER};
+
+/// What a dump wrote: rows, and the first fix's position.
+#[derive(Default)]
+struct Written {
+    rows: u64,
+    origin: Option<(f64, f64)>,
+}
 
 /// Replays `log` into `out`; prints what was read.
 pub fn dump(cfg: &BridgeConfig, log: &Path, out: &Path, period_s: f64) -> i32 {
-    let bytes = match super::read_replay(log) {
-        Ok(b) => b,
+    let file = match super::open_replay(log) {
+        Ok(f) => f,
         Err(e) => {
             eprintln!("plant-proc bridge: {}: cannot read: {e}", log.display());
             return exit_code::CONFIG;
         }
     };
-    let decoding = Decoding {
-        rudder_sign: cfg.rudder_sign,
+    let mut csv = match std::fs::File::create(out) {
+        Ok(f) => std::io::BufWriter::new(f),
+        Err(e) => {
+            eprintln!("plant-proc bridge: {}: cannot write: {e}", out.display());
+            return exit_code::CONFIG;
+        }
     };
-    let decoded = read_log(&bytes, cfg.format, &decoding, cfg.untimed_baud);
-    let rows = states(&decoded, cfg.fusion(), period_s);
-    let written = std::fs::File::create(out).and_then(|f| {
-        let mut w = std::io::BufWriter::new(f);
-        write_dump_csv(&mut w, &rows)?;
-        w.flush()
+    let mut reader = LogReader::new(cfg);
+    let mut states = States::new(cfg.fusion(), period_s);
+    let mut written = Written::default();
+    let mut wrote: std::io::Result<()> = writeln!(csv, "{DUMP_HEADER}");
+    let mut row = |s: FusedState| {
+        if wrote.is_ok() {
+            wrote = write_dump_row(&mut csv, &s);
+        }
+        written.rows += 1;
+        if written.origin.is_none() {
+            written.origin = s.lat_deg.zip(s.lon_deg);
+        }
+    };
+    let read = super::stream_log(file, &mut reader, |r| {
+        while let Some(e) = r.pop() {
+            states.event(&e, &mut row);
+        }
+        true
     });
-    if let Err(e) = written {
+    states.finish(reader.duration_s(), &mut row);
+    if let Err(e) = read {
+        eprintln!("plant-proc bridge: {}: cannot read: {e}", log.display());
+        return exit_code::CONFIG;
+    }
+    if let Err(e) = wrote.and_then(|()| csv.flush()) {
         eprintln!("plant-proc bridge: {}: cannot write: {e}", out.display());
         return exit_code::CONFIG;
     }
-    println!("{}: {}", log.display(), decoded.counts);
-    for (line, reason) in &decoded.first_rejects {
+    report(cfg, log, out, period_s, &reader, &written);
+    exit_code::OK
+}
+
+fn report(
+    cfg: &BridgeConfig,
+    log: &Path,
+    out: &Path,
+    period_s: f64,
+    reader: &LogReader,
+    written: &Written,
+) {
+    println!("{}: {}", log.display(), reader.counts());
+    for (line, reason) in reader.first_rejects() {
         println!("  line {line}: {reason}");
     }
-    if decoded.clock_jumps > 0 {
+    if reader.clock_jumps() > 0 {
         println!(
             "  warning: the log's clock jumped {} time(s) by more than {} s; each jump was taken as one second",
-            decoded.clock_jumps,
-            plant_proc::bridge::replay::MAX_CLOCK_STEP_S
+            reader.clock_jumps(),
+            cfg.max_clock_step_s
         );
     }
     println!(
         "{} states over {:.1} s of log (every {period_s} s) -> {}",
-        rows.len(),
-        decoded.duration_s,
+        written.rows,
+        reader.duration_s(),
         out.display()
     );
-    if let Some(f) = rows.iter().find_map(|s| s.lat_deg.zip(s.lon_deg)) {
+    if let Some(f) = written.origin {
         println!(
             "origin of x_north_m/y_east_m: {:.6} N {:.6} E (first fix)",
             f.0, f.1
         );
     }
-    exit_code::OK
 }
