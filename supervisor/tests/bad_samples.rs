@@ -93,25 +93,51 @@ fn a_lying_controller_is_refused_and_the_ship_comes_to_no_harm() {
     // The liar answers every state. A refusal is reported with the next state, so
     // an answer to one of the last states that comes after the plant's last tick
     // is never reported: on a loaded machine the last lies may go uncounted.
+    every_lie_is_refused(&out, 595);
+}
+
+/// In lockstep the plant waits for each state's answer: a lie (one claiming a
+/// state not yet published among them) is that answer, refused, and the plant
+/// holds the last good command at once. Before, the lie about its sequence left
+/// the plant waiting out the 5 s peer timeout, and the run died at state 8.
+#[test]
+fn in_lockstep_a_lying_controller_costs_no_peer_timeout() {
+    let (o, out) = run_with_liar(
+        "lies",
+        "liarlock",
+        &["--duration-s", "60", "--schedule", "lockstep"],
+        Duration::from_secs(60),
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Only the last answer, after the plant's last state, goes unreported.
+    every_lie_is_refused(&out, 599);
+    let s = common::summary(&out);
+    let lies = (0..599).filter(|&k| fixtures::lies_about(k)).count() as u64;
+    assert!(s["deadline_misses"].as_u64().unwrap() >= lies, "{s}");
+}
+
+/// Every lie about the first `counted` states was refused and reported, and the
+/// ship came to no harm.
+fn every_lie_is_refused(out: &Path, counted: u64) {
     let lies = |n: u64| (0..n).filter(|&k| fixtures::lies_about(k)).count() as u64;
-    let refused: u64 = events_of(&out, "bad_command")
+    let refused: u64 = events_of(out, "bad_command")
         .iter()
         .map(|e| e["count"].as_u64().unwrap())
         .sum();
     assert!(
-        (lies(595)..=lies(600)).contains(&refused),
-        "{refused} refusals counted for {} lies ({} before the last 5 states)",
+        (lies(counted)..=lies(600)).contains(&refused),
+        "{refused} refusals counted for {} lies ({} before state {counted})",
         lies(600),
-        lies(595)
+        lies(counted)
     );
-    let s = common::summary(&out);
+    let s = common::summary(out);
     assert_eq!(
         s["faults"]["bad_commands"].as_u64().unwrap(),
         refused,
         "{s}"
     );
     // Each kind of lie is named in some event.
-    let details: String = events_of(&out, "bad_command")
+    let details: String = events_of(out, "bad_command")
         .iter()
         .map(|e| e["detail"].as_str().unwrap().to_string())
         .collect();
@@ -122,7 +148,7 @@ fn a_lying_controller_is_refused_and_the_ship_comes_to_no_harm() {
     ] {
         assert!(details.contains(reason), "no refusal {reason}: {details}");
     }
-    assert_eq!(the_ship_came_to_no_harm(&out), 600);
+    assert_eq!(the_ship_came_to_no_harm(out), 600);
 }
 
 #[test]

@@ -235,10 +235,16 @@ impl Inbox {
         timing: &TimingArgs,
     ) -> Result<(), i32> {
         let since = monotonic_ns();
+        // Only a refusal that comes while the plant waits for command k counts.
+        self.rejected = None;
         loop {
             self.take(rx, k);
-            // A refused command k releases the plant too: it holds the last good one.
-            if self.pending.is_some() || self.rejected == Some(k) {
+            // The controller answers each state once in lockstep, so a refused
+            // command claiming state k or one not yet published (a lie about its
+            // sequence) is its answer: the plant holds the last good one instead of
+            // waiting out the peer timeout. A refused answer to an earlier state
+            // is a stale duplicate; command k may still come.
+            if self.pending.is_some() || self.rejected.is_some_and(|s| s >= k) {
                 return Ok(());
             }
             if waiting() {
