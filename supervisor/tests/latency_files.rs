@@ -104,3 +104,27 @@ fn a_log_gets_plain_progress_lines_and_the_run_its_figures() {
         assert!(meta.len() > 10_000, "{f}: {} bytes", meta.len());
     }
 }
+
+/// The latency files cannot be written at the end (their folder was replaced by
+/// a file during the run): the summary on disk, written before them, is written
+/// again and says the records are incomplete, as the exit code does.
+#[test]
+fn latency_files_that_cannot_be_written_leave_no_finished_summary() {
+    let out = temp_dir("nolatency");
+    let p = prefix("nolatency");
+    let child = start_run(&["--duration-s", "200"], &out, &p);
+    common::pid_when_running("plant-proc", &p);
+    let lat = out.join("latency");
+    std::fs::remove_dir_all(&lat).unwrap();
+    std::fs::write(&lat, b"not a folder").unwrap();
+    let o = common::watchdog(child, Duration::from_secs(120));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(9), "{stdout}");
+    let s = common::summary(&out);
+    assert_eq!(s["stop_reason"]["reason"], "records_incomplete", "{s}");
+    assert_eq!(s["completed"], false);
+    assert!(
+        s["records_error"].as_str().unwrap().contains(".hgrm"),
+        "{s}"
+    );
+}

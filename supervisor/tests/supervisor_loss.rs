@@ -156,3 +156,64 @@ fn a_killed_supervisor_leaves_the_steering_system_on_the_safe_rudder() {
         children_of(&out).is_empty()
     });
 }
+
+/// The supervisor stopped (SIGSTOP) for longer than its subscriber buffer holds:
+/// the states published meanwhile are lost to it. The rows that come after the
+/// gap are written to the end of the run, the gap is an event at the ship time it
+/// ends, and rows plus lost states are the periods planned.
+#[test]
+fn a_supervisor_that_lost_states_writes_the_rows_after_the_gap() {
+    let out = temp_dir("overflow");
+    let p = common::prefix("overflow");
+    // 20,000 periods of 1 ms; the stop spans 12,000 of them, the buffer holds 8,192.
+    let child = common::start_run(&["--period-ms", "1", "--duration-s", "2000"], &out, &p);
+    let supervisor = nix::unistd::Pid::from_raw(child.id() as i32);
+    common::pid_when_running("plant-proc", &p);
+    std::thread::sleep(Duration::from_millis(1500));
+    nix::sys::signal::kill(supervisor, nix::sys::signal::Signal::SIGSTOP).unwrap();
+    std::thread::sleep(Duration::from_millis(12_000));
+    nix::sys::signal::kill(supervisor, nix::sys::signal::Signal::SIGCONT).unwrap();
+    let o = common::watchdog(child, Duration::from_secs(120));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(5), "{stdout}");
+    assert!(stdout.contains("NOT COMPLETED"), "{stdout}");
+    let s = common::summary(&out);
+    let lost = s["lost_states"].as_u64().unwrap();
+    let rows = scenario::trajectory::read_csv(&out.join("trajectory.csv")).unwrap();
+    assert!(lost > 1000, "{lost} states lost");
+    assert_eq!(s["periods_completed"].as_u64(), Some(rows.len() as u64));
+    assert_eq!(
+        rows.len() as u64 + lost,
+        s["periods_planned"].as_u64().unwrap()
+    );
+    // One gap in the rows, and it reaches the end of the run after it.
+    let dt = 0.1;
+    let gaps: Vec<(f64, f64)> = rows
+        .windows(2)
+        .filter(|w| w[1].t_s - w[0].t_s > 1.5 * dt)
+        .map(|w| (w[0].t_s, w[1].t_s))
+        .collect();
+    assert_eq!(gaps.len(), 1, "{gaps:?}");
+    assert!(rows.last().unwrap().t_s > 2000.0 - 2.0 * dt);
+    let (before, after) = gaps[0];
+    assert!(((after - before) / dt - 1.0 - lost as f64).abs() < 0.5);
+    // The event marks where the gap ends and says how many states it took.
+    let events = std::fs::read_to_string(out.join("events.jsonl")).unwrap();
+    let gap = events
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .find(|e| e["kind"] == "bad_state")
+        .unwrap_or_else(|| panic!("no bad_state event: {events}"));
+    assert!(
+        (gap["ship_s"].as_f64().unwrap() - after).abs() < 1e-6,
+        "{gap}"
+    );
+    assert!(
+        gap["detail"]
+            .as_str()
+            .unwrap()
+            .contains(&format!("{lost} state(s) never seen")),
+        "{gap}"
+    );
+    assert!(stdout.contains("in no histogram"), "{stdout}");
+}

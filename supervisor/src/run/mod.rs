@@ -449,6 +449,9 @@ impl Running<'_> {
                 "supervisor: error: {e:#}: what follows on stdout is the only summary of the run"
             );
             lost(format!("{e:#}"), summary);
+            // The summary went to disk before the failure: it must not say the
+            // run finished when its records did not.
+            let _ = outputs::write_summary(&self.opts.out, summary);
         }
     }
 

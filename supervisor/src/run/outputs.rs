@@ -300,12 +300,17 @@ pub fn summary(
     }
 }
 
+/// Writes `summary.json`.
+pub fn write_summary(out: &Path, s: &Summary) -> anyhow::Result<()> {
+    std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(s)?)
+        .context("writing summary.json")
+}
+
 /// Writes the summary, the latency files and figure into `out` (the journal has
 /// written the events and the rows as the run went).
 pub fn write_all(out: &Path, w: &Watch, s: &Summary) -> anyhow::Result<()> {
     // The summary first: on a disk that takes little more, it matters most.
-    std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(s)?)
-        .context("writing summary.json")?;
+    write_summary(out, s)?;
     let lat_dir = out.join("latency");
     let recorders = w.latency.all();
     for r in recorders.iter().filter(|r| !r.total.is_empty()) {
@@ -400,6 +405,18 @@ pub fn table(s: &Summary) -> String {
             .join(", "),
         t.text(),
         s.wall_s
+    ) + &lost_words(s.lost_states)
+}
+
+/// States the supervisor lost left periods it knows nothing of: no row and no
+/// latency, which the table of percentiles alone would hide.
+fn lost_words(lost: u64) -> String {
+    if lost == 0 {
+        return String::new();
+    }
+    format!(
+        "\n  {lost} state(s) never reached the supervisor (its buffer of {} overflowed while it was stopped or starved): their periods have no row and are in no histogram",
+        rt_shell::ipc::WATCHER_BUFFER
     )
 }
 
