@@ -3,8 +3,8 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use plant_proc::bridge::n2k::decode_line;
-use plant_proc::bridge::Decoded;
+use sensor_bridge::n2k::decode_line;
+use sensor_bridge::Decoded;
 
 fuzz_target!(|data: &[u8]| {
     let Ok(s) = std::str::from_utf8(data) else { return };

@@ -3,9 +3,9 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use plant_proc::bridge::nmea0183::{decode_line, Decoding};
-use plant_proc::bridge::replay::{read_log, states};
-use plant_proc::bridge::BridgeConfig;
+use sensor_bridge::nmea0183::{decode_line, Decoding};
+use sensor_bridge::replay::{read_log, states};
+use sensor_bridge::BridgeConfig;
 
 fuzz_target!(|data: &[u8]| {
     let decoding = Decoding { rudder_sign: 1.0 };

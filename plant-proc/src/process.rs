@@ -1,6 +1,7 @@
 //! The plant as a process: its configuration file (written by the supervisor from
-//! a scenario) and the conversion of its state into the [`ipc_types::ShipState`]
-//! sample. The offline closed loop uses the same functions, so both paths produce
+//! a scenario), those of the other processes that can fill the plant's slot (the
+//! sensor bridge, the NMEA ship), and the conversion of its state into the
+//! [`ipc_types::ShipState`] sample. The offline closed loop uses the same functions, so both paths produce
 //! the same samples bit for bit.
 
 use std::path::PathBuf;
@@ -275,4 +276,52 @@ pub fn state_sample(plant: &Plant, sequence: u64, last: PeriodOutcome) -> ShipSt
         late_command_sequence: ipc_types::NO_LATE_COMMAND,
         ..ShipState::default()
     }
+}
+
+/// The configuration file of the bridge in a loop (written by the supervisor).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct BridgeProcessConfig {
+    /// The `[bridge]` table, complete.
+    pub bridge: sensor_bridge::BridgeConfig,
+    /// Control periods to run.
+    pub periods: u64,
+    /// The rudder order before the controller's first command (rad).
+    pub initial_order_rad: f64,
+    /// The last order, sent when the bridge stops for any reason (the end of the
+    /// run, a stop, a SIGTERM, the supervisor's death): the loop no longer steers
+    /// (rad).
+    pub safe_order_rad: f64,
+    /// First state sequence (0, or where a restarted bridge resumes).
+    #[serde(default)]
+    pub start_sequence: u64,
+    /// The publish stamp state `start_sequence` had before a restart (ns).
+    #[serde(default)]
+    pub resumed_state_stamp_ns: Option<u64>,
+    /// What the bridge does on its own when commands stop coming.
+    #[serde(default)]
+    pub command_age: CommandAgeLimit,
+    /// A safe state in force before a restart: the rudder it orders (rad).
+    #[serde(default)]
+    pub safe_rudder_rad: Option<f64>,
+}
+
+/// The configuration file of `plant-proc nmea-ship` (written by the supervisor
+/// from a scenario's `[nmea_ship]` table).
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct NmeaShipConfig {
+    /// The simulated ship, as the plant process would run it.
+    pub plant: PlantProcessConfig,
+    /// Its sensors.
+    pub sensors: sensor_bridge::sensors::SensorConfig,
+    /// `tcp:HOST:PORT`: serve every client that connects (sentences out, rudder
+    /// orders in); or `udp:HOST:PORT`: send the sentences there.
+    pub serve: String,
+    /// With `udp` serving: the UDP port the rudder orders arrive on.
+    #[serde(default)]
+    pub orders_udp_port: Option<u16>,
+    /// Ship time to run (s); none: until a signal ends it.
+    #[serde(default)]
+    pub duration_s: Option<f64>,
 }

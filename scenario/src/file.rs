@@ -56,7 +56,7 @@ pub struct ScenarioFile {
     /// The sensor bridge's settings, over `scenarios/bridge-defaults.toml` (read
     /// when `plant.source = "bridge"`).
     #[serde(default)]
-    #[schemars(with = "Option<plant_proc::bridge::BridgeConfig>")]
+    #[schemars(with = "Option<sensor_bridge::BridgeConfig>")]
     pub bridge: Option<toml::Table>,
     /// A simulated ship that speaks NMEA (`plant-proc nmea-ship`), started before
     /// the loop for the bridge to steer: a hardware-in-the-loop run.
@@ -74,7 +74,7 @@ pub struct NmeaShipSection {
     #[serde(default)]
     pub orders_udp_port: Option<u16>,
     /// The sensors.
-    pub sensors: plant_proc::sensors::SensorConfig,
+    pub sensors: sensor_bridge::sensors::SensorConfig,
 }
 
 /// Where the ship state comes from.

@@ -6,10 +6,10 @@ use control_proc::process::ControllerProcessConfig;
 use control_proc::{ControllerConfig, ControllerKind, ShipFacts};
 use helm_config::{Bound, ConfigError, Validator};
 use observer_proc::process::ObserverProcessConfig;
-use plant_proc::bridge::{BridgeConfig, BridgeProcessConfig};
 use plant_proc::process::PlantProcessConfig;
-use plant_proc::sensors::NmeaShipConfig;
+use plant_proc::process::{BridgeProcessConfig, NmeaShipConfig};
 use plant_proc::{BodyVelocity, IntegrationSettings, PlantState, Ship};
+use sensor_bridge::BridgeConfig;
 use sha2::{Digest, Sha256};
 
 use crate::file::{PlantSource, ScenarioFile};

@@ -34,13 +34,13 @@ fn the_shipped_scenarios_pass_their_own_checks() {
 /// defaults' allowance, is rejected; the ship's own track at 7 m/s is taken.
 #[test]
 fn the_hil_scenario_narrows_plausibility_to_its_ship() {
-    use plant_proc::bridge::gate::{Gate, PositionRule, Verdict};
+    use sensor_bridge::gate::{Gate, PositionRule, Verdict};
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/paper-hil.toml");
     let hil = Scenario::load(&p).unwrap().bridge.unwrap();
-    let defaults = plant_proc::bridge::BridgeConfig::defaults();
+    let defaults = sensor_bridge::BridgeConfig::defaults();
     // 7 m/s north: 1 s of latitude at 7 m/s.
     let step_deg = 7.0 / 111_195.0;
-    let judge = |cfg: &plant_proc::bridge::BridgeConfig, jump_m: f64| {
+    let judge = |cfg: &sensor_bridge::BridgeConfig, jump_m: f64| {
         let mut g = Gate::default();
         let rule = PositionRule(&cfg.plausibility);
         let acquire = cfg.plausibility.acquire_samples;

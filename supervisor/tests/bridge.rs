@@ -84,8 +84,8 @@ fn orders(rx: &mpsc::Receiver<String>) -> Vec<f64> {
     while let Ok(d) = rx.recv_timeout(Duration::from_millis(500)) {
         let mut lines = d.lines();
         let (htc, ror) = (lines.next().unwrap(), lines.next().unwrap());
-        let a = plant_proc::bridge::order::parse_order(htc).expect(htc);
-        let b = plant_proc::bridge::order::parse_order(ror).expect(ror);
+        let a = sensor_bridge::order::parse_order(htc).expect(htc);
+        let b = sensor_bridge::order::parse_order(ror).expect(ror);
         assert!((a - b).abs() < 1e-9, "{d}");
         got.push(a);
     }

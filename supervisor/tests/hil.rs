@@ -12,8 +12,8 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use common::{finish_ok, prefix, root, start_run, temp_dir};
-use plant_proc::bridge::LocalFrame;
 use scenario::Scenario;
+use sensor_bridge::LocalFrame;
 
 /// A port nobody listens on now.
 fn free_port() -> u16 {

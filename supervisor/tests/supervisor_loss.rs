@@ -138,14 +138,14 @@ fn a_killed_supervisor_leaves_the_steering_system_on_the_safe_rudder() {
         );
         if let Ok(n) = sock.recv(&mut buf) {
             let d = String::from_utf8_lossy(&buf[..n]).into_owned();
-            orders.push(plant_proc::bridge::order::parse_order(d.lines().next().unwrap()).unwrap());
+            orders.push(sensor_bridge::order::parse_order(d.lines().next().unwrap()).unwrap());
         }
     }
     sup.kill().unwrap();
     sup.wait().unwrap();
     while let Ok(n) = sock.recv(&mut buf) {
         let d = String::from_utf8_lossy(&buf[..n]).into_owned();
-        orders.push(plant_proc::bridge::order::parse_order(d.lines().next().unwrap()).unwrap());
+        orders.push(sensor_bridge::order::parse_order(d.lines().next().unwrap()).unwrap());
     }
     assert_eq!(
         orders.last(),

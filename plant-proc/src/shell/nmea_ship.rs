@@ -1,6 +1,6 @@
 //! `plant-proc nmea-ship`: the simulated MMG ship speaking only NMEA 0183, for
 //! hardware-in-the-loop runs: it sails in real time on the last rudder order it
-//! received (HTC or ROR) and sends its sensors' sentences (`plant_proc::sensors`)
+//! received (HTC or ROR) and sends its sensors' sentences (`sensor_bridge::sensors`)
 //! to every TCP client, or to a UDP address. It is the ship, not a loop process:
 //! it has no iceoryx2 node, and a SIGTERM simply ends it.
 
@@ -10,10 +10,11 @@ use std::net::{TcpListener, TcpStream, UdpSocket};
 use std::path::PathBuf;
 
 use ipc_types::exit_code;
-use plant_proc::bridge::order::parse_order;
+use plant_proc::process::NmeaShipConfig;
 use plant_proc::process::{run_period, state_sample, PeriodOutcome};
-use plant_proc::sensors::{NmeaShipConfig, Sensors};
 use rt_shell::{monotonic_ns, sleep_until_ns};
+use sensor_bridge::order::parse_order;
+use sensor_bridge::sensors::Sensors;
 
 /// `plant-proc nmea-ship` arguments.
 #[derive(Debug, Clone, clap::Args)]

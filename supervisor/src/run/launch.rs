@@ -374,7 +374,7 @@ impl ConfigSource<'_> {
         let s = self.scenario;
         Ok(match p {
             Process::Plant => match s.bridge_config(self.periods) {
-                Some(b) => toml::to_string(&plant_proc::bridge::BridgeProcessConfig {
+                Some(b) => toml::to_string(&plant_proc::process::BridgeProcessConfig {
                     command_age: self.command_age,
                     ..b
                 })?,

@@ -9,11 +9,11 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::Duration;
 
-use plant_proc::bridge::lines::{Line, Lines};
-use plant_proc::bridge::nmea0183::Decoding;
-use plant_proc::bridge::replay::{decode, LogReader};
-use plant_proc::bridge::{BridgeConfig, Decoded, Fix, Input, LineCounts, Reject, Speed};
 use rt_shell::{monotonic_ns, sleep_until_ns};
+use sensor_bridge::lines::{Line, Lines};
+use sensor_bridge::nmea0183::Decoding;
+use sensor_bridge::replay::{decode, LogReader};
+use sensor_bridge::{BridgeConfig, Decoded, Fix, Input, LineCounts, Reject, Speed};
 
 /// How long a blocking read waits before it looks at the stop flag.
 const POLL: Duration = Duration::from_millis(200);
@@ -214,7 +214,7 @@ impl Reader {
     }
 
     /// Reads lines until the stream ends, each at most
-    /// [`plant_proc::bridge::lines::MAX_LINE_BYTES`]: a
+    /// [`sensor_bridge::lines::MAX_LINE_BYTES`]: a
     /// longer one (a stream without newlines, a hostile sender) is cut, skipped up
     /// to its newline and counted as too long, so memory stays bounded whatever
     /// comes in.

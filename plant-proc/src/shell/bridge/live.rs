@@ -8,9 +8,10 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
 use ipc_types::exit_code;
-use plant_proc::bridge::{ship_state, BridgeProcessConfig, Fusion};
+use plant_proc::process::BridgeProcessConfig;
 use rt_shell::ipc::{termination_requested, Heartbeats, IpcNode};
 use rt_shell::{monotonic_ns, sleep_until_ns, CommonArgs, Schedule, StartupError, TimingArgs};
+use sensor_bridge::{ship_state, Fusion};
 
 use super::{input, output};
 use crate::inbox::{Book, Inbox, Links};

@@ -12,7 +12,7 @@ mod output;
 use std::path::PathBuf;
 
 use ipc_types::exit_code;
-use plant_proc::bridge::{BridgeConfig, LogFormat, Speed};
+use sensor_bridge::{BridgeConfig, LogFormat, Speed};
 
 pub use live::run;
 
@@ -33,8 +33,8 @@ pub fn open_replay(path: &std::path::Path) -> std::io::Result<std::fs::File> {
 /// (to take the events it made ready) and may stop the reading by returning false.
 pub fn stream_log(
     mut file: impl std::io::Read,
-    reader: &mut plant_proc::bridge::replay::LogReader,
-    mut each: impl FnMut(&mut plant_proc::bridge::replay::LogReader) -> bool,
+    reader: &mut sensor_bridge::replay::LogReader,
+    mut each: impl FnMut(&mut sensor_bridge::replay::LogReader) -> bool,
 ) -> std::io::Result<()> {
     let mut buf = vec![0u8; 64 * 1024];
     loop {

@@ -9,8 +9,8 @@ use std::path::Path;
 use std::sync::atomic::Ordering;
 
 use ipc_types::{exit_code, state_flags};
-use plant_proc::bridge::{write_dump_row, BridgeConfig, FusedState, Fusion, DUMP_HEADER};
 use rt_shell::{monotonic_ns, sleep_until_ns};
+use sensor_bridge::{write_dump_row, BridgeConfig, FusedState, Fusion, DUMP_HEADER};
 
 use super::input;
 
@@ -95,7 +95,7 @@ fn open_csv(path: &Path) -> Result<std::io::BufWriter<std::fs::File>, String> {
 }
 
 /// One line: position, heading, speed, rate, rudder, which inputs are fresh, lines.
-fn status(s: &FusedState, c: &plant_proc::bridge::LineCounts) -> String {
+fn status(s: &FusedState, c: &sensor_bridge::LineCounts) -> String {
     let f = |v: Option<f64>, d: usize| v.map_or("-".to_string(), |v| format!("{v:.d$}"));
     let fresh: Vec<&str> = [
         (state_flags::POSITION_FRESH, "pos"),

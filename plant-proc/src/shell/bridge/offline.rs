@@ -6,8 +6,8 @@ use std::io::Write;
 use std::path::Path;
 
 use ipc_types::exit_code;
-use plant_proc::bridge::replay::{LogReader, States};
-use plant_proc::bridge::{write_dump_row, BridgeConfig, FusedState, DUMP_HEADER};
+use sensor_bridge::replay::{LogReader, States};
+use sensor_bridge::{write_dump_row, BridgeConfig, FusedState, DUMP_HEADER};
 
 /// What a dump wrote: rows, and the first fix's position.
 #[derive(Default)]

@@ -10,8 +10,8 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::Duration;
 
-use plant_proc::bridge::order::sentences;
-use plant_proc::bridge::{BridgeConfig, Output};
+use sensor_bridge::order::sentences;
+use sensor_bridge::{BridgeConfig, Output};
 
 /// How often the thread looks for a new order.
 pub const POLL: Duration = Duration::from_micros(500);

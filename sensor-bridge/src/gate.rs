@@ -43,6 +43,66 @@ pub struct GateConfig {
     pub acquire_samples: u32,
 }
 
+impl GateConfig {
+    /// Checks every limit against its range.
+    pub fn validate(&self, v: &helm_config::Validator) -> Result<(), helm_config::ConfigError> {
+        for (key, value, hi) in [
+            (
+                "bridge.plausibility.max_speed_mps",
+                self.max_speed_mps,
+                100.0,
+            ),
+            (
+                "bridge.plausibility.max_acceleration_mps2",
+                self.max_acceleration_mps2,
+                50.0,
+            ),
+            (
+                "bridge.plausibility.max_yaw_rate_dps",
+                self.max_yaw_rate_dps,
+                360.0,
+            ),
+            (
+                "bridge.plausibility.max_yaw_acceleration_dps2",
+                self.max_yaw_acceleration_dps2,
+                3600.0,
+            ),
+            (
+                "bridge.plausibility.position_allowance_m",
+                self.position_allowance_m,
+                10_000.0,
+            ),
+            (
+                "bridge.plausibility.heading_allowance_deg",
+                self.heading_allowance_deg,
+                180.0,
+            ),
+            (
+                "bridge.plausibility.course_allowance_deg",
+                self.course_allowance_deg,
+                180.0,
+            ),
+            (
+                "bridge.plausibility.speed_allowance_mps",
+                self.speed_allowance_mps,
+                100.0,
+            ),
+            (
+                "bridge.plausibility.yaw_rate_allowance_dps",
+                self.yaw_rate_allowance_dps,
+                360.0,
+            ),
+        ] {
+            v.positive(key, value, hi)?;
+        }
+        v.positive(
+            "bridge.plausibility.acquire_samples",
+            f64::from(self.acquire_samples),
+            100.0,
+        )
+    }
+}
+
 /// What a gate checks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Quantity {

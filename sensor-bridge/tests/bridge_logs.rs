@@ -6,8 +6,8 @@
 use std::path::PathBuf;
 
 use ipc_types::state_flags;
-use plant_proc::bridge::replay::{read_log, states, Log};
-use plant_proc::bridge::{BridgeConfig, FusedState, LogFormat};
+use sensor_bridge::replay::{read_log, states, Log};
+use sensor_bridge::{BridgeConfig, FusedState, LogFormat};
 
 const PERIOD_S: f64 = 0.1;
 

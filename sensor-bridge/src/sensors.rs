@@ -1,7 +1,8 @@
 //! The simulated ship's sensors, as a real ship's would talk: GNSS (GGA, RMC, VTG),
 //! a gyro (HDT), a rate-of-turn sensor (ROT) and a rudder angle sensor (RSA) as
 //! NMEA 0183 sentences at their own rates, with noise, a latency and dropouts.
-//! Pure: the `plant-proc nmea-ship` shell sends what this produces.
+//! Pure: the `plant-proc nmea-ship` shell sends what this produces, and the
+//! bridge's decoders are tested against it.
 
 use ipc_types::ShipState;
 use nmea_0183_rs::nmea::sentences::{Gga, Hdt, Rmc, Rot, Rsa, Vtg};
@@ -10,8 +11,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::bridge::local_frame::LocalFrame;
-use crate::bridge::nmea0183::MPS_PER_KNOT;
+use crate::local_frame::LocalFrame;
+use crate::nmea0183::MPS_PER_KNOT;
 
 /// The `[nmea_ship.sensors]` table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -57,29 +58,9 @@ pub struct SensorConfig {
     pub seed: u64,
 }
 
-/// The configuration file of `plant-proc nmea-ship` (written by the supervisor
-/// from a scenario's `[nmea_ship]` table).
-#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct NmeaShipConfig {
-    /// The simulated ship, as the plant process would run it.
-    pub plant: crate::process::PlantProcessConfig,
-    /// Its sensors.
-    pub sensors: SensorConfig,
-    /// `tcp:HOST:PORT`: serve every client that connects (sentences out, rudder
-    /// orders in); or `udp:HOST:PORT`: send the sentences there.
-    pub serve: String,
-    /// With `udp` serving: the UDP port the rudder orders arrive on.
-    #[serde(default)]
-    pub orders_udp_port: Option<u16>,
-    /// Ship time to run (s); none: until a signal ends it.
-    #[serde(default)]
-    pub duration_s: Option<f64>,
-}
-
 impl SensorConfig {
     /// Checks every value against its range; `path` names the file in errors.
-    pub fn validate(&self, path: &std::path::Path) -> Result<(), crate::ConfigError> {
+    pub fn validate(&self, path: &std::path::Path) -> Result<(), helm_config::ConfigError> {
         let v = helm_config::Validator { path };
         let k = |name: &str| format!("nmea_ship.sensors.{name}");
         v.range(&k("origin_lat_deg"), self.origin_lat_deg, -89.0, 89.0)?;
@@ -327,8 +308,8 @@ fn encode(s: &impl NmeaEncodable, talker: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bridge::nmea0183::{decode_line, Decoding};
-    use crate::bridge::Decoded;
+    use crate::nmea0183::{decode_line, Decoding};
+    use crate::Decoded;
 
     fn cfg() -> SensorConfig {
         toml::from_str(

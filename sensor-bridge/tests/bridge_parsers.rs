@@ -2,10 +2,10 @@
 //! The sentence and PGN parsers: what each reads, what each refuses and why, and
 //! that no input at all can make them panic.
 
-use plant_proc::bridge::n2k;
-use plant_proc::bridge::nmea0183::{decode_line, Decoding};
-use plant_proc::bridge::{Decoded, Fix, Reject};
 use proptest::prelude::*;
+use sensor_bridge::n2k;
+use sensor_bridge::nmea0183::{decode_line, Decoding};
+use sensor_bridge::{Decoded, Fix, Reject};
 
 const IEC: Decoding = Decoding { rudder_sign: 1.0 };
 
@@ -215,7 +215,7 @@ fn another_autopilots_rudder_orders_are_read_as_orders() {
     );
     assert_eq!(order(&framed("AGROR,-7.5,A,,V,B")), Some(-7.5));
     // Our own orders read back.
-    let ours = plant_proc::bridge::order::htc(-3.2, "AG");
+    let ours = sensor_bridge::order::htc(-3.2, "AG");
     assert_eq!(order(ours.trim()), Some(-3.2));
     assert!(matches!(
         decode_line(&framed("AGROR,-7.5,V,,V,B"), &IEC),

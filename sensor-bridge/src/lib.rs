@@ -1,7 +1,17 @@
-//! The sensor bridge's pure part: a real ship's NMEA 0183 and NMEA 2000 data in,
-//! the loop's [`ShipState`] out, and rudder orders as sentences. No I/O and no
-//! clock here (the `plant-proc bridge` shell has those), so a replayed log gives
-//! the same states offline and in the loop.
+//! # sensor-bridge
+//!
+//! A real ship's sensors in place of the simulated plant, as a pure library: NMEA
+//! 0183 sentences and NMEA 2000 (canboat) lines decoded ([`nmea0183`], [`n2k`]),
+//! judged against what the ship can physically do ([`gate`]), fused into the
+//! loop's [`ShipState`] ([`fusion`]), recorded logs timed and replayed
+//! ([`replay`]), and rudder orders written as HTC/ROR sentences ([`order`]). It
+//! also holds the other direction, a simulated ship's sensors talking NMEA
+//! ([`sensors`]), so the two can be tested against each other.
+//!
+//! No I/O, no clock and no threads here: the `plant-proc bridge` shell reads the
+//! sockets, serial ports and files and keeps the time, so a replayed log gives the
+//! same states offline and in the loop. The page for users is
+//! `docs/sensor-bridge.md`.
 
 pub mod config;
 pub mod fix;
@@ -13,14 +23,13 @@ pub mod n2k;
 pub mod nmea0183;
 pub mod order;
 pub mod replay;
+pub mod sensors;
 
 use std::io::Write;
 
 use ipc_types::{ShipState, LAYOUT_VERSION, NO_LATE_COMMAND};
 
-pub use config::{
-    BridgeConfig, BridgeProcessConfig, Input, LogFormat, OrderSentence, Output, Speed,
-};
+pub use config::{BridgeConfig, Input, LogFormat, OrderSentence, Output, Speed};
 pub use fix::{Decoded, Fix, LineCounts, Reject, Source};
 pub use fusion::{FusedState, Fusion, FusionConfig};
 pub use gate::GateConfig;

@@ -10,7 +10,7 @@ use super::fusion::FusionConfig;
 use super::gate::GateConfig;
 
 /// The defaults, with their units and meaning, as shipped.
-pub const DEFAULTS_TOML: &str = include_str!("../../../scenarios/bridge-defaults.toml");
+pub const DEFAULTS_TOML: &str = include_str!("../../scenarios/bridge-defaults.toml");
 
 /// Half a day bounds a clock step: beyond it, midnight is ambiguous.
 const DAY_S: f64 = 86_400.0;
@@ -97,34 +97,6 @@ pub struct BridgeConfig {
     /// What the ship can physically do, against which every sample is judged
     /// (`[bridge.plausibility]`).
     pub plausibility: GateConfig,
-}
-
-/// The configuration file of the bridge in a loop (written by the supervisor).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct BridgeProcessConfig {
-    /// The `[bridge]` table, complete.
-    pub bridge: BridgeConfig,
-    /// Control periods to run.
-    pub periods: u64,
-    /// The rudder order before the controller's first command (rad).
-    pub initial_order_rad: f64,
-    /// The last order, sent when the bridge stops for any reason (the end of the
-    /// run, a stop, a SIGTERM, the supervisor's death): the loop no longer steers
-    /// (rad).
-    pub safe_order_rad: f64,
-    /// First state sequence (0, or where a restarted bridge resumes).
-    #[serde(default)]
-    pub start_sequence: u64,
-    /// The publish stamp state `start_sequence` had before a restart (ns).
-    #[serde(default)]
-    pub resumed_state_stamp_ns: Option<u64>,
-    /// What the bridge does on its own when commands stop coming.
-    #[serde(default)]
-    pub command_age: crate::process::CommandAgeLimit,
-    /// A safe state in force before a restart: the rudder it orders (rad).
-    #[serde(default)]
-    pub safe_rudder_rad: Option<f64>,
 }
 
 /// Where the sentences come from.
@@ -220,51 +192,10 @@ impl BridgeConfig {
             ("bridge.yaw_rate_stale_s", self.yaw_rate_stale_s, 600.0),
             ("bridge.rudder_stale_s", self.rudder_stale_s, 600.0),
             ("bridge.yaw_rate_window_s", self.yaw_rate_window_s, 60.0),
-            ("bridge.max_clock_step_s", self.max_clock_step_s, DAY_S / 2.0),
             (
-                "bridge.plausibility.max_speed_mps",
-                self.plausibility.max_speed_mps,
-                100.0,
-            ),
-            (
-                "bridge.plausibility.max_acceleration_mps2",
-                self.plausibility.max_acceleration_mps2,
-                50.0,
-            ),
-            (
-                "bridge.plausibility.max_yaw_rate_dps",
-                self.plausibility.max_yaw_rate_dps,
-                360.0,
-            ),
-            (
-                "bridge.plausibility.max_yaw_acceleration_dps2",
-                self.plausibility.max_yaw_acceleration_dps2,
-                3600.0,
-            ),
-            (
-                "bridge.plausibility.position_allowance_m",
-                self.plausibility.position_allowance_m,
-                10_000.0,
-            ),
-            (
-                "bridge.plausibility.heading_allowance_deg",
-                self.plausibility.heading_allowance_deg,
-                180.0,
-            ),
-            (
-                "bridge.plausibility.course_allowance_deg",
-                self.plausibility.course_allowance_deg,
-                180.0,
-            ),
-            (
-                "bridge.plausibility.speed_allowance_mps",
-                self.plausibility.speed_allowance_mps,
-                100.0,
-            ),
-            (
-                "bridge.plausibility.yaw_rate_allowance_dps",
-                self.plausibility.yaw_rate_allowance_dps,
-                360.0,
+                "bridge.max_clock_step_s",
+                self.max_clock_step_s,
+                DAY_S / 2.0,
             ),
         ] {
             v.positive(key, value, hi)?;
@@ -303,11 +234,7 @@ impl BridgeConfig {
             ));
         }
         v.positive("bridge.untimed_baud", f64::from(self.untimed_baud), 1.0e7)?;
-        v.positive(
-            "bridge.plausibility.acquire_samples",
-            f64::from(self.plausibility.acquire_samples),
-            100.0,
-        )?;
+        self.plausibility.validate(&v)?;
         self.validate_addresses(&v)
     }
 
