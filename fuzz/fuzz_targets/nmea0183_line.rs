@@ -15,7 +15,7 @@ fuzz_target!(|data: &[u8]| {
     let cfg = BridgeConfig::defaults();
     let log = read_log(data, &cfg);
     if log.duration_s < 600.0 {
-        for s in states(&log, cfg.fusion(), 0.1) {
+        for s in states(&log, &cfg, 0.1) {
             assert!(s.heading_deg.is_none_or(f64::is_finite));
             assert!(s.rot_dps.is_none_or(f64::is_finite));
         }

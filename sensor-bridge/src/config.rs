@@ -1,12 +1,12 @@
 //! The bridge's settings: `scenarios/bridge-defaults.toml` (compiled in), with a
 //! scenario's `[bridge]` table or a `--config` file over it.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use helm_config::{ConfigError, Validator};
 use serde::{Deserialize, Serialize};
 
-use super::fusion::FusionConfig;
+use super::endpoints::{Input, Output, Speed};
 use super::gate::GateConfig;
 
 /// The defaults, with their units and meaning, as shipped.
@@ -41,18 +41,21 @@ pub enum OrderSentence {
 #[serde(deny_unknown_fields)]
 pub struct BridgeConfig {
     /// `udp:PORT`, `tcp:HOST:PORT`, `serial:DEVICE@BAUD` or `replay:FILE`.
-    pub input: String,
+    #[schemars(with = "String")]
+    pub input: Input,
     /// Input format.
     pub format: LogFormat,
     /// `realtime`, `max` or a speed-up factor.
-    pub replay_speed: String,
+    #[schemars(with = "String")]
+    pub replay_speed: Speed,
     /// Pacing of untimed logs (baud, 10 bits per character).
     pub untimed_baud: u32,
     /// A step of a log's time of day larger than this is a broken clock, taken as
     /// one second on (s).
     pub max_clock_step_s: f64,
     /// `udp:HOST:PORT`, `tcp:HOST:PORT` or `none`.
-    pub output: String,
+    #[schemars(with = "String")]
+    pub output: Output,
     /// Talker ID of the orders (two letters).
     pub talker: String,
     /// Sentences per order.
@@ -99,39 +102,6 @@ pub struct BridgeConfig {
     pub plausibility: GateConfig,
 }
 
-/// Where the sentences come from.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Input {
-    /// Listen on this UDP port.
-    Udp(u16),
-    /// Connect to this TCP address.
-    Tcp(String),
-    /// Read this serial device at this baud rate.
-    Serial(PathBuf, u32),
-    /// Replay this file.
-    Replay(PathBuf),
-}
-
-/// Where the orders go.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Output {
-    /// Send datagrams to this address.
-    Udp(String),
-    /// Connect to this address and write.
-    Tcp(String),
-    /// Nowhere.
-    None,
-}
-
-/// Replay pacing.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Speed {
-    /// As fast as the lines can be read.
-    Max,
-    /// This many times real time (1 = real time).
-    Factor(f64),
-}
-
 impl BridgeConfig {
     /// The shipped defaults.
     pub fn defaults() -> BridgeConfig {
@@ -153,6 +123,7 @@ impl BridgeConfig {
                     message: e.to_string(),
                 })?;
         merge(&mut merged, table.into_iter().flatten());
+        check_forms(&merged, origin)?;
         let cfg: BridgeConfig =
             merged
                 .try_into()
@@ -238,15 +209,9 @@ impl BridgeConfig {
         self.validate_addresses(&v)
     }
 
-    /// Checks the input, the output, the replay speed, the listening address and
-    /// the allowed senders against their forms.
+    /// Checks the listening address and the allowed senders against their forms
+    /// (the input, the output and the replay speed are typed when they load).
     fn validate_addresses(&self, v: &Validator) -> Result<(), ConfigError> {
-        self.input()
-            .map_err(|e| v.expected("bridge.input", &e, &self.input))?;
-        self.output()
-            .map_err(|e| v.expected("bridge.output", &e, &self.output))?;
-        self.speed()
-            .map_err(|e| v.expected("bridge.replay_speed", &e, &self.replay_speed))?;
         self.listen()
             .map_err(|e| v.expected("bridge.listen_address", &e, &self.listen_address))?;
         self.senders().map_err(|e| {
@@ -257,30 +222,6 @@ impl BridgeConfig {
             )
         })?;
         Ok(())
-    }
-
-    /// The input, parsed.
-    pub fn input(&self) -> Result<Input, String> {
-        let form = "udp:PORT, tcp:HOST:PORT, serial:DEVICE@BAUD or replay:FILE";
-        let (kind, rest) = self.input.split_once(':').ok_or(form)?;
-        match kind {
-            "udp" => rest
-                .parse()
-                .map(Input::Udp)
-                .map_err(|_| format!("udp:PORT with PORT 0-65535 ({form})")),
-            "tcp" if host_port(rest) => Ok(Input::Tcp(rest.to_string())),
-            "serial" => {
-                let (dev, baud) = rest
-                    .split_once('@')
-                    .ok_or(format!("serial:DEVICE@BAUD ({form})"))?;
-                let baud = baud
-                    .parse()
-                    .map_err(|_| format!("a baud rate such as 4800 ({form})"))?;
-                Ok(Input::Serial(PathBuf::from(dev), baud))
-            }
-            "replay" if !rest.is_empty() => Ok(Input::Replay(PathBuf::from(rest))),
-            _ => Err(form.to_string()),
-        }
     }
 
     /// The listening address, parsed.
@@ -301,37 +242,14 @@ impl BridgeConfig {
             .collect()
     }
 
-    /// The output, parsed.
-    pub fn output(&self) -> Result<Output, String> {
-        let form = "udp:HOST:PORT, tcp:HOST:PORT or none";
-        match self.output.split_once(':') {
-            None if self.output == "none" => Ok(Output::None),
-            Some(("udp", rest)) if host_port(rest) => Ok(Output::Udp(rest.to_string())),
-            Some(("tcp", rest)) if host_port(rest) => Ok(Output::Tcp(rest.to_string())),
-            _ => Err(form.to_string()),
-        }
-    }
-
-    /// The replay speed, parsed.
-    pub fn speed(&self) -> Result<Speed, String> {
-        match self.replay_speed.as_str() {
-            "max" => Ok(Speed::Max),
-            "realtime" => Ok(Speed::Factor(1.0)),
-            s => match s.parse::<f64>() {
-                Ok(f) if f.is_finite() && f > 0.0 && f <= 1.0e4 => Ok(Speed::Factor(f)),
-                _ => Err("realtime, max, or a factor in (0, 10000]".to_string()),
-            },
-        }
-    }
-
     /// A `replay:FILE` input names a non-empty regular file: a missing, empty or
     /// folder replay would otherwise start a loop that never has data. `origin`
     /// names the scenario in the error.
     pub fn check_replay(&self, origin: &Path) -> Result<(), ConfigError> {
-        let Ok(Input::Replay(p)) = self.input() else {
+        let Input::Replay(p) = &self.input else {
             return Ok(());
         };
-        let problem = match std::fs::metadata(&p) {
+        let problem = match std::fs::metadata(p) {
             Err(e) => format!("cannot be read ({e})"),
             Ok(m) if !m.is_file() => "is not a regular file".to_string(),
             Ok(m) if m.len() == 0 => "is empty".to_string(),
@@ -340,7 +258,7 @@ impl BridgeConfig {
         Err(ConfigError::Invalid {
             path: origin.to_path_buf(),
             key: "bridge.input".into(),
-            value: self.input.clone(),
+            value: self.input.to_string(),
             expected: format!("a recorded log to replay: {} {problem}", p.display()),
         })
     }
@@ -348,32 +266,32 @@ impl BridgeConfig {
     /// A relative replay path made relative to `base` (the folder of the file that
     /// named it), so a scenario works from any directory.
     pub fn resolve_paths(&mut self, base: &Path) {
-        if let Ok(Input::Replay(p)) = self.input() {
+        if let Input::Replay(p) = &mut self.input {
             if p.is_relative() {
-                self.input = format!("replay:{}", base.join(p).display());
+                *p = base.join(&*p);
             }
-        }
-    }
-
-    /// The fusion's settings.
-    pub fn fusion(&self) -> FusionConfig {
-        FusionConfig {
-            position_stale_s: self.position_stale_s,
-            heading_stale_s: self.heading_stale_s,
-            velocity_stale_s: self.velocity_stale_s,
-            yaw_rate_stale_s: self.yaw_rate_stale_s,
-            rudder_stale_s: self.rudder_stale_s,
-            yaw_rate_window_s: self.yaw_rate_window_s,
-            min_sog_for_cog_mps: self.min_sog_for_cog_mps,
-            magnetic_variation_deg: self.magnetic_variation_deg,
-            origin_deg: self.origin_lat_deg.zip(self.origin_lon_deg),
-            gate: self.plausibility,
         }
     }
 }
 
 /// `over` on top of `base`, table by table: a scenario's `[bridge.plausibility]`
 /// that sets one key keeps the defaults of the others.
+/// The keys typed when they load, checked first so that a wrong one is an error
+/// naming the file, the key and the form expected.
+fn check_forms(merged: &toml::Table, origin: &Path) -> Result<(), ConfigError> {
+    let v = Validator { path: origin };
+    let form = |key: &str, parse: &dyn Fn(&str) -> Result<(), String>| match merged
+        .get(key)
+        .and_then(toml::Value::as_str)
+    {
+        Some(s) => parse(s).map_err(|e| v.expected(&format!("bridge.{key}"), &e, s)),
+        None => Ok(()),
+    };
+    form("input", &|s| s.parse::<Input>().map(drop))?;
+    form("output", &|s| s.parse::<Output>().map(drop))?;
+    form("replay_speed", &|s| s.parse::<Speed>().map(drop))
+}
+
 fn merge<'a>(base: &mut toml::Table, over: impl Iterator<Item = (&'a String, &'a toml::Value)>) {
     for (k, v) in over {
         match (base.get_mut(k), v) {
@@ -385,12 +303,6 @@ fn merge<'a>(base: &mut toml::Table, over: impl Iterator<Item = (&'a String, &'a
     }
 }
 
-/// `HOST:PORT` with a numeric port.
-fn host_port(s: &str) -> bool {
-    s.rsplit_once(':')
-        .is_some_and(|(h, p)| !h.is_empty() && p.parse::<u16>().is_ok())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -399,8 +311,8 @@ mod tests {
     fn defaults_parse_and_validate() {
         let d = BridgeConfig::defaults();
         d.validate(Path::new("bridge-defaults.toml")).unwrap();
-        assert_eq!(d.input().unwrap(), Input::Udp(10110));
-        assert_eq!(d.output().unwrap(), Output::None);
+        assert_eq!(d.input, Input::Udp(10110));
+        assert_eq!(d.output, Output::None);
     }
 
     #[test]

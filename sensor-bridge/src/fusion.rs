@@ -5,35 +5,10 @@
 
 use ipc_types::state_flags;
 
+use super::config::BridgeConfig;
 use super::fix::{Fix, Source};
-use super::gate::{AngleRule, Gate, GateConfig, PositionRule, Quantity, ScalarRule, Verdict};
+use super::gate::{AngleRule, Gate, PositionRule, Quantity, ScalarRule, Verdict};
 use super::local_frame::LocalFrame;
-
-/// Age limits and smoothing, from the `[bridge]` table.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FusionConfig {
-    /// A position older than this is stale (s).
-    pub position_stale_s: f64,
-    /// A heading older than this is stale (s).
-    pub heading_stale_s: f64,
-    /// A speed or course over ground older than this is stale (s).
-    pub velocity_stale_s: f64,
-    /// A rate of turn older than this is stale (s).
-    pub yaw_rate_stale_s: f64,
-    /// A rudder angle older than this is stale (s).
-    pub rudder_stale_s: f64,
-    /// Heading history the yaw rate is fitted over when no ROT arrives (s).
-    pub yaw_rate_window_s: f64,
-    /// Below this speed over ground the course is noise: drift is taken as zero (m/s).
-    pub min_sog_for_cog_mps: f64,
-    /// Variation for magnetic headings that carry none (deg, east positive);
-    /// without it, the variation last sent by the GNSS (RMC) is used.
-    pub magnetic_variation_deg: Option<f64>,
-    /// Origin of the local frame (deg); `None`: the first position accepted.
-    pub origin_deg: Option<(f64, f64)>,
-    /// What the ship can physically do, against which every sample is judged.
-    pub gate: GateConfig,
-}
 
 /// The gates of the quantities the controller steers on.
 #[derive(Debug, Clone, Copy, Default)]
@@ -62,7 +37,8 @@ const HISTORY: usize = 32;
 /// The fused sensor data.
 #[derive(Debug, Clone)]
 pub struct Fusion {
-    cfg: FusionConfig,
+    /// The `[bridge]` table: age limits, smoothing, origin and plausibility.
+    cfg: BridgeConfig,
     frame: Option<LocalFrame>,
     lat: Option<Stamped>,
     lon: Option<Stamped>,
@@ -88,10 +64,13 @@ pub struct Fusion {
 
 impl Fusion {
     /// No data yet.
-    pub fn new(cfg: FusionConfig) -> Fusion {
+    pub fn new(cfg: &BridgeConfig) -> Fusion {
         Fusion {
-            cfg,
-            frame: cfg.origin_deg.map(|(a, o)| LocalFrame::new(a, o)),
+            cfg: cfg.clone(),
+            frame: cfg
+                .origin_lat_deg
+                .zip(cfg.origin_lon_deg)
+                .map(|(a, o)| LocalFrame::new(a, o)),
             lat: None,
             lon: None,
             cog: None,
@@ -137,13 +116,13 @@ impl Fusion {
             at_s: t_s,
             source: fix.source,
         };
-        let (c, g) = (self.cfg, self.cfg.gate);
+        let g = self.cfg.plausibility;
         let acquire = g.acquire_samples;
         if let (Some(a), Some(o)) = (fix.lat_deg, fix.lon_deg) {
             let v = self.gates.position.judge(
                 t_s,
                 (a, o),
-                c.position_stale_s,
+                self.cfg.position_stale_s,
                 &PositionRule(&g),
                 acquire,
             );
@@ -166,7 +145,7 @@ impl Fusion {
             let v = self
                 .gates
                 .speed
-                .judge(t_s, sog, c.velocity_stale_s, &rule, acquire);
+                .judge(t_s, sog, self.cfg.velocity_stale_s, &rule, acquire);
             if self.taken(v, Quantity::Speed) {
                 self.sog = Some(stamp(sog));
             }
@@ -184,7 +163,7 @@ impl Fusion {
             let v = self
                 .gates
                 .rate
-                .judge(t_s, rot, c.yaw_rate_stale_s, &rule, acquire);
+                .judge(t_s, rot, self.cfg.yaw_rate_stale_s, &rule, acquire);
             if self.taken(v, Quantity::RateOfTurn) {
                 self.rot = Some(stamp(rot));
             }
@@ -225,7 +204,7 @@ impl Fusion {
             }
             return;
         }
-        let g = self.cfg.gate;
+        let g = self.cfg.plausibility;
         let rule = AngleRule {
             rate_dps: g.max_yaw_rate_dps,
             allowance_deg: g.course_allowance_deg,
@@ -250,7 +229,7 @@ impl Fusion {
                 return;
             }
         }
-        let g = self.cfg.gate;
+        let g = self.cfg.plausibility;
         let rule = AngleRule {
             rate_dps: g.max_yaw_rate_dps,
             allowance_deg: g.heading_allowance_deg,
@@ -329,16 +308,16 @@ impl Fusion {
                 flags |= bit;
             }
         };
-        let position_fresh = fresh(&self.lat, c.position_stale_s);
+        let position_fresh = fresh(&self.lat, self.cfg.position_stale_s);
         let heading_fresh = fresh(&heading, c.heading_stale_s);
         set(position_fresh, state_flags::POSITION_FRESH);
         set(heading_fresh, state_flags::HEADING_FRESH);
         let slow = self.sog.is_some_and(|s| s.value < c.min_sog_for_cog_mps);
-        let velocity_fresh = fresh(&self.sog, c.velocity_stale_s)
-            && (slow || fresh(&self.cog, c.velocity_stale_s))
+        let velocity_fresh = fresh(&self.sog, self.cfg.velocity_stale_s)
+            && (slow || fresh(&self.cog, self.cfg.velocity_stale_s))
             && heading_fresh;
         set(velocity_fresh, state_flags::VELOCITY_FRESH);
-        let (rate, rate_source) = if fresh(&self.rot, c.yaw_rate_stale_s) {
+        let (rate, rate_source) = if fresh(&self.rot, self.cfg.yaw_rate_stale_s) {
             (
                 self.rot.map(|r| r.value),
                 self.rot.map_or(Source::None, |r| r.source),

@@ -14,6 +14,7 @@
 //! `docs/sensor-bridge.md`.
 
 pub mod config;
+pub mod endpoints;
 pub mod fix;
 pub mod fusion;
 pub mod gate;
@@ -29,9 +30,10 @@ use std::io::Write;
 
 use ipc_types::{ShipState, LAYOUT_VERSION, NO_LATE_COMMAND};
 
-pub use config::{BridgeConfig, Input, LogFormat, OrderSentence, Output, Speed};
+pub use config::{BridgeConfig, LogFormat, OrderSentence};
+pub use endpoints::{Input, Output, Speed};
 pub use fix::{Decoded, Fix, LineCounts, Reject, Source};
-pub use fusion::{FusedState, Fusion, FusionConfig};
+pub use fusion::{FusedState, Fusion};
 pub use gate::GateConfig;
 pub use local_frame::LocalFrame;
 

@@ -34,7 +34,7 @@ fn real_log(name: &str) -> Option<Vec<u8>> {
 
 fn replay(bytes: &[u8], cfg: &BridgeConfig) -> (Log, Vec<FusedState>) {
     let log = read_log(bytes, cfg);
-    let s = states(&log, cfg.fusion(), PERIOD_S);
+    let s = states(&log, cfg, PERIOD_S);
     (log, s)
 }
 

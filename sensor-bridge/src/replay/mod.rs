@@ -12,7 +12,7 @@ use std::collections::VecDeque;
 
 use super::config::{BridgeConfig, LogFormat};
 use super::fix::{Decoded, Fix, LineCounts, Reject};
-use super::fusion::{FusedState, Fusion, FusionConfig};
+use super::fusion::{FusedState, Fusion};
 use super::lines::{Line, Lines};
 use super::{n2k, nmea0183};
 use clock::LineClock;
@@ -191,7 +191,7 @@ pub struct States {
 
 impl States {
     /// Nothing fused yet.
-    pub fn new(cfg: FusionConfig, period_s: f64) -> Self {
+    pub fn new(cfg: &BridgeConfig, period_s: f64) -> Self {
         States {
             fusion: Fusion::new(cfg),
             period_s,
@@ -219,7 +219,7 @@ impl States {
 }
 
 /// [`States`] over a whole log, as fast as they can be computed.
-pub fn states(log: &Log, cfg: FusionConfig, period_s: f64) -> Vec<FusedState> {
+pub fn states(log: &Log, cfg: &BridgeConfig, period_s: f64) -> Vec<FusedState> {
     let mut s = States::new(cfg, period_s);
     let mut out = Vec::new();
     for e in &log.events {

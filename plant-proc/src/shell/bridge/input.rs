@@ -75,7 +75,7 @@ pub fn start(
     epoch_ns: u64,
     tx: rtrb::Producer<Stamped>,
 ) -> std::io::Result<InputThread> {
-    let input = cfg.input().map_err(std::io::Error::other)?;
+    let input = cfg.input.clone();
     let stop = Arc::new(AtomicBool::new(false));
     let counts = Arc::new(SharedCounts::default());
     let reader = Reader {
@@ -241,7 +241,7 @@ impl Reader {
     /// speed-up.
     fn replay(&mut self, path: &std::path::Path) -> std::io::Result<()> {
         let file = super::open_replay(path)?;
-        let factor = match self.cfg.speed().map_err(std::io::Error::other)? {
+        let factor = match self.cfg.replay_speed {
             Speed::Factor(f) => f,
             Speed::Max => {
                 return Err(std::io::Error::other(

@@ -34,7 +34,7 @@ pub fn run(common: &CommonArgs, timing: &TimingArgs) -> Result<i32, StartupError
         common,
         |cfg: &BridgeProcessConfig, path| {
             cfg.bridge.validate(path)?;
-            Ok::<_, plant_proc::ConfigError>(Fusion::new(cfg.bridge.fusion()))
+            Ok::<_, plant_proc::ConfigError>(Fusion::new(&cfg.bridge))
         },
         Links::open,
     )?;

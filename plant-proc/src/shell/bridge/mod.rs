@@ -12,7 +12,7 @@ mod output;
 use std::path::PathBuf;
 
 use ipc_types::exit_code;
-use sensor_bridge::{BridgeConfig, LogFormat, Speed};
+use sensor_bridge::{BridgeConfig, Input, LogFormat, Speed};
 
 pub use live::run;
 
@@ -113,14 +113,13 @@ pub fn main(args: &BridgeArgs) -> i32 {
         };
     }
     if let Some(s) = &args.speed {
-        cfg.replay_speed = s.clone();
-    }
-    if let Err(e) = cfg.speed() {
-        eprintln!(
-            "plant-proc bridge: --speed {}: expected {e}",
-            cfg.replay_speed
-        );
-        return exit_code::CONFIG;
+        match s.parse() {
+            Ok(speed) => cfg.replay_speed = speed,
+            Err(e) => {
+                eprintln!("plant-proc bridge: --speed {s}: expected {e}");
+                return exit_code::CONFIG;
+            }
+        }
     }
     if !(args.period_s.is_finite() && args.period_s > 0.0 && args.period_s <= 60.0) {
         eprintln!(
@@ -134,18 +133,20 @@ pub fn main(args: &BridgeArgs) -> i32 {
         return exit_code::CONFIG;
     }
     if let Some(i) = &args.input {
-        cfg.input = i.clone();
+        match i.parse() {
+            Ok(input) => cfg.input = input,
+            Err(e) => {
+                eprintln!("plant-proc bridge: --input {i}: expected {e}");
+                return exit_code::CONFIG;
+            }
+        }
     }
     if let Some(log) = &args.replay {
-        cfg.input = format!("replay:{}", log.display());
+        cfg.input = Input::Replay(log.clone());
     }
-    if let Err(e) = cfg.input() {
-        eprintln!("plant-proc bridge: input {}: expected {e}", cfg.input);
-        return exit_code::CONFIG;
-    }
-    match (&args.replay, &args.dump_csv, cfg.speed()) {
-        (Some(log), Some(out), Ok(Speed::Max)) => offline::dump(&cfg, log, out, args.period_s),
-        (Some(_), None, Ok(Speed::Max)) => {
+    match (&args.replay, &args.dump_csv, cfg.replay_speed) {
+        (Some(log), Some(out), Speed::Max) => offline::dump(&cfg, log, out, args.period_s),
+        (Some(_), None, Speed::Max) => {
             eprintln!("plant-proc bridge: --speed max needs --dump-csv OUT.csv (there is nothing to watch)");
             exit_code::CONFIG
         }

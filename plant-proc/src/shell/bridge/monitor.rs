@@ -40,7 +40,7 @@ pub fn monitor(
             return exit_code::CONFIG;
         }
     };
-    let mut fusion = Fusion::new(cfg.fusion());
+    let mut fusion = Fusion::new(cfg);
     let per_second = (1.0 / period_s).round().max(1.0) as u64;
     let mut k = 0u64;
     loop {

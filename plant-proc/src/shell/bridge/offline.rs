@@ -33,7 +33,7 @@ pub fn dump(cfg: &BridgeConfig, log: &Path, out: &Path, period_s: f64) -> i32 {
         }
     };
     let mut reader = LogReader::new(cfg);
-    let mut states = States::new(cfg.fusion(), period_s);
+    let mut states = States::new(cfg, period_s);
     let mut written = Written::default();
     let mut wrote: std::io::Result<()> = writeln!(csv, "{DUMP_HEADER}");
     let mut row = |s: FusedState| {

@@ -59,10 +59,10 @@ pub fn start(
     cfg: &BridgeConfig,
     mut rx: rtrb::Consumer<f64>,
 ) -> std::io::Result<Option<OutputThread>> {
-    let mut link = match cfg.output().map_err(std::io::Error::other)? {
+    let mut link = match &cfg.output {
         Output::None => return Ok(None),
-        Output::Udp(to) => Link::Udp(UdpSocket::bind("0.0.0.0:0")?, to),
-        Output::Tcp(to) => Link::Tcp(None, to),
+        Output::Udp(to) => Link::Udp(UdpSocket::bind("0.0.0.0:0")?, to.clone()),
+        Output::Tcp(to) => Link::Tcp(None, to.clone()),
     };
     let stop = Arc::new(AtomicBool::new(false));
     let (sent, failed) = (Arc::new(AtomicU64::new(0)), Arc::new(AtomicU64::new(0)));
