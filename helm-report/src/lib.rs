@@ -9,6 +9,7 @@
 pub mod figure;
 pub mod hgrm;
 pub mod machine;
+pub mod results;
 pub mod table;
 
 #[cfg(feature = "figures")]

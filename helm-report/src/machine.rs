@@ -47,6 +47,21 @@ impl Machine {
         }
     }
 
+    /// The machine in one line, for the header of a results table.
+    pub fn describe(&self) -> String {
+        let or = |v: &Option<String>| v.clone().unwrap_or_else(|| "unknown".into());
+        let load = self.load_average_start.map_or("unknown".into(), |l| {
+            format!("{:.2} {:.2} {:.2}", l[0], l[1], l[2])
+        });
+        format!(
+            "{}, {} cores, Linux {}, virtualisation {}, load average {load} at the start",
+            or(&self.cpu_model),
+            self.cores,
+            or(&self.kernel),
+            or(&self.virtualisation)
+        )
+    }
+
     /// Adds the load average at the end.
     pub fn at_end(mut self) -> Self {
         self.load_average_end = load_average();

@@ -253,3 +253,39 @@ fn every_link_in_the_docs_leads_somewhere() {
     }
     assert!(checked > 30, "only {checked} links");
 }
+
+/// Every page of `docs/results/` was written by the command it names, on code
+/// that was committed, and says the machine: the mark, the three lines, a commit
+/// that is neither unknown nor dirty.
+#[test]
+fn every_results_page_says_its_command_commit_and_machine() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/results");
+    let mut pages = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "md") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        let name = path.display();
+        assert!(
+            text.starts_with(helm_report::results::MARK),
+            "{name}: not written by a command"
+        );
+        let line = |key: &str| {
+            text.lines()
+                .find_map(|l| l.strip_prefix(key))
+                .unwrap_or_else(|| panic!("{name}: no `{key}` line"))
+                .to_string()
+        };
+        assert!(line("- command: `").len() > 2, "{name}");
+        let commit = line("- commit: `");
+        assert!(
+            !commit.contains("dirty") && !commit.contains("unknown"),
+            "{name}: made on code that is not a commit ({commit})"
+        );
+        assert!(line("- machine: ").contains("cores"), "{name}");
+        pages += 1;
+    }
+    assert!(pages > 0, "no results page in {}", dir.display());
+}

@@ -8,6 +8,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
+use anyhow::Context;
+
 use bench::harness::{report, Series};
 use bench::load::Load;
 use bench::rt::RtArgs;
@@ -36,9 +38,9 @@ struct Args {
     /// Wall seconds of timer floor before each run.
     #[arg(long, default_value_t = 5.0)]
     floor_seconds: f64,
-    /// The receivers' wait (`event`, `spin`, `hybrid`).
-    #[arg(long, default_value = "event")]
-    wait: String,
+    /// The receivers' waits to sweep (`event`, `spin`, `hybrid`).
+    #[arg(long, value_delimiter = ',', default_values_t = ["event".to_string()])]
+    waits: Vec<String>,
     /// One short configuration (2 ms, event, no --rt, no load): checks that it works.
     #[arg(long)]
     quick: bool,
@@ -51,21 +53,33 @@ struct Args {
     /// Only draw the per-group figures again from the runs already in --out.
     #[arg(long)]
     plot_only: bool,
+    /// Also write the table, headed by this command, the commit and the machine,
+    /// into this Markdown file (a page of `docs/results/`).
+    #[arg(long, value_name = "FILE")]
+    write_docs: Option<PathBuf>,
 }
 
 struct Config {
     period_ms: f64,
     schedule: String,
+    wait: String,
     rt: bool,
     load: bool,
 }
 
 impl Config {
+    /// `2ms-event`, `2ms-event-spin-rt-load`: the receivers' wait is named when
+    /// it is not the default `event`.
     fn name(&self) -> String {
         format!(
-            "{}ms-{}{}{}",
+            "{}ms-{}{}{}{}",
             self.period_ms,
             self.schedule,
+            if self.wait == "event" {
+                String::new()
+            } else {
+                format!("-{}", self.wait)
+            },
             if self.rt { "-rt" } else { "" },
             if self.load { "-load" } else { "" }
         )
@@ -76,15 +90,37 @@ struct Outcome {
     config: Config,
     loop_latency: PercentilesUs,
     floor: PercentilesUs,
+    run: RunFacts,
+}
+
+/// What a run's summary says besides its loop histogram.
+struct RunFacts {
     misses: u64,
     periods: u64,
+    cores_busy: f64,
+    /// Why it stopped, when not as planned.
+    not_completed: Option<String>,
+    /// p99 of the parts of the loop ([`PARTS`]), us; NaN where not measured.
+    parts_p99_us: Vec<f64>,
 }
+
+/// The histograms a run's summary holds besides the loop's, as their p99 in the
+/// second table: where a period's time goes.
+const PARTS: [&str; 6] = [
+    "hop_state",
+    "compute_controller",
+    "hop_command",
+    "compute_observer",
+    "compute_plant",
+    "wake_lateness_plant",
+];
 
 fn configs(a: &Args) -> Vec<Config> {
     if a.quick {
         return vec![Config {
             period_ms: 2.0,
             schedule: "event".into(),
+            wait: "event".into(),
             rt: false,
             load: false,
         }];
@@ -93,13 +129,16 @@ fn configs(a: &Args) -> Vec<Config> {
     for load in &a.load {
         for rt in &a.rt {
             for schedule in &a.schedules {
-                for &period_ms in &a.periods_ms {
-                    v.push(Config {
-                        period_ms,
-                        schedule: schedule.clone(),
-                        rt: rt == "on",
-                        load: load == "on",
-                    });
+                for wait in &a.waits {
+                    for &period_ms in &a.periods_ms {
+                        v.push(Config {
+                            period_ms,
+                            schedule: schedule.clone(),
+                            wait: wait.clone(),
+                            rt: rt == "on",
+                            load: load == "on",
+                        });
+                    }
                 }
             }
         }
@@ -138,16 +177,15 @@ fn main() -> anyhow::Result<()> {
         };
         let period = Duration::from_secs_f64(c.period_ms / 1e3);
         let floor = bench::timer::measure(period, Duration::from_secs_f64(floor_s), rt);
-        let run = run_loop(&supervisor, &c, &a.wait, run_s, &a.out.join(&name));
+        let run = run_loop(&supervisor, &c, run_s, &a.out.join(&name));
         drop(load);
         let (histogram, note) = match run {
-            Ok((loop_h, misses, periods)) => {
+            Ok((loop_h, run)) => {
                 outcomes.push(Outcome {
                     loop_latency: PercentilesUs::of(&loop_h),
                     floor: PercentilesUs::of(&floor),
                     config: c,
-                    misses,
-                    periods,
+                    run,
                 });
                 (Some(loop_h), None)
             }
@@ -164,23 +202,29 @@ fn main() -> anyhow::Result<()> {
             note: None,
         });
     }
-    print_sweep(&outcomes);
+    let table = sweep_table(&outcomes);
+    println!("loop-sweep (latencies in us)\n{}", table.text());
     let conditions = serde_json::json!({
         "loop": "supervisor run, default scenario; loop latency = state publish to command at the plant, every period (misses included)",
         "floor": "clock_nanosleep wake-up lateness at the same period, same privileges and load, just before the run",
         "seconds_per_run": run_s,
         "floor_seconds": floor_s,
-        "wait": a.wait,
+        "waits": a.waits,
         "quick": a.quick,
         "sweep": outcomes.iter().map(|o| serde_json::json!({
             "config": o.config.name(),
-            "misses": o.misses,
-            "periods": o.periods,
-            "misses_per_100k": 1e5 * o.misses as f64 / o.periods.max(1) as f64,
+            "misses": o.run.misses,
+            "periods": o.run.periods,
+            "misses_per_100k": 1e5 * o.run.misses as f64 / o.run.periods.max(1) as f64,
+            "cores_busy": o.run.cores_busy,
+            "not_completed": o.run.not_completed,
             "loop_p99_over_floor_p99": o.loop_latency.p99_us / o.floor.p99_us,
         })).collect::<Vec<_>>(),
         "shortest_zero_miss_period_ms": shortest_zero_miss(&outcomes),
     });
+    if let Some(path) = &a.write_docs {
+        write_docs(path, &outcomes, &table, run_s, floor_s, &machine)?;
+    }
     report(
         &a.out,
         "loop-sweep: loop latency and timer floor",
@@ -232,10 +276,9 @@ fn plot_groups(_: &Path, _: &[Config]) -> anyhow::Result<()> {
 fn run_loop(
     supervisor: &Path,
     c: &Config,
-    wait: &str,
     seconds: f64,
     dir: &Path,
-) -> Result<(hdrhistogram::Histogram<u64>, u64, u64), String> {
+) -> Result<(hdrhistogram::Histogram<u64>, RunFacts), String> {
     let periods = (seconds * 1e3 / c.period_ms).round().max(10.0);
     // The default scenario's control period is 0.1 ship seconds.
     let duration_s = periods * 0.1;
@@ -247,7 +290,7 @@ fn run_loop(
             "--duration-s",
             &duration_s.to_string(),
         ])
-        .args(["--schedule", &c.schedule, "--wait", wait])
+        .args(["--schedule", &c.schedule, "--wait", &c.wait])
         .arg("--out")
         .arg(dir)
         .stdin(Stdio::null())
@@ -261,14 +304,27 @@ fn run_loop(
         .map_err(|e| format!("starting {}: {e}", supervisor.display()))?;
     let summary = bench::harness::run_summary(dir, &out)?;
     let h = bench::hlog::merged(&dir.join("latency/intervals.hlog"), "loop")?;
-    let misses = summary["deadline_misses"].as_u64().unwrap_or(0);
-    let planned = summary["periods_planned"].as_u64().unwrap_or(0);
-    Ok((h, misses, planned))
+    let facts = RunFacts {
+        misses: summary["deadline_misses"].as_u64().unwrap_or(0),
+        periods: summary["periods_planned"].as_u64().unwrap_or(0),
+        cores_busy: summary["cpu"]["cores_busy"].as_f64().unwrap_or(f64::NAN),
+        not_completed: (summary["completed"] != true).then(|| {
+            summary["stop_reason"]["reason"]
+                .as_str()
+                .unwrap_or("unknown")
+                .to_string()
+        }),
+        parts_p99_us: PARTS
+            .iter()
+            .map(|p| summary["latency"][p]["p99_us"].as_f64().unwrap_or(f64::NAN))
+            .collect(),
+    };
+    Ok((h, facts))
 }
 
 fn shortest_zero_miss(outcomes: &[Outcome]) -> serde_json::Value {
     let mut groups = std::collections::BTreeMap::new();
-    for o in outcomes.iter().filter(|o| o.misses == 0) {
+    for o in outcomes.iter().filter(|o| o.run.misses == 0) {
         let c = &o.config;
         let key = format!(
             "{}{}{}",
@@ -282,7 +338,7 @@ fn shortest_zero_miss(outcomes: &[Outcome]) -> serde_json::Value {
     serde_json::to_value(groups).unwrap_or_default()
 }
 
-fn print_sweep(outcomes: &[Outcome]) {
+fn sweep_table(outcomes: &[Outcome]) -> Table {
     let mut t = Table::new([
         "config",
         "loop p50",
@@ -293,9 +349,12 @@ fn print_sweep(outcomes: &[Outcome]) {
         "p99 ratio",
         "misses",
         "per 100k",
+        "cores busy",
+        "ended",
     ]);
     for o in outcomes {
         let us = |x: f64| format!("{x:.1}");
+        let r = &o.run;
         t.row([
             o.config.name(),
             us(o.loop_latency.p50_us),
@@ -304,9 +363,63 @@ fn print_sweep(outcomes: &[Outcome]) {
             us(o.loop_latency.max_us),
             us(o.floor.p99_us),
             format!("{:.2}", o.loop_latency.p99_us / o.floor.p99_us),
-            o.misses.to_string(),
-            format!("{:.0}", 1e5 * o.misses as f64 / o.periods.max(1) as f64),
+            r.misses.to_string(),
+            format!("{:.0}", 1e5 * r.misses as f64 / r.periods.max(1) as f64),
+            format!("{:.2}", r.cores_busy),
+            r.not_completed
+                .clone()
+                .unwrap_or_else(|| "completed".into()),
         ]);
     }
-    println!("loop-sweep (latencies in us)\n{}", t.text());
+    t
+}
+
+/// The p99 of each part of the loop, per configuration.
+fn parts_table(outcomes: &[Outcome]) -> Table {
+    let mut t = Table::new(std::iter::once("config").chain(PARTS.iter().copied()));
+    for o in outcomes {
+        t.row(
+            std::iter::once(o.config.name())
+                .chain(o.run.parts_p99_us.iter().map(|v| format!("{v:.1}"))),
+        );
+    }
+    t
+}
+
+/// The results page: the tables under this command, the commit and the machine.
+fn write_docs(
+    path: &Path,
+    outcomes: &[Outcome],
+    table: &Table,
+    run_s: f64,
+    floor_s: f64,
+    machine: &helm_report::machine::Machine,
+) -> anyhow::Result<()> {
+    let command = std::iter::once("loop-sweep".to_string())
+        .chain(std::env::args().skip(1))
+        .collect::<Vec<_>>()
+        .join(" ");
+    let p = helm_report::results::Provenance::here(command, machine);
+    let body = format!(
+        "`supervisor run` on the default scenario, {run_s} s of loop per row; the floor is \
+         the timer floor measured for {floor_s} s just before, at the same period with the \
+         same privileges and load. Latencies in microseconds; every period is in the loop \
+         histogram (late commands at their true latency, commands that never came at their \
+         hold time). A name says the period, the schedule, the receivers' wait when it is \
+         not `event`, `-rt` for `--rt` (FIFO 50, pinning, mlockall) and `-load` for \
+         `stress-ng --cpu 2`; every row has the default scenario's 1 ns timer slack. \
+         \"cores busy\" is the loop's processes' CPU time over the wall time.\n\n{}\n\
+         Where a period's time goes, p99 of each part (us): the state's hop to the \
+         controller, its step, the command's hop, the observer's update, the plant's \
+         period with publishing, and the plant's wake-up lateness.\n\n{}",
+        table.markdown(),
+        parts_table(outcomes).markdown()
+    );
+    helm_report::results::write(
+        path,
+        "The whole loop: latency beside the timer floor",
+        &p,
+        &body,
+    )
+    .with_context(|| format!("writing {}", path.display()))
 }

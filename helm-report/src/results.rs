@@ -1,0 +1,102 @@
+//! Measured tables for the docs (`docs/results/`), each written whole by the
+//! command that measured it, under a header that says that command, the commit
+//! of the code and the machine: a table is never older than its header says, and
+//! nobody edits one by hand.
+
+use std::path::Path;
+
+use crate::machine::Machine;
+
+/// The first line of every results file: the test that keeps them honest looks
+/// for it.
+pub const MARK: &str = "<!-- written by the command below; do not edit by hand -->";
+
+/// Where a table came from.
+#[derive(Debug, Clone)]
+pub struct Provenance {
+    /// The command line that made it, as a user would type it.
+    pub command: String,
+    /// `git describe`-like: the commit, with `-dirty` when the work tree had
+    /// changes the commit does not hold.
+    pub commit: String,
+    /// The machine, in one line.
+    pub machine: String,
+}
+
+impl Provenance {
+    /// The command given, the checkout's commit (`unknown` outside a checkout)
+    /// and `machine` as it was at the start of the measurement.
+    pub fn here(command: String, machine: &Machine) -> Provenance {
+        Provenance {
+            command,
+            commit: commit(),
+            machine: machine.describe(),
+        }
+    }
+}
+
+fn git(args: &[&str]) -> Option<String> {
+    let o = std::process::Command::new("git")
+        .args(args)
+        .stderr(std::process::Stdio::null())
+        .output()
+        .ok()
+        .filter(|o| o.status.success())?;
+    Some(String::from_utf8_lossy(&o.stdout).trim().to_string())
+}
+
+/// The checkout's commit, `-dirty` when it has uncommitted changes.
+pub fn commit() -> String {
+    match git(&["rev-parse", "--short=12", "HEAD"]) {
+        Some(c) => {
+            let dirty = git(&["status", "--porcelain", "--untracked-files=no"])
+                .is_some_and(|s| !s.is_empty());
+            if dirty {
+                format!("{c}-dirty")
+            } else {
+                c
+            }
+        }
+        None => "unknown".to_string(),
+    }
+}
+
+/// The text of a results file: the mark, a title, the provenance, then `body`
+/// (Markdown: the table and what it needs said beside it).
+pub fn text(title: &str, p: &Provenance, body: &str) -> String {
+    format!(
+        "{MARK}\n# {title}\n\n- command: `{}`\n- commit: `{}`\n- machine: {}\n\n{}\n",
+        p.command,
+        p.commit,
+        p.machine,
+        body.trim_end()
+    )
+}
+
+/// Writes [`text`] to `path`.
+pub fn write(path: &Path, title: &str, p: &Provenance, body: &str) -> std::io::Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)?;
+    }
+    std::fs::write(path, text(title, p, body))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_header_says_command_commit_and_machine() {
+        let p = Provenance {
+            command: "loop-sweep --quick".into(),
+            commit: "abc".into(),
+            machine: "a CPU, 2 cores".into(),
+        };
+        let t = text("Loop", &p, "| a |\n|---|\n| 1 |\n\n");
+        assert!(t.starts_with(MARK));
+        assert!(t.contains(
+            "- command: `loop-sweep --quick`\n- commit: `abc`\n- machine: a CPU, 2 cores"
+        ));
+        assert!(t.ends_with("| 1 |\n"));
+    }
+}
