@@ -7,7 +7,6 @@
 //! `the_runtime_does_not_reach_the_studies`).
 #![allow(clippy::disallowed_methods)] // the supervisor owns the clock and its threads
 
-pub mod campaign;
 pub mod live;
 pub mod run;
 

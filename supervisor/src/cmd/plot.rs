@@ -8,9 +8,34 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use scenario::{Row, Scenario};
 
+/// Its arguments.
+#[derive(clap::Args)]
+pub struct Args {
+    /// `trajectory.csv` files from `run` or `simulate`.
+    #[arg(required = true)]
+    files: Vec<PathBuf>,
+    /// A name per file for the legends (repeatable; default: folder/file).
+    #[arg(long = "label")]
+    labels: Vec<String>,
+    /// Scenario for the waypoints and the turn zooms.
+    #[arg(long)]
+    scenario: Option<PathBuf>,
+    /// Output folder.
+    #[arg(long, default_value = "out/plot")]
+    out: PathBuf,
+}
+
+impl Args {
+    /// Draws the figures.
+    pub fn run(&self) -> anyhow::Result<()> {
+        let scenario = self.scenario.as_deref().map(super::found).transpose()?;
+        plot_cmd(&self.files, &self.labels, scenario.as_deref(), &self.out)
+    }
+}
+
 /// Draws `files` into `out`; `labels` name them (default: folder/file), the
 /// scenario gives the waypoints and the turn-zoom size.
-pub fn plot_cmd(
+fn plot_cmd(
     files: &[PathBuf],
     labels: &[String],
     scenario: Option<&Path>,

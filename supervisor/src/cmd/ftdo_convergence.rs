@@ -1,0 +1,42 @@
+//! `supervisor ftdo-convergence`: the observer's settling time against its
+//! initial error.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use scenario::Scenario;
+use studies::paper::convergence;
+
+use super::found;
+
+/// Its arguments.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Scenario whose observer gains and control period to use.
+    #[arg(long, default_value = "scenarios/paper.toml")]
+    scenario: PathBuf,
+    /// Settling tolerance on |Delta_hat - Delta| (rad/s).
+    #[arg(long, default_value_t = 1e-5)]
+    tolerance: f64,
+    /// Write the figure here.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+}
+
+impl Args {
+    /// Prints the table, and draws the figure when asked.
+    pub fn run(&self) -> anyhow::Result<()> {
+        let scn = Scenario::load(&found(&self.scenario)?)?;
+        let rows = convergence::settling_table(
+            scn.file.observer,
+            scn.file.timing.control_period_s,
+            self.tolerance,
+        );
+        println!("{}", convergence::markdown(&rows, self.tolerance));
+        if let Some(p) = &self.plot {
+            convergence::plot(p, &rows).with_context(|| format!("writing {}", p.display()))?;
+            println!("plot written to {}", p.display());
+        }
+        Ok(())
+    }
+}
