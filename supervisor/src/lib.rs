@@ -7,8 +7,8 @@
 //! `the_runtime_does_not_reach_the_studies`).
 #![allow(clippy::disallowed_methods)] // the supervisor owns the clock and its threads
 
-pub mod live;
 pub mod run;
+pub mod watch;
 
 #[cfg(test)]
 mod tests {
@@ -18,7 +18,7 @@ mod tests {
     fn the_runtime_does_not_reach_the_studies() {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
         let mut read = 0;
-        let files = ["src/run", "src/live"]
+        let files = ["src/run", "src/watch"]
             .iter()
             .flat_map(|d| std::fs::read_dir(root.join(d)).unwrap());
         for entry in files {

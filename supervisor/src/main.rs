@@ -25,7 +25,7 @@ enum Command {
     #[command(subcommand)]
     Scenario(cmd::scenario::ScenarioCmd),
     /// Watch a running loop live: track, errors, rudder and latency in the terminal.
-    Watch(supervisor::live::WatchArgs),
+    Watch(supervisor::watch::WatchArgs),
     /// Draw the figures of one or more trajectory.csv files, overlaid.
     Plot(cmd::plot::Args),
     /// Run a standard manoeuvre (turning circle or zig-zag) in calm water.
@@ -82,7 +82,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Run(opts) => cmd::run::run(opts),
         Command::Campaign(a) => cmd::campaign::campaign_cmd(&a),
         Command::Scenario(c) => cmd::scenario::scenario_cmd(&c),
-        Command::Watch(a) => supervisor::live::watch(&a),
+        Command::Watch(a) => supervisor::watch::watch(&a),
         Command::Plot(a) => a.run(),
         Command::Manoeuvre(a) => a.run(),
         Command::IdentifyNomoto(a) => a.run(),

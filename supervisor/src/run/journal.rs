@@ -27,7 +27,7 @@ use scenario::trajectory::{write_row, CSV_HEADER};
 use scenario::Row;
 
 use crate::run::faults::Event;
-use crate::run::watch::Watch;
+use crate::run::ledger::Ledger;
 
 /// Progress lines waiting for the terminal: 2 s of the live line; older ones
 /// would say nothing true any more.
@@ -83,7 +83,7 @@ impl Journal {
 
     /// Hands over the events and rows `w` has gained since the last call; what
     /// the queue cannot take now waits for the next call.
-    pub fn sync(&mut self, w: &Watch) {
+    pub fn sync(&mut self, w: &Ledger) {
         let Some(tx) = &self.records else { return };
         let batch = (
             w.events[self.events_sent..].to_vec(),
@@ -118,7 +118,7 @@ impl Journal {
 
     /// The last records, then waits (at most `FINISH_WAIT`, 30 s) for them to reach
     /// the disk; an error if any write failed or the disk did not take them.
-    pub fn finish(mut self, w: &Watch) -> anyhow::Result<()> {
+    pub fn finish(mut self, w: &Ledger) -> anyhow::Result<()> {
         let deadline = Instant::now() + FINISH_WAIT;
         while self.records.is_some()
             && (self.events_sent < w.events.len() || self.rows_sent < w.samples.rows.len())

@@ -16,8 +16,8 @@ use rt_shell::{monotonic_ns, Schedule};
 use scenario::file::PlantSource;
 use scenario::Scenario;
 
+use crate::run::ledger::Samples;
 use crate::run::process::{PerProcess, Process};
-use crate::run::watch::Samples;
 
 /// A prefix unique to this run, so parallel and crashed runs never share services:
 /// `hm<supervisor pid>x<12 clock digits>_`, a form the sweep of dead runs

@@ -9,7 +9,7 @@
 //! - [`journal`]: records and progress lines, written off the supervising thread;
 //! - [`process`]: the processes as a type;
 //! - [`launch`]: binaries, services, spawning, restart configurations;
-//! - [`watch`]: samples, latencies and health while the loop runs;
+//! - [`ledger`]: the run's book-keeping: samples, latencies and health while the loop runs;
 //! - [`rows`]: the trajectory's rows made of the samples;
 //! - [`faults`]: events, and the one place a fault becomes a decision;
 //! - [`stop`]: the stop ladder;
@@ -20,6 +20,7 @@ pub mod faults;
 pub mod journal;
 pub mod latency;
 pub mod launch;
+pub mod ledger;
 pub mod options;
 pub mod outputs;
 pub mod process;
@@ -31,7 +32,6 @@ pub mod state_faults;
 pub mod stop;
 pub mod sweep;
 pub mod voices;
-pub mod watch;
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -46,8 +46,8 @@ pub use outputs::Summary;
 
 use faults::{decide, Action, Decision, EventKind, Fault};
 use launch::{Children, ConfigSource, Launcher};
+use ledger::{Found, Inputs, Ledger, Rules};
 use process::{PerProcess, Process};
-use watch::{Found, Inputs, Rules, Watch};
 
 pub use setup::period_ms;
 use setup::{hang_timeout, launcher, plan, prepare_out, run_facts, write_config, Plan};
@@ -143,7 +143,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
         design: plan.scenario.control.design_model,
         consecutive_miss_limit: opts.consecutive_miss_limit,
     };
-    let mut w = Watch::new(rules, plan.periods);
+    let mut w = Ledger::new(rules, plan.periods);
     let mut r = Running {
         opts,
         source,
@@ -159,7 +159,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
         journal: Some(journal),
         signals,
     };
-    let reason = r.watch(&mut w, &plan)?;
+    let reason = r.supervise(&mut w, &plan)?;
     let reason = r.finish(&mut w, reason, plan.periods);
     // The simulated NMEA ship ends with the loop (SIGTERM, waited for): its pipe
     // must close too before the voices are settled, or they wait for it in vain.
@@ -185,7 +185,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
 
 impl Running<'_> {
     /// Watches until every process has finished or something stops the loop.
-    fn watch(&mut self, w: &mut Watch, plan: &Plan) -> anyhow::Result<StopReason> {
+    fn supervise(&mut self, w: &mut Ledger, plan: &Plan) -> anyhow::Result<StopReason> {
         let heartbeat_timeout = hang_timeout(self.opts, plan.period_ms);
         let grace_startup = Duration::from_millis(self.opts.startup_ms) + heartbeat_timeout;
         let mut last_status = Instant::now();
@@ -253,7 +253,7 @@ impl Running<'_> {
     /// Exits found: a process that exits 0 has finished its run by its own
     /// account (the shells exit 0 only at their run's end), even when its last
     /// heartbeat has not been read yet, which under load it often has not.
-    fn find_exits(&mut self, w: &mut Watch) {
+    fn find_exits(&mut self, w: &mut Ledger) {
         for (p, code) in self.children.poll() {
             if code != 0 {
                 w.found.push(Found {
@@ -273,7 +273,7 @@ impl Running<'_> {
         }
     }
 
-    fn find_hung(&mut self, w: &mut Watch, timeout: Duration) {
+    fn find_hung(&mut self, w: &mut Ledger, timeout: Duration) {
         for p in Process::ALL {
             let h = w.health[p];
             let stale = h.last_beat.is_none_or(|t| t.elapsed() > timeout);
@@ -289,7 +289,7 @@ impl Running<'_> {
     }
 
     /// Decides about every fault found, records each with its action, and acts.
-    fn decide_all(&mut self, w: &mut Watch) -> anyhow::Result<Option<StopReason>> {
+    fn decide_all(&mut self, w: &mut Ledger) -> anyhow::Result<Option<StopReason>> {
         let mut reason = None;
         for f in std::mem::take(&mut w.found) {
             let decision = decide(f.fault, self.opts, self.restarts);
@@ -324,7 +324,7 @@ impl Running<'_> {
 
     /// Restarts `p` from the state in the last samples it and its peers published
     /// (killing it first if it is hung).
-    fn restart(&mut self, w: &mut Watch, p: Process) -> anyhow::Result<()> {
+    fn restart(&mut self, w: &mut Ledger, p: Process) -> anyhow::Result<()> {
         self.children.kill(p);
         // The dead process still holds its publisher slot until its node is reclaimed.
         rt_shell::ipc::cleanup_dead_nodes(&self.node);
@@ -376,7 +376,7 @@ impl Running<'_> {
 
     /// The rudder of the safe state in force (rad), for a restarted plant to keep:
     /// midships, or for a hold the rudder of the last state.
-    fn safe_rudder_rad(&self, w: &Watch) -> Option<f64> {
+    fn safe_rudder_rad(&self, w: &Ledger) -> Option<f64> {
         let last = w.samples.states.values().next_back();
         let hold = match self.safe_ordered {
             Some(s) => s == faults::SafeState::HoldLast,
@@ -394,7 +394,7 @@ impl Running<'_> {
 
     /// Records the first state that reports a safe state: ordered by the
     /// supervisor, or the plant's own at its command age limit.
-    fn notice_safe_state(&mut self, w: &mut Watch) {
+    fn notice_safe_state(&mut self, w: &mut Ledger) {
         if self.safe_noticed {
             return;
         }
@@ -416,7 +416,7 @@ impl Running<'_> {
         }
     }
 
-    fn interrupted(&mut self, w: &mut Watch, sig: nix::sys::signal::Signal) {
+    fn interrupted(&mut self, w: &mut Ledger, sig: nix::sys::signal::Signal) {
         if sig == nix::sys::signal::Signal::SIGHUP {
             // The terminal is gone: a write to it would fail (and a failed print
             // panics), so what is still said goes nowhere; the run's files keep it.
@@ -432,7 +432,7 @@ impl Running<'_> {
 
     /// The run's records finished and its summary written. A full disk loses
     /// records, not the run's end: the summary says so, and the exit code.
-    fn conclude(&mut self, w: &Watch, summary: &mut Summary) {
+    fn conclude(&mut self, w: &Ledger, summary: &mut Summary) {
         summary.status_lines_dropped = self.journal.as_ref().map_or(0, |j| j.status_dropped());
         let lost = |e: String, summary: &mut Summary| {
             summary.records_error.get_or_insert(e);
@@ -456,7 +456,7 @@ impl Running<'_> {
     }
 
     /// Stops what still runs, takes the last samples, and settles the reason.
-    fn finish(&mut self, w: &mut Watch, reason: StopReason, periods: u64) -> StopReason {
+    fn finish(&mut self, w: &mut Ledger, reason: StopReason, periods: u64) -> StopReason {
         if let (StatusStyle::Live, Some(j)) = (self.opts.status, self.journal.as_mut()) {
             j.status("\n".into());
         }
@@ -505,7 +505,7 @@ fn exit_words(code: i32) -> String {
     }
 }
 
-fn record(w: &mut Watch, f: &Found, action: Action) {
+fn record(w: &mut Ledger, f: &Found, action: Action) {
     let process = match f.fault {
         Fault::DeadlineMiss
         | Fault::SensorStale
@@ -527,7 +527,7 @@ fn record(w: &mut Watch, f: &Found, action: Action) {
     });
 }
 
-fn status_text(w: &Watch, plan: &Plan) -> String {
+fn status_text(w: &Ledger, plan: &Plan) -> String {
     let t = w.ship_s().unwrap_or(0.0);
     let p99 = w.latency.loop_latency.total.value_at_quantile(0.99) as f64 / 1e3;
     let done = 100.0 * w.samples.next_row as f64 / plan.periods.max(1) as f64;

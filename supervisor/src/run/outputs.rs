@@ -13,9 +13,9 @@ use serde::Serialize;
 
 use crate::run::faults::{EventKind, StopReason};
 use crate::run::latency;
+use crate::run::ledger::Ledger;
+use crate::run::ledger::MissedPeriods;
 use crate::run::process::Process;
-use crate::run::watch::MissedPeriods;
-use crate::run::watch::Watch;
 use helm_report::machine::Machine;
 
 /// The run's summary (`summary.json`).
@@ -245,7 +245,7 @@ impl FaultCounts {
 /// Builds the summary of a watched run.
 pub fn summary(
     f: &RunFacts,
-    w: &Watch,
+    w: &Ledger,
     reason: StopReason,
     exit_codes: [Option<i32>; 3],
     machine: Machine,
@@ -308,7 +308,7 @@ pub fn write_summary(out: &Path, s: &Summary) -> anyhow::Result<()> {
 
 /// Writes the summary, the latency files and figure into `out` (the journal has
 /// written the events and the rows as the run went).
-pub fn write_all(out: &Path, w: &Watch, s: &Summary) -> anyhow::Result<()> {
+pub fn write_all(out: &Path, w: &Ledger, s: &Summary) -> anyhow::Result<()> {
     // The summary first: on a disk that takes little more, it matters most.
     write_summary(out, s)?;
     let lat_dir = out.join("latency");

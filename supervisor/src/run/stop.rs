@@ -9,7 +9,7 @@ use rt_shell::monotonic_ns;
 
 use crate::run::faults::{Action, EventKind};
 use crate::run::launch::Children;
-use crate::run::watch::Watch;
+use crate::run::ledger::Ledger;
 
 /// How long each rung of the ladder waits for the processes to exit.
 const RUNG: Duration = Duration::from_secs(2);
@@ -30,7 +30,7 @@ pub fn send_request_for(requests: &Sender<SupervisorRequest>, request: u32, peri
 }
 
 /// Waits up to `limit` for every process to exit, recording each exit.
-fn wait_for_exits(children: &mut Children, w: &mut Watch, limit: Duration) -> bool {
+fn wait_for_exits(children: &mut Children, w: &mut Ledger, limit: Duration) -> bool {
     let t = Instant::now();
     while !children.all_exited() && t.elapsed() < limit {
         record_exits(children, w);
@@ -40,7 +40,7 @@ fn wait_for_exits(children: &mut Children, w: &mut Watch, limit: Duration) -> bo
     children.all_exited()
 }
 
-fn record_exits(children: &mut Children, w: &mut Watch) {
+fn record_exits(children: &mut Children, w: &mut Ledger) {
     for (p, code) in children.poll() {
         w.event(
             EventKind::Exit,
@@ -52,7 +52,7 @@ fn record_exits(children: &mut Children, w: &mut Watch) {
 }
 
 /// Stops every process still running: request, grace period, SIGTERM, SIGKILL.
-pub fn stop_ladder(w: &mut Watch, children: &mut Children, requests: &Sender<SupervisorRequest>) {
+pub fn stop_ladder(w: &mut Ledger, children: &mut Children, requests: &Sender<SupervisorRequest>) {
     if children.all_exited() {
         return;
     }

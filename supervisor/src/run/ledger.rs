@@ -81,7 +81,7 @@ pub struct MissedPeriods {
 }
 
 /// The state of a run while it is watched.
-pub struct Watch {
+pub struct Ledger {
     /// When the watch began.
     pub started: Instant,
     /// Every event so far.
@@ -109,10 +109,10 @@ pub struct Watch {
     last_interval_s: f64,
 }
 
-impl Watch {
+impl Ledger {
     /// An empty watch for a run of `periods` periods.
     pub fn new(rules: Rules, periods: u64) -> Self {
-        Watch {
+        Ledger {
             started: Instant::now(),
             events: Vec::new(),
             samples: Samples {
@@ -357,8 +357,8 @@ mod tests {
 
     const PERIOD_NS: u64 = 2_000_000;
 
-    fn watch() -> Watch {
-        Watch::new(
+    fn ledger() -> Ledger {
+        Ledger::new(
             Rules {
                 control_period_s: 0.1,
                 saturation_fault_s: 120.0,
@@ -401,7 +401,7 @@ mod tests {
     /// rows go on after the gap instead of stopping at it for the rest of the run.
     #[test]
     fn rows_go_on_after_states_the_supervisor_lost() {
-        let mut w = watch();
+        let mut w = ledger();
         for k in [0, 1, 2, 5, 6, 7, 8] {
             w.take_state(state(k, false, 100_000));
             w.take_command(command(k));
@@ -426,7 +426,7 @@ mod tests {
 
     #[test]
     fn a_late_command_enters_the_loop_histogram_at_its_true_latency() {
-        let mut w = watch();
+        let mut w = ledger();
         w.take_state(state(0, false, 0));
         w.take_state(state(1, true, 0));
         let mut s2 = state(2, false, 100_000);
@@ -441,7 +441,7 @@ mod tests {
 
     #[test]
     fn a_command_that_never_came_enters_at_its_hold_time() {
-        let mut w = watch();
+        let mut w = ledger();
         w.take_state(state(0, false, 0));
         w.take_state(state(1, true, 0));
         w.take_state(state(2, true, 0));
@@ -462,7 +462,7 @@ mod tests {
 
     #[test]
     fn a_restarted_plant_adds_to_the_miss_count_instead_of_restarting_it() {
-        let mut w = watch();
+        let mut w = ledger();
         let mut s = state(0, false, 0);
         for (k, misses) in [0u64, 1, 2].iter().enumerate() {
             s.sequence = k as u64;
@@ -480,7 +480,7 @@ mod tests {
 
     #[test]
     fn misses_in_a_row_escalate_once_per_run_of_misses() {
-        let mut w = watch();
+        let mut w = ledger();
         let held = [
             false, true, true, false, true, true, true, true, true, false, true,
         ];
@@ -500,7 +500,7 @@ mod tests {
 
     #[test]
     fn misses_still_open_at_the_end_are_held_to_the_end() {
-        let mut w = watch();
+        let mut w = ledger();
         for k in 0..3 {
             w.take_state(state(k, k > 0, 0));
         }
@@ -511,7 +511,7 @@ mod tests {
 
     #[test]
     fn a_first_command_that_never_came_still_gives_a_row_with_unknown_errors() {
-        let mut w = watch();
+        let mut w = ledger();
         for k in 0..3 {
             w.take_state(state(k, k == 1, 50_000));
         }

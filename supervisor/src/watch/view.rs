@@ -202,7 +202,7 @@ fn extent(v: impl Iterator<Item = f64>) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::live::state::RunFacts;
+    use crate::watch::state::RunFacts;
     use ipc_types::{RudderCommand, ShipState};
 
     #[test]
