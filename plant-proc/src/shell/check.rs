@@ -5,7 +5,7 @@ use plant_proc::{MmgModel, Ship};
 
 /// Prints the ship's straight-running revolutions; the exit code says whether the
 /// file is valid.
-pub fn check(
+pub(crate) fn check(
     path: &std::path::Path,
     variant: Option<&str>,
     speed: Option<f64>,

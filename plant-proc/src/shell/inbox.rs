@@ -12,7 +12,7 @@ use rt_shell::{monotonic_ns, TimingArgs};
 
 /// A plant's ends of the loop's services: it publishes the state and takes the
 /// commands and the supervisor's requests.
-pub struct Links {
+pub(crate) struct Links {
     /// The state it publishes.
     pub state_tx: Sender<ShipState>,
     /// The controller's commands.
@@ -23,7 +23,7 @@ pub struct Links {
 
 impl Links {
     /// Opens them on node `n`.
-    pub fn open(n: &IpcNode) -> Result<Links, IpcError> {
+    pub(crate) fn open(n: &IpcNode) -> Result<Links, IpcError> {
         Ok(Links {
             state_tx: Sender::open(n, service::SHIP_STATE)?,
             command_rx: Receiver::open(n, service::RUDDER_COMMAND)?,
@@ -35,7 +35,7 @@ impl Links {
 /// What a plant (simulated or the bridge) keeps from period to period: the
 /// command in force, misses, latencies and the supervisor's orders.
 #[derive(Debug, Default)]
-pub struct Book {
+pub(crate) struct Book {
     /// The commanded rudder in force (rad): the last command that arrived.
     pub order_rad: f64,
     /// Commands that had not arrived by their deadline so far.
@@ -63,7 +63,7 @@ pub struct Book {
 impl Book {
     /// Starts with `order_rad` in force, `safe` (a safe state from before a
     /// restart) and the plant's own command age limit.
-    pub fn new(order_rad: f64, safe: Option<f64>, age: CommandAgeLimit) -> Book {
+    pub(crate) fn new(order_rad: f64, safe: Option<f64>, age: CommandAgeLimit) -> Book {
         Book {
             order_rad,
             safe,
@@ -73,12 +73,12 @@ impl Book {
     }
 
     /// The rudder to apply or order: the safe one once ordered.
-    pub fn rudder_rad(&self) -> f64 {
+    pub(crate) fn rudder_rad(&self) -> f64 {
         self.safe.unwrap_or(self.order_rad)
     }
 
     /// Writes the period's bookkeeping into state sample `s`.
-    pub fn stamp(&self, s: &mut ShipState, inbox: &mut Inbox) {
+    pub(crate) fn stamp(&self, s: &mut ShipState, inbox: &mut Inbox) {
         if self.held {
             s.flags |= state_flags::COMMAND_HELD;
         }
@@ -101,7 +101,7 @@ impl Book {
     }
 
     /// Takes the supervisor's requests.
-    pub fn requests(&mut self, rx: &Receiver<SupervisorRequest>) {
+    pub(crate) fn requests(&mut self, rx: &Receiver<SupervisorRequest>) {
         rx.drain(|r| match r.request {
             request::STOP => self.stop = true,
             request::SAFE_MIDSHIPS => self.safe = Some(0.0),
@@ -112,7 +112,7 @@ impl Book {
     }
 
     /// At the tick: command k if it came, otherwise a miss and the old one held.
-    pub fn settle(&mut self, inbox: &mut Inbox) {
+    pub(crate) fn settle(&mut self, inbox: &mut Inbox) {
         match inbox.pending.take() {
             Some((c, at)) => {
                 self.order_rad = c.command_rad;
@@ -143,7 +143,7 @@ impl Book {
     }
 
     /// The process's exit code at the end of the loop.
-    pub fn exit_code(&self) -> i32 {
+    pub(crate) fn exit_code(&self) -> i32 {
         if self.stop {
             exit_code::STOPPED
         } else {
@@ -154,7 +154,7 @@ impl Book {
 
 /// The commands the plant has received for the current period.
 #[derive(Default)]
-pub struct Inbox {
+pub(crate) struct Inbox {
     /// Command k and its arrival (ns).
     pub pending: Option<(RudderCommand, u64)>,
     /// A command for an earlier state that came after its deadline: its sequence
@@ -176,7 +176,7 @@ pub struct Inbox {
 impl Inbox {
     /// An inbox whose first state had `resumed_stamp_ns` when a plant before a
     /// restart published it.
-    pub fn resuming(resumed_stamp_ns: Option<u64>) -> Inbox {
+    pub(crate) fn resuming(resumed_stamp_ns: Option<u64>) -> Inbox {
         Inbox {
             published: Published::resuming(resumed_stamp_ns),
             ..Inbox::default()
@@ -184,7 +184,7 @@ impl Inbox {
     }
 
     /// State `s` is published: commands now answer it.
-    pub fn published(&mut self, s: &ShipState) {
+    pub(crate) fn published(&mut self, s: &ShipState) {
         self.published.publish(s.sequence, s.publish_stamp_ns);
     }
 
@@ -208,7 +208,7 @@ impl Inbox {
 
     /// Waits on the command's event until the next tick, so its arrival is stamped
     /// when it arrives; the tick itself is kept by the absolute sleep after.
-    pub fn wait_until(
+    pub(crate) fn wait_until(
         &mut self,
         rx: &Receiver<RudderCommand>,
         k: u64,
@@ -227,7 +227,7 @@ impl Inbox {
 
     /// Waits for command k however long it takes, up to the peer timeout;
     /// `waiting` keeps the heartbeat and says whether to give up.
-    pub fn wait_lockstep(
+    pub(crate) fn wait_lockstep(
         &mut self,
         rx: &Receiver<RudderCommand>,
         k: u64,

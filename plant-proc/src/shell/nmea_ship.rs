@@ -18,7 +18,7 @@ use sensor_bridge::sensors::Sensors;
 
 /// `plant-proc nmea-ship` arguments.
 #[derive(Debug, Clone, clap::Args)]
-pub struct NmeaShipArgs {
+pub(crate) struct NmeaShipArgs {
     /// Configuration (TOML: `plant`, `sensors`, `serve`, `duration_s`).
     #[arg(long)]
     pub config: PathBuf,
@@ -142,7 +142,7 @@ impl Port {
 }
 
 /// Runs the ship; the exit code.
-pub fn main(args: &NmeaShipArgs) -> i32 {
+pub(crate) fn main(args: &NmeaShipArgs) -> i32 {
     let cfg: NmeaShipConfig = match helm_config::read_toml(&args.config) {
         Ok(c) => c,
         Err(e) => {

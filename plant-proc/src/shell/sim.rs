@@ -12,13 +12,13 @@ use rt_shell::{
     monotonic_ns, sleep_until_ns, CommonArgs, Schedule, ShellSpec, StartupError, TimingArgs,
 };
 
-pub const SPEC: ShellSpec = ShellSpec {
+pub(crate) const SPEC: ShellSpec = ShellSpec {
     program: "plant-proc",
     node: "plant",
     heartbeat_id: process_id::PLANT,
 };
 
-pub fn run(common: &CommonArgs, timing: &TimingArgs) -> Result<i32, StartupError> {
+pub(crate) fn run(common: &CommonArgs, timing: &TimingArgs) -> Result<i32, StartupError> {
     let shell = rt_shell::start(
         &SPEC,
         common,

@@ -8,28 +8,28 @@ use plant_proc::Environment;
 use scenario::closed_loop;
 use scenario::Scenario;
 
-pub fn scenario_path(name: &str) -> PathBuf {
+pub(crate) fn scenario_path(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../scenarios")
         .join(name)
 }
 
-pub fn load(name: &str, overrides: &[&str]) -> Scenario {
+pub(crate) fn load(name: &str, overrides: &[&str]) -> Scenario {
     let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
     Scenario::load_with(&scenario_path(name), &o).unwrap_or_else(|e| panic!("{e}"))
 }
 
-pub fn env(s: &Scenario) -> Environment {
+pub(crate) fn env(s: &Scenario) -> Environment {
     Environment::new(&s.file.environment, &s.ship, &s.path).unwrap_or_else(|e| panic!("{e}"))
 }
 
-pub fn run(s: &Scenario, kind: ControllerKind) -> Vec<scenario::Row> {
+pub(crate) fn run(s: &Scenario, kind: ControllerKind) -> Vec<scenario::Row> {
     closed_loop::simulate(s, kind, env(s), |_| {}).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// A straight leg north in calm water with a 1 m/s current setting east, across
 /// it; the ship starts on the leg.
-pub const CROSS_CURRENT: &[&str] = &[
+pub(crate) const CROSS_CURRENT: &[&str] = &[
     "environment = { current = { speed_mps = 1.0, direction_to_deg = 90.0 } }",
     "guidance.waypoints_m = [[0.0, 0.0], [30000.0, 0.0]]",
     "initial.x_m = 0.0",
@@ -39,7 +39,7 @@ pub const CROSS_CURRENT: &[&str] = &[
     "duration_s = 2000.0",
 ];
 
-pub fn mean_abs_e_y_after(rows: &[scenario::Row], t_s: f64) -> f64 {
+pub(crate) fn mean_abs_e_y_after(rows: &[scenario::Row], t_s: f64) -> f64 {
     let tail: Vec<f64> = rows
         .iter()
         .filter(|r| r.t_s >= t_s)
@@ -51,7 +51,7 @@ pub fn mean_abs_e_y_after(rows: &[scenario::Row], t_s: f64) -> f64 {
 /// Steps `kind`'s controller on a drifting ship and checks, every step, that the
 /// state a restarted controller process rebuilds from the last state sample and
 /// the command that answered it is the controller's own, bit for bit.
-pub fn assert_rebuilt_state_is_the_controllers(s: &Scenario, kind: ControllerKind) {
+pub(crate) fn assert_rebuilt_state_is_the_controllers(s: &Scenario, kind: ControllerKind) {
     use control_proc::process::{command_sample, input_from, ControllerProcessConfig};
     let cfg = s.controller_config(kind, 0);
     let mut ctl = cfg.build().unwrap();

@@ -12,7 +12,7 @@ use studies::campaign::{self, draw::CampaignFile, output, summary, Plan, RunRow}
 /// `supervisor campaign ...`.
 #[derive(Args)]
 #[command(args_conflicts_with_subcommands = true)]
-pub struct CampaignArgs {
+pub(crate) struct CampaignArgs {
     /// `merge DIR... --out DIR` joins shards.
     #[command(subcommand)]
     pub merge: Option<CampaignCommand>,
@@ -48,7 +48,7 @@ pub struct CampaignArgs {
 
 /// Subcommands of `campaign`.
 #[derive(Subcommand)]
-pub enum CampaignCommand {
+pub(crate) enum CampaignCommand {
     /// Join the shards in DIR... into one campaign in --out.
     Merge {
         /// Shard folders, each with its runs.csv and campaign.json.
@@ -115,7 +115,7 @@ fn controllers(names: &[String]) -> anyhow::Result<Vec<ControllerKind>> {
 }
 
 /// Runs `supervisor campaign`.
-pub fn campaign_cmd(a: &CampaignArgs) -> anyhow::Result<()> {
+pub(crate) fn campaign_cmd(a: &CampaignArgs) -> anyhow::Result<()> {
     if let Some(CampaignCommand::Merge {
         dirs,
         out,

@@ -11,7 +11,7 @@ use super::found;
 
 /// Its arguments.
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Scenario whose observer gains and control period to use.
     #[arg(long, default_value = "scenarios/paper.toml")]
     scenario: PathBuf,
@@ -25,7 +25,7 @@ pub struct Args {
 
 impl Args {
     /// Prints the table, and draws the figure when asked.
-    pub fn run(&self) -> anyhow::Result<()> {
+    pub(crate) fn run(&self) -> anyhow::Result<()> {
         let scn = Scenario::load(&found(&self.scenario)?)?;
         let rows = convergence::settling_table(
             scn.file.observer,

@@ -7,7 +7,7 @@ use super::ShipArgs;
 
 /// Its arguments.
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     #[command(flatten)]
     ship: ShipArgs,
     /// Print JSON.
@@ -17,7 +17,7 @@ pub struct Args {
 
 impl Args {
     /// Fits and prints.
-    pub fn run(&self) -> anyhow::Result<()> {
+    pub(crate) fn run(&self) -> anyhow::Result<()> {
         let (ship, setup) = self.ship.load()?;
         let fit = nomoto::identify(&ship, &setup)?;
         if self.json {

@@ -12,7 +12,7 @@ use super::{create_parent, ShipArgs};
 
 /// Which manoeuvre.
 #[derive(Clone, Copy, ValueEnum)]
-pub enum Kind {
+pub(crate) enum Kind {
     /// A turning circle.
     Turning,
     /// A zig-zag.
@@ -21,7 +21,7 @@ pub enum Kind {
 
 /// Its arguments.
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     #[command(flatten)]
     ship: ShipArgs,
     /// Which manoeuvre.
@@ -70,7 +70,7 @@ impl Args {
 
 impl Args {
     /// Sails it and prints the table; writes the CSV and the figure when asked.
-    pub fn run(&self) -> anyhow::Result<()> {
+    pub(crate) fn run(&self) -> anyhow::Result<()> {
         let m = self;
         let rudder_deg = m.rudder_deg;
         anyhow::ensure!(

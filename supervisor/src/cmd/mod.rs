@@ -3,16 +3,16 @@
 //! (`supervisor::run`, `supervisor::live`); the others are offline and call the
 //! studies.
 
-pub mod campaign;
-pub mod ftdo_convergence;
-pub mod identify_nomoto;
-pub mod manoeuvre;
-pub mod plot;
-pub mod run;
-pub mod scenario;
-pub mod sensitivity;
-pub mod simulate;
-pub mod validate;
+pub(crate) mod campaign;
+pub(crate) mod ftdo_convergence;
+pub(crate) mod identify_nomoto;
+pub(crate) mod manoeuvre;
+pub(crate) mod plot;
+pub(crate) mod run;
+pub(crate) mod scenario;
+pub(crate) mod sensitivity;
+pub(crate) mod simulate;
+pub(crate) mod validate;
 
 mod ship;
 
@@ -20,16 +20,16 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 
-pub use ship::ShipArgs;
+pub(crate) use ship::ShipArgs;
 
 /// A file named on the command line, found wherever the program is started
 /// (`helm_config::shipped`: as given, `$HELMSMAN_HOME`, the checkout, built in).
-pub fn found(path: &Path) -> anyhow::Result<PathBuf> {
+pub(crate) fn found(path: &Path) -> anyhow::Result<PathBuf> {
     Ok(helm_config::shipped::locate(path)?)
 }
 
 /// Creates the folder `path` will be written into.
-pub fn create_parent(path: &Path) -> anyhow::Result<()> {
+pub(crate) fn create_parent(path: &Path) -> anyhow::Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }

@@ -10,7 +10,7 @@ use scenario::{Row, Scenario};
 
 /// Its arguments.
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// `trajectory.csv` files from `run` or `simulate`.
     #[arg(required = true)]
     files: Vec<PathBuf>,
@@ -27,7 +27,7 @@ pub struct Args {
 
 impl Args {
     /// Draws the figures.
-    pub fn run(&self) -> anyhow::Result<()> {
+    pub(crate) fn run(&self) -> anyhow::Result<()> {
         let scenario = self.scenario.as_deref().map(super::found).transpose()?;
         plot_cmd(&self.files, &self.labels, scenario.as_deref(), &self.out)
     }
@@ -68,7 +68,7 @@ fn plot_cmd(
 }
 
 /// The figures of `runs` in `out`, over the scenario's waypoints when there is one.
-pub fn draw(
+pub(crate) fn draw(
     out: &Path,
     runs: &[(String, Vec<Row>)],
     scenario: Option<&Scenario>,

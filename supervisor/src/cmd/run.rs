@@ -6,7 +6,7 @@ use std::io::Write;
 use scenario::Scenario;
 
 /// The loop; the exit code says why it stopped (docs/faults.md, "Exit codes").
-pub fn run(mut opts: supervisor::run::RunOptions) -> anyhow::Result<()> {
+pub(crate) fn run(mut opts: supervisor::run::RunOptions) -> anyhow::Result<()> {
     opts.scenario = super::found(&opts.scenario)?;
     opts.status = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
         supervisor::run::options::StatusStyle::Live

@@ -12,7 +12,7 @@ use scenario::reference::SHIPPED_SCENARIOS as REFERENCE_SCENARIOS;
 
 /// What `supervisor scenario` does.
 #[derive(Subcommand)]
-pub enum ScenarioCmd {
+pub(crate) enum ScenarioCmd {
     /// Load and check a scenario and its ship, start nothing, and say what it is.
     Check {
         /// Scenario file (or a shipped name such as `sharp-turns`).
@@ -39,7 +39,7 @@ pub enum ScenarioCmd {
 }
 
 /// Runs one `scenario` subcommand.
-pub fn scenario_cmd(cmd: &ScenarioCmd) -> anyhow::Result<()> {
+pub(crate) fn scenario_cmd(cmd: &ScenarioCmd) -> anyhow::Result<()> {
     match cmd {
         ScenarioCmd::Check { file, overrides } => {
             let path = shipped::locate(file)?;
@@ -52,7 +52,7 @@ pub fn scenario_cmd(cmd: &ScenarioCmd) -> anyhow::Result<()> {
 }
 
 /// The checks, and a summary of what the scenario is.
-pub fn check(path: &Path, overrides: &[String]) -> anyhow::Result<String> {
+pub(crate) fn check(path: &Path, overrides: &[String]) -> anyhow::Result<String> {
     let s = Scenario::load_with(path, overrides)?;
     s.check_for_run()?;
     for n in &s.notices {

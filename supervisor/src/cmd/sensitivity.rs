@@ -8,7 +8,7 @@ use super::{found, ShipArgs};
 
 /// Its arguments.
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     #[command(flatten)]
     ship: ShipArgs,
     /// Study definition: variants as lists of overrides.
@@ -21,7 +21,7 @@ pub struct Args {
 
 impl Args {
     /// Runs every variant and prints the table.
-    pub fn run(&self) -> anyhow::Result<()> {
+    pub(crate) fn run(&self) -> anyhow::Result<()> {
         let study_def = sensitivity::Study::load(&found(&self.study)?)?;
         // The base ship, loaded once so that a bad --set or --speed-mps fails before
         // the first variant, naming the command line's value.

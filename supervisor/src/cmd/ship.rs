@@ -9,7 +9,7 @@ use super::found;
 
 /// Options shared by every command that loads a ship.
 #[derive(clap::Args, Clone)]
-pub struct ShipArgs {
+pub(crate) struct ShipArgs {
     /// Ship description (TOML).
     #[arg(long, default_value = "scenarios/ships/kvlcc2.toml")]
     pub ship: PathBuf,
@@ -29,7 +29,7 @@ pub struct ShipArgs {
 
 impl ShipArgs {
     /// The ship and the standard manoeuvres' setup, checked.
-    pub fn load(&self) -> anyhow::Result<(Ship, ManoeuvreSetup)> {
+    pub(crate) fn load(&self) -> anyhow::Result<(Ship, ManoeuvreSetup)> {
         anyhow::ensure!(
             self.step_s.is_finite() && self.step_s > 0.0 && self.step_s <= 5.0,
             "--step-s {}: expected a step in (0, 5] s",

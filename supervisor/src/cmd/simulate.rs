@@ -12,7 +12,7 @@ use super::found;
 
 /// Which controller(s) `simulate` runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum ControllerChoice {
+pub(crate) enum ControllerChoice {
     /// Plain SMC.
     Smc,
     /// AF-SMC.
@@ -42,7 +42,7 @@ impl ControllerChoice {
 
 /// Its arguments.
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     /// Scenario file.
     #[arg(long, default_value = "scenarios/paper-retuned.toml")]
     scenario: PathBuf,
@@ -59,7 +59,7 @@ pub struct Args {
 
 impl Args {
     /// Sails every controller asked for; prints the metrics and the path errors.
-    pub fn run(&self) -> anyhow::Result<()> {
+    pub(crate) fn run(&self) -> anyhow::Result<()> {
         let scn = Scenario::load_with(&found(&self.scenario)?, &self.overrides)?;
         for n in &scn.notices {
             eprintln!("supervisor: notice: {n}");

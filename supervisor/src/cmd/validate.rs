@@ -9,7 +9,7 @@ use super::{found, ShipArgs};
 
 /// Its arguments.
 #[derive(clap::Args)]
-pub struct Args {
+pub(crate) struct Args {
     #[command(flatten)]
     ship: ShipArgs,
     /// Reference results.
@@ -25,7 +25,7 @@ pub struct Args {
 
 impl Args {
     /// Compares and prints.
-    pub fn run(&self) -> anyhow::Result<()> {
+    pub(crate) fn run(&self) -> anyhow::Result<()> {
         let (ship, setup) = self.ship.load()?;
         let reference = validation::Reference::load(&found(&self.reference)?)?;
         let rows = validation::compare(&ship, &setup, &reference)?;

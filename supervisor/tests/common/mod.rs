@@ -10,11 +10,11 @@ use control_proc::ControllerKind;
 use plant_proc::Environment;
 use scenario::Scenario;
 
-pub fn root() -> PathBuf {
+pub(crate) fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
-pub fn supervisor() -> Command {
+pub(crate) fn supervisor() -> Command {
     let exe = Path::new(env!("CARGO_BIN_EXE_supervisor"));
     for b in ["plant-proc", "control-proc", "observer-proc"] {
         let p = exe.parent().unwrap().join(b);
@@ -29,19 +29,19 @@ pub fn supervisor() -> Command {
     c
 }
 
-pub fn temp_dir(tag: &str) -> PathBuf {
+pub(crate) fn temp_dir(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("helmsman-test-{}-{tag}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
 }
 
-pub fn prefix(tag: &str) -> String {
+pub(crate) fn prefix(tag: &str) -> String {
     format!("hmt{}{tag}", std::process::id())
 }
 
 /// Waits for `child` at most `limit`, killing it (and failing) past that.
-pub fn watchdog(mut child: Child, limit: Duration) -> Output {
+pub(crate) fn watchdog(mut child: Child, limit: Duration) -> Output {
     let t = Instant::now();
     loop {
         if let Some(_status) = child.try_wait().unwrap() {
@@ -60,7 +60,7 @@ pub fn watchdog(mut child: Child, limit: Duration) -> Output {
 }
 
 /// Starts `supervisor run` with `args`, writing into `out` under `prefix`.
-pub fn start_run(args: &[&str], out: &Path, prefix: &str) -> Child {
+pub(crate) fn start_run(args: &[&str], out: &Path, prefix: &str) -> Child {
     let bin_dir = Path::new(env!("CARGO_BIN_EXE_supervisor"))
         .parent()
         .unwrap()
@@ -82,7 +82,7 @@ pub fn start_run(args: &[&str], out: &Path, prefix: &str) -> Child {
 }
 
 /// Waits for `child` under the watchdog and requires a successful exit.
-pub fn finish_ok(child: Child, limit: Duration) -> Output {
+pub(crate) fn finish_ok(child: Child, limit: Duration) -> Output {
     let o = watchdog(child, limit);
     assert!(
         o.status.success(),
@@ -93,7 +93,7 @@ pub fn finish_ok(child: Child, limit: Duration) -> Output {
 }
 
 /// The retuned scenario run offline for `duration_s`, through the same library code.
-pub fn offline_rows(duration_s: f64) -> Vec<scenario::Row> {
+pub(crate) fn offline_rows(duration_s: f64) -> Vec<scenario::Row> {
     let scn = Scenario::load_with(
         &root().join("scenarios/paper-retuned.toml"),
         &[format!("duration_s = {duration_s:?}")],
@@ -103,12 +103,12 @@ pub fn offline_rows(duration_s: f64) -> Vec<scenario::Row> {
     scenario::closed_loop::simulate(&scn, ControllerKind::AfsmcFtdo, env, |_| {}).unwrap()
 }
 
-pub fn summary(out: &Path) -> serde_json::Value {
+pub(crate) fn summary(out: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
 }
 
 /// The names of `prefix`'s files in `/dev/shm`.
-pub fn shm_files(prefix: &str) -> Vec<String> {
+pub(crate) fn shm_files(prefix: &str) -> Vec<String> {
     rt_shell::ipc::shm_files(prefix)
         .iter()
         .filter_map(|p| Some(p.file_name()?.to_string_lossy().into_owned()))
@@ -116,7 +116,7 @@ pub fn shm_files(prefix: &str) -> Vec<String> {
 }
 
 /// Every live process: its pid and its command-line arguments.
-pub fn processes() -> Vec<(i32, Vec<String>)> {
+pub(crate) fn processes() -> Vec<(i32, Vec<String>)> {
     let Ok(dir) = std::fs::read_dir("/proc") else {
         return Vec::new();
     };
@@ -136,7 +136,7 @@ pub fn processes() -> Vec<(i32, Vec<String>)> {
 
 /// The loop processes of the run writing into `out`: their `--config` lies in
 /// `out/config/`.
-pub fn processes_of_run(out: &Path) -> Vec<(i32, Vec<String>)> {
+pub(crate) fn processes_of_run(out: &Path) -> Vec<(i32, Vec<String>)> {
     let needle = format!("{}/config/", out.display());
     processes()
         .into_iter()
@@ -146,7 +146,7 @@ pub fn processes_of_run(out: &Path) -> Vec<(i32, Vec<String>)> {
 
 /// The pid of the process whose program ends with `binary` and that was given
 /// `arg` as a whole argument (a prefix: one test's may begin another's).
-pub fn pid_with_arg(binary: &str, arg: &str) -> Option<i32> {
+pub(crate) fn pid_with_arg(binary: &str, arg: &str) -> Option<i32> {
     processes().into_iter().find_map(|(pid, args)| {
         let is_binary = args.first().is_some_and(|a| a.ends_with(binary));
         (is_binary && args.iter().skip(1).any(|a| a == arg)).then_some(pid)
@@ -155,7 +155,7 @@ pub fn pid_with_arg(binary: &str, arg: &str) -> Option<i32> {
 
 /// The pid of this run's `binary` (the process given `prefix` as an argument)
 /// once it runs, waiting for it at most 20 s.
-pub fn pid_when_running(binary: &str, prefix: &str) -> i32 {
+pub(crate) fn pid_when_running(binary: &str, prefix: &str) -> i32 {
     let t = Instant::now();
     loop {
         if let Some(pid) = pid_with_arg(binary, prefix) {
@@ -171,7 +171,7 @@ pub fn pid_when_running(binary: &str, prefix: &str) -> i32 {
 
 /// The recorded NMEA log `name` (`HELMSMAN_NMEA_DIR`, or `../shared/data/nmea`
 /// beside the project), or `None` after saying plainly that `what` is not tested.
-pub fn nmea_log(name: &str, what: &str) -> Option<PathBuf> {
+pub(crate) fn nmea_log(name: &str, what: &str) -> Option<PathBuf> {
     let dir = std::env::var_os("HELMSMAN_NMEA_DIR")
         .map(PathBuf::from)
         .unwrap_or_else(|| root().join("../shared/data/nmea"));

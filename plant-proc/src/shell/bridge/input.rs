@@ -21,13 +21,13 @@ const POLL: Duration = Duration::from_millis(200);
 const RECONNECT: Duration = Duration::from_secs(1);
 
 /// A fix and its bridge time (s since the epoch).
-pub type Stamped = (f64, Fix);
+pub(super) type Stamped = (f64, Fix);
 
 /// Line counts, shared with whoever reports them. Only the input thread writes,
 /// and the loop reads them once it has ended (the monitor once a second), so the
 /// lock is never on the loop's path.
 #[derive(Debug, Default)]
-pub struct SharedCounts {
+pub(super) struct SharedCounts {
     lines: Mutex<LineCounts>,
     dropped: AtomicU64,
     foreign: AtomicU64,
@@ -44,23 +44,23 @@ impl SharedCounts {
     }
 
     /// Fixes dropped because the loop did not take them in time.
-    pub fn dropped(&self) -> u64 {
+    pub(super) fn dropped(&self) -> u64 {
         self.dropped.load(Ordering::Relaxed)
     }
 
     /// Datagrams dropped because their sender is not in `allowed_senders`.
-    pub fn foreign(&self) -> u64 {
+    pub(super) fn foreign(&self) -> u64 {
         self.foreign.load(Ordering::Relaxed)
     }
 
     /// The counts so far.
-    pub fn snapshot(&self) -> LineCounts {
+    pub(super) fn snapshot(&self) -> LineCounts {
         *self.lines()
     }
 }
 
 /// The running input.
-pub struct InputThread {
+pub(super) struct InputThread {
     /// Set to stop the thread.
     pub stop: Arc<AtomicBool>,
     /// Its counts.
@@ -70,7 +70,7 @@ pub struct InputThread {
 }
 
 /// Starts reading `cfg.input`; bridge time 0 is `epoch_ns`.
-pub fn start(
+pub(super) fn start(
     cfg: &BridgeConfig,
     epoch_ns: u64,
     tx: rtrb::Producer<Stamped>,

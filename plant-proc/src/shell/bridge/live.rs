@@ -24,7 +24,7 @@ const INPUT_RING: usize = 4096;
 const ORDER_RING: usize = 256;
 
 /// Runs the bridge as the plant of a loop.
-pub fn run(common: &CommonArgs, timing: &TimingArgs) -> Result<i32, StartupError> {
+pub(crate) fn run(common: &CommonArgs, timing: &TimingArgs) -> Result<i32, StartupError> {
     if timing.schedule == Schedule::Lockstep {
         eprintln!("plant-proc bridge: a real ship does not wait for its commands: use the event or time schedule");
         return Ok(exit_code::CONFIG);

@@ -14,12 +14,12 @@ use std::path::PathBuf;
 use ipc_types::exit_code;
 use sensor_bridge::{BridgeConfig, Input, LogFormat, Speed};
 
-pub use live::run;
+pub(crate) use live::run;
 
 /// A log to replay, open: a regular file (a folder, a FIFO or a device such as
 /// `/dev/zero` is not a recorded log). It is read as a stream, so its size does
 /// not bound the memory.
-pub fn open_replay(path: &std::path::Path) -> std::io::Result<std::fs::File> {
+pub(crate) fn open_replay(path: &std::path::Path) -> std::io::Result<std::fs::File> {
     let meta = std::fs::metadata(path)?;
     if !meta.is_file() {
         return Err(std::io::Error::other(
@@ -31,7 +31,7 @@ pub fn open_replay(path: &std::path::Path) -> std::io::Result<std::fs::File> {
 
 /// Feeds `file` to `reader` a buffer at a time; `each` runs after every buffer
 /// (to take the events it made ready) and may stop the reading by returning false.
-pub fn stream_log(
+pub(crate) fn stream_log(
     mut file: impl std::io::Read,
     reader: &mut sensor_bridge::replay::LogReader,
     mut each: impl FnMut(&mut sensor_bridge::replay::LogReader) -> bool,
@@ -56,7 +56,7 @@ pub fn stream_log(
 
 /// Input format, as `--format` takes it.
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
-pub enum FormatArg {
+pub(crate) enum FormatArg {
     /// NMEA 0183 sentences.
     Nmea0183,
     /// canboat PLAIN/FAST NMEA 2000 lines.
@@ -65,7 +65,7 @@ pub enum FormatArg {
 
 /// `plant-proc bridge` arguments.
 #[derive(Debug, Clone, clap::Args)]
-pub struct BridgeArgs {
+pub(crate) struct BridgeArgs {
     /// Replay this recorded log (instead of the settings' input).
     #[arg(long, value_name = "FILE")]
     pub replay: Option<PathBuf>,
@@ -95,7 +95,7 @@ pub struct BridgeArgs {
 }
 
 /// Runs the subcommand; the exit code.
-pub fn main(args: &BridgeArgs) -> i32 {
+pub(crate) fn main(args: &BridgeArgs) -> i32 {
     let mut cfg = match &args.settings {
         Some(p) => match BridgeConfig::load(p) {
             Ok(c) => c,

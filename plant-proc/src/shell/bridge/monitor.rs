@@ -18,7 +18,7 @@ use super::input;
 const RING: usize = 4096;
 
 /// Runs until `duration_s` (or forever); the exit code.
-pub fn monitor(
+pub(super) fn monitor(
     cfg: &BridgeConfig,
     out: Option<&Path>,
     period_s: f64,

@@ -17,7 +17,7 @@ struct Written {
 }
 
 /// Replays `log` into `out`; prints what was read.
-pub fn dump(cfg: &BridgeConfig, log: &Path, out: &Path, period_s: f64) -> i32 {
+pub(super) fn dump(cfg: &BridgeConfig, log: &Path, out: &Path, period_s: f64) -> i32 {
     let file = match super::open_replay(log) {
         Ok(f) => f,
         Err(e) => {

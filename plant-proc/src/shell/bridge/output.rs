@@ -14,10 +14,10 @@ use sensor_bridge::order::sentences;
 use sensor_bridge::{BridgeConfig, Output};
 
 /// How often the thread looks for a new order.
-pub const POLL: Duration = Duration::from_micros(500);
+pub(super) const POLL: Duration = Duration::from_micros(500);
 
 /// The running order output.
-pub struct OutputThread {
+pub(super) struct OutputThread {
     /// Set to stop the thread (after it has sent what is queued).
     pub stop: Arc<AtomicBool>,
     /// Orders sent.
@@ -55,7 +55,7 @@ impl Link {
 }
 
 /// Starts the output, or `None` when orders go nowhere.
-pub fn start(
+pub(super) fn start(
     cfg: &BridgeConfig,
     mut rx: rtrb::Consumer<f64>,
 ) -> std::io::Result<Option<OutputThread>> {
