@@ -58,51 +58,85 @@ fn run(args: &rt_shell::ProcessArgs) -> Result<i32, StartupError> {
         heartbeats: beat_tx,
         realtime: _realtime,
     } = shell;
-    Ok(control_loop(
-        &cfg,
-        &mut ctl,
-        &links,
-        &n,
-        &beat_tx,
-        &args.timing,
-    ))
+    let mut l = Loop {
+        cfg: &cfg,
+        links: &links,
+        node: &n,
+        beat_tx: &beat_tx,
+        timing: &args.timing,
+        delta_hat: cfg.initial_delta_hat,
+        estimate_seq: None,
+        latest: None,
+        refused_states: 0,
+        lateness: 0,
+        stop: false,
+        next: cfg.start_sequence,
+        tick: 0,
+    };
+    Ok(l.run(&mut ctl))
 }
 
-/// Answers state k with command k until the run's last period.
-fn control_loop(
-    cfg: &ControllerProcessConfig,
-    ctl: &mut Controller,
-    links: &Links,
-    n: &rt_shell::ipc::IpcNode,
-    beat_tx: &Heartbeats,
-    timing: &TimingArgs,
-) -> i32 {
-    let Links {
-        state_rx,
-        est_rx,
-        cmd_tx,
-        req_rx,
-    } = links;
-    let timeout_ns = timing.peer_timeout_ms * 1_000_000;
-    let mut delta_hat = cfg.initial_delta_hat;
-    let mut estimate_seq: Option<u64> = None;
-    let mut latest: Option<(ShipState, u64)> = None;
-    let mut refused_states = 0u64;
-    let mut lateness = 0u64;
-    let mut stop = false;
-    // The next state sequence to answer: the loop follows the plant's sequence, so
-    // a state skipped after a late wake-up does not leave the count behind.
-    let mut next = cfg.start_sequence;
-    let mut tick = 0u64;
-    while next < cfg.periods {
-        let since = monotonic_ns();
-        let state = loop {
-            if timing.schedule == Schedule::Time {
-                lateness =
-                    sleep_until_ns(timing.epoch_ns + tick * timing.period_ns + timing.offset_ns);
-                tick += 1;
+/// The controller's loop and what it keeps from period to period.
+struct Loop<'a> {
+    cfg: &'a ControllerProcessConfig,
+    links: &'a Links,
+    node: &'a rt_shell::ipc::IpcNode,
+    beat_tx: &'a Heartbeats,
+    timing: &'a TimingArgs,
+    /// The observer's estimate in force, and the command it answered.
+    delta_hat: f64,
+    estimate_seq: Option<u64>,
+    /// The last state taken in, and when.
+    latest: Option<(ShipState, u64)>,
+    /// States refused as out of order so far.
+    refused_states: u64,
+    /// Wake-up lateness of the last tick (time schedule), ns.
+    lateness: u64,
+    /// The supervisor asked to stop.
+    stop: bool,
+    /// The next state sequence to answer: the loop follows the plant's sequence,
+    /// so a state skipped after a late wake-up does not leave the count behind.
+    next: u64,
+    /// Ticks of the time schedule so far.
+    tick: u64,
+}
+
+impl Loop<'_> {
+    /// Answers state k with command k until the run's last period.
+    fn run(&mut self, ctl: &mut Controller) -> i32 {
+        while self.next < self.cfg.periods {
+            let Some((state, received_ns)) = self.next_state() else {
+                return if self.stop || termination_requested(self.node) {
+                    exit_code::STOPPED
+                } else {
+                    exit_code::PEER_LOST
+                };
+            };
+            if state.sequence >= self.cfg.periods {
+                break;
             }
-            state_rx.drain(|s| {
+            if let Err(code) = self.estimate_for(&state) {
+                return code;
+            }
+            self.answer(ctl, &state, received_ns);
+        }
+        exit_code::OK
+    }
+
+    /// The newest state in order at or after `next`, and when it came; `None`
+    /// once a stop was asked for or the plant fell silent past the peer timeout.
+    fn next_state(&mut self) -> Option<(ShipState, u64)> {
+        let timing = self.timing;
+        let since = monotonic_ns();
+        loop {
+            if timing.schedule == Schedule::Time {
+                self.lateness = sleep_until_ns(
+                    timing.epoch_ns + self.tick * timing.period_ns + timing.offset_ns,
+                );
+                self.tick += 1;
+            }
+            let (latest, refused) = (&mut self.latest, &mut self.refused_states);
+            self.links.state_rx.drain(|s| {
                 let now = monotonic_ns();
                 // The last state taken in is the one to check the next against.
                 let last = latest.map(|(l, _)| LastSeen {
@@ -110,79 +144,94 @@ fn control_loop(
                     stamp_ns: l.publish_stamp_ns,
                 });
                 if state_in_order(&s, last, now) {
-                    latest = Some((s, now));
+                    *latest = Some((s, now));
                 } else {
-                    refused_states += 1;
+                    *refused += 1;
                 }
             });
-            match latest {
-                Some((s, at)) if s.sequence >= next => break Some((s, at)),
-                _ => {}
+            if let Some((s, at)) = self.latest.filter(|(s, _)| s.sequence >= self.next) {
+                return Some((s, at));
             }
-            req_rx.drain(|r| stop |= r.request == request::STOP);
-            if stop || termination_requested(n) || monotonic_ns() - since > timeout_ns {
-                break None;
+            let stop = &mut self.stop;
+            self.links
+                .req_rx
+                .drain(|r| *stop |= r.request == request::STOP);
+            let timeout_ns = timing.peer_timeout_ms * 1_000_000;
+            if self.stop || termination_requested(self.node) || monotonic_ns() - since > timeout_ns
+            {
+                return None;
             }
             if timing.schedule != Schedule::Time {
-                waiting(cmd_tx, beat_tx, next);
-                state_rx.wait_with(timing.wait_mode(), Duration::from_millis(10));
+                self.waiting();
+                self.links
+                    .state_rx
+                    .wait_with(timing.wait_mode(), Duration::from_millis(10));
             }
-        };
-        let Some((state, received_ns)) = state else {
-            return if stop || termination_requested(n) {
-                exit_code::STOPPED
-            } else {
-                exit_code::PEER_LOST
-            };
-        };
-        if state.sequence >= cfg.periods {
-            break;
         }
-        // The estimate: in lockstep exactly the one from step k-1.
+    }
+
+    /// Takes the observer's estimates; in lockstep waits for exactly the one from
+    /// step k-1. Err: the exit code when it does not come.
+    fn estimate_for(&mut self, state: &ShipState) -> Result<(), i32> {
+        let timing = self.timing;
         let since = monotonic_ns();
         loop {
-            est_rx.drain(|e| {
-                delta_hat = e.delta_hat;
-                estimate_seq = Some(e.command_sequence);
+            let (delta_hat, seq) = (&mut self.delta_hat, &mut self.estimate_seq);
+            self.links.est_rx.drain(|e| {
+                *delta_hat = e.delta_hat;
+                *seq = Some(e.command_sequence);
             });
             let needed = timing.schedule == Schedule::Lockstep && state.sequence > 0;
-            if !needed || estimate_seq.is_some_and(|q| q + 1 >= state.sequence) {
-                break;
+            if !needed || self.estimate_seq.is_some_and(|q| q + 1 >= state.sequence) {
+                return Ok(());
             }
-            if termination_requested(n) {
-                return exit_code::STOPPED;
+            if termination_requested(self.node) {
+                return Err(exit_code::STOPPED);
             }
-            if monotonic_ns() - since > timeout_ns {
+            if monotonic_ns() - since > timing.peer_timeout_ms * 1_000_000 {
                 eprintln!(
                     "control-proc: no estimate for step {} within {} ms",
                     state.sequence, timing.peer_timeout_ms
                 );
-                return exit_code::PEER_LOST;
+                return Err(exit_code::PEER_LOST);
             }
-            waiting(cmd_tx, beat_tx, next);
-            est_rx.wait_with(timing.wait_mode(), Duration::from_millis(10));
+            self.waiting();
+            self.links
+                .est_rx
+                .wait_with(timing.wait_mode(), Duration::from_millis(10));
         }
+    }
+
+    /// Steps the controller on `state` (or refuses to steer on stale inputs) and
+    /// publishes command k.
+    fn answer(&mut self, ctl: &mut Controller, state: &ShipState, received_ns: u64) {
         let t0 = monotonic_ns();
-        let mut c = if steerable(&state) {
-            let out = ctl.step(&input_from(&state, delta_hat), cfg.period_s);
-            command_sample(&out, &state, delta_hat)
+        let mut c = if steerable(state) {
+            let out = ctl.step(&input_from(state, self.delta_hat), self.cfg.period_s);
+            command_sample(&out, state, self.delta_hat)
         } else {
-            refusal_sample(&state, &ctl.state(), cfg.stale_input_rudder_rad, delta_hat)
+            refusal_sample(
+                state,
+                &ctl.state(),
+                self.cfg.stale_input_rudder_rad,
+                self.delta_hat,
+            )
         };
         c.state_received_ns = received_ns;
-        c.refused_states = refused_states;
+        c.refused_states = self.refused_states;
         c.compute_ns = monotonic_ns() - t0;
         c.publish_stamp_ns = monotonic_ns();
-        cmd_tx.send(c);
-        next = state.sequence + 1;
-        beat_tx.stepped(state.sequence, c.compute_ns, lateness, next >= cfg.periods);
+        self.links.cmd_tx.send(c);
+        self.next = state.sequence + 1;
+        let last = self.next >= self.cfg.periods;
+        self.beat_tx
+            .stepped(state.sequence, c.compute_ns, self.lateness, last);
     }
-    exit_code::OK
-}
 
-/// While waiting on a peer: keep the heartbeat (waiting is not being hung) and hand
-/// the last command to a restarted observer.
-fn waiting(cmd_tx: &Sender<RudderCommand>, beat_tx: &Heartbeats, sequence: u64) {
-    cmd_tx.refresh();
-    beat_tx.waiting(sequence);
+    /// While waiting on a peer: keep the heartbeat (waiting is not being hung) and
+    /// hand the last command to a restarted observer.
+    fn waiting(&self) {
+        self.links.cmd_tx.refresh();
+        self.beat_tx.waiting(self.next);
+    }
 }

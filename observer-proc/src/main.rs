@@ -67,128 +67,162 @@ fn run(args: &rt_shell::ProcessArgs) -> Result<i32, StartupError> {
         heartbeats: beat_tx,
         realtime: _realtime,
     } = shell;
-    Ok(observer_loop(
-        &cfg,
-        &mut ftdo,
-        &links,
-        &n,
-        &beat_tx,
-        &args.timing,
-    ))
+    let mut states = VecDeque::with_capacity(STATE_RING);
+    states.extend(cfg.first_state());
+    let mut l = Loop {
+        cfg: &cfg,
+        links: &links,
+        node: &n,
+        beat_tx: &beat_tx,
+        timing: &args.timing,
+        states,
+        commands: VecDeque::with_capacity(STATE_RING),
+        stop: false,
+        done: cfg.start_sequence,
+        last_estimate: current_estimate(&ftdo.state()),
+        lateness: 0,
+        tick: 0,
+    };
+    Ok(l.run(&mut ftdo))
 }
 
-/// Updates on command k (with state k's applied rudder) until the run's end.
-fn observer_loop(
-    cfg: &ObserverProcessConfig,
-    ftdo: &mut Ftdo,
-    links: &Links,
-    n: &IpcNode,
-    beat_tx: &Heartbeats,
-    timing: &TimingArgs,
-) -> i32 {
-    let Links {
-        state_rx,
-        cmd_rx,
-        est_tx,
-        req_rx,
-    } = links;
-    let timeout_ns = timing.peer_timeout_ms * 1_000_000;
-    let mut states: VecDeque<ShipState> = VecDeque::with_capacity(STATE_RING);
-    states.extend(cfg.first_state());
-    let mut commands: VecDeque<(RudderCommand, u64)> = VecDeque::with_capacity(STATE_RING);
-    let mut stop = false;
-    let mut done = cfg.start_sequence;
-    // What an unusable command is answered with: the estimate as it stands.
-    let mut last_estimate = current_estimate(&ftdo.state());
-    let mut lateness = 0u64;
-    let mut k = 0u64;
-    while done < cfg.periods {
-        if timing.schedule == Schedule::Time {
-            lateness = sleep_until_ns(timing.epoch_ns + k * timing.period_ns + timing.offset_ns);
-            k += 1;
-        }
-        let since = monotonic_ns();
-        // Wait for a command whose state has been seen.
-        let next = loop {
-            state_rx.drain(|s| {
-                if states.len() == STATE_RING {
-                    states.pop_front();
-                }
-                states.push_back(s);
-            });
-            cmd_rx.drain(|c| {
-                if commands.len() == STATE_RING {
-                    commands.pop_front();
-                }
-                commands.push_back((c, monotonic_ns()));
-            });
+/// The observer's loop and what it keeps from period to period.
+struct Loop<'a> {
+    cfg: &'a ObserverProcessConfig,
+    links: &'a Links,
+    node: &'a IpcNode,
+    beat_tx: &'a Heartbeats,
+    timing: &'a TimingArgs,
+    /// The last states, to match commands to the state they answered.
+    states: VecDeque<ShipState>,
+    /// Commands not yet used, with their arrival (ns).
+    commands: VecDeque<(RudderCommand, u64)>,
+    /// The supervisor asked to stop.
+    stop: bool,
+    /// The next state sequence whose command the observer waits for.
+    done: u64,
+    /// What an unusable command is answered with: the estimate as it stands.
+    last_estimate: ObserverEstimate,
+    /// Wake-up lateness of the last tick (time schedule), ns.
+    lateness: u64,
+    /// Ticks of the time schedule so far.
+    tick: u64,
+}
+
+impl Loop<'_> {
+    /// Updates on command k (with state k's applied rudder) until the run's end.
+    fn run(&mut self, ftdo: &mut Ftdo) -> i32 {
+        let timing = self.timing;
+        while self.done < self.cfg.periods {
             if timing.schedule == Schedule::Time {
-                // Only the latest command counts; older ones are dropped.
-                while commands.len() > 1 {
-                    commands.pop_front();
+                self.lateness = sleep_until_ns(
+                    timing.epoch_ns + self.tick * timing.period_ns + timing.offset_ns,
+                );
+                self.tick += 1;
+            }
+            let Some((c, received_ns, s)) = self.next_command() else {
+                if self.stop || termination_requested(self.node) {
+                    return exit_code::STOPPED;
                 }
-            }
-            // Copies, commands come back and forged stamps go; the first command
-            // whose state is here is the next update.
-            let mut i = 0;
-            let mut ready = None;
-            while i < commands.len() {
-                match turn_of(&commands[i].0, done, &states) {
-                    Turn::Drop => {
-                        commands.remove(i);
-                    }
-                    Turn::Wait => i += 1,
-                    Turn::Use(s) => {
-                        ready = commands.remove(i).map(|(c, at)| (c, at, s));
-                        break;
-                    }
+                if timing.schedule == Schedule::Time {
+                    continue;
                 }
+                return exit_code::PEER_LOST;
+            };
+            self.update(ftdo, &c, &s, received_ns);
+        }
+        exit_code::OK
+    }
+
+    /// Waits for a command whose state has been seen: the command, its arrival and
+    /// its state; `None` on a stop, at the peer timeout, or (time schedule) when
+    /// this tick has no command.
+    fn next_command(&mut self) -> Option<(RudderCommand, u64, ShipState)> {
+        let timing = self.timing;
+        let since = monotonic_ns();
+        loop {
+            self.take_samples();
+            if let Some(ready) = self.ready() {
+                return Some(ready);
             }
-            if ready.is_some() {
-                break ready;
+            let stop = &mut self.stop;
+            self.links
+                .req_rx
+                .drain(|r| *stop |= r.request == request::STOP);
+            let timed_out = timing.schedule != Schedule::Time
+                && monotonic_ns() - since > timing.peer_timeout_ms * 1_000_000;
+            if self.stop || termination_requested(self.node) || timed_out {
+                return None;
             }
-            req_rx.drain(|r| stop |= r.request == request::STOP);
-            if stop
-                || termination_requested(n)
-                || (timing.schedule != Schedule::Time && monotonic_ns() - since > timeout_ns)
-            {
-                break None;
-            }
-            if timing.schedule == Schedule::Time && commands.is_empty() {
-                break None;
+            if timing.schedule == Schedule::Time && self.commands.is_empty() {
+                return None;
             }
             // Waiting is not being hung; a restarted controller gets the last estimate.
-            est_tx.refresh();
-            beat_tx.waiting(done);
-            cmd_rx.wait_with(timing.wait_mode(), Duration::from_millis(10));
-        };
-        let Some((c, received_ns, s)) = next else {
-            if stop || termination_requested(n) {
-                return exit_code::STOPPED;
+            self.links.est_tx.refresh();
+            self.beat_tx.waiting(self.done);
+            self.links
+                .cmd_rx
+                .wait_with(timing.wait_mode(), Duration::from_millis(10));
+        }
+    }
+
+    /// Takes the states and commands that came, each kept in a bounded ring.
+    fn take_samples(&mut self) {
+        let states = &mut self.states;
+        self.links.state_rx.drain(|s| {
+            if states.len() == STATE_RING {
+                states.pop_front();
             }
-            if timing.schedule == Schedule::Time {
-                continue;
+            states.push_back(s);
+        });
+        let commands = &mut self.commands;
+        self.links.cmd_rx.drain(|c| {
+            if commands.len() == STATE_RING {
+                commands.pop_front();
             }
-            return exit_code::PEER_LOST;
-        };
+            commands.push_back((c, monotonic_ns()));
+        });
+        if self.timing.schedule == Schedule::Time {
+            // Only the latest command counts; older ones are dropped.
+            while self.commands.len() > 1 {
+                self.commands.pop_front();
+            }
+        }
+    }
+
+    /// Copies, commands come back and forged stamps go; the first command whose
+    /// state is here is the next update.
+    fn ready(&mut self) -> Option<(RudderCommand, u64, ShipState)> {
+        let mut i = 0;
+        while i < self.commands.len() {
+            match turn_of(&self.commands[i].0, self.done, &self.states) {
+                Turn::Drop => {
+                    self.commands.remove(i);
+                }
+                Turn::Wait => i += 1,
+                Turn::Use(s) => return self.commands.remove(i).map(|(c, at)| (c, at, s)),
+            }
+        }
+        None
+    }
+
+    /// Updates on command `c` with its state `s` (or answers an unusable command
+    /// with the estimate as it stands) and publishes the estimate.
+    fn update(&mut self, ftdo: &mut Ftdo, c: &RudderCommand, s: &ShipState, received_ns: u64) {
         let t0 = monotonic_ns();
-        let mut e = if command_usable(&c) {
-            estimate_sample(&ftdo.step(&input_from(&c, &s), cfg.period_s), &c)
+        let mut e = if command_usable(c) {
+            estimate_sample(&ftdo.step(&input_from(c, s), self.cfg.period_s), c)
         } else {
-            held_sample(&last_estimate, &c)
+            held_sample(&self.last_estimate, c)
         };
         e.command_received_ns = received_ns;
         e.compute_ns = monotonic_ns() - t0;
         e.publish_stamp_ns = monotonic_ns();
-        est_tx.send(e);
-        last_estimate = e;
-        done = c.state_sequence + 1;
-        beat_tx.stepped(
-            c.state_sequence,
-            e.compute_ns,
-            lateness,
-            done >= cfg.periods,
-        );
+        self.links.est_tx.send(e);
+        self.last_estimate = e;
+        self.done = c.state_sequence + 1;
+        let last = self.done >= self.cfg.periods;
+        self.beat_tx
+            .stepped(c.state_sequence, e.compute_ns, self.lateness, last);
     }
-    exit_code::OK
 }
