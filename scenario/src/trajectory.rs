@@ -105,9 +105,71 @@ pub fn assemble_row(
     }
 }
 
-/// Column order of `trajectory.csv`; every name carries its unit
-/// (docs/real-time-loop.md, "The trajectory file").
-pub const CSV_HEADER: &str = "t_s,x_m,y_m,psi_deg,u_ground_mps,v_ground_mps,u_water_mps,v_water_mps,r_dps,rudder_cmd_deg,rudder_deg,e_y_m,e_psi_deg,s_rad,h_hat_radps,rho_hat_radps,delta_hat_radps,delta_true_radps,segment,rudder_demand_deg,saturated,rate_limited";
+/// A column of `trajectory.csv`: its name, which carries its unit
+/// (docs/real-time-loop.md, "The trajectory file"), and how a row gives and takes
+/// its value. [`COLUMNS`] is the one list the header, the writer and the reader
+/// follow.
+pub struct Column {
+    /// The header's name.
+    pub name: &'static str,
+    /// The row's value.
+    pub get: fn(&Row) -> f64,
+    /// Sets it in a row read back.
+    pub set: fn(&mut Row, f64),
+}
+
+macro_rules! number {
+    ($field:ident) => {
+        Column {
+            name: stringify!($field),
+            get: |r| r.$field,
+            set: |r, v| r.$field = v,
+        }
+    };
+}
+
+/// The columns of `trajectory.csv`, in order.
+pub const COLUMNS: [Column; 22] = [
+    number!(t_s),
+    number!(x_m),
+    number!(y_m),
+    number!(psi_deg),
+    number!(u_ground_mps),
+    number!(v_ground_mps),
+    number!(u_water_mps),
+    number!(v_water_mps),
+    number!(r_dps),
+    number!(rudder_cmd_deg),
+    number!(rudder_deg),
+    number!(e_y_m),
+    number!(e_psi_deg),
+    number!(s_rad),
+    number!(h_hat_radps),
+    number!(rho_hat_radps),
+    number!(delta_hat_radps),
+    number!(delta_true_radps),
+    Column {
+        name: "segment",
+        get: |r| r.segment as f64,
+        set: |r, v| r.segment = v as usize,
+    },
+    number!(rudder_demand_deg),
+    Column {
+        name: "saturated",
+        get: |r| f64::from(u8::from(r.saturated)),
+        set: |r, v| r.saturated = v != 0.0,
+    },
+    Column {
+        name: "rate_limited",
+        get: |r| f64::from(u8::from(r.rate_limited)),
+        set: |r, v| r.rate_limited = v != 0.0,
+    },
+];
+
+/// The header line of `trajectory.csv`.
+pub fn csv_header() -> String {
+    COLUMNS.map(|c| c.name).join(",")
+}
 
 /// Time as written: to the nanosecond, which drops the binary noise of a sum of
 /// steps (0.30000000000000004 -> 0.3) and nothing a clock could tell apart.
@@ -124,41 +186,22 @@ pub fn time_cell(t_s: f64) -> String {
 /// for bit.
 pub fn write_csv(path: &Path, rows: &[Row]) -> std::io::Result<()> {
     let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
-    writeln!(f, "{CSV_HEADER}")?;
+    writeln!(f, "{}", csv_header())?;
     for r in rows {
         write_row(&mut f, r)?;
     }
     f.flush()
 }
 
-/// Writes one row of [`CSV_HEADER`], full precision.
+/// Writes one row of [`COLUMNS`], full precision: the time to the ns, every other
+/// value as Rust prints it (whole numbers without a point, flags as 0 or 1).
 pub fn write_row(f: &mut impl std::io::Write, r: &Row) -> std::io::Result<()> {
-    writeln!(
-        f,
-        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-        time_cell(r.t_s),
-        r.x_m,
-        r.y_m,
-        r.psi_deg,
-        r.u_ground_mps,
-        r.v_ground_mps,
-        r.u_water_mps,
-        r.v_water_mps,
-        r.r_dps,
-        r.rudder_cmd_deg,
-        r.rudder_deg,
-        r.e_y_m,
-        r.e_psi_deg,
-        r.s_rad,
-        r.h_hat_radps,
-        r.rho_hat_radps,
-        r.delta_hat_radps,
-        r.delta_true_radps,
-        r.segment,
-        r.rudder_demand_deg,
-        u8::from(r.saturated),
-        u8::from(r.rate_limited)
-    )
+    let mut line = time_cell(r.t_s);
+    for c in &COLUMNS[1..] {
+        line.push(',');
+        line.push_str(&(c.get)(r).to_string());
+    }
+    writeln!(f, "{line}")
 }
 
 /// Reads a `trajectory.csv` written by [`write_csv`] (by `simulate` or `run`).
@@ -168,58 +211,36 @@ pub fn read_csv(path: &Path) -> Result<Vec<Row>, String> {
         .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let col = |name: &str| {
-        header.iter().position(|h| *h == name).ok_or_else(|| {
-            format!(
-                "{}: no column {name} (expected the header of a trajectory.csv: {CSV_HEADER})",
-                path.display()
-            )
-        })
-    };
-    let names: Vec<&str> = CSV_HEADER.split(',').collect();
-    let idx = names
+    let idx = COLUMNS
         .iter()
-        .map(|n| col(n))
+        .map(|c| {
+            header.iter().position(|h| *h == c.name).ok_or_else(|| {
+                format!(
+                    "{}: no column {} (expected the header of a trajectory.csv: {})",
+                    path.display(),
+                    c.name,
+                    csv_header()
+                )
+            })
+        })
         .collect::<Result<Vec<usize>, String>>()?;
     let mut rows = Vec::new();
     for (n, line) in lines.enumerate() {
         let cells: Vec<&str> = line.split(',').collect();
-        let v = |k: usize| -> Result<f64, String> {
-            let cell = cells.get(idx[k]).copied().unwrap_or("");
-            cell.trim().parse().map_err(|_| {
+        let mut row = Row::default();
+        for (c, &i) in COLUMNS.iter().zip(&idx) {
+            let cell = cells.get(i).copied().unwrap_or("");
+            let v = cell.trim().parse().map_err(|_| {
                 format!(
                     "{}: line {}: {} = {cell:?}: expected a number",
                     path.display(),
                     n + 2,
-                    names[k]
+                    c.name
                 )
-            })
-        };
-        rows.push(Row {
-            t_s: v(0)?,
-            x_m: v(1)?,
-            y_m: v(2)?,
-            psi_deg: v(3)?,
-            u_ground_mps: v(4)?,
-            v_ground_mps: v(5)?,
-            u_water_mps: v(6)?,
-            v_water_mps: v(7)?,
-            r_dps: v(8)?,
-            rudder_cmd_deg: v(9)?,
-            rudder_deg: v(10)?,
-            e_y_m: v(11)?,
-            e_psi_deg: v(12)?,
-            s_rad: v(13)?,
-            h_hat_radps: v(14)?,
-            rho_hat_radps: v(15)?,
-            delta_hat_radps: v(16)?,
-            delta_true_radps: v(17)?,
-            segment: v(18)? as usize,
-            rudder_demand_deg: v(19)?,
-            saturated: v(20)? != 0.0,
-            rate_limited: v(21)? != 0.0,
-            along_m: 0.0,
-        });
+            })?;
+            (c.set)(&mut row, v);
+        }
+        rows.push(row);
     }
     Ok(rows)
 }
@@ -277,5 +298,49 @@ mod tests {
         assert_eq!((b.v_ground_mps, b.v_water_mps), (-0.2, 0.1));
         assert_eq!((b.segment, b.saturated, b.rate_limited), (2, true, false));
         assert_eq!(b.rudder_demand_deg, 40.0);
+    }
+
+    /// The page that explains the file lists the very columns, in order.
+    #[test]
+    fn the_docs_name_every_column_in_order() {
+        let page = include_str!("../../docs/real-time-loop.md");
+        let table = page
+            .split("## The trajectory file")
+            .nth(1)
+            .and_then(|t| t.split("\n## ").next())
+            .unwrap();
+        let named: Vec<&str> = table
+            .lines()
+            .filter(|l| l.starts_with("| `"))
+            .filter_map(|l| l.split('|').nth(1))
+            .flat_map(|cell| cell.split('`').skip(1).step_by(2))
+            .collect();
+        assert_eq!(named, COLUMNS.map(|c| c.name));
+    }
+
+    /// A row written and read back is the row (but `along_m`, not in the file).
+    #[test]
+    fn a_row_reads_back_as_written() {
+        let row = Row {
+            t_s: 12.3,
+            x_m: -1.5,
+            segment: 2,
+            saturated: true,
+            rudder_demand_deg: f64::NAN,
+            ..Row::default()
+        };
+        let dir = std::env::temp_dir().join(format!("helmsman-traj-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("t.csv");
+        write_csv(&path, &[row]).unwrap();
+        let back = read_csv(&path).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(text.lines().next().unwrap(), csv_header());
+        assert_eq!(back.len(), 1);
+        for c in &COLUMNS {
+            let (a, b) = ((c.get)(&row), (c.get)(&back[0]));
+            assert!(a == b || (a.is_nan() && b.is_nan()), "{}: {a} {b}", c.name);
+        }
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

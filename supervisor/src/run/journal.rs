@@ -23,7 +23,7 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
-use scenario::trajectory::{write_row, CSV_HEADER};
+use scenario::trajectory::{csv_header, write_row};
 use scenario::Row;
 
 use crate::run::faults::Event;
@@ -59,7 +59,7 @@ impl Journal {
             File::create(&p).with_context(|| format!("creating {}", p.display()))
         };
         let mut rows = open("trajectory.csv")?;
-        writeln!(rows, "{CSV_HEADER}").context("writing trajectory.csv")?;
+        writeln!(rows, "{}", csv_header()).context("writing trajectory.csv")?;
         let events = open("events.jsonl")?;
         let (records, batches) = sync_channel::<Batch>(RECORDS_QUEUE);
         let written = std::thread::Builder::new()
