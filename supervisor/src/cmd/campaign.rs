@@ -44,6 +44,10 @@ pub(crate) struct CampaignArgs {
     /// `--set 'guidance.law="ilos"'`; after the campaign file's `base_set`.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub overrides: Vec<String>,
+    /// Also write the summary, headed by this command, the commit and the machine,
+    /// into this Markdown file (a page of `docs/results/`).
+    #[arg(long, value_name = "FILE")]
+    pub write_docs: Option<PathBuf>,
 }
 
 /// Subcommands of `campaign`.
@@ -155,6 +159,7 @@ pub(crate) fn campaign_cmd(a: &CampaignArgs) -> anyhow::Result<()> {
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
         .progress_chars("=> "),
     );
+    let machine = helm_report::machine::Machine::at_start();
     let t = std::time::Instant::now();
     let rows = campaign::run(&plan, &|| bar.inc(1))?;
     bar.finish_and_clear();
@@ -171,7 +176,14 @@ pub(crate) fn campaign_cmd(a: &CampaignArgs) -> anyhow::Result<()> {
             .collect(),
         set: a.overrides.clone(),
     };
-    write_all(&a.out, &plan, &made, &rows, !a.no_figures)
+    let md = write_all(&a.out, &plan, &made, &rows, !a.no_figures)?;
+    if let Some(page) = &a.write_docs {
+        let p = helm_report::results::Provenance::here(super::command_line(), &machine);
+        let title = format!("The campaign: {runs} drawn voyages, seed {}", a.seed);
+        helm_report::results::write(page, &title, &p, &md)
+            .with_context(|| format!("writing {}", page.display()))?;
+    }
+    Ok(())
 }
 
 fn write_all(
@@ -180,7 +192,7 @@ fn write_all(
     made: &Made,
     rows: &[RunRow],
     figures: bool,
-) -> anyhow::Result<()> {
+) -> anyhow::Result<String> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     output::write_csv(&out.join("runs.csv"), rows)?;
     std::fs::write(
@@ -206,7 +218,7 @@ fn write_all(
             ""
         }
     );
-    Ok(())
+    Ok(md)
 }
 
 fn merge_cmd(dirs: &[PathBuf], out: &Path, no_figures: bool) -> anyhow::Result<()> {
@@ -260,5 +272,5 @@ fn merge_cmd(dirs: &[PathBuf], out: &Path, no_figures: bool) -> anyhow::Result<(
         shard: (0, 1),
         ..made
     };
-    write_all(out, &plan, &whole, &rows, !no_figures)
+    write_all(out, &plan, &whole, &rows, !no_figures).map(drop)
 }

@@ -28,6 +28,14 @@ pub(crate) fn found(path: &Path) -> anyhow::Result<PathBuf> {
     Ok(helm_config::shipped::locate(path)?)
 }
 
+/// The command line as typed, for the header of a results page.
+pub(crate) fn command_line() -> String {
+    std::iter::once("supervisor".to_string())
+        .chain(std::env::args().skip(1))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
 /// Creates the folder `path` will be written into.
 pub(crate) fn create_parent(path: &Path) -> anyhow::Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {

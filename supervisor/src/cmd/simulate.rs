@@ -3,12 +3,14 @@
 
 use std::path::PathBuf;
 
+use anyhow::Context;
 use clap::ValueEnum;
 use control_proc::ControllerKind;
+use helm_report::results::Provenance;
 use scenario::Scenario;
 use studies::paper::{metrics, simulate};
 
-use super::found;
+use super::{command_line, found};
 
 /// Which controller(s) `simulate` runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -55,11 +57,16 @@ pub(crate) struct Args {
     /// Override a scenario value, e.g. `--set design_model="paper"` (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     overrides: Vec<String>,
+    /// Also write the tables, headed by this command, the commit and the machine,
+    /// into this Markdown file (a page of `docs/results/`).
+    #[arg(long, value_name = "FILE")]
+    write_docs: Option<PathBuf>,
 }
 
 impl Args {
     /// Sails every controller asked for; prints the metrics and the path errors.
     pub(crate) fn run(&self) -> anyhow::Result<()> {
+        let machine = helm_report::machine::Machine::at_start();
         let scn = Scenario::load_with(&found(&self.scenario)?, &self.overrides)?;
         for n in &scn.notices {
             eprintln!("supervisor: notice: {n}");
@@ -83,10 +90,19 @@ impl Args {
             bar.set_position(1000 * index.get(name).copied().unwrap_or(0) + (1000.0 * f) as u64);
         })?;
         bar.finish_and_clear();
-        println!("{}", metrics::markdown(&scn, &all));
+        let tables = metrics::markdown(&scn, &all);
+        println!("{tables}");
         // The same measure for every controller: the distance to the planned path.
-        if let Ok(t) = std::fs::read_to_string(self.out.join("path_errors.md")) {
+        let path_errors = std::fs::read_to_string(self.out.join("path_errors.md")).ok();
+        if let Some(t) = &path_errors {
             println!("{t}");
+        }
+        if let Some(page) = &self.write_docs {
+            let body = format!("{tables}\n\n{}", path_errors.unwrap_or_default());
+            let p = Provenance::here(command_line(), &machine);
+            let title = format!("{}: every controller asked for, offline", scn.file.name);
+            helm_report::results::write(page, &title, &p, &body)
+                .with_context(|| format!("writing {}", page.display()))?;
         }
         println!(
         "wrote {}/{{{}}}/trajectory.csv, metrics.json, metrics.md, path_errors.md, fig06..fig12 PNGs",
