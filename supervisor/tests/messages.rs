@@ -239,3 +239,29 @@ fn a_run_names_its_prefix_and_the_watch_names_the_run() {
         + &String::from_utf8_lossy(&watch.stdout);
     assert!(said.contains(&given), "pid {pid}: {said}");
 }
+
+/// Spinning receivers under SCHED_FIFO starved the loop into a process fault on 2
+/// cores (`docs/results/loop-default.md`, row `2ms-event-spin-rt`): the combination
+/// is refused before anything starts, saying why and what to use. Needs no
+/// privilege: the refusal comes before any is asked for.
+#[test]
+fn spinning_receivers_under_fifo_are_refused_before_the_run() {
+    let out = common::temp_dir("spinfifo");
+    let o = supervisor(&[
+        "run",
+        "--wait",
+        "spin",
+        "--rt",
+        "--duration-s",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("--wait spin with SCHED_FIFO") && stderr.contains("--wait hybrid"),
+        "{stderr}"
+    );
+    assert!(!out.join("summary.json").exists(), "a run was started");
+}

@@ -149,6 +149,8 @@ fn configs(a: &Args) -> Vec<Config> {
 fn main() -> anyhow::Result<()> {
     let a = Args::parse();
     let machine = helm_report::machine::Machine::at_start();
+    // Taken now: the code measured is the checkout's as the measurement starts.
+    let provenance = helm_report::results::Provenance::here(command_line(), &machine);
     let supervisor = bench::harness::supervisor_binary(a.supervisor.as_deref(), "loop-sweep")?;
     if a.plot_only {
         return plot_groups(&a.out, &configs(&a));
@@ -160,6 +162,8 @@ fn main() -> anyhow::Result<()> {
     };
     let all = configs(&a);
     let mut outcomes = Vec::new();
+    // Configurations that gave no loop histogram, and why: rows of the table too.
+    let mut failed: Vec<(String, String)> = Vec::new();
     let mut series = Vec::new();
     let n = all.len();
     for (i, c) in all.into_iter().enumerate() {
@@ -189,7 +193,10 @@ fn main() -> anyhow::Result<()> {
                 });
                 (Some(loop_h), None)
             }
-            Err(e) => (None, Some(e)),
+            Err(e) => {
+                failed.push((name.clone(), e.clone()));
+                (None, Some(e))
+            }
         };
         series.push(Series {
             name: format!("{name}-loop"),
@@ -202,7 +209,7 @@ fn main() -> anyhow::Result<()> {
             note: None,
         });
     }
-    let table = sweep_table(&outcomes);
+    let table = sweep_table(&outcomes, &failed);
     println!("loop-sweep (latencies in us)\n{}", table.text());
     let conditions = serde_json::json!({
         "loop": "supervisor run, default scenario; loop latency = state publish to command at the plant, every period (misses included)",
@@ -223,7 +230,7 @@ fn main() -> anyhow::Result<()> {
         "shortest_zero_miss_period_ms": shortest_zero_miss(&outcomes),
     });
     if let Some(path) = &a.write_docs {
-        write_docs(path, &outcomes, &table, run_s, floor_s, &machine)?;
+        write_docs(path, &outcomes, &table, run_s, floor_s, &provenance)?;
     }
     report(
         &a.out,
@@ -338,7 +345,7 @@ fn shortest_zero_miss(outcomes: &[Outcome]) -> serde_json::Value {
     serde_json::to_value(groups).unwrap_or_default()
 }
 
-fn sweep_table(outcomes: &[Outcome]) -> Table {
+fn sweep_table(outcomes: &[Outcome], failed: &[(String, String)]) -> Table {
     let mut t = Table::new([
         "config",
         "loop p50",
@@ -371,6 +378,13 @@ fn sweep_table(outcomes: &[Outcome]) -> Table {
                 .unwrap_or_else(|| "completed".into()),
         ]);
     }
+    for (name, why) in failed {
+        let mut cells = vec![name.clone()];
+        cells.extend(std::iter::repeat_n("-".to_string(), 9));
+        // One line of the reason: the run's own first error line.
+        cells.push(why.lines().next().unwrap_or("").replace('|', "/"));
+        t.row(cells);
+    }
     t
 }
 
@@ -386,6 +400,14 @@ fn parts_table(outcomes: &[Outcome]) -> Table {
     t
 }
 
+/// The command line as typed, for the results page.
+fn command_line() -> String {
+    std::iter::once("loop-sweep".to_string())
+        .chain(std::env::args().skip(1))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
 /// The results page: the tables under this command, the commit and the machine.
 fn write_docs(
     path: &Path,
@@ -393,13 +415,8 @@ fn write_docs(
     table: &Table,
     run_s: f64,
     floor_s: f64,
-    machine: &helm_report::machine::Machine,
+    p: &helm_report::results::Provenance,
 ) -> anyhow::Result<()> {
-    let command = std::iter::once("loop-sweep".to_string())
-        .chain(std::env::args().skip(1))
-        .collect::<Vec<_>>()
-        .join(" ");
-    let p = helm_report::results::Provenance::here(command, machine);
     let body = format!(
         "`supervisor run` on the default scenario, {run_s} s of loop per row; the floor is \
          the timer floor measured for {floor_s} s just before, at the same period with the \
@@ -418,7 +435,7 @@ fn write_docs(
     helm_report::results::write(
         path,
         "The whole loop: latency beside the timer floor",
-        &p,
+        p,
         &body,
     )
     .with_context(|| format!("writing {}", path.display()))

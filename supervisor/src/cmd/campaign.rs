@@ -160,6 +160,8 @@ pub(crate) fn campaign_cmd(a: &CampaignArgs) -> anyhow::Result<()> {
         .progress_chars("=> "),
     );
     let machine = helm_report::machine::Machine::at_start();
+    // Taken now: the code measured is the checkout's as the campaign starts.
+    let provenance = helm_report::results::Provenance::here(super::command_line(), &machine);
     let t = std::time::Instant::now();
     let rows = campaign::run(&plan, &|| bar.inc(1))?;
     bar.finish_and_clear();
@@ -178,9 +180,8 @@ pub(crate) fn campaign_cmd(a: &CampaignArgs) -> anyhow::Result<()> {
     };
     let md = write_all(&a.out, &plan, &made, &rows, !a.no_figures)?;
     if let Some(page) = &a.write_docs {
-        let p = helm_report::results::Provenance::here(super::command_line(), &machine);
         let title = format!("The campaign: {runs} drawn voyages, seed {}", a.seed);
-        helm_report::results::write(page, &title, &p, &md)
+        helm_report::results::write(page, &title, &provenance, &md)
             .with_context(|| format!("writing {}", page.display()))?;
     }
     Ok(())

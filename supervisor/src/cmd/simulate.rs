@@ -67,6 +67,8 @@ impl Args {
     /// Sails every controller asked for; prints the metrics and the path errors.
     pub(crate) fn run(&self) -> anyhow::Result<()> {
         let machine = helm_report::machine::Machine::at_start();
+        // Taken now: the code measured is the checkout's as the run starts.
+        let provenance = Provenance::here(command_line(), &machine);
         let scn = Scenario::load_with(&found(&self.scenario)?, &self.overrides)?;
         for n in &scn.notices {
             eprintln!("supervisor: notice: {n}");
@@ -99,9 +101,8 @@ impl Args {
         }
         if let Some(page) = &self.write_docs {
             let body = format!("{tables}\n\n{}", path_errors.unwrap_or_default());
-            let p = Provenance::here(command_line(), &machine);
             let title = format!("{}: every controller asked for, offline", scn.file.name);
-            helm_report::results::write(page, &title, &p, &body)
+            helm_report::results::write(page, &title, &provenance, &body)
                 .with_context(|| format!("writing {}", page.display()))?;
         }
         println!(

@@ -8,7 +8,7 @@ use std::time::Duration;
 use anyhow::Context;
 use control_proc::ControllerKind;
 use rt_shell::{monotonic_ns, Schedule};
-use scenario::file::PlantSource;
+use scenario::file::{PlantSource, WaitChoice};
 use scenario::Scenario;
 
 use super::launch::{Launcher, Privileges};
@@ -73,6 +73,7 @@ pub(super) fn plan(opts: &RunOptions) -> anyhow::Result<Plan> {
             1e3 * control_period_s
         );
     }
+    check_spin_under_fifo(opts, &scenario)?;
     Ok(Plan {
         periods: scenario.periods(duration_s),
         scenario,
@@ -81,6 +82,33 @@ pub(super) fn plan(opts: &RunOptions) -> anyhow::Result<Plan> {
         control_period_s,
         period_ms,
     })
+}
+
+/// Spinning receivers under SCHED_FIFO never give up their core: pinned, the plant
+/// and the controller share CPU 0 and the spinning controller starves the plant;
+/// unpinned, three spinners and the supervisor need four cores. Measured on 2 cores:
+/// `--wait spin --rt` starved the loop into a process fault (a loop latency p50 of
+/// 2.3 s). Refused before anything starts.
+fn check_spin_under_fifo(opts: &RunOptions, scn: &Scenario) -> anyhow::Result<()> {
+    let p = privileges(opts, scn);
+    let wait = opts.wait.map_or(scn.file.realtime.wait, |w| w.choice());
+    let cores = std::thread::available_parallelism().map_or(1, usize::from);
+    anyhow::ensure!(
+        !(wait == WaitChoice::Spin && p.fifo_priority.is_some() && (p.pin || cores < 4)),
+        "--wait spin with SCHED_FIFO ({}): a spinning receiver never gives up its core, so {}; \
+         use --wait hybrid or event with it, or spin without FIFO",
+        if opts.rt {
+            "--rt"
+        } else {
+            "realtime.fifo_priority"
+        },
+        if p.pin {
+            "pinned beside the plant on CPU 0 the controller would starve it".to_string()
+        } else {
+            format!("three spinning processes and the supervisor need 4 cores, and this machine has {cores}")
+        }
+    );
+    Ok(())
 }
 
 /// `--rt` asks for SCHED_FIFO 50, pinning, mlockall and a 1 ns timer slack, on top
