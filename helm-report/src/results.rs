@@ -45,12 +45,23 @@ fn git(args: &[&str]) -> Option<String> {
     Some(String::from_utf8_lossy(&o.stdout).trim().to_string())
 }
 
-/// The checkout's commit, `-dirty` when it has uncommitted changes.
+/// The checkout's commit, `-dirty` when its code has uncommitted changes. Changes
+/// to the docs and to Markdown files do not count: they change no measurement, and
+/// the results pages themselves are among them (`scripts/results` rewrites one
+/// after the other).
 pub fn commit() -> String {
     match git(&["rev-parse", "--short=12", "HEAD"]) {
         Some(c) => {
-            let dirty = git(&["status", "--porcelain", "--untracked-files=no"])
-                .is_some_and(|s| !s.is_empty());
+            let dirty = git(&[
+                "status",
+                "--porcelain",
+                "--untracked-files=no",
+                "--",
+                ".",
+                ":(exclude)docs",
+                ":(exclude,glob)**/*.md",
+            ])
+            .is_some_and(|s| !s.is_empty());
             if dirty {
                 format!("{c}-dirty")
             } else {
