@@ -286,6 +286,14 @@ fn run_loop(
     seconds: f64,
     dir: &Path,
 ) -> Result<(hdrhistogram::Histogram<u64>, RunFacts), String> {
+    // A folder left by an earlier sweep would be read back as this run's when the
+    // run writes nothing (refused before it starts): it goes first.
+    match std::fs::remove_dir_all(dir) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+            return Err(format!("clearing {}: {e}", dir.display()));
+        }
+        _ => {}
+    }
     let periods = (seconds * 1e3 / c.period_ms).round().max(10.0);
     // The default scenario's control period is 0.1 ship seconds.
     let duration_s = periods * 0.1;
