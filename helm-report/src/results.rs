@@ -35,6 +35,15 @@ impl Provenance {
     }
 }
 
+/// This program's command line as a user would type it, under the name
+/// `program` (not the path it was started by).
+pub fn command_line(program: &str) -> String {
+    std::iter::once(program.to_string())
+        .chain(std::env::args().skip(1))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
 fn git(args: &[&str]) -> Option<String> {
     let o = std::process::Command::new("git")
         .args(args)

@@ -196,12 +196,11 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> std::io::Result<()> {
 /// Writes one row of [`COLUMNS`], full precision: the time to the ns, every other
 /// value as Rust prints it (whole numbers without a point, flags as 0 or 1).
 pub fn write_row(f: &mut impl std::io::Write, r: &Row) -> std::io::Result<()> {
-    let mut line = time_cell(r.t_s);
+    write!(f, "{}", time_cell(r.t_s))?;
     for c in &COLUMNS[1..] {
-        line.push(',');
-        line.push_str(&(c.get)(r).to_string());
+        write!(f, ",{}", (c.get)(r))?;
     }
-    writeln!(f, "{line}")
+    writeln!(f)
 }
 
 /// Reads a `trajectory.csv` written by [`write_csv`] (by `simulate` or `run`).

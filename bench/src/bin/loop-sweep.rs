@@ -150,7 +150,10 @@ fn main() -> anyhow::Result<()> {
     let a = Args::parse();
     let machine = helm_report::machine::Machine::at_start();
     // Taken now: the code measured is the checkout's as the measurement starts.
-    let provenance = helm_report::results::Provenance::here(command_line(), &machine);
+    let provenance = helm_report::results::Provenance::here(
+        helm_report::results::command_line("loop-sweep"),
+        &machine,
+    );
     let supervisor = bench::harness::supervisor_binary(a.supervisor.as_deref(), "loop-sweep")?;
     if a.plot_only {
         return plot_groups(&a.out, &configs(&a));
@@ -406,14 +409,6 @@ fn parts_table(outcomes: &[Outcome]) -> Table {
         );
     }
     t
-}
-
-/// The command line as typed, for the results page.
-fn command_line() -> String {
-    std::iter::once("loop-sweep".to_string())
-        .chain(std::env::args().skip(1))
-        .collect::<Vec<_>>()
-        .join(" ")
 }
 
 /// The results page: the tables under this command, the commit and the machine.

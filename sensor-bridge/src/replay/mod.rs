@@ -62,9 +62,16 @@ pub fn decode(
 /// [`super::lines::MAX_LINE_BYTES`] is cut and counted as too long.
 #[derive(Debug)]
 pub struct LogReader {
+    lines: Lines,
+    /// What becomes of each line; apart from `lines`, which hands the lines to it.
+    timed: TimedLines,
+}
+
+/// The lines' decoding, counts and times.
+#[derive(Debug)]
+struct TimedLines {
     format: LogFormat,
     decoding: nmea0183::Decoding,
-    lines: Lines,
     clock: LineClock<Option<Fix>>,
     counts: LineCounts,
     first_rejects: Vec<(u64, Reject)>,
@@ -77,61 +84,62 @@ impl LogReader {
     /// step limit.
     pub fn new(cfg: &BridgeConfig) -> Self {
         LogReader {
-            format: cfg.format,
-            decoding: nmea0183::Decoding {
-                rudder_sign: cfg.rudder_sign,
-            },
             lines: Lines::default(),
-            clock: LineClock::new(cfg.max_clock_step_s, cfg.untimed_baud),
-            counts: LineCounts::default(),
-            first_rejects: Vec::new(),
-            line_number: 0,
-            ready: VecDeque::new(),
+            timed: TimedLines {
+                format: cfg.format,
+                decoding: nmea0183::Decoding {
+                    rudder_sign: cfg.rudder_sign,
+                },
+                clock: LineClock::new(cfg.max_clock_step_s, cfg.untimed_baud),
+                counts: LineCounts::default(),
+                first_rejects: Vec::new(),
+                line_number: 0,
+                ready: VecDeque::new(),
+            },
         }
     }
 
     /// The next bytes of the log.
     pub fn push(&mut self, chunk: &[u8]) {
-        let mut lines = std::mem::take(&mut self.lines);
-        lines.push(chunk, &mut |l| self.line(l));
-        self.lines = lines;
+        self.lines.push(chunk, &mut |l| self.timed.line(l));
     }
 
     /// The log ended: every line read gets its time.
     pub fn finish(&mut self) {
-        let mut lines = std::mem::take(&mut self.lines);
-        lines.finish(&mut |l| self.line(l));
-        self.lines = lines;
-        let ready = &mut self.ready;
-        self.clock
+        self.lines.finish(&mut |l| self.timed.line(l));
+        let ready = &mut self.timed.ready;
+        self.timed
+            .clock
             .finish(&mut |t_s, fix| push_event(ready, t_s, fix));
     }
 
     /// The next fix whose time is known, in log order.
     pub fn pop(&mut self) -> Option<Event> {
-        self.ready.pop_front()
+        self.timed.ready.pop_front()
     }
 
     /// Every line so far, by outcome.
     pub fn counts(&self) -> LineCounts {
-        self.counts
+        self.timed.counts
     }
 
     /// The first broken lines (line number from 1, reason), at most 10.
     pub fn first_rejects(&self) -> &[(u64, Reject)] {
-        &self.first_rejects
+        &self.timed.first_rejects
     }
 
     /// Jumps of the log's clock stepped over so far.
     pub fn clock_jumps(&self) -> u64 {
-        self.clock.jumps()
+        self.timed.clock.jumps()
     }
 
     /// Log time of the last line timed so far (s): the duration once finished.
     pub fn duration_s(&self) -> f64 {
-        self.clock.latest_s()
+        self.timed.clock.latest_s()
     }
+}
 
+impl TimedLines {
     fn line(&mut self, line: Line<'_>) {
         self.line_number += 1;
         let outcome = match line {

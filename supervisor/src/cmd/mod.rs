@@ -30,10 +30,7 @@ pub(crate) fn found(path: &Path) -> anyhow::Result<PathBuf> {
 
 /// The command line as typed, for the header of a results page.
 pub(crate) fn command_line() -> String {
-    std::iter::once("supervisor".to_string())
-        .chain(std::env::args().skip(1))
-        .collect::<Vec<_>>()
-        .join(" ")
+    helm_report::results::command_line("supervisor")
 }
 
 /// Creates the folder `path` will be written into.

@@ -91,7 +91,7 @@ pub(super) fn plan(opts: &RunOptions) -> anyhow::Result<Plan> {
 /// 2.3 s). Refused before anything starts.
 fn check_spin_under_fifo(opts: &RunOptions, scn: &Scenario) -> anyhow::Result<()> {
     let p = privileges(opts, scn);
-    let wait = opts.wait.map_or(scn.file.realtime.wait, |w| w.choice());
+    let wait = wait_choice(opts, scn);
     let cores = std::thread::available_parallelism().map_or(1, usize::from);
     anyhow::ensure!(
         !(wait == WaitChoice::Spin && p.fifo_priority.is_some() && (p.pin || cores < 4)),
@@ -109,6 +109,11 @@ fn check_spin_under_fifo(opts: &RunOptions, scn: &Scenario) -> anyhow::Result<()
         }
     );
     Ok(())
+}
+
+/// How the receivers wait: `--wait`, else the scenario's `realtime.wait`.
+fn wait_choice(opts: &RunOptions, scn: &Scenario) -> WaitChoice {
+    opts.wait.map_or(scn.file.realtime.wait, |w| w.choice())
 }
 
 /// `--rt` asks for SCHED_FIFO 50, pinning, mlockall and a 1 ns timer slack, on top
@@ -238,9 +243,7 @@ pub(super) fn launcher(
         period_ns: (plan.period_ms * 1e6).round() as u64,
         epoch_ns: monotonic_ns() + opts.startup_ms * 1_000_000,
         privileges: privileges(opts, &plan.scenario),
-        wait: opts
-            .wait
-            .map_or(plan.scenario.file.realtime.wait, |w| w.choice()),
+        wait: wait_choice(opts, &plan.scenario),
         spin_us: plan.scenario.file.realtime.hybrid_spin_us,
         plant_source: plan.scenario.plant_source(),
         voices: None,
