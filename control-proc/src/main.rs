@@ -113,6 +113,9 @@ impl Loop<'_> {
                 };
             };
             if state.sequence >= self.cfg.periods {
+                // The plant's last state came before the one due was answered (a
+                // late wake-up skipped it): the run is over all the same.
+                self.beat_tx.finished(self.next);
                 break;
             }
             if let Err(code) = self.estimate_for(&state) {
@@ -161,8 +164,9 @@ impl Loop<'_> {
             {
                 return None;
             }
+            // Waiting is not being hung, on either schedule.
+            self.waiting();
             if timing.schedule != Schedule::Time {
-                self.waiting();
                 self.links
                     .state_rx
                     .wait_with(timing.wait_mode(), Duration::from_millis(10));

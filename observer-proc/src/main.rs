@@ -124,7 +124,13 @@ impl Loop<'_> {
                 if self.stop || termination_requested(self.node) {
                     return exit_code::STOPPED;
                 }
+                if self.plant_finished() {
+                    self.beat_tx.finished(self.done);
+                    break;
+                }
                 if timing.schedule == Schedule::Time {
+                    // A tick without a command is waiting, not being hung.
+                    self.beat_tx.waiting(self.done);
                     continue;
                 }
                 return exit_code::PEER_LOST;
@@ -135,8 +141,9 @@ impl Loop<'_> {
     }
 
     /// Waits for a command whose state has been seen: the command, its arrival and
-    /// its state; `None` on a stop, at the peer timeout, or (time schedule) when
-    /// this tick has no command.
+    /// its state; `None` on a stop, at the peer timeout, once the plant has
+    /// finished ([`Loop::plant_finished`]), or (time schedule) when this tick has
+    /// no command.
     fn next_command(&mut self) -> Option<(RudderCommand, u64, ShipState)> {
         let timing = self.timing;
         let since = monotonic_ns();
@@ -144,6 +151,9 @@ impl Loop<'_> {
             self.take_samples();
             if let Some(ready) = self.ready() {
                 return Some(ready);
+            }
+            if self.plant_finished() {
+                return None;
             }
             let stop = &mut self.stop;
             self.links
@@ -164,6 +174,16 @@ impl Loop<'_> {
                 .cmd_rx
                 .wait_with(timing.wait_mode(), Duration::from_millis(10));
         }
+    }
+
+    /// The plant has published its last state and no command that came is ready:
+    /// the controller skipped the last step (a late wake-up), and an answer to it
+    /// could no longer be applied, so nothing is left to wait for. A command sent
+    /// before that state is taken with it (the states are drained first).
+    fn plant_finished(&self) -> bool {
+        self.states
+            .back()
+            .is_some_and(|s| s.sequence >= self.cfg.periods)
     }
 
     /// Takes the states and commands that came, each kept in a bounded ring.

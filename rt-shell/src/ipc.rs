@@ -567,4 +567,11 @@ impl Heartbeats {
     pub fn waiting(&self, sequence: u64) {
         self.send(sequence, 0, 0, ipc_types::heartbeat_state::WAITING);
     }
+
+    /// The run is over without a step of its own at the end: the plant's last
+    /// state came while step `sequence` was still unanswered, and no answer to it
+    /// can be applied any more.
+    pub fn finished(&self, sequence: u64) {
+        self.send(sequence, 0, 0, ipc_types::heartbeat_state::FINISHED);
+    }
 }

@@ -186,3 +186,36 @@ fn a_controller_deaf_to_stop_and_sigterm_is_killed_by_the_ladder() {
     assert!(common::processes_of_run(&out).is_empty());
     assert_eq!(the_ship_came_to_no_harm(&out), 100);
 }
+
+/// A controller that leaves the run's last state unanswered (as a late wake-up
+/// on the last period does) and exits 0 has finished, and so has the observer,
+/// which has no command left to wait for. Before, the observer waited out the
+/// 5 s peer timeout and the run ended "died" (event schedule), or it fell silent
+/// on every tick and was taken for hung (time schedule), and a process that
+/// exited 0 without a last heartbeat was never counted as finished.
+#[test]
+fn a_controller_that_skips_the_last_state_ends_a_finished_run() {
+    for schedule in ["event", "time"] {
+        let (o, out) = run_with_liar(
+            "skip-last",
+            &format!("skiplast-{schedule}"),
+            &["--duration-s", "10", "--schedule", schedule],
+            Duration::from_secs(60),
+        );
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{schedule}: {stderr}");
+        let s = common::summary(&out);
+        assert_eq!(s["completed"], true, "{schedule}: {s}");
+        for p in ["plant", "controller", "observer"] {
+            assert_eq!(s["exit_codes"][p], 0, "{schedule} {p}: {s}");
+        }
+        // The last period had no command of its own: the plant held, a miss.
+        assert!(
+            s["deadline_misses"].as_u64().unwrap() >= 1,
+            "{schedule}: {s}"
+        );
+        assert!(events_of(&out, "died").is_empty(), "{schedule}: {stderr}");
+        assert!(events_of(&out, "hung").is_empty(), "{schedule}: {stderr}");
+        assert_eq!(the_ship_came_to_no_harm(&out), 100, "{schedule}");
+    }
+}

@@ -263,6 +263,7 @@ impl Running<'_> {
                     count: 1,
                 });
             } else {
+                w.health[p].finished = true;
                 w.event(
                     EventKind::Exit,
                     Some(p),
