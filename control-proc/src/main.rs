@@ -26,9 +26,9 @@ const SPEC: ShellSpec = ShellSpec {
 
 struct Links {
     state_rx: Receiver<ShipState>,
-    est_rx: Receiver<ObserverEstimate>,
-    cmd_tx: Sender<RudderCommand>,
-    req_rx: Receiver<SupervisorRequest>,
+    estimate_rx: Receiver<ObserverEstimate>,
+    command_tx: Sender<RudderCommand>,
+    request_rx: Receiver<SupervisorRequest>,
 }
 
 fn main() {
@@ -44,9 +44,9 @@ fn run(args: &rt_shell::ProcessArgs) -> Result<i32, StartupError> {
         |n| {
             Ok(Links {
                 state_rx: Receiver::open(n, service::SHIP_STATE)?,
-                est_rx: Receiver::open(n, service::OBSERVER_ESTIMATE)?,
-                cmd_tx: Sender::open(n, service::RUDDER_COMMAND)?,
-                req_rx: Receiver::open(n, service::SUPERVISOR)?,
+                estimate_rx: Receiver::open(n, service::OBSERVER_ESTIMATE)?,
+                command_tx: Sender::open(n, service::RUDDER_COMMAND)?,
+                request_rx: Receiver::open(n, service::SUPERVISOR)?,
             })
         },
     )?;
@@ -157,7 +157,7 @@ impl Loop<'_> {
             }
             let stop = &mut self.stop;
             self.links
-                .req_rx
+                .request_rx
                 .drain(|r| *stop |= r.request == request::STOP);
             let timeout_ns = timing.peer_timeout_ms * 1_000_000;
             if self.stop || termination_requested(self.node) || monotonic_ns() - since > timeout_ns
@@ -181,7 +181,7 @@ impl Loop<'_> {
         let since = monotonic_ns();
         loop {
             let (delta_hat, seq) = (&mut self.delta_hat, &mut self.estimate_seq);
-            self.links.est_rx.drain(|e| {
+            self.links.estimate_rx.drain(|e| {
                 *delta_hat = e.delta_hat;
                 *seq = Some(e.command_sequence);
             });
@@ -201,7 +201,7 @@ impl Loop<'_> {
             }
             self.waiting();
             self.links
-                .est_rx
+                .estimate_rx
                 .wait_with(timing.wait_mode(), Duration::from_millis(10));
         }
     }
@@ -225,7 +225,7 @@ impl Loop<'_> {
         c.refused_states = self.refused_states;
         c.compute_ns = monotonic_ns() - t0;
         c.publish_stamp_ns = monotonic_ns();
-        self.links.cmd_tx.send(c);
+        self.links.command_tx.send(c);
         self.next = state.sequence + 1;
         let last = self.next >= self.cfg.periods;
         self.beat_tx
@@ -235,7 +235,7 @@ impl Loop<'_> {
     /// While waiting on a peer: keep the heartbeat (waiting is not being hung) and
     /// hand the last command to a restarted observer.
     fn waiting(&self) {
-        self.links.cmd_tx.refresh();
+        self.links.command_tx.refresh();
         self.beat_tx.waiting(self.next);
     }
 }

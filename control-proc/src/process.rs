@@ -67,7 +67,14 @@ impl ControllerProcessConfig {
             segment: c.segment as usize,
             h_hat: c.h_hat_next,
             has_previous: true,
-            previous: [s.x_m, s.y_m, s.heading_rad, s.r_radps, s.u_mps, s.v_mps],
+            previous: [
+                s.x_m,
+                s.y_m,
+                s.heading_rad,
+                s.r_radps,
+                s.u_ground_mps,
+                s.v_ground_mps,
+            ],
             steps: s.sequence + 1,
             integral_m: c.integral_m,
             crab_rad: c.crab_rad,
@@ -82,8 +89,8 @@ pub fn input_from(s: &ShipState, delta_hat: f64) -> ControlInput {
         x_m: s.x_m,
         y_m: s.y_m,
         heading_rad: s.heading_rad,
-        u_mps: s.u_mps,
-        v_mps: s.v_mps,
+        u_mps: s.u_ground_mps,
+        v_mps: s.v_ground_mps,
         r_radps: s.r_radps,
         delta_hat,
     }
@@ -95,9 +102,16 @@ pub fn input_from(s: &ShipState, delta_hat: f64) -> ControlInput {
 pub fn steerable(s: &ShipState) -> bool {
     // A state of another layout or with a field that is not a number is no state
     // to steer on, whatever its flags say.
-    let finite = [s.x_m, s.y_m, s.heading_rad, s.u_mps, s.v_mps, s.r_radps]
-        .iter()
-        .all(|v| v.is_finite());
+    let finite = [
+        s.x_m,
+        s.y_m,
+        s.heading_rad,
+        s.u_ground_mps,
+        s.v_ground_mps,
+        s.r_radps,
+    ]
+    .iter()
+    .all(|v| v.is_finite());
     s.layout_version == LAYOUT_VERSION
         && finite
         && s.flags & state_flags::STEERING_INPUTS == state_flags::STEERING_INPUTS

@@ -15,8 +15,8 @@ fn good() -> ShipState {
         x_m: 600.0,
         y_m: 500.0,
         heading_rad: 0.5,
-        u_mps: 6.0,
-        v_mps: 0.1,
+        u_ground_mps: 6.0,
+        v_ground_mps: 0.1,
         r_radps: 0.001,
         ..ShipState::default()
     }
@@ -30,7 +30,7 @@ proptest! {
     ) {
         prop_assert!(steerable(&good()));
         let mut s = good();
-        *[&mut s.x_m, &mut s.y_m, &mut s.heading_rad, &mut s.u_mps, &mut s.v_mps, &mut s.r_radps][field] = bad;
+        *[&mut s.x_m, &mut s.y_m, &mut s.heading_rad, &mut s.u_ground_mps, &mut s.v_ground_mps, &mut s.r_radps][field] = bad;
         prop_assert!(!steerable(&s));
     }
 
@@ -39,7 +39,7 @@ proptest! {
         x in -1e7..1e7f64, y in -1e7..1e7f64, h in -100.0..100.0f64,
         u in -20.0..20.0f64, v in -5.0..5.0f64, r in -1.0..1.0f64,
     ) {
-        let s = ShipState { x_m: x, y_m: y, heading_rad: h, u_mps: u, v_mps: v, r_radps: r, ..good() };
+        let s = ShipState { x_m: x, y_m: y, heading_rad: h, u_ground_mps: u, v_ground_mps: v, r_radps: r, ..good() };
         prop_assert!(steerable(&s));
         let foreign = ShipState { layout_version: LAYOUT_VERSION + 1, ..s };
         let no_heading = ShipState { flags: s.flags & !state_flags::HEADING_FRESH, ..s };

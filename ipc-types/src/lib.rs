@@ -11,7 +11,7 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of the sample layouts; bump it, and the type names, on any change.
-pub const LAYOUT_VERSION: u32 = 8;
+pub const LAYOUT_VERSION: u32 = 9;
 
 /// [`ShipState::late_command_sequence`] when no late command arrived.
 pub const NO_LATE_COMMAND: u64 = u64::MAX;
@@ -58,7 +58,7 @@ pub mod state_flags {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::ShipState::v8")
+    type_name("helmsman::ShipState::v9")
 )]
 #[repr(C)]
 pub struct ShipState {
@@ -85,9 +85,9 @@ pub struct ShipState {
     pub late_command_latency_ns: u64,
     /// Commands the plant has refused so far (not finite, beyond its limit, or of
     /// another layout): a count, so two refusals within one period are two.
-    pub rejected_commands: u64,
-    /// Why the last of them was refused: a [`rejection`] code (0 if none was).
-    pub last_rejection: u64,
+    pub refused_commands: u64,
+    /// Why the last of them was refused: a [`refusal`] code (0 if none was).
+    pub last_refusal: u64,
     /// Ship time (s).
     pub t_s: f64,
     /// North (m).
@@ -97,9 +97,9 @@ pub struct ShipState {
     /// Heading, continuous (rad).
     pub heading_rad: f64,
     /// Surge over ground, body axes (m/s).
-    pub u_mps: f64,
+    pub u_ground_mps: f64,
     /// Sway over ground, body axes (m/s).
-    pub v_mps: f64,
+    pub v_ground_mps: f64,
     /// Yaw rate (rad/s).
     pub r_radps: f64,
     /// Yaw acceleration at this state (rad/s^2), for the true uncertainty.
@@ -110,12 +110,12 @@ pub struct ShipState {
     pub u_water_mps: f64,
     /// Sway through the water (m/s).
     pub v_water_mps: f64,
-    /// Sensor samples the bridge has rejected so far as implausible (a position,
+    /// Sensor samples the bridge has refused so far as implausible (a position,
     /// heading, speed, course or rate of turn the ship cannot have reached since
     /// the last one taken); 0 in simulation.
-    pub rejected_sensor_samples: u64,
-    /// What the last of them was: a [`sensor_rejection`] code (0 if none was).
-    pub last_sensor_rejection: u64,
+    pub refused_sensor_samples: u64,
+    /// What the last of them was: a [`sensor_refusal`] code (0 if none was).
+    pub last_sensor_refusal: u64,
     /// Rudder orders the bridge has sent to the steering system so far (HTC/ROR
     /// sentences); 0 in simulation and when orders go nowhere.
     pub orders_sent: u64,
@@ -129,7 +129,7 @@ pub struct ShipState {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::RudderCommand::v8")
+    type_name("helmsman::RudderCommand::v9")
 )]
 #[repr(C)]
 pub struct RudderCommand {
@@ -190,9 +190,9 @@ pub struct RudderCommand {
     pub heading_desired_rad: f64,
 }
 
-/// What the bridge rejected as implausible: values of
-/// [`ShipState::last_sensor_rejection`].
-pub mod sensor_rejection {
+/// What the bridge refused as implausible: values of
+/// [`ShipState::last_sensor_refusal`].
+pub mod sensor_refusal {
     /// A position fix.
     pub const POSITION: u64 = 1;
     /// A heading.
@@ -217,8 +217,8 @@ pub mod sensor_rejection {
     }
 }
 
-/// Why the plant refused a command: values of [`ShipState::last_rejection`].
-pub mod rejection {
+/// Why the plant refused a command: values of [`ShipState::last_refusal`].
+pub mod refusal {
     /// The command or its demand is not a finite number.
     pub const NOT_FINITE: u64 = 1;
     /// The command is beyond 90 deg.
@@ -262,7 +262,7 @@ pub mod command_flags {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::ObserverEstimate::v8")
+    type_name("helmsman::ObserverEstimate::v9")
 )]
 #[repr(C)]
 pub struct ObserverEstimate {
@@ -280,12 +280,12 @@ pub struct ObserverEstimate {
     pub command_received_ns: u64,
     /// Delta_hat (rad/s).
     pub delta_hat: f64,
-    /// q.
-    pub q: f64,
-    /// z (rad).
-    pub z: f64,
-    /// w.
-    pub w: f64,
+    /// The integral sliding manifold q = n z_dot + a z after this update.
+    pub manifold: f64,
+    /// z = s - mu, the surface's error against the known dynamics (rad).
+    pub surface_error_rad: f64,
+    /// The super-twisting law's integral state w.
+    pub twisting_integral: f64,
 }
 
 /// Which process a heartbeat comes from.
@@ -303,7 +303,7 @@ pub mod process_id {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::Heartbeat::v8")
+    type_name("helmsman::Heartbeat::v9")
 )]
 #[repr(C)]
 pub struct Heartbeat {
@@ -354,7 +354,7 @@ pub mod rt_flags {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::SupervisorRequest::v8")
+    type_name("helmsman::SupervisorRequest::v9")
 )]
 #[repr(C)]
 pub struct SupervisorRequest {

@@ -12,13 +12,15 @@ fn ship_state_layout() {
     assert_eq!(align_of::<ShipState>(), 8);
     assert_eq!(offset_of!(ShipState, sequence), 8);
     assert_eq!(offset_of!(ShipState, late_command_latency_ns), 56);
-    assert_eq!(offset_of!(ShipState, rejected_commands), 64);
-    assert_eq!(offset_of!(ShipState, last_rejection), 72);
+    assert_eq!(offset_of!(ShipState, refused_commands), 64);
+    assert_eq!(offset_of!(ShipState, last_refusal), 72);
     assert_eq!(offset_of!(ShipState, t_s), 80);
+    assert_eq!(offset_of!(ShipState, u_ground_mps), 112);
+    assert_eq!(offset_of!(ShipState, v_ground_mps), 120);
     assert_eq!(offset_of!(ShipState, rudder_rad), 144);
     assert_eq!(offset_of!(ShipState, v_water_mps), 160);
-    assert_eq!(offset_of!(ShipState, rejected_sensor_samples), 168);
-    assert_eq!(offset_of!(ShipState, last_sensor_rejection), 176);
+    assert_eq!(offset_of!(ShipState, refused_sensor_samples), 168);
+    assert_eq!(offset_of!(ShipState, last_sensor_refusal), 176);
     assert_eq!(offset_of!(ShipState, orders_sent), 184);
     assert_eq!(offset_of!(ShipState, orders_failed), 192);
 }
@@ -39,6 +41,9 @@ fn rudder_command_layout() {
 fn observer_and_heartbeat_layout() {
     assert_eq!(size_of::<ObserverEstimate>(), 72);
     assert_eq!(offset_of!(ObserverEstimate, delta_hat), 40);
+    assert_eq!(offset_of!(ObserverEstimate, manifold), 48);
+    assert_eq!(offset_of!(ObserverEstimate, surface_error_rad), 56);
+    assert_eq!(offset_of!(ObserverEstimate, twisting_integral), 64);
     assert_eq!(size_of::<Heartbeat>(), 48);
     assert_eq!(offset_of!(Heartbeat, last_wake_lateness_ns), 32);
     assert_eq!(offset_of!(Heartbeat, rt_flags), 44);

@@ -29,9 +29,9 @@ const STATE_RING: usize = 64;
 
 struct Links {
     state_rx: Receiver<ShipState>,
-    cmd_rx: Receiver<RudderCommand>,
-    est_tx: Sender<ObserverEstimate>,
-    req_rx: Receiver<SupervisorRequest>,
+    command_rx: Receiver<RudderCommand>,
+    estimate_tx: Sender<ObserverEstimate>,
+    request_rx: Receiver<SupervisorRequest>,
 }
 
 fn main() {
@@ -53,9 +53,9 @@ fn run(args: &rt_shell::ProcessArgs) -> Result<i32, StartupError> {
         |n| {
             Ok(Links {
                 state_rx: Receiver::open(n, service::SHIP_STATE)?,
-                cmd_rx: Receiver::open(n, service::RUDDER_COMMAND)?,
-                est_tx: Sender::open(n, service::OBSERVER_ESTIMATE)?,
-                req_rx: Receiver::open(n, service::SUPERVISOR)?,
+                command_rx: Receiver::open(n, service::RUDDER_COMMAND)?,
+                estimate_tx: Sender::open(n, service::OBSERVER_ESTIMATE)?,
+                request_rx: Receiver::open(n, service::SUPERVISOR)?,
             })
         },
     )?;
@@ -157,7 +157,7 @@ impl Loop<'_> {
             }
             let stop = &mut self.stop;
             self.links
-                .req_rx
+                .request_rx
                 .drain(|r| *stop |= r.request == request::STOP);
             let timed_out = timing.schedule != Schedule::Time
                 && monotonic_ns() - since > timing.peer_timeout_ms * 1_000_000;
@@ -168,10 +168,10 @@ impl Loop<'_> {
                 return None;
             }
             // Waiting is not being hung; a restarted controller gets the last estimate.
-            self.links.est_tx.refresh();
+            self.links.estimate_tx.refresh();
             self.beat_tx.waiting(self.done);
             self.links
-                .cmd_rx
+                .command_rx
                 .wait_with(timing.wait_mode(), Duration::from_millis(10));
         }
     }
@@ -196,7 +196,7 @@ impl Loop<'_> {
             states.push_back(s);
         });
         let commands = &mut self.commands;
-        self.links.cmd_rx.drain(|c| {
+        self.links.command_rx.drain(|c| {
             if commands.len() == STATE_RING {
                 commands.pop_front();
             }
@@ -238,7 +238,7 @@ impl Loop<'_> {
         e.command_received_ns = received_ns;
         e.compute_ns = monotonic_ns() - t0;
         e.publish_stamp_ns = monotonic_ns();
-        self.links.est_tx.send(e);
+        self.links.estimate_tx.send(e);
         self.last_estimate = e;
         self.done = c.state_sequence + 1;
         let last = self.done >= self.cfg.periods;

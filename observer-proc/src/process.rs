@@ -47,9 +47,9 @@ pub fn current_estimate(s: &FtdoState) -> ObserverEstimate {
     ObserverEstimate {
         layout_version: LAYOUT_VERSION,
         delta_hat: s.delta_hat,
-        q: s.q,
-        z: s.z,
-        w: s.w,
+        manifold: s.q,
+        surface_error_rad: s.z,
+        twisting_integral: s.w,
         ..ObserverEstimate::default()
     }
 }
@@ -58,12 +58,12 @@ pub fn current_estimate(s: &FtdoState) -> ObserverEstimate {
 /// state k: what a restarted observer resumes from.
 pub fn state_after(e: &ObserverEstimate, s: &ShipState) -> FtdoState {
     FtdoState {
-        z: e.z,
+        z: e.surface_error_rad,
         delta_hat: e.delta_hat,
-        w: e.w,
+        w: e.twisting_integral,
         rudder_previous_rad: s.rudder_rad,
         has_previous: true,
-        q: e.q,
+        q: e.manifold,
     }
 }
 
@@ -145,9 +145,9 @@ pub fn estimate_sample(out: &ObserverOutput, c: &RudderCommand) -> ObserverEstim
         layout_version: LAYOUT_VERSION,
         command_sequence: c.state_sequence,
         delta_hat: out.delta_hat,
-        q: out.q,
-        z: out.z,
-        w: out.w,
+        manifold: out.q,
+        surface_error_rad: out.z,
+        twisting_integral: out.w,
         ..ObserverEstimate::default()
     }
 }
@@ -204,11 +204,14 @@ mod tests {
         let last = ObserverEstimate {
             command_sequence: 6,
             delta_hat: 0.002,
-            q: 1.5,
+            manifold: 1.5,
             ..ObserverEstimate::default()
         };
         let e = held_sample(&last, &command());
-        assert_eq!((e.command_sequence, e.delta_hat, e.q), (7, 0.002, 1.5));
+        assert_eq!(
+            (e.command_sequence, e.delta_hat, e.manifold),
+            (7, 0.002, 1.5)
+        );
     }
 
     #[test]

@@ -6,7 +6,7 @@
 
 use std::path::PathBuf;
 
-use ipc_types::{rejection, state_flags, RudderCommand, ShipState, LAYOUT_VERSION};
+use ipc_types::{refusal, state_flags, RudderCommand, ShipState, LAYOUT_VERSION};
 use serde::{Deserialize, Serialize};
 
 use crate::{
@@ -98,11 +98,11 @@ pub fn command_acceptable(c: &RudderCommand) -> bool {
 
 fn value_fault(c: &RudderCommand) -> Option<u64> {
     if c.layout_version != LAYOUT_VERSION {
-        Some(rejection::LAYOUT)
+        Some(refusal::LAYOUT)
     } else if !c.command_rad.is_finite() {
-        Some(rejection::NOT_FINITE)
+        Some(refusal::NOT_FINITE)
     } else if c.command_rad.abs() > MAX_RUDDER_COMMAND_RAD {
-        Some(rejection::BEYOND_LIMIT)
+        Some(refusal::BEYOND_LIMIT)
     } else {
         None
     }
@@ -172,7 +172,7 @@ impl Published {
         Some(earlier || self.stamps[(k % STAMPS_KEPT as u64) as usize] == stamp_ns)
     }
 
-    /// Why command `c` must not be applied ([`rejection`] code), or `None`. A
+    /// Why command `c` must not be applied ([`refusal`] code), or `None`. A
     /// command for an earlier state is never applied (it came late, and only
     /// its latency counts), but it must still be an answer to that state.
     pub fn fault(&self, c: &RudderCommand) -> Option<u64> {
@@ -180,15 +180,15 @@ impl Published {
             return Some(code);
         }
         let Some(latest) = self.latest else {
-            return Some(rejection::FUTURE_STATE);
+            return Some(refusal::FUTURE_STATE);
         };
         if c.state_sequence > latest {
-            return Some(rejection::FUTURE_STATE);
+            return Some(refusal::FUTURE_STATE);
         }
         if self.stamp_matches(c.state_sequence, c.state_stamp_ns) == Some(false) {
-            Some(rejection::WRONG_STAMP)
+            Some(refusal::WRONG_STAMP)
         } else if c.state_sequence == latest && self.answered {
-            Some(rejection::DUPLICATE)
+            Some(refusal::DUPLICATE)
         } else {
             None
         }
@@ -266,8 +266,8 @@ pub fn state_sample(plant: &Plant, sequence: u64, last: PeriodOutcome) -> ShipSt
         x_m: s.x_m,
         y_m: s.y_m,
         heading_rad: s.heading_rad,
-        u_mps: u_g,
-        v_mps: v_g,
+        u_ground_mps: u_g,
+        v_ground_mps: v_g,
         r_radps: s.velocity.r_radps,
         r_dot_radps2: plant.acceleration_now().r_radps,
         rudder_rad: s.rudder_rad,

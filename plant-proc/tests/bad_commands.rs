@@ -3,7 +3,7 @@
 //! of this layout, answering a state it published, with that state's stamp, and
 //! only once.
 
-use ipc_types::{rejection, RudderCommand, LAYOUT_VERSION};
+use ipc_types::{refusal, RudderCommand, LAYOUT_VERSION};
 use plant_proc::process::{command_acceptable, Published, MAX_RUDDER_COMMAND_RAD};
 use proptest::prelude::*;
 
@@ -56,18 +56,18 @@ fn published() -> Published {
 fn a_command_must_answer_a_state_that_was_published_with_its_stamp() {
     let mut p = published();
     assert_eq!(p.fault(&answer(20, 20_000)), None);
-    assert_eq!(p.fault(&answer(21, 21_000)), Some(rejection::FUTURE_STATE));
-    assert_eq!(p.fault(&answer(20, 19_000)), Some(rejection::WRONG_STAMP));
+    assert_eq!(p.fault(&answer(21, 21_000)), Some(refusal::FUTURE_STATE));
+    assert_eq!(p.fault(&answer(20, 19_000)), Some(refusal::WRONG_STAMP));
     // Late answers are checked too, while their stamps are kept.
     assert_eq!(p.fault(&answer(15, 15_000)), None);
-    assert_eq!(p.fault(&answer(15, 15_001)), Some(rejection::WRONG_STAMP));
+    assert_eq!(p.fault(&answer(15, 15_001)), Some(refusal::WRONG_STAMP));
     // The first state's stamp before the restart is an answer too.
     assert_eq!(p.fault(&answer(10, 7)), None);
     p.answer();
-    assert_eq!(p.fault(&answer(20, 20_000)), Some(rejection::DUPLICATE));
+    assert_eq!(p.fault(&answer(20, 20_000)), Some(refusal::DUPLICATE));
     assert_eq!(
         Published::default().fault(&answer(0, 0)),
-        Some(rejection::FUTURE_STATE),
+        Some(refusal::FUTURE_STATE),
         "nothing is an answer before the first state"
     );
 }

@@ -70,11 +70,11 @@ pub fn assemble_row(
     design: &NomotoModel,
 ) -> Row {
     // The truth, from the plant's own derivatives at state k.
-    let e_y_dot = s.u_mps * c.e_psi_rad.sin() + s.v_mps * c.e_psi_rad.cos();
+    let e_y_dot = s.u_ground_mps * c.e_psi_rad.sin() + s.v_ground_mps * c.e_psi_rad.cos();
     let s_dot = surface.s_dot(
         (c.e_y_m, e_y_dot),
         (s.r_radps, s.r_dot_radps2),
-        (s.u_mps, s.v_mps),
+        (s.u_ground_mps, s.v_ground_mps),
         c.integral_m,
     );
     let delta_true = s_dot - c.a - surface.b_term(design) * s.rudder_rad;
@@ -83,8 +83,8 @@ pub fn assemble_row(
         x_m: s.x_m,
         y_m: s.y_m,
         psi_deg: helm_math::wrap_pi(s.heading_rad).to_degrees(),
-        u_ground_mps: s.u_mps,
-        v_ground_mps: s.v_mps,
+        u_ground_mps: s.u_ground_mps,
+        v_ground_mps: s.v_ground_mps,
         u_water_mps: s.u_water_mps,
         v_water_mps: s.v_water_mps,
         r_dps: s.r_radps.to_degrees(),

@@ -31,7 +31,7 @@ fn the_shipped_scenarios_pass_their_own_checks() {
 
 /// The hardware-in-the-loop scenario judges samples by what its VLCC can do: a
 /// fix 60 m off one second after the last, plausible for a fast ferry within the
-/// defaults' allowance, is rejected; the ship's own track at 7 m/s is taken.
+/// defaults' allowance, is refused; the ship's own track at 7 m/s is taken.
 #[test]
 fn the_hil_scenario_narrows_plausibility_to_its_ship() {
     use sensor_bridge::gate::{Gate, PositionRule, Verdict};

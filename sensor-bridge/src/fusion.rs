@@ -56,10 +56,10 @@ pub struct Fusion {
     history: [(f64, f64); HISTORY],
     history_len: usize,
     gates: Gates,
-    /// Samples rejected as implausible so far.
-    rejected: u64,
+    /// Samples refused as implausible so far.
+    refused: u64,
     /// The quantity of the last one ([`Quantity::code`]; 0 if none was).
-    last_rejected: u64,
+    last_refused: u64,
 }
 
 impl Fusion {
@@ -84,21 +84,21 @@ impl Fusion {
             history: [(0.0, 0.0); HISTORY],
             history_len: 0,
             gates: Gates::default(),
-            rejected: 0,
-            last_rejected: 0,
+            refused: 0,
+            last_refused: 0,
         }
     }
 
-    /// Samples rejected as implausible so far, and the last one's quantity code.
-    pub fn rejections(&self) -> (u64, u64) {
-        (self.rejected, self.last_rejected)
+    /// Samples refused as implausible so far, and the last one's quantity code.
+    pub fn refusals(&self) -> (u64, u64) {
+        (self.refused, self.last_refused)
     }
 
-    /// Whether the gate takes `verdict`'s sample; a rejection is counted.
+    /// Whether the gate takes `verdict`'s sample; a refusal is counted.
     fn taken(&mut self, verdict: Verdict, q: Quantity) -> bool {
         if verdict == Verdict::Reject {
-            self.rejected += 1;
-            self.last_rejected = q.code();
+            self.refused += 1;
+            self.last_refused = q.code();
         }
         verdict == Verdict::Accept
     }
@@ -358,8 +358,8 @@ impl Fusion {
             heading_source: heading.map_or(Source::None, |h| h.source),
             yaw_rate_source: rate_source,
             flags,
-            rejected_samples: self.rejected,
-            last_rejected: self.last_rejected,
+            refused_samples: self.refused,
+            last_refused: self.last_refused,
         }
     }
 
@@ -436,8 +436,8 @@ pub struct FusedState {
     pub yaw_rate_source: Source,
     /// [`state_flags`]: `FROM_SENSORS` and the fresh bits.
     pub flags: u32,
-    /// Samples rejected as implausible so far.
-    pub rejected_samples: u64,
-    /// The quantity of the last of them ([`ipc_types::sensor_rejection`]; 0: none).
-    pub last_rejected: u64,
+    /// Samples refused as implausible so far.
+    pub refused_samples: u64,
+    /// The quantity of the last of them ([`ipc_types::sensor_refusal`]; 0: none).
+    pub last_refused: u64,
 }

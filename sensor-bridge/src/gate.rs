@@ -5,14 +5,14 @@
 //!
 //! Each quantity has its own gate. While it holds a recent accepted value, a new
 //! sample is accepted when it lies within what the ship can move in the time since
-//! (the limit times the time, plus a noise allowance) and rejected otherwise. With
+//! (the limit times the time, plus a noise allowance) and refused otherwise. With
 //! no accepted value, or one older than the quantity's stale limit, the gate
 //! acquires: `acquire_samples` samples in a row, each consistent with the one
 //! before, are needed before the first is taken. So a single false sample is
-//! rejected while the true stream goes on, and cannot start the stream either; a
+//! refused while the true stream goes on, and cannot start the stream either; a
 //! real jump (the GNSS came back after an outage far from where it was lost) is
 //! taken up once the old value is stale and the new one has shown itself
-//! consistent. Every rejection is counted and its quantity kept, for the state.
+//! consistent. Every refusal is counted and its quantity kept, for the state.
 
 use serde::{Deserialize, Serialize};
 
@@ -119,14 +119,14 @@ pub enum Quantity {
 }
 
 impl Quantity {
-    /// The code carried in [`ipc_types::ShipState::last_sensor_rejection`].
+    /// The code carried in [`ipc_types::ShipState::last_sensor_refusal`].
     pub fn code(self) -> u64 {
         match self {
-            Quantity::Position => ipc_types::sensor_rejection::POSITION,
-            Quantity::Heading => ipc_types::sensor_rejection::HEADING,
-            Quantity::Speed => ipc_types::sensor_rejection::SPEED,
-            Quantity::Course => ipc_types::sensor_rejection::COURSE,
-            Quantity::RateOfTurn => ipc_types::sensor_rejection::RATE_OF_TURN,
+            Quantity::Position => ipc_types::sensor_refusal::POSITION,
+            Quantity::Heading => ipc_types::sensor_refusal::HEADING,
+            Quantity::Speed => ipc_types::sensor_refusal::SPEED,
+            Quantity::Course => ipc_types::sensor_refusal::COURSE,
+            Quantity::RateOfTurn => ipc_types::sensor_refusal::RATE_OF_TURN,
         }
     }
 }
@@ -319,7 +319,7 @@ mod tests {
     }
 
     #[test]
-    fn a_false_fix_far_away_is_rejected_and_the_track_goes_on() {
+    fn a_false_fix_far_away_is_refused_and_the_track_goes_on() {
         let c = cfg();
         let mut g = Gate::default();
         let r = PositionRule(&c);

@@ -54,8 +54,8 @@ pub fn ship_state(fused: &FusedState, sequence: u64, order_rad: f64) -> ShipStat
         x_m: x,
         y_m: y,
         heading_rad: fused.heading_deg.unwrap_or(0.0).to_radians(),
-        u_mps: u,
-        v_mps: fused.v_mps.unwrap_or(0.0),
+        u_ground_mps: u,
+        v_ground_mps: fused.v_mps.unwrap_or(0.0),
         r_radps: fused.rot_dps.unwrap_or(0.0).to_radians(),
         r_dot_radps2: f64::NAN,
         rudder_rad: match fused.rudder_deg {
@@ -65,8 +65,8 @@ pub fn ship_state(fused: &FusedState, sequence: u64, order_rad: f64) -> ShipStat
         // No sway log: the water speed is the log's surge, or the ground speed's.
         u_water_mps: fused.stw_mps.unwrap_or(u),
         v_water_mps: 0.0,
-        rejected_sensor_samples: fused.rejected_samples,
-        last_sensor_rejection: fused.last_rejected,
+        refused_sensor_samples: fused.refused_samples,
+        last_sensor_refusal: fused.last_refused,
         ..ShipState::default()
     }
 }

@@ -226,8 +226,9 @@ impl Sensors {
             s.y_m + self.gauss(self.cfg.position_noise_m),
         );
         let (lat, lon) = self.frame.to_lat_lon(n, e);
-        let sog = (s.u_mps.hypot(s.v_mps) + self.gauss(self.cfg.speed_noise_mps)).max(0.0);
-        let cog = (s.heading_rad + s.v_mps.atan2(s.u_mps))
+        let sog =
+            (s.u_ground_mps.hypot(s.v_ground_mps) + self.gauss(self.cfg.speed_noise_mps)).max(0.0);
+        let cog = (s.heading_rad + s.v_ground_mps.atan2(s.u_ground_mps))
             .to_degrees()
             .rem_euclid(360.0);
         let time = clock(self.cfg.utc_start_s + t_s);
@@ -343,8 +344,8 @@ seed = 1"#,
             x_m: 600.0,
             y_m: 500.0,
             heading_rad: 30f64.to_radians(),
-            u_mps: 6.0,
-            v_mps: 0.3,
+            u_ground_mps: 6.0,
+            v_ground_mps: 0.3,
             r_radps: 0.1f64.to_radians(),
             rudder_rad: (-5f64).to_radians(),
             ..ShipState::default()

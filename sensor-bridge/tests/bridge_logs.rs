@@ -267,9 +267,9 @@ fn our_n2k_sample_decodes_to_the_values_it_was_made_from() {
     assert_eq!(end.lat_deg, Some(lat));
 }
 
-/// The plausibility gates reject nothing a real boat sent: three logs from three
+/// The plausibility gates refuse nothing a real boat sent: three logs from three
 /// boats (a motor yacht's Zeus plotter, a GoFree multiplexer, pypilot) pass the
-/// shipped limits without one rejection, so a rejection in the loop means a sample
+/// shipped limits without one refusal, so a refusal in the loop means a sample
 /// no boat of these could have produced.
 #[test]
 fn real_logs_pass_the_plausibility_gates() {
@@ -286,10 +286,10 @@ fn real_logs_pass_the_plausibility_gates() {
         let (_, states) = replay(&bytes, &cfg);
         let last = states.last().unwrap();
         assert_eq!(
-            (last.rejected_samples, last.last_rejected),
+            (last.refused_samples, last.last_refused),
             (0, 0),
-            "{name}: {} samples rejected",
-            last.rejected_samples
+            "{name}: {} samples refused",
+            last.refused_samples
         );
     }
 }

@@ -66,7 +66,7 @@ fn the_integral_los_resumes_from_the_command_sample() {
     let state = ipc_types::ShipState {
         x_m: 200.0,
         y_m: 30.0,
-        u_mps: 7.0,
+        u_ground_mps: 7.0,
         ..ipc_types::ShipState::default()
     };
     let out = ctl.step(&control_proc::process::input_from(&state, 0.0), 0.1);

@@ -84,7 +84,21 @@ fn installed_programs_work_from_any_folder_with_the_built_in_scenarios() {
     assert!(work.join("sim/smc/trajectory.csv").is_file());
 
     let p = prefix("anywhere");
-    ok(&run(&["run", "--duration-s", "30", "--prefix", &p]));
+    // What this checks is that the installed loop runs from here, not that it
+    // keeps a hard period: in lockstep and with a long hang timeout, a loaded
+    // machine that starves the plant for a second (seen under a parallel build:
+    // 217 misses in a row, then the plant taken for hung) cannot fail it.
+    ok(&run(&[
+        "run",
+        "--duration-s",
+        "30",
+        "--schedule",
+        "lockstep",
+        "--heartbeat-timeout-ms",
+        "5000",
+        "--prefix",
+        &p,
+    ]));
     let summary = std::fs::read_to_string(work.join("out/run/summary.json")).unwrap();
     assert!(summary.contains("\"periods_completed\": 300"), "{summary}");
     assert!(work.join("out/run/fig06_path.png").is_file());

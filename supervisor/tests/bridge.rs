@@ -223,7 +223,7 @@ fn with_checksum(body: &str) -> String {
 }
 
 /// A false fix 1,000 km away and one at latitude `-0000.0000`, each with a valid
-/// checksum, in the middle of a real log: the bridge rejects both (a sensor fault
+/// checksum, in the middle of a real log: the bridge refuses both (a sensor fault
 /// in the events), the ship's position in the trajectory never jumps, and the
 /// steering goes on.
 #[test]
@@ -282,17 +282,13 @@ fn a_false_fix_never_steers_the_ship() {
         assert!(step < 30.0, "the position jumped {step} m: {w:?}");
     }
     let events = std::fs::read_to_string(out.join("events.jsonl")).unwrap();
-    let rejected: u64 = events
+    let refused: u64 = events
         .lines()
         .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
-        .filter(|e| e["kind"] == "sensor_rejected")
+        .filter(|e| e["kind"] == "sensor_refused")
         .map(|e| e["count"].as_u64().unwrap())
         .sum();
-    assert!(rejected >= 2, "{events}");
+    assert!(refused >= 2, "{events}");
     let s = common::summary(&out);
-    assert_eq!(
-        s["faults"]["sensor_rejected"].as_u64(),
-        Some(rejected),
-        "{s}"
-    );
+    assert_eq!(s["faults"]["sensor_refused"].as_u64(), Some(refused), "{s}");
 }

@@ -18,7 +18,7 @@ pub(crate) struct Links {
     /// The controller's commands.
     pub command_rx: Receiver<RudderCommand>,
     /// The supervisor's requests.
-    pub req_rx: Receiver<SupervisorRequest>,
+    pub request_rx: Receiver<SupervisorRequest>,
 }
 
 impl Links {
@@ -27,17 +27,17 @@ impl Links {
         Ok(Links {
             state_tx: Sender::open(n, service::SHIP_STATE)?,
             command_rx: Receiver::open(n, service::RUDDER_COMMAND)?,
-            req_rx: Receiver::open(n, service::SUPERVISOR)?,
+            request_rx: Receiver::open(n, service::SUPERVISOR)?,
         })
     }
 }
 
 /// What a plant (simulated or the bridge) keeps from period to period: the
-/// command in force, misses, latencies and the supervisor's orders.
+/// command in force, misses, latencies and the supervisor's requests.
 #[derive(Debug, Default)]
 pub(crate) struct Book {
     /// The commanded rudder in force (rad): the last command that arrived.
-    pub order_rad: f64,
+    pub command_rad: f64,
     /// Commands that had not arrived by their deadline so far.
     pub misses: u64,
     /// Latency of the command applied over the last period (ns; 0 if held).
@@ -61,11 +61,11 @@ pub(crate) struct Book {
 }
 
 impl Book {
-    /// Starts with `order_rad` in force, `safe` (a safe state from before a
+    /// Starts with `command_rad` in force, `safe` (a safe state from before a
     /// restart) and the plant's own command age limit.
-    pub(crate) fn new(order_rad: f64, safe: Option<f64>, age: CommandAgeLimit) -> Book {
+    pub(crate) fn new(command_rad: f64, safe: Option<f64>, age: CommandAgeLimit) -> Book {
         Book {
-            order_rad,
+            command_rad,
             safe,
             age,
             ..Book::default()
@@ -74,7 +74,7 @@ impl Book {
 
     /// The rudder to apply or order: the safe one once ordered.
     pub(crate) fn rudder_rad(&self) -> f64 {
-        self.safe.unwrap_or(self.order_rad)
+        self.safe.unwrap_or(self.command_rad)
     }
 
     /// Writes the period's bookkeeping into state sample `s`.
@@ -92,12 +92,12 @@ impl Book {
             s.late_command_sequence = seq;
             s.late_command_latency_ns = latency;
         }
-        if inbox.rejected_count > inbox.rejected_reported {
+        if inbox.refused_count > inbox.refused_reported {
             s.flags |= state_flags::COMMAND_REJECTED;
         }
-        inbox.rejected_reported = inbox.rejected_count;
-        s.rejected_commands = inbox.rejected_count;
-        s.last_rejection = inbox.last_rejection;
+        inbox.refused_reported = inbox.refused_count;
+        s.refused_commands = inbox.refused_count;
+        s.last_refusal = inbox.last_refusal;
     }
 
     /// Takes the supervisor's requests.
@@ -105,7 +105,7 @@ impl Book {
         rx.drain(|r| match r.request {
             request::STOP => self.stop = true,
             request::SAFE_MIDSHIPS => self.safe = Some(0.0),
-            request::SAFE_HOLD => self.safe = Some(self.safe.unwrap_or(self.order_rad)),
+            request::SAFE_HOLD => self.safe = Some(self.safe.unwrap_or(self.command_rad)),
             request::RESTART_GRACE => self.grace = r.periods,
             _ => {}
         });
@@ -115,7 +115,7 @@ impl Book {
     pub(crate) fn settle(&mut self, inbox: &mut Inbox) {
         match inbox.pending.take() {
             Some((c, at)) => {
-                self.order_rad = c.command_rad;
+                self.command_rad = c.command_rad;
                 self.latency_ns = at.saturating_sub(c.state_stamp_ns);
                 self.held = false;
             }
@@ -137,7 +137,7 @@ impl Book {
         if limit > 0 && self.held_in_a_row >= limit && self.safe.is_none() {
             self.safe = Some(match self.age.action {
                 CommandAgeAction::Midships => 0.0,
-                CommandAgeAction::Hold => self.order_rad,
+                CommandAgeAction::Hold => self.command_rad,
             });
         }
     }
@@ -164,13 +164,13 @@ pub(crate) struct Inbox {
     /// The states published, which commands must answer.
     pub published: Published,
     /// The sequence of the last command refused ([`Published::fault`]).
-    pub rejected: Option<u64>,
+    pub refused: Option<u64>,
     /// Commands refused so far.
-    pub rejected_count: u64,
-    /// Why the last one was ([`ipc_types::rejection`]).
-    pub last_rejection: u64,
+    pub refused_count: u64,
+    /// Why the last one was ([`ipc_types::refusal`]).
+    pub last_refusal: u64,
     /// Of them, those a state has already reported.
-    pub rejected_reported: u64,
+    pub refused_reported: u64,
 }
 
 impl Inbox {
@@ -192,9 +192,9 @@ impl Inbox {
         rx.drain(|c| {
             let at = monotonic_ns();
             if let Some(code) = self.published.fault(&c) {
-                self.rejected = Some(c.state_sequence);
-                self.rejected_count += 1;
-                self.last_rejection = code;
+                self.refused = Some(c.state_sequence);
+                self.refused_count += 1;
+                self.last_refusal = code;
                 return;
             }
             if c.state_sequence == k {
@@ -236,7 +236,7 @@ impl Inbox {
     ) -> Result<(), i32> {
         let since = monotonic_ns();
         // Only a refusal that comes while the plant waits for command k counts.
-        self.rejected = None;
+        self.refused = None;
         loop {
             self.take(rx, k);
             // The controller answers each state once in lockstep, so a refused
@@ -244,7 +244,7 @@ impl Inbox {
             // sequence) is its answer: the plant holds the last good one instead of
             // waiting out the peer timeout. A refused answer to an earlier state
             // is a stale duplicate; command k may still come.
-            if self.pending.is_some() || self.rejected.is_some_and(|s| s >= k) {
+            if self.pending.is_some() || self.refused.is_some_and(|s| s >= k) {
                 return Ok(());
             }
             if waiting() {

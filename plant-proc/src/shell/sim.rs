@@ -48,7 +48,7 @@ fn plant_loop(
     let Links {
         state_tx,
         command_rx,
-        req_rx,
+        request_rx,
     } = links;
     let mut book = Book::new(cfg.initial.rudder_rad, cfg.safe_rudder_rad, cfg.command_age);
     let mut last = PeriodOutcome::default();
@@ -67,7 +67,7 @@ fn plant_loop(
         // Integrating the last period plus building and sending this state.
         let compute = integrate_ns + (monotonic_ns() - t0);
         beat_tx.stepped(k, compute, book.lateness_ns, k == cfg.periods);
-        book.requests(req_rx);
+        book.requests(request_rx);
         // A SIGTERM (the supervisor's ladder, or its death) is a stop.
         book.stop |= termination_requested(n);
         if k == cfg.periods || book.stop {

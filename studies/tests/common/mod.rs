@@ -58,7 +58,7 @@ pub(crate) fn assert_rebuilt_state_is_the_controllers(s: &Scenario, kind: Contro
     let mut state = ipc_types::ShipState {
         x_m: 200.0,
         y_m: 100.0,
-        u_mps: 7.0,
+        u_ground_mps: 7.0,
         ..ipc_types::ShipState::default()
     };
     for k in 0..400u64 {

@@ -16,8 +16,8 @@ pub enum EventKind {
     SaturationFault,
     /// The sensor bridge's state lost a fresh position, heading, velocity or yaw rate.
     SensorStale,
-    /// The sensor bridge rejected samples as implausible (a jump the ship cannot make).
-    SensorRejected,
+    /// The sensor bridge refused samples as implausible (a jump the ship cannot make).
+    SensorRefused,
     /// Deadlines missed in a row up to the limit.
     ConsecutiveMisses,
     /// The bridge's rudder orders stopped reaching the steering system.
@@ -53,7 +53,7 @@ impl EventKind {
         EventKind::DeadlineMiss,
         EventKind::SaturationFault,
         EventKind::SensorStale,
-        EventKind::SensorRejected,
+        EventKind::SensorRefused,
         EventKind::ConsecutiveMisses,
         EventKind::OrderOutputFailed,
         EventKind::BadCommand,
@@ -172,8 +172,8 @@ pub enum Fault {
     Saturation,
     /// A steering input from the sensors went stale.
     SensorStale,
-    /// Sensor samples rejected as implausible by the bridge.
-    SensorRejected,
+    /// Sensor samples refused as implausible by the bridge.
+    SensorRefused,
     /// `--consecutive-miss-limit` misses in a row.
     ConsecutiveMisses,
     /// Rudder orders the bridge could not send to the steering system.
@@ -195,7 +195,7 @@ impl Fault {
             Fault::DeadlineMiss => "a deadline miss".into(),
             Fault::Saturation => "a saturation fault".into(),
             Fault::SensorStale => "stale sensor data".into(),
-            Fault::SensorRejected => "implausible sensor data".into(),
+            Fault::SensorRefused => "implausible sensor data".into(),
             Fault::ConsecutiveMisses => "deadlines missed in a row".into(),
             Fault::OrderOutputFailed => "rudder orders not reaching the steering system".into(),
             Fault::BadCommand => "a refused command".into(),
@@ -211,7 +211,7 @@ impl Fault {
             Fault::DeadlineMiss => EventKind::DeadlineMiss,
             Fault::Saturation => EventKind::SaturationFault,
             Fault::SensorStale => EventKind::SensorStale,
-            Fault::SensorRejected => EventKind::SensorRejected,
+            Fault::SensorRefused => EventKind::SensorRefused,
             Fault::ConsecutiveMisses => EventKind::ConsecutiveMisses,
             Fault::OrderOutputFailed => EventKind::OrderOutputFailed,
             Fault::BadCommand => EventKind::BadCommand,
@@ -331,7 +331,7 @@ pub fn decide(fault: Fault, opts: &RunOptions, restarts_used: u32) -> Decision {
         Fault::DeadlineMiss => by_policy(opts.on_deadline_miss),
         Fault::Saturation => by_policy(opts.on_saturation),
         Fault::SensorStale => by_policy(opts.on_sensor_stale),
-        Fault::SensorRejected => by_policy(opts.on_sensor_rejected),
+        Fault::SensorRefused => by_policy(opts.on_sensor_refused),
         Fault::ConsecutiveMisses => by_policy(opts.on_consecutive_misses),
         // Nothing the loop can order helps when its orders do not arrive: the
         // event tells the operator, the exit code tells a script.
@@ -429,7 +429,7 @@ mod tests {
                 EventKind::DeadlineMiss => 0,
                 EventKind::SaturationFault => 1,
                 EventKind::SensorStale => 2,
-                EventKind::SensorRejected => 3,
+                EventKind::SensorRefused => 3,
                 EventKind::ConsecutiveMisses => 4,
                 EventKind::OrderOutputFailed => 5,
                 EventKind::BadCommand => 6,

@@ -510,7 +510,7 @@ fn record(w: &mut Ledger, f: &Found, action: Action) {
     let process = match f.fault {
         Fault::DeadlineMiss
         | Fault::SensorStale
-        | Fault::SensorRejected
+        | Fault::SensorRefused
         | Fault::OrderOutputFailed
         | Fault::ConsecutiveMisses => Some(Process::Plant),
         Fault::Saturation | Fault::BadCommand => Some(Process::Controller),

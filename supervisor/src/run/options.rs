@@ -89,10 +89,11 @@ pub struct RunOptions {
     /// controller already orders its stale-input rudder meanwhile).
     #[arg(long, value_enum, default_value_t = Policy::Record)]
     pub on_sensor_stale: Policy,
-    /// What to do when the sensor bridge rejects samples as implausible (it has
-    /// already dropped them: the controller never sees them).
-    #[arg(long, value_enum, default_value_t = Policy::Record)]
-    pub on_sensor_rejected: Policy,
+    /// What to do when the sensor bridge refuses samples as implausible (it has
+    /// already dropped them: the controller never sees them). The option's name
+    /// before layout v9, `--on-sensor-rejected`, is still taken.
+    #[arg(long, value_enum, default_value_t = Policy::Record, alias = "on-sensor-rejected")]
+    pub on_sensor_refused: Policy,
     /// Restart a dead or hung process up to this many times in a run (0 = stop the
     /// loop instead). The restarted process resumes from the state in the samples.
     #[arg(long, default_value_t = 0)]

@@ -179,8 +179,8 @@ pub struct FaultCounts {
     pub saturation: usize,
     /// Times a steering input from the sensors went stale.
     pub sensor_stale: usize,
-    /// Sensor samples the bridge rejected as implausible.
-    pub sensor_rejected: usize,
+    /// Sensor samples the bridge refused as implausible.
+    pub sensor_refused: usize,
     /// Times the misses in a row reached `--consecutive-miss-limit`.
     pub consecutive_misses: usize,
     /// Times the bridge's rudder orders started failing to reach the steering
@@ -210,7 +210,7 @@ impl FaultCounts {
                 EventKind::DeadlineMiss => &mut c.deadline_miss_events,
                 EventKind::SaturationFault => &mut c.saturation,
                 EventKind::SensorStale => &mut c.sensor_stale,
-                EventKind::SensorRejected => &mut c.sensor_rejected,
+                EventKind::SensorRefused => &mut c.sensor_refused,
                 EventKind::ConsecutiveMisses => &mut c.consecutive_misses,
                 EventKind::OrderOutputFailed => &mut c.order_output_failed,
                 EventKind::BadCommand => &mut c.bad_commands,
@@ -227,7 +227,7 @@ impl FaultCounts {
             };
             // One event may stand for several refused commands or bad states.
             *slot += match e.kind {
-                EventKind::BadCommand | EventKind::BadState | EventKind::SensorRejected => {
+                EventKind::BadCommand | EventKind::BadState | EventKind::SensorRefused => {
                     e.count as usize
                 }
                 _ => 1,
@@ -367,7 +367,7 @@ pub fn table(s: &Summary) -> String {
         )
     };
     format!(
-        "{headline}Loop: {} on {} ({} schedule, {} wait), {:.2} ms period = {:.0}x real time\n  periods {} of {}, {status}; the processes kept {:.2} cores busy\n  deadline misses {} (in the loop histogram: {} at their late arrival, {} never arrived, at their hold time)\n  faults: saturation {}, sensor stale {}, sensor rejected {}, bad commands {}, bad states {} (states lost {}), orders not sent {} of {}, process {} (died {}, hung {}), restarts {}, safe states {}\n  real-time: requested {}, in force: {}\n{}\n  wall time {:.1} s",
+        "{headline}Loop: {} on {} ({} schedule, {} wait), {:.2} ms period = {:.0}x real time\n  periods {} of {}, {status}; the processes kept {:.2} cores busy\n  deadline misses {} (in the loop histogram: {} at their late arrival, {} never arrived, at their hold time)\n  faults: saturation {}, sensor stale {}, sensor refused {}, bad commands {}, bad states {} (states lost {}), orders not sent {} of {}, process {} (died {}, hung {}), restarts {}, safe states {}\n  real-time: requested {}, in force: {}\n{}\n  wall time {:.1} s",
         s.controller,
         s.scenario.display(),
         format!("{:?}", s.schedule).to_lowercase(),
@@ -382,7 +382,7 @@ pub fn table(s: &Summary) -> String {
         s.missed_periods.never_arrived,
         s.faults.saturation,
         s.faults.sensor_stale,
-        s.faults.sensor_rejected,
+        s.faults.sensor_refused,
         s.faults.bad_commands,
         s.faults.bad_states,
         s.lost_states,

@@ -2,7 +2,7 @@
 //! the plant's restarts), misses in a row, commands the plant refused, and the
 //! sensors' stale steering inputs.
 
-use ipc_types::{rejection, sensor_rejection, state_flags, ShipState};
+use ipc_types::{refusal, sensor_refusal, state_flags, ShipState};
 
 use crate::run::faults::Fault;
 use crate::run::faults::Found;
@@ -14,9 +14,9 @@ pub struct StateFaults {
     /// Deadline misses the plant has reported, over all its restarts.
     misses: RestartTally,
     /// Commands the plant has refused, over all its restarts.
-    rejected: RestartTally,
-    /// Sensor samples the bridge has rejected, over all its restarts.
-    sensor_rejected: RestartTally,
+    refused: RestartTally,
+    /// Sensor samples the bridge has refused, over all its restarts.
+    sensor_refused: RestartTally,
     /// Rudder orders the bridge sent, over all its restarts.
     orders_sent: RestartTally,
     /// Rudder orders the bridge could not send, over all its restarts.
@@ -44,8 +44,8 @@ impl StateFaults {
     pub fn new(consecutive_miss_limit: u32, control_period_s: f64) -> Self {
         StateFaults {
             misses: RestartTally::default(),
-            rejected: RestartTally::default(),
-            sensor_rejected: RestartTally::default(),
+            refused: RestartTally::default(),
+            sensor_refused: RestartTally::default(),
             orders_sent: RestartTally::default(),
             orders_failed: RestartTally::default(),
             orders_failing: false,
@@ -74,8 +74,8 @@ impl StateFaults {
     /// The plant was restarted: its counter starts from 0 again.
     pub fn plant_restarted(&mut self) {
         self.misses.restarted();
-        self.rejected.restarted();
-        self.sensor_rejected.restarted();
+        self.refused.restarted();
+        self.sensor_refused.restarted();
         self.orders_sent.restarted();
         self.orders_failed.restarted();
     }
@@ -105,8 +105,8 @@ impl StateFaults {
         self.deadline_misses(s, found);
         self.sensors(s, found);
         self.misses_in_a_row(s, found);
-        self.rejected_commands(s, found);
-        self.rejected_sensor_samples(s, found);
+        self.refused_commands(s, found);
+        self.refused_sensor_samples(s, found);
         self.order_output(s, found);
     }
 
@@ -132,19 +132,19 @@ impl StateFaults {
         });
     }
 
-    /// The samples the bridge rejected since the last state, as one fault.
-    fn rejected_sensor_samples(&mut self, s: &ShipState, found: &mut Vec<Found>) {
-        let n = self.sensor_rejected.update(s.rejected_sensor_samples);
+    /// The samples the bridge refused since the last state, as one fault.
+    fn refused_sensor_samples(&mut self, s: &ShipState, found: &mut Vec<Found>) {
+        let n = self.sensor_refused.update(s.refused_sensor_samples);
         if n == 0 {
             return;
         }
         found.push(Found {
-            fault: Fault::SensorRejected,
+            fault: Fault::SensorRefused,
             ship_s: Some(s.t_s),
             detail: format!(
-                "the bridge rejected {n} implausible sensor sample(s) before state {} (the last {}): not taken, the ship is steered on what it can have done",
+                "the bridge refused {n} implausible sensor sample(s) before state {} (the last {}): not taken, the ship is steered on what it can have done",
                 s.sequence,
-                sensor_rejection::describe(s.last_sensor_rejection)
+                sensor_refusal::describe(s.last_sensor_refusal)
             ),
             count: n,
         });
@@ -153,8 +153,8 @@ impl StateFaults {
     /// The commands the plant refused since the last state, as one fault (a
     /// flood makes one event per state, not one per sample). The state carries a
     /// running count, so two refusals within one period are two.
-    fn rejected_commands(&mut self, s: &ShipState, found: &mut Vec<Found>) {
-        let n = self.rejected.update(s.rejected_commands);
+    fn refused_commands(&mut self, s: &ShipState, found: &mut Vec<Found>) {
+        let n = self.refused.update(s.refused_commands);
         if n == 0 {
             return;
         }
@@ -164,7 +164,7 @@ impl StateFaults {
             detail: format!(
                 "the plant refused {n} command(s) before state {} (the last {}) and held the last good one",
                 s.sequence,
-                rejection::describe(s.last_rejection)
+                refusal::describe(s.last_refusal)
             ),
             count: n,
         });
@@ -253,10 +253,10 @@ impl StateFaults {
 mod tests {
     use super::*;
 
-    fn state(sequence: u64, rejected_commands: u64) -> ShipState {
+    fn state(sequence: u64, refused_commands: u64) -> ShipState {
         ShipState {
             sequence,
-            rejected_commands,
+            refused_commands,
             ..ShipState::default()
         }
     }

@@ -163,7 +163,7 @@ impl Live {
             s.t_s,
             s.rudder_rad.to_degrees(),
             s.deadline_misses,
-            s.rejected_commands,
+            s.refused_commands,
             q(0.5),
             q(0.99),
             self.latency.max() as f64 / 1e3,

@@ -108,7 +108,7 @@ impl Loop<'_> {
         let Links {
             state_tx,
             command_rx,
-            req_rx,
+            request_rx,
         } = self.links;
         let timing = self.timing;
         let mut book = Book::new(
@@ -136,7 +136,7 @@ impl Loop<'_> {
             let last = k == self.cfg.periods;
             self.beats
                 .stepped(k, monotonic_ns() - t0, book.lateness_ns, last);
-            book.requests(req_rx);
+            book.requests(request_rx);
             book.stop |= termination_requested(self.node);
             if last || book.stop {
                 break;
