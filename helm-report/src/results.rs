@@ -82,15 +82,38 @@ pub fn commit() -> String {
 }
 
 /// The text of a results file: the mark, a title, the provenance, then `body`
-/// (Markdown: the table and what it needs said beside it).
+/// (Markdown: the table and what it needs said beside it). The title is the
+/// page's one top heading: a body with headings of its own (a report written
+/// for its own file) has them moved one level down.
 pub fn text(title: &str, p: &Provenance, body: &str) -> String {
     format!(
         "{MARK}\n# {title}\n\n- command: `{}`\n- commit: `{}`\n- machine: {}\n\n{}\n",
         p.command,
         p.commit,
         p.machine,
-        body.trim_end()
+        below_title(body.trim_end())
     )
+}
+
+/// `body` with every heading one level down if it has a top-level one; lines in
+/// fenced code (a shell comment is no heading) are left as they are.
+fn below_title(body: &str) -> String {
+    let headings = || {
+        let mut fenced = false;
+        body.lines().map(move |l| {
+            if l.starts_with("```") {
+                fenced = !fenced;
+            }
+            (l, !fenced && l.starts_with('#'))
+        })
+    };
+    if !headings().any(|(l, h)| h && l.starts_with("# ")) {
+        return body.to_string();
+    }
+    let lines: Vec<String> = headings()
+        .map(|(l, h)| if h { format!("#{l}") } else { l.to_string() })
+        .collect();
+    lines.join("\n")
 }
 
 /// Writes [`text`] to `path`.
@@ -118,5 +141,20 @@ mod tests {
             "- command: `loop-sweep --quick`\n- commit: `abc`\n- machine: a CPU, 2 cores"
         ));
         assert!(t.ends_with("| 1 |\n"));
+    }
+
+    #[test]
+    fn a_body_with_its_own_title_goes_below_the_page_title() {
+        let p = Provenance {
+            command: "campaign".into(),
+            commit: "abc".into(),
+            machine: "m".into(),
+        };
+        let body = "# Campaign\n\n## Medians\n\n```sh\n# a comment\n```\n";
+        let t = text("The campaign", &p, body);
+        assert_eq!(t.lines().filter(|l| l.starts_with("# ")).count(), 2, "{t}");
+        assert!(t.contains("\n## Campaign\n\n### Medians\n\n```sh\n# a comment\n```"));
+        // A body without a top heading is left as it is.
+        assert!(text("T", &p, "## A\n").ends_with("\n## A\n"));
     }
 }

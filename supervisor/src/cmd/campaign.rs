@@ -44,10 +44,8 @@ pub(crate) struct CampaignArgs {
     /// `--set 'guidance.law="ilos"'`; after the campaign file's `base_set`.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub overrides: Vec<String>,
-    /// Also write the summary, headed by this command, the commit and the machine,
-    /// into this Markdown file (a page of `docs/results/`).
-    #[arg(long, value_name = "FILE")]
-    pub write_docs: Option<PathBuf>,
+    #[command(flatten)]
+    pub docs: super::DocsPage,
 }
 
 /// Subcommands of `campaign`.
@@ -159,9 +157,7 @@ pub(crate) fn campaign_cmd(a: &CampaignArgs) -> anyhow::Result<()> {
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
         .progress_chars("=> "),
     );
-    let machine = helm_report::machine::Machine::at_start();
-    // Taken now: the code measured is the checkout's as the campaign starts.
-    let provenance = helm_report::results::Provenance::here(super::command_line(), &machine);
+    let page = a.docs.start();
     let t = std::time::Instant::now();
     let rows = campaign::run(&plan, &|| bar.inc(1))?;
     bar.finish_and_clear();
@@ -179,10 +175,11 @@ pub(crate) fn campaign_cmd(a: &CampaignArgs) -> anyhow::Result<()> {
         set: a.overrides.clone(),
     };
     let md = write_all(&a.out, &plan, &made, &rows, !a.no_figures)?;
-    if let Some(page) = &a.write_docs {
-        let title = format!("The campaign: {runs} drawn voyages, seed {}", a.seed);
-        helm_report::results::write(page, &title, &provenance, &md)
-            .with_context(|| format!("writing {}", page.display()))?;
+    if let Some(p) = page {
+        p.write(
+            &format!("The campaign: {runs} drawn voyages, seed {}", a.seed),
+            &md,
+        )?;
     }
     Ok(())
 }

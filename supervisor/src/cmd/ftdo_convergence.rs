@@ -7,7 +7,7 @@ use anyhow::Context;
 use scenario::Scenario;
 use studies::paper::convergence;
 
-use super::found;
+use super::{found, DocsPage};
 
 /// Its arguments.
 #[derive(clap::Args)]
@@ -21,18 +21,26 @@ pub(crate) struct Args {
     /// Write the figure here.
     #[arg(long)]
     plot: Option<PathBuf>,
+    #[command(flatten)]
+    docs: DocsPage,
 }
 
 impl Args {
     /// Prints the table, and draws the figure when asked.
     pub(crate) fn run(&self) -> anyhow::Result<()> {
+        let page = self.docs.start();
         let scn = Scenario::load(&found(&self.scenario)?)?;
         let rows = convergence::settling_table(
             scn.file.observer,
             scn.file.timing.control_period_s,
             self.tolerance,
         );
-        println!("{}", convergence::markdown(&rows, self.tolerance));
+        let table = convergence::markdown(&rows, self.tolerance);
+        println!("{table}");
+        if let Some(p) = page {
+            let title = format!("The observer's settling time: {}", self.scenario.display());
+            p.write(&title, &table)?;
+        }
         if let Some(p) = &self.plot {
             convergence::plot(p, &rows).with_context(|| format!("writing {}", p.display()))?;
             println!("plot written to {}", p.display());

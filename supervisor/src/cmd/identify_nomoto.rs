@@ -3,7 +3,7 @@
 
 use studies::ship::{nomoto, report};
 
-use super::ShipArgs;
+use super::{DocsPage, ShipArgs};
 
 /// Its arguments.
 #[derive(clap::Args)]
@@ -13,17 +13,30 @@ pub(crate) struct Args {
     /// Print JSON.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    docs: DocsPage,
 }
 
 impl Args {
     /// Fits and prints.
     pub(crate) fn run(&self) -> anyhow::Result<()> {
+        let page = self.docs.start();
         let (ship, setup) = self.ship.load()?;
         let fit = nomoto::identify(&ship, &setup)?;
         if self.json {
             println!("{}", serde_json::to_string_pretty(&fit)?);
         } else {
             println!("{}", report::nomoto_table(&fit));
+        }
+        if let Some(p) = page {
+            let title = format!(
+                "{}: Nomoto model from the zig-zags",
+                self.ship.ship.display()
+            );
+            p.write(
+                &title,
+                &format!("```text\n{}\n```", report::nomoto_table(&fit).trim_end()),
+            )?;
         }
         Ok(())
     }

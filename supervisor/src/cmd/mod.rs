@@ -14,12 +14,14 @@ pub(crate) mod sensitivity;
 pub(crate) mod simulate;
 pub(crate) mod validate;
 
+mod docs_page;
 mod ship;
 
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 
+pub(crate) use docs_page::DocsPage;
 pub(crate) use ship::ShipArgs;
 
 /// A file named on the command line, found wherever the program is started

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use studies::ship::sensitivity;
 
-use super::{found, ShipArgs};
+use super::{found, DocsPage, ShipArgs};
 
 /// Its arguments.
 #[derive(clap::Args)]
@@ -17,11 +17,14 @@ pub(crate) struct Args {
     /// Print JSON instead of a Markdown table.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    docs: DocsPage,
 }
 
 impl Args {
     /// Runs every variant and prints the table.
     pub(crate) fn run(&self) -> anyhow::Result<()> {
+        let page = self.docs.start();
         let study_def = sensitivity::Study::load(&found(&self.study)?)?;
         // The base ship, loaded once so that a bad --set or --speed-mps fails before
         // the first variant, naming the command line's value.
@@ -40,6 +43,10 @@ impl Args {
             println!("{}", serde_json::to_string_pretty(&rows)?);
         } else {
             println!("{}", sensitivity::markdown(&rows));
+        }
+        if let Some(p) = page {
+            let title = format!("The manoeuvres' sensitivity: {}", self.study.display());
+            p.write(&title, &sensitivity::markdown(&rows))?;
         }
         Ok(())
     }

@@ -3,14 +3,12 @@
 
 use std::path::PathBuf;
 
-use anyhow::Context;
 use clap::ValueEnum;
 use control_proc::ControllerKind;
-use helm_report::results::Provenance;
 use scenario::Scenario;
 use studies::paper::{metrics, simulate};
 
-use super::{command_line, found};
+use super::found;
 
 /// Which controller(s) `simulate` runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -57,18 +55,14 @@ pub(crate) struct Args {
     /// Override a scenario value, e.g. `--set design_model="paper"` (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     overrides: Vec<String>,
-    /// Also write the tables, headed by this command, the commit and the machine,
-    /// into this Markdown file (a page of `docs/results/`).
-    #[arg(long, value_name = "FILE")]
-    write_docs: Option<PathBuf>,
+    #[command(flatten)]
+    docs: super::DocsPage,
 }
 
 impl Args {
     /// Sails every controller asked for; prints the metrics and the path errors.
     pub(crate) fn run(&self) -> anyhow::Result<()> {
-        let machine = helm_report::machine::Machine::at_start();
-        // Taken now: the code measured is the checkout's as the run starts.
-        let provenance = Provenance::here(command_line(), &machine);
+        let page = self.docs.start();
         let scn = Scenario::load_with(&found(&self.scenario)?, &self.overrides)?;
         for n in &scn.notices {
             eprintln!("supervisor: notice: {n}");
@@ -99,11 +93,12 @@ impl Args {
         if let Some(t) = &path_errors {
             println!("{t}");
         }
-        if let Some(page) = &self.write_docs {
+        if let Some(p) = page {
             let body = format!("{tables}\n\n{}", path_errors.unwrap_or_default());
-            let title = format!("{}: every controller asked for, offline", scn.file.name);
-            helm_report::results::write(page, &title, &provenance, &body)
-                .with_context(|| format!("writing {}", page.display()))?;
+            p.write(
+                &format!("{}: every controller asked for, offline", scn.file.name),
+                &body,
+            )?;
         }
         println!(
         "wrote {}/{{{}}}/trajectory.csv, metrics.json, metrics.md, path_errors.md, fig06..fig12 PNGs",

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use studies::ship::{imo, validation};
 
-use super::{found, ShipArgs};
+use super::{found, DocsPage, ShipArgs};
 
 /// Its arguments.
 #[derive(clap::Args)]
@@ -21,11 +21,14 @@ pub(crate) struct Args {
     /// Print JSON instead of a Markdown table.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    docs: DocsPage,
 }
 
 impl Args {
     /// Compares and prints.
     pub(crate) fn run(&self) -> anyhow::Result<()> {
+        let page = self.docs.start();
         let (ship, setup) = self.ship.load()?;
         let reference = validation::Reference::load(&found(&self.reference)?)?;
         let rows = validation::compare(&ship, &setup, &reference)?;
@@ -34,9 +37,22 @@ impl Args {
         if self.json {
             let all = serde_json::json!({ "comparison": rows, "imo_msc137": imo, "l_over_v_s": l_over_v_s });
             println!("{}", serde_json::to_string_pretty(&all)?);
-        } else {
-            println!("{}", validation::markdown(&rows));
-            println!("{}", imo::markdown(&imo, l_over_v_s));
+        }
+        let tables = format!(
+            "{}\n\n{}",
+            validation::markdown(&rows),
+            imo::markdown(&imo, l_over_v_s)
+        );
+        if !self.json {
+            println!("{tables}");
+        }
+        if let Some(p) = page {
+            let title = format!(
+                "{}: the standard manoeuvres against {}",
+                self.ship.ship.display(),
+                self.reference.display()
+            );
+            p.write(&title, &tables)?;
         }
         Ok(())
     }
