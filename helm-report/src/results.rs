@@ -36,12 +36,13 @@ impl Provenance {
 }
 
 /// This program's command line as a user would type it, under the name
-/// `program` (not the path it was started by).
+/// `program` (not the path it was started by), quoted for a POSIX shell: an
+/// argument such as `guidance.law="los"` pastes back as it was given.
 pub fn command_line(program: &str) -> String {
-    std::iter::once(program.to_string())
+    let args: Vec<String> = std::iter::once(program.to_string())
         .chain(std::env::args().skip(1))
-        .collect::<Vec<_>>()
-        .join(" ")
+        .collect();
+    shell_words::join(args)
 }
 
 fn git(args: &[&str]) -> Option<String> {

@@ -12,9 +12,11 @@ use std::path::Path;
 use common::{root, supervisor, temp_dir};
 
 /// The pages whose tables follow from the code alone.
-const DETERMINISTIC: [&str; 9] = [
+const DETERMINISTIC: [&str; 11] = [
     "paper.md",
     "paper-retuned.md",
+    "beyond-paper-retuned.md",
+    "beyond-sharp-turns.md",
     "ftdo-convergence.md",
     "ship-validation.md",
     "ship-sensitivity.md",
@@ -35,10 +37,7 @@ fn command_and_body(page: &str) -> (Vec<String>, String) {
         .expect("a `- command:` line of supervisor's");
     let (_, body) = page.split_once("\n- machine: ").unwrap();
     let body = body.split_once('\n').unwrap().1;
-    (
-        command.split_whitespace().map(str::to_string).collect(),
-        body.to_string(),
-    )
+    (shell_words::split(command).unwrap(), body.to_string())
 }
 
 /// `args` with the values of `--out` and `--write-docs` pointed into `dir`.
