@@ -12,11 +12,15 @@ use std::path::Path;
 use common::{root, supervisor, temp_dir};
 
 /// The pages whose tables follow from the code alone.
-const DETERMINISTIC: [&str; 11] = [
+const DETERMINISTIC: [&str; 16] = [
     "paper.md",
     "paper-retuned.md",
     "beyond-paper-retuned.md",
     "beyond-sharp-turns.md",
+    "guidance-los-paper-retuned.md",
+    "guidance-ilos-paper-retuned.md",
+    "guidance-los-sharp-turns.md",
+    "guidance-ilos-sharp-turns.md",
     "ftdo-convergence.md",
     "ship-validation.md",
     "ship-sensitivity.md",
@@ -25,6 +29,7 @@ const DETERMINISTIC: [&str; 11] = [
     "nomoto-tianjin-paper-rudder.md",
     // Listed so that a page removed or renamed fails here, not silently.
     "campaign.md",
+    "campaign-ilos.md",
 ];
 
 /// A page's command line (the program name left out) and its body: what comes
@@ -58,7 +63,7 @@ fn every_deterministic_results_page_is_what_its_command_writes_today() {
     for name in DETERMINISTIC {
         let path = pages.join(name);
         assert!(path.is_file(), "{} is missing", path.display());
-        if name == "campaign.md" {
+        if name.starts_with("campaign") {
             continue;
         }
         let (args, body) = command_and_body(&std::fs::read_to_string(&path).unwrap());

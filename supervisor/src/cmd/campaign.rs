@@ -177,7 +177,11 @@ pub(crate) fn campaign_cmd(a: &CampaignArgs) -> anyhow::Result<()> {
     let md = write_all(&a.out, &plan, &made, &rows, !a.no_figures)?;
     if let Some(p) = page {
         p.write(
-            &format!("The campaign: {runs} drawn voyages, seed {}", a.seed),
+            &format!(
+                "The campaign: {runs} drawn voyages, seed {}{}",
+                a.seed,
+                super::with_overrides(&a.overrides)
+            ),
             &md,
         )?;
     }

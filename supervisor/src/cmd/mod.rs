@@ -35,6 +35,16 @@ pub(crate) fn command_line() -> String {
     helm_report::results::command_line("supervisor")
 }
 
+/// For a results page's title: the scenario values a command line changed, so
+/// two pages of one scenario say how they differ.
+pub(crate) fn with_overrides(overrides: &[String]) -> String {
+    if overrides.is_empty() {
+        String::new()
+    } else {
+        format!(", with {}", overrides.join(", "))
+    }
+}
+
 /// Creates the folder `path` will be written into.
 pub(crate) fn create_parent(path: &Path) -> anyhow::Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {

@@ -96,7 +96,11 @@ impl Args {
         if let Some(p) = page {
             let body = format!("{tables}\n\n{}", path_errors.unwrap_or_default());
             p.write(
-                &format!("{}: every controller asked for, offline", scn.file.name),
+                &format!(
+                    "{}{}: every controller asked for, offline",
+                    scn.file.name,
+                    super::with_overrides(&self.overrides)
+                ),
                 &body,
             )?;
         }
