@@ -8,6 +8,7 @@ use anyhow::Context;
 use hdrhistogram::Histogram;
 use helm_report::hgrm::{percentile_distribution, PercentilesUs};
 use helm_report::machine::Machine;
+use helm_report::results::Provenance;
 use helm_report::Table;
 use serde::Serialize;
 
@@ -28,15 +29,86 @@ struct SeriesSummary<'a> {
     note: Option<&'a str>,
 }
 
+/// `--write-docs FILE` of a latency binary: its table as a page of
+/// `docs/results/`, under the command, the commit and the machine as the
+/// measurement began.
+pub struct Page {
+    path: PathBuf,
+    provenance: Provenance,
+}
+
+impl Page {
+    /// Call before measuring: the code measured is the checkout's as it starts.
+    pub fn start(program: &str, path: Option<&Path>, machine: &Machine) -> Option<Page> {
+        Some(Page {
+            path: path?.to_path_buf(),
+            provenance: Provenance::here(helm_report::results::command_line(program), machine),
+        })
+    }
+
+    /// Writes the page: `title`, the conditions as a list, then `body`.
+    pub fn write(
+        &self,
+        title: &str,
+        conditions: &serde_json::Value,
+        body: &str,
+    ) -> anyhow::Result<()> {
+        let body = format!("{}\n\n{body}", conditions_list(conditions));
+        helm_report::results::write(&self.path, title, &self.provenance, &body)
+            .with_context(|| format!("writing {}", self.path.display()))
+    }
+}
+
+/// The conditions of a measurement as a Markdown list, one key a line.
+fn conditions_list(conditions: &serde_json::Value) -> String {
+    let Some(map) = conditions.as_object() else {
+        return format!("Conditions: `{conditions}`");
+    };
+    let lines: Vec<String> = map
+        .iter()
+        .map(|(k, v)| format!("- {k}: {}", condition_value(v)))
+        .collect();
+    format!("Conditions:\n\n{}", lines.join("\n"))
+}
+
+/// A condition's value in words: a string as it is, an object as its set keys
+/// (`pin=true, fifo_priority=50`), anything else as JSON.
+fn condition_value(v: &serde_json::Value) -> String {
+    match v {
+        serde_json::Value::String(s) => s.clone(),
+        serde_json::Value::Null => "none".into(),
+        serde_json::Value::Object(m) => {
+            let set: Vec<String> = m
+                .iter()
+                .filter(|(_, v)| {
+                    !matches!(v, serde_json::Value::Null | serde_json::Value::Bool(false))
+                })
+                .map(|(k, v)| match v {
+                    serde_json::Value::String(s) => format!("{k}={s}"),
+                    other => format!("{k}={other}"),
+                })
+                .collect();
+            if set.is_empty() {
+                "none".into()
+            } else {
+                format!("`{}`", set.join(", "))
+            }
+        }
+        other => format!("`{other}`"),
+    }
+}
+
 /// Writes `out/<name>.hgrm` per measured series, `out/summary.json` with
-/// `conditions` and the `machine` (as it was when the measurement began), `out/percentiles.png` (feature `plots`), and prints the table.
+/// `conditions` and the `machine` (as it was when the measurement began),
+/// `out/percentiles.png` (feature `plots`), and prints the table; gives the
+/// table in Markdown (latencies in us) with a line for each series not measured.
 pub fn report(
     out: &Path,
     title: &str,
     conditions: &serde_json::Value,
     series: &[Series],
     machine: Machine,
-) -> anyhow::Result<()> {
+) -> anyhow::Result<String> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let mut table = Table::new([title, "n", "p50", "p90", "p99", "p99.9", "p99.99", "max"]);
     let mut summaries = Vec::new();
@@ -82,7 +154,11 @@ pub fn report(
     }
     plot(out, title, series)?;
     println!("wrote {}/summary.json and the .hgrm files", out.display());
-    Ok(())
+    let notes: String = skipped.iter().map(|l| format!("\n- {l}")).collect();
+    Ok(format!(
+        "Latencies in microseconds.\n\n{}{notes}",
+        table.markdown()
+    ))
 }
 
 #[cfg(feature = "plots")]

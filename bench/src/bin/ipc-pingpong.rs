@@ -33,6 +33,10 @@ struct Args {
     /// Output folder.
     #[arg(long, default_value = "out/bench/ipc-pingpong")]
     out: PathBuf,
+    /// Also write the table, headed by this command, the commit and the machine,
+    /// into this Markdown file (a page of `docs/results/`).
+    #[arg(long, value_name = "FILE")]
+    write_docs: Option<PathBuf>,
     #[command(flatten)]
     rt: RtArgs,
     /// Internal: run as the echoing side.
@@ -49,6 +53,7 @@ fn main() -> anyhow::Result<()> {
     if a.pong {
         return pong(&a);
     }
+    let page = bench::harness::Page::start("ipc-pingpong", a.write_docs.as_deref(), &machine);
     anyhow::ensure!(a.samples > 0, "--samples: expected at least 1");
     let transports = if a.transport.is_empty() {
         Transport::ALL.to_vec()
@@ -93,13 +98,11 @@ fn main() -> anyhow::Result<()> {
         "realtime": a.rt,
         "pinning": if a.rt.pin { "ping CPU 0, pong CPU 1" } else { "none" },
     });
-    report(
-        &a.out,
-        "ipc-pingpong: round trip",
-        &conditions,
-        &series,
-        machine,
-    )?;
+    let title = "ipc-pingpong: round trip";
+    let table = report(&a.out, title, &conditions, &series, machine)?;
+    if let Some(p) = page {
+        p.write(title, &conditions, &table)?;
+    }
     plot_by_payload(&a.out, &payloads, &series)
 }
 

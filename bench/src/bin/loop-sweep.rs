@@ -235,6 +235,7 @@ fn main() -> anyhow::Result<()> {
     if let Some(path) = &a.write_docs {
         write_docs(path, &outcomes, &table, run_s, floor_s, &provenance)?;
     }
+    // The page, when asked for, has the sweep's own table (above).
     report(
         &a.out,
         "loop-sweep: loop latency and timer floor",

@@ -31,6 +31,10 @@ struct Args {
     /// Output folder.
     #[arg(long, default_value = "out/bench/timer-floor")]
     out: PathBuf,
+    /// Also write the table, headed by this command, the commit and the machine,
+    /// into this Markdown file (a page of `docs/results/`).
+    #[arg(long, value_name = "FILE")]
+    write_docs: Option<PathBuf>,
     #[command(flatten)]
     rt: RtArgs,
 }
@@ -38,6 +42,7 @@ struct Args {
 fn main() -> anyhow::Result<()> {
     let a = Args::parse();
     let machine = helm_report::machine::Machine::at_start();
+    let page = bench::harness::Page::start("timer-floor", a.write_docs.as_deref(), &machine);
     anyhow::ensure!(
         (10..=1_000_000).contains(&a.period_us),
         "--period-us {}: expected 10 to 1000000",
@@ -82,11 +87,10 @@ fn main() -> anyhow::Result<()> {
         "realtime": a.rt,
     });
     drop(load);
-    report(
-        &a.out,
-        "timer-floor: wake-up lateness",
-        &conditions,
-        &series,
-        machine,
-    )
+    let title = "timer-floor: wake-up lateness";
+    let table = report(&a.out, title, &conditions, &series, machine)?;
+    match page {
+        Some(p) => p.write(title, &conditions, &table),
+        None => Ok(()),
+    }
 }

@@ -35,6 +35,10 @@ struct Args {
     /// Output folder.
     #[arg(long, default_value = "out/bench/watch-effect")]
     out: PathBuf,
+    /// Also write the table, headed by this command, the commit and the machine,
+    /// into this Markdown file (a page of `docs/results/`).
+    #[arg(long, value_name = "FILE")]
+    write_docs: Option<PathBuf>,
 }
 
 const MODES: [&str; 3] = ["none", "plain", "tui"];
@@ -42,6 +46,7 @@ const MODES: [&str; 3] = ["none", "plain", "tui"];
 fn main() -> anyhow::Result<()> {
     let a = Args::parse();
     let machine = helm_report::machine::Machine::at_start();
+    let page = bench::harness::Page::start("watch-effect", a.write_docs.as_deref(), &machine);
     let supervisor = bench::harness::supervisor_binary(a.supervisor.as_deref(), "watch-effect")?;
     let (rounds, seconds) = if a.quick {
         (1, 2.0)
@@ -105,8 +110,20 @@ fn main() -> anyhow::Result<()> {
         "modes": {"none": "no watcher", "plain": "supervisor watch --plain --every-s 1", "tui": "supervisor watch in a 140x45 pseudo-terminal (script), its default 4 frames a second"},
         "runs": runs,
     });
-    report(&a.out, "loop", &conditions, &series, machine)?;
+    let merged = report(&a.out, "loop", &conditions, &series, machine)?;
     println!("{}", table.markdown());
+    if let Some(p) = page {
+        let body = format!(
+            "The loop's latency, every run of a watcher merged.\n\n{merged}\n\n\
+             Each run, in the order run (latencies in us):\n\n{}",
+            table.markdown()
+        );
+        p.write(
+            "watch-effect: the loop without and with a watcher",
+            &conditions,
+            &body,
+        )?;
+    }
     Ok(())
 }
 
