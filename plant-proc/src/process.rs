@@ -32,22 +32,58 @@ pub struct PlantProcessConfig {
     pub propeller_rps: f64,
     /// Plant steps per control period.
     pub steps_per_period: u32,
+    /// Its place in the run (`initial` is state `slot.start_sequence`).
+    pub slot: PlantSlot,
+}
+
+/// What any process in the plant's slot (the simulated plant or the sensor
+/// bridge) is told about its place in the run: one table, `[slot]`, in both
+/// configuration files, so a restart is prepared the same way for either.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PlantSlot {
     /// Control periods to run.
     pub periods: u64,
-    /// Sequence of `initial` (0, or the state a restarted plant resumes from).
+    /// First state sequence (0, or the state a restarted process resumes from).
     #[serde(default)]
     pub start_sequence: u64,
     /// The publish stamp state `start_sequence` had before a restart (ns): a
     /// command answering that publication is still an answer.
     #[serde(default)]
     pub resumed_state_stamp_ns: Option<u64>,
-    /// What the plant does on its own when commands stop coming.
+    /// What the process does on its own when commands stop coming.
     #[serde(default)]
     pub command_age: CommandAgeLimit,
     /// A safe state in force before a restart: the rudder it holds (rad). The
-    /// restarted plant keeps it to the run's end and ignores every command.
+    /// restarted process keeps it to the run's end and ignores every command.
     #[serde(default)]
     pub safe_rudder_rad: Option<f64>,
+}
+
+impl PlantSlot {
+    /// A fresh start of a run of `periods` periods.
+    pub fn fresh(periods: u64, command_age: CommandAgeLimit) -> PlantSlot {
+        PlantSlot {
+            periods,
+            start_sequence: 0,
+            resumed_state_stamp_ns: None,
+            command_age,
+            safe_rudder_rad: None,
+        }
+    }
+
+    /// A restart after state `last`, the last the process published, with the
+    /// safe state in force (if any).
+    pub fn resuming(self, last: Option<&ShipState>, safe_rudder_rad: Option<f64>) -> PlantSlot {
+        PlantSlot {
+            start_sequence: last.map_or(self.start_sequence, |s| s.sequence),
+            resumed_state_stamp_ns: last
+                .map(|s| s.publish_stamp_ns)
+                .or(self.resumed_state_stamp_ns),
+            safe_rudder_rad,
+            ..self
+        }
+    }
 }
 
 /// What a plant (simulated or the bridge) does on its own, whatever the
@@ -284,26 +320,14 @@ pub fn state_sample(plant: &Plant, sequence: u64, last: PeriodOutcome) -> ShipSt
 pub struct BridgeProcessConfig {
     /// The `[bridge]` table, complete.
     pub bridge: sensor_bridge::BridgeConfig,
-    /// Control periods to run.
-    pub periods: u64,
     /// The rudder order before the controller's first command (rad).
     pub initial_order_rad: f64,
     /// The last order, sent when the bridge stops for any reason (the end of the
     /// run, a stop, a SIGTERM, the supervisor's death): the loop no longer steers
     /// (rad).
     pub safe_order_rad: f64,
-    /// First state sequence (0, or where a restarted bridge resumes).
-    #[serde(default)]
-    pub start_sequence: u64,
-    /// The publish stamp state `start_sequence` had before a restart (ns).
-    #[serde(default)]
-    pub resumed_state_stamp_ns: Option<u64>,
-    /// What the bridge does on its own when commands stop coming.
-    #[serde(default)]
-    pub command_age: CommandAgeLimit,
-    /// A safe state in force before a restart: the rudder it orders (rad).
-    #[serde(default)]
-    pub safe_rudder_rad: Option<f64>,
+    /// Its place in the run.
+    pub slot: PlantSlot,
 }
 
 /// The configuration file of `plant-proc nmea-ship` (written by the supervisor

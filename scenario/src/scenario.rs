@@ -7,7 +7,7 @@ use control_proc::{ControllerConfig, ControllerKind, ShipFacts};
 use helm_config::{Bound, ConfigError, Validator};
 use observer_proc::process::ObserverProcessConfig;
 use plant_proc::process::PlantProcessConfig;
-use plant_proc::process::{BridgeProcessConfig, NmeaShipConfig};
+use plant_proc::process::{BridgeProcessConfig, NmeaShipConfig, PlantSlot};
 use plant_proc::{BodyVelocity, IntegrationSettings, PlantState, Ship};
 use sensor_bridge::BridgeConfig;
 use sha2::{Digest, Sha256};
@@ -196,11 +196,7 @@ impl Scenario {
             },
             propeller_rps: i.propeller_rpm / 60.0,
             steps_per_period: self.plant_steps_per_period() as u32,
-            periods,
-            start_sequence: 0,
-            resumed_state_stamp_ns: None,
-            command_age: Default::default(),
-            safe_rudder_rad: None,
+            slot: PlantSlot::fresh(periods, Default::default()),
         }
     }
 
@@ -255,13 +251,9 @@ impl Scenario {
     pub fn bridge_config(&self, periods: u64) -> Option<BridgeProcessConfig> {
         Some(BridgeProcessConfig {
             bridge: self.bridge.clone()?,
-            periods,
             initial_order_rad: self.file.initial.rudder_deg.to_radians(),
             safe_order_rad: self.stale_input_rudder_deg().to_radians(),
-            start_sequence: 0,
-            resumed_state_stamp_ns: None,
-            command_age: Default::default(),
-            safe_rudder_rad: None,
+            slot: PlantSlot::fresh(periods, Default::default()),
         })
     }
 

@@ -50,14 +50,18 @@ fn plant_loop(
         command_rx,
         request_rx,
     } = links;
-    let mut book = Book::new(cfg.initial.rudder_rad, cfg.safe_rudder_rad, cfg.command_age);
+    let mut book = Book::new(
+        cfg.initial.rudder_rad,
+        cfg.slot.safe_rudder_rad,
+        cfg.slot.command_age,
+    );
     let mut last = PeriodOutcome::default();
-    let mut inbox = Inbox::resuming(cfg.resumed_state_stamp_ns);
+    let mut inbox = Inbox::resuming(cfg.slot.resumed_state_stamp_ns);
     let mut integrate_ns = 0u64;
     // Tick 0 is the common epoch: every process has had the start-up time to open
     // its services by then.
     book.lateness_ns = sleep_until_ns(timing.epoch_ns);
-    for k in cfg.start_sequence..=cfg.periods {
+    for k in cfg.slot.start_sequence..=cfg.slot.periods {
         let t0 = monotonic_ns();
         let mut s = state_sample(plant, k, last);
         book.stamp(&mut s, &mut inbox);
@@ -66,11 +70,11 @@ fn plant_loop(
         inbox.published(&s);
         // Integrating the last period plus building and sending this state.
         let compute = integrate_ns + (monotonic_ns() - t0);
-        beat_tx.stepped(k, compute, book.lateness_ns, k == cfg.periods);
+        beat_tx.stepped(k, compute, book.lateness_ns, k == cfg.slot.periods);
         book.requests(request_rx);
         // A SIGTERM (the supervisor's ladder, or its death) is a stop.
         book.stop |= termination_requested(n);
-        if k == cfg.periods || book.stop {
+        if k == cfg.slot.periods || book.stop {
             break;
         }
         // Command k: waited for in lockstep, otherwise whatever arrived by tick k+1.

@@ -11,6 +11,7 @@ use control_proc::ControllerKind;
 use ipc_types::{
     service, Heartbeat, ObserverEstimate, RudderCommand, ShipState, SupervisorRequest,
 };
+use plant_proc::process::{BridgeProcessConfig, PlantProcessConfig, PlantSlot};
 use rt_shell::ipc::{create_topic, IpcNode, TopicLimits, TopicOwner};
 use rt_shell::{monotonic_ns, Schedule};
 use scenario::file::PlantSource;
@@ -373,16 +374,16 @@ impl ConfigSource<'_> {
     pub fn fresh(&self, p: Process) -> anyhow::Result<String> {
         let s = self.scenario;
         Ok(match p {
-            Process::Plant => match s.bridge_config(self.periods) {
-                Some(b) => toml::to_string(&plant_proc::process::BridgeProcessConfig {
-                    command_age: self.command_age,
-                    ..b
-                })?,
-                None => toml::to_string(&plant_proc::process::PlantProcessConfig {
-                    command_age: self.command_age,
-                    ..s.plant_config(self.periods)
-                })?,
-            },
+            Process::Plant => {
+                let slot = PlantSlot::fresh(self.periods, self.command_age);
+                match s.bridge_config(self.periods) {
+                    Some(b) => toml::to_string(&BridgeProcessConfig { slot, ..b })?,
+                    None => toml::to_string(&PlantProcessConfig {
+                        slot,
+                        ..s.plant_config(self.periods)
+                    })?,
+                }
+            }
             Process::Controller => {
                 toml::to_string(&s.controller_config(self.controller, self.periods))?
             }
@@ -404,26 +405,21 @@ impl ConfigSource<'_> {
                 // A restarted bridge picks up the sensors where they are now; it
                 // continues the sequence and the order in force.
                 let mut cfg = s.bridge_config(self.periods).context("bridge settings")?;
-                if let Some(st) = samples.states.values().next_back() {
-                    cfg.start_sequence = st.sequence;
-                    cfg.resumed_state_stamp_ns = Some(st.publish_stamp_ns);
-                }
                 if let Some(c) = samples.commands.values().next_back() {
                     cfg.initial_order_rad = c.command_rad;
                 }
-                cfg.command_age = self.command_age;
-                cfg.safe_rudder_rad = safe_rudder_rad;
+                cfg.slot = PlantSlot::fresh(self.periods, self.command_age)
+                    .resuming(samples.states.values().next_back(), safe_rudder_rad);
                 toml::to_string(&cfg)?
             }
             Process::Plant => {
                 let mut cfg = s.plant_config(self.periods);
-                if let Some(st) = samples.states.values().next_back() {
+                let last = samples.states.values().next_back();
+                if let Some(st) = last {
                     cfg.initial = plant_proc::process::state_from_sample(st);
-                    cfg.start_sequence = st.sequence;
-                    cfg.resumed_state_stamp_ns = Some(st.publish_stamp_ns);
                 }
-                cfg.command_age = self.command_age;
-                cfg.safe_rudder_rad = safe_rudder_rad;
+                cfg.slot = PlantSlot::fresh(self.periods, self.command_age)
+                    .resuming(last, safe_rudder_rad);
                 toml::to_string(&cfg)?
             }
             Process::Controller => {

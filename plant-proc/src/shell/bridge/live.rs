@@ -113,12 +113,12 @@ impl Loop<'_> {
         let timing = self.timing;
         let mut book = Book::new(
             self.cfg.initial_order_rad,
-            self.cfg.safe_rudder_rad,
-            self.cfg.command_age,
+            self.cfg.slot.safe_rudder_rad,
+            self.cfg.slot.command_age,
         );
-        let mut inbox = Inbox::resuming(self.cfg.resumed_state_stamp_ns);
+        let mut inbox = Inbox::resuming(self.cfg.slot.resumed_state_stamp_ns);
         book.lateness_ns = sleep_until_ns(timing.epoch_ns);
-        for k in self.cfg.start_sequence..=self.cfg.periods {
+        for k in self.cfg.slot.start_sequence..=self.cfg.slot.periods {
             let t0 = monotonic_ns();
             while let Ok((t, fix)) = fixes.pop() {
                 fusion.apply(t, &fix);
@@ -133,7 +133,7 @@ impl Loop<'_> {
             s.publish_stamp_ns = monotonic_ns();
             state_tx.send(s);
             inbox.published(&s);
-            let last = k == self.cfg.periods;
+            let last = k == self.cfg.slot.periods;
             self.beats
                 .stepped(k, monotonic_ns() - t0, book.lateness_ns, last);
             book.requests(request_rx);
