@@ -64,8 +64,11 @@ fn conditions_list(conditions: &serde_json::Value) -> String {
     let Some(map) = conditions.as_object() else {
         return format!("Conditions: `{conditions}`");
     };
+    // A list of records (each run's figures) is data, not a condition: the page's
+    // body has it as a table where it matters.
     let lines: Vec<String> = map
         .iter()
+        .filter(|(_, v)| !v.is_array())
         .map(|(k, v)| format!("- {k}: {}", condition_value(v)))
         .collect();
     format!("Conditions:\n\n{}", lines.join("\n"))
