@@ -60,6 +60,10 @@ pub const FILES: &[(&str, &str)] = &[
         "ships/tianjin.toml",
         include_str!("../../scenarios/ships/tianjin.toml"),
     ),
+    (
+        "tianjin-rudders.toml",
+        include_str!("../../scenarios/tianjin-rudders.toml"),
+    ),
 ];
 
 /// The shipped file `name` names: `scenarios/ships/kvlcc2.toml`, `ships/kvlcc2.toml`

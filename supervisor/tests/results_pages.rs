@@ -12,7 +12,7 @@ use std::path::Path;
 use common::{root, supervisor, temp_dir};
 
 /// The pages whose tables follow from the code alone.
-const DETERMINISTIC: [&str; 16] = [
+const DETERMINISTIC: [&str; 17] = [
     "paper.md",
     "paper-retuned.md",
     "beyond-paper-retuned.md",
@@ -24,6 +24,7 @@ const DETERMINISTIC: [&str; 16] = [
     "ftdo-convergence.md",
     "ship-validation.md",
     "ship-sensitivity.md",
+    "tianjin-rudders.md",
     "nomoto-kvlcc2.md",
     "nomoto-tianjin.md",
     "nomoto-tianjin-paper-rudder.md",

@@ -200,6 +200,34 @@ mod tests {
         }
     }
 
+    /// `scenarios/tianjin-rudders.toml` says its second variant is the paper's
+    /// rudder: the same indices, bit for bit, as `--rudder-variant paper`.
+    #[test]
+    fn the_tianjin_rudder_study_is_the_paper_rudder_variant() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
+        let tianjin = dir.join("ships/tianjin.toml");
+        let rudders = Study::load(&dir.join("tianjin-rudders.toml")).expect("study");
+        let rows = study(&base(&tianjin, &[], None), &rudders, |_, _, _| {}).expect("run");
+        let variant = Base {
+            rudder_variant: Some("paper"),
+            ..base(&tianjin, &[], None)
+        };
+        let paper = study(&variant, &one_variant(&[]), |_, _, _| {}).expect("run");
+        let indices = |r: &Row| {
+            (
+                r.advance_stbd_l,
+                r.advance_port_l,
+                r.tactical_diameter_stbd_l,
+                r.tactical_diameter_port_l,
+                r.zz10_overshoots_deg,
+                r.zz20_overshoots_deg,
+            )
+        };
+        assert_eq!(rows.len(), 2);
+        assert_eq!(indices(&rows[1]), indices(&paper[0]));
+        assert_ne!(indices(&rows[0]), indices(&paper[0]));
+    }
+
     #[test]
     fn the_base_overrides_and_speed_reach_every_variant() {
         let path = kvlcc2();
