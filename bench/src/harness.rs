@@ -8,7 +8,7 @@ use anyhow::Context;
 use hdrhistogram::Histogram;
 use helm_report::hgrm::{percentile_distribution, PercentilesUs};
 use helm_report::machine::Machine;
-use helm_report::results::Provenance;
+use helm_report::results::Page;
 use helm_report::Table;
 use serde::Serialize;
 
@@ -29,34 +29,14 @@ struct SeriesSummary<'a> {
     note: Option<&'a str>,
 }
 
-/// `--write-docs FILE` of a latency binary: its table as a page of
-/// `docs/results/`, under the command, the commit and the machine as the
-/// measurement began.
-pub struct Page {
-    path: PathBuf,
-    provenance: Provenance,
+/// A latency binary's `--write-docs FILE`: the page, started before measuring.
+pub fn page(program: &str, path: Option<&Path>, machine: &Machine) -> Option<Page> {
+    path.map(|p| Page::start(program, p, machine))
 }
 
-impl Page {
-    /// Call before measuring: the code measured is the checkout's as it starts.
-    pub fn start(program: &str, path: Option<&Path>, machine: &Machine) -> Option<Page> {
-        Some(Page {
-            path: path?.to_path_buf(),
-            provenance: Provenance::here(helm_report::results::command_line(program), machine),
-        })
-    }
-
-    /// Writes the page: `title`, the conditions as a list, then `body`.
-    pub fn write(
-        &self,
-        title: &str,
-        conditions: &serde_json::Value,
-        body: &str,
-    ) -> anyhow::Result<()> {
-        let body = format!("{}\n\n{body}", conditions_list(conditions));
-        helm_report::results::write(&self.path, title, &self.provenance, &body)
-            .with_context(|| format!("writing {}", self.path.display()))
-    }
+/// A latency page's body: the measurement's conditions as a list, then `body`.
+pub fn page_body(conditions: &serde_json::Value, body: &str) -> String {
+    format!("{}\n\n{body}", conditions_list(conditions))
 }
 
 /// The conditions of a measurement as a Markdown list, one key a line.

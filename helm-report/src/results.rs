@@ -3,7 +3,7 @@
 //! of the code and the machine: a table is never older than its header says, and
 //! nobody edits one by hand.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use crate::machine::Machine;
 
@@ -117,12 +117,36 @@ fn below_title(body: &str) -> String {
     lines.join("\n")
 }
 
-/// Writes [`text`] to `path`.
-pub fn write(path: &Path, title: &str, p: &Provenance, body: &str) -> std::io::Result<()> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)?;
+/// A results page a command was asked to write (`--write-docs FILE`): where,
+/// and what made it, taken when the command starts, since the code measured is
+/// the checkout's at that moment.
+#[derive(Debug, Clone)]
+pub struct Page {
+    path: PathBuf,
+    provenance: Provenance,
+}
+
+impl Page {
+    /// Call before measuring: `program`'s command line, the commit and `machine`.
+    pub fn start(program: &str, path: &Path, machine: &Machine) -> Page {
+        Page {
+            path: path.to_path_buf(),
+            provenance: Provenance::here(command_line(program), machine),
+        }
     }
-    std::fs::write(path, text(title, p, body))
+
+    /// Writes [`text`] to the page; an error names the file.
+    pub fn write(&self, title: &str, body: &str) -> std::io::Result<()> {
+        let written = || {
+            if let Some(dir) = self.path.parent().filter(|d| !d.as_os_str().is_empty()) {
+                std::fs::create_dir_all(dir)?;
+            }
+            std::fs::write(&self.path, text(title, &self.provenance, body))
+        };
+        written().map_err(|e| {
+            std::io::Error::new(e.kind(), format!("writing {}: {e}", self.path.display()))
+        })
+    }
 }
 
 #[cfg(test)]

@@ -53,7 +53,7 @@ fn main() -> anyhow::Result<()> {
     if a.pong {
         return pong(&a);
     }
-    let page = bench::harness::Page::start("ipc-pingpong", a.write_docs.as_deref(), &machine);
+    let page = bench::harness::page("ipc-pingpong", a.write_docs.as_deref(), &machine);
     anyhow::ensure!(a.samples > 0, "--samples: expected at least 1");
     let transports = if a.transport.is_empty() {
         Transport::ALL.to_vec()
@@ -101,7 +101,7 @@ fn main() -> anyhow::Result<()> {
     let title = "ipc-pingpong: round trip";
     let table = report(&a.out, title, &conditions, &series, machine)?;
     if let Some(p) = page {
-        p.write(title, &conditions, &table)?;
+        p.write(title, &bench::harness::page_body(&conditions, &table))?;
     }
     plot_by_payload(&a.out, &payloads, &series)
 }

@@ -8,7 +8,6 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use anyhow::Context;
 
 use bench::harness::{report, Series};
 use bench::load::Load;
@@ -149,11 +148,10 @@ fn configs(a: &Args) -> Vec<Config> {
 fn main() -> anyhow::Result<()> {
     let a = Args::parse();
     let machine = helm_report::machine::Machine::at_start();
-    // Taken now: the code measured is the checkout's as the measurement starts.
-    let provenance = helm_report::results::Provenance::here(
-        helm_report::results::command_line("loop-sweep"),
-        &machine,
-    );
+    let page = a
+        .write_docs
+        .as_deref()
+        .map(|p| helm_report::results::Page::start("loop-sweep", p, &machine));
     let supervisor = bench::harness::supervisor_binary(a.supervisor.as_deref(), "loop-sweep")?;
     if a.plot_only {
         return plot_groups(&a.out, &configs(&a));
@@ -232,8 +230,8 @@ fn main() -> anyhow::Result<()> {
         })).collect::<Vec<_>>(),
         "shortest_zero_miss_period_ms": shortest_zero_miss(&outcomes),
     });
-    if let Some(path) = &a.write_docs {
-        write_docs(path, &outcomes, &table, run_s, floor_s, &provenance)?;
+    if let Some(p) = &page {
+        write_docs(p, &outcomes, &table, run_s, floor_s)?;
     }
     // The page, when asked for, has the sweep's own table (above).
     report(
@@ -414,12 +412,11 @@ fn parts_table(outcomes: &[Outcome]) -> Table {
 
 /// The results page: the tables under this command, the commit and the machine.
 fn write_docs(
-    path: &Path,
+    page: &helm_report::results::Page,
     outcomes: &[Outcome],
     table: &Table,
     run_s: f64,
     floor_s: f64,
-    p: &helm_report::results::Provenance,
 ) -> anyhow::Result<()> {
     let body = format!(
         "`supervisor run` on the default scenario, {run_s} s of loop per row; the floor is \
@@ -436,11 +433,6 @@ fn write_docs(
         table.markdown(),
         parts_table(outcomes).markdown()
     );
-    helm_report::results::write(
-        path,
-        "The whole loop: latency beside the timer floor",
-        p,
-        &body,
-    )
-    .with_context(|| format!("writing {}", path.display()))
+    page.write("The whole loop: latency beside the timer floor", &body)?;
+    Ok(())
 }

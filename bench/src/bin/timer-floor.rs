@@ -42,7 +42,7 @@ struct Args {
 fn main() -> anyhow::Result<()> {
     let a = Args::parse();
     let machine = helm_report::machine::Machine::at_start();
-    let page = bench::harness::Page::start("timer-floor", a.write_docs.as_deref(), &machine);
+    let page = bench::harness::page("timer-floor", a.write_docs.as_deref(), &machine);
     anyhow::ensure!(
         (10..=1_000_000).contains(&a.period_us),
         "--period-us {}: expected 10 to 1000000",
@@ -90,7 +90,7 @@ fn main() -> anyhow::Result<()> {
     let title = "timer-floor: wake-up lateness";
     let table = report(&a.out, title, &conditions, &series, machine)?;
     match page {
-        Some(p) => p.write(title, &conditions, &table),
+        Some(p) => Ok(p.write(title, &bench::harness::page_body(&conditions, &table))?),
         None => Ok(()),
     }
 }

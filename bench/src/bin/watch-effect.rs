@@ -46,7 +46,7 @@ const MODES: [&str; 3] = ["none", "plain", "tui"];
 fn main() -> anyhow::Result<()> {
     let a = Args::parse();
     let machine = helm_report::machine::Machine::at_start();
-    let page = bench::harness::Page::start("watch-effect", a.write_docs.as_deref(), &machine);
+    let page = bench::harness::page("watch-effect", a.write_docs.as_deref(), &machine);
     let supervisor = bench::harness::supervisor_binary(a.supervisor.as_deref(), "watch-effect")?;
     let (rounds, seconds) = if a.quick {
         (1, 2.0)
@@ -120,8 +120,7 @@ fn main() -> anyhow::Result<()> {
         );
         p.write(
             "watch-effect: the loop without and with a watcher",
-            &conditions,
-            &body,
+            &bench::harness::page_body(&conditions, &body),
         )?;
     }
     Ok(())

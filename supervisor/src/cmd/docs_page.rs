@@ -3,9 +3,8 @@
 
 use std::path::PathBuf;
 
-use anyhow::Context;
 use helm_report::machine::Machine;
-use helm_report::results::Provenance;
+use helm_report::results::Page;
 
 /// The option, flattened into a subcommand's arguments.
 #[derive(clap::Args)]
@@ -16,28 +15,10 @@ pub(crate) struct DocsPage {
     write_docs: Option<PathBuf>,
 }
 
-/// A page to be written, with what made it taken when the command started.
-pub(crate) struct Started {
-    page: PathBuf,
-    provenance: Provenance,
-}
-
 impl DocsPage {
     /// Call first: the code measured is the checkout's as the command starts.
-    pub(crate) fn start(&self) -> Option<Started> {
-        let page = self.write_docs.clone()?;
-        let machine = Machine::at_start();
-        Some(Started {
-            page,
-            provenance: Provenance::here(super::command_line(), &machine),
-        })
-    }
-}
-
-impl Started {
-    /// Writes the page: `title` over the provenance and `body`.
-    pub(crate) fn write(&self, title: &str, body: &str) -> anyhow::Result<()> {
-        helm_report::results::write(&self.page, title, &self.provenance, body)
-            .with_context(|| format!("writing {}", self.page.display()))
+    pub(crate) fn start(&self) -> Option<Page> {
+        let path = self.write_docs.as_deref()?;
+        Some(Page::start("supervisor", path, &Machine::at_start()))
     }
 }

@@ -30,11 +30,6 @@ pub(crate) fn found(path: &Path) -> anyhow::Result<PathBuf> {
     Ok(helm_config::shipped::locate(path)?)
 }
 
-/// The command line as typed, for the header of a results page.
-pub(crate) fn command_line() -> String {
-    helm_report::results::command_line("supervisor")
-}
-
 /// For a results page's title: the scenario values a command line changed, so
 /// two pages of one scenario say how they differ.
 pub(crate) fn with_overrides(overrides: &[String]) -> String {
