@@ -8,7 +8,6 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-
 use bench::harness::{report, Series};
 use bench::load::Load;
 use bench::rt::RtArgs;
