@@ -14,6 +14,7 @@ use std::time::{Duration, Instant};
 use anyhow::Context;
 use bench::load::Load;
 use clap::Parser;
+use helm_report::Table;
 
 #[derive(Parser)]
 #[command(about = "the whole loop for a long time under load, memory sampled")]
@@ -33,9 +34,16 @@ struct Args {
     /// The supervisor binary (default: next to this one).
     #[arg(long)]
     supervisor: Option<PathBuf>,
+    /// A short smoke run (12 s, no load): checks that it works, not the numbers.
+    #[arg(long)]
+    quick: bool,
     /// Output folder.
     #[arg(long, default_value = "out/bench/soak")]
     out: PathBuf,
+    /// Also write the report, headed by this command, the commit and the machine,
+    /// into this Markdown file (a page of `docs/results/`).
+    #[arg(long, value_name = "FILE")]
+    write_docs: Option<PathBuf>,
 }
 
 /// Resident memory (KiB) of `pid`, from /proc.
@@ -73,13 +81,18 @@ fn children(parent: u32) -> Vec<(String, u32)> {
 }
 
 fn main() -> anyhow::Result<()> {
-    let a = Args::parse();
-    let sup = a.supervisor.clone().unwrap_or_else(|| {
-        std::env::current_exe()
-            .ok()
-            .and_then(|p| p.parent().map(|d| d.join("supervisor")))
-            .unwrap_or_else(|| PathBuf::from("supervisor"))
-    });
+    let mut a = Args::parse();
+    let machine = helm_report::machine::Machine::at_start();
+    let page = bench::harness::page("soak", a.write_docs.as_deref(), &machine);
+    if a.quick {
+        (a.minutes, a.no_load) = (0.2, true);
+    }
+    anyhow::ensure!(
+        a.minutes > 0.0 && a.minutes <= 7.0 * 24.0 * 60.0,
+        "--minutes {}: expected (0, 10080]",
+        a.minutes
+    );
+    let sup = bench::harness::supervisor_binary(a.supervisor.as_deref(), "soak")?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let load = (!a.no_load).then(Load::start);
     // The default scenario's control period is 0.1 s of ship time.
@@ -101,7 +114,14 @@ fn main() -> anyhow::Result<()> {
     let rss = sample_memory(&a.out.join("rss.csv"), &mut child, a.minutes)?;
     drop(load);
     let out = child.wait_with_output()?;
-    report(&a, &run_dir, &rss, out.status.code())
+    let (title, body) = report(&a, &run_dir, duration_s, &rss, out.status.code())?;
+    let text = format!("# {title}\n\n{body}");
+    std::fs::write(a.out.join("soak.md"), &text)?;
+    print!("{text}");
+    match page {
+        Some(p) => Ok(p.write(&title, &body)?),
+        None => Ok(()),
+    }
 }
 
 /// Samples memory every 10 s until `child` exits; returns (name, first, last) KiB.
@@ -148,38 +168,87 @@ fn sample_memory(
     Ok(seen)
 }
 
+/// The soak's title and its report: the conditions, what the run counted, its
+/// latencies and each process's memory.
 fn report(
     a: &Args,
     run: &Path,
+    duration_s: f64,
     rss: &[(String, u64, u64)],
     code: Option<i32>,
-) -> anyhow::Result<()> {
+) -> anyhow::Result<(String, String)> {
     let text = std::fs::read_to_string(run.join("summary.json"))
         .with_context(|| format!("reading {}/summary.json", run.display()))?;
     let s: serde_json::Value = serde_json::from_str(&text)?;
-    let loop_p = &s["latency"]["loop"];
-    let mut md = format!(
-        "# Soak: {} min at {} ms, load {}, --rt {}\n\nsupervisor exit code {code:?}; periods {} of {}; deadline misses {}; states lost {}; bad commands {}; bad states {}; safe states {}\n\nloop latency (us): p50 {} p99 {} p99.9 {} max {}\n\n| process | RSS at 10 s (KiB) | RSS at the end (KiB) |\n|---|---|---|\n",
+    let title = format!(
+        "Soak: {} min at {} ms, {}, {}",
         a.minutes,
         a.period_ms,
-        if a.no_load { "off" } else { "stress-ng --cpu (all cores)" },
-        a.rt,
-        s["periods_completed"],
-        s["periods_planned"],
-        s["deadline_misses"],
-        s["lost_states"],
-        s["faults"]["bad_commands"],
-        s["faults"]["bad_states"],
-        s["faults"]["safe_states"],
-        loop_p["p50_us"],
-        loop_p["p99_us"],
-        loop_p["p99_9_us"],
-        loop_p["max_us"],
+        if a.no_load { "no load" } else { "under load" },
+        if a.rt { "--rt" } else { "no --rt" }
     );
-    for (name, first, last) in rss {
-        md.push_str(&format!("| {name} | {first} | {last} |\n"));
+    let conditions = serde_json::json!({
+        "command run": format!("supervisor run --period-ms {} --duration-s {duration_s}{}",
+            a.period_ms, if a.rt { " --rt" } else { "" }),
+        "load": if a.no_load { "none" } else { "stress-ng --cpu (all cores)" },
+        "memory": "each process's VmRSS every 10 s (rss.csv)",
+    });
+    let mut counts = Table::new(["what", "count"]);
+    counts.row([
+        "supervisor exit code".to_string(),
+        code.map_or("killed by a signal".into(), |c| c.to_string()),
+    ]);
+    counts.row([
+        "stop reason".to_string(),
+        s["stop_reason"]["reason"]
+            .as_str()
+            .unwrap_or("-")
+            .to_string(),
+    ]);
+    counts.row([
+        "periods".to_string(),
+        format!("{} of {}", s["periods_completed"], s["periods_planned"]),
+    ]);
+    counts.row([
+        "deadline misses (late, never came)".to_string(),
+        format!(
+            "{} ({}, {})",
+            s["deadline_misses"], s["missed_periods"]["late"], s["missed_periods"]["never_arrived"]
+        ),
+    ]);
+    counts.row(["states lost".to_string(), s["lost_states"].to_string()]);
+    for key in [
+        "bad_commands",
+        "bad_states",
+        "safe_states",
+        "restarts",
+        "died",
+        "hung",
+    ] {
+        counts.row([key.replace('_', " "), s["faults"][key].to_string()]);
     }
-    std::fs::write(a.out.join("soak.md"), &md)?;
-    print!("{md}");
-    Ok(())
+    let mut lat = Table::new(["series", "p50", "p99", "p99.9", "max"]);
+    for key in ["loop", "wake_lateness_plant"] {
+        let p = &s["latency"][key];
+        let us = |k: &str| p[k].as_f64().map_or("-".into(), |x| format!("{x:.1}"));
+        lat.row([
+            key.to_string(),
+            us("p50_us"),
+            us("p99_us"),
+            us("p99_9_us"),
+            us("max_us"),
+        ]);
+    }
+    let mut mem = Table::new(["process", "RSS at 10 s (KiB)", "RSS at the end (KiB)"]);
+    for (name, first, last) in rss {
+        mem.row([name.clone(), first.to_string(), last.to_string()]);
+    }
+    let body = format!(
+        "{}\n\n{}\n\nLatencies (us), every period included:\n\n{}\n\n{}\n",
+        bench::harness::page_body(&conditions, "").trim_end(),
+        counts.markdown().trim_end(),
+        lat.markdown().trim_end(),
+        mem.markdown().trim_end()
+    );
+    Ok((title, body))
 }
