@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use super::endpoints::{Input, Output, Speed};
 use super::gate::GateConfig;
+use super::navfilter::FilterConfig;
 
 /// The defaults, with their units and meaning, as shipped.
 pub const DEFAULTS_TOML: &str = include_str!("../../scenarios/bridge-defaults.toml");
@@ -23,6 +24,12 @@ pub enum LogFormat {
     Nmea0183,
     /// canboat PLAIN/FAST NMEA 2000 lines.
     N2kPlain,
+    /// NMEA 2000 CAN frames as `candump -L` logs them (SocketCAN).
+    Candump,
+    /// NMEA 2000 CAN frames as a Yacht Devices YDWG-02 gateway sends them (raw).
+    Ydwg,
+    /// NMEA 2000 messages in Actisense's N2K ASCII.
+    ActisenseAscii,
 }
 
 /// A rudder-order sentence.
@@ -53,6 +60,12 @@ pub struct BridgeConfig {
     /// A step of a log's time of day larger than this is a broken clock, taken as
     /// one second on (s).
     pub max_clock_step_s: f64,
+    /// More lines than this within one second of a log's own time is a broken
+    /// clock (lines/s).
+    pub max_lines_per_log_s: f64,
+    /// 0: a replay keeps its log's times; above 0: every line of it this rate
+    /// apart, its times ignored, for a log whose clock is broken (lines/s).
+    pub pace_lines_hz: f64,
     /// `udp:HOST:PORT`, `tcp:HOST:PORT` or `none`.
     #[schemars(with = "String")]
     pub output: Output,
@@ -100,6 +113,8 @@ pub struct BridgeConfig {
     /// What the ship can physically do, against which every sample is judged
     /// (`[bridge.plausibility]`).
     pub plausibility: GateConfig,
+    /// The navigation filter (`[bridge.filter]`).
+    pub filter: FilterConfig,
 }
 
 impl BridgeConfig {
@@ -205,8 +220,57 @@ impl BridgeConfig {
             ));
         }
         v.positive("bridge.untimed_baud", f64::from(self.untimed_baud), 1.0e7)?;
+        v.positive(
+            "bridge.max_lines_per_log_s",
+            self.max_lines_per_log_s,
+            1.0e7,
+        )?;
+        v.range("bridge.pace_lines_hz", self.pace_lines_hz, 0.0, 1.0e6)?;
         self.plausibility.validate(&v)?;
+        self.validate_filter(&v)?;
         self.validate_addresses(&v)
+    }
+
+    fn validate_filter(&self, v: &Validator) -> Result<(), ConfigError> {
+        let f = &self.filter;
+        for (key, value, hi) in [
+            ("bridge.filter.position_noise_m", f.position_noise_m, 1.0e4),
+            ("bridge.filter.heading_noise_deg", f.heading_noise_deg, 90.0),
+            ("bridge.filter.rot_noise_dps", f.rot_noise_dps, 90.0),
+            ("bridge.filter.sog_noise_mps", f.sog_noise_mps, 100.0),
+            ("bridge.filter.cog_noise_deg", f.cog_noise_deg, 180.0),
+            (
+                "bridge.filter.yaw_acceleration_noise_dps2",
+                f.yaw_acceleration_noise_dps2,
+                100.0,
+            ),
+            (
+                "bridge.filter.acceleration_noise_mps2",
+                f.acceleration_noise_mps2,
+                100.0,
+            ),
+            ("bridge.filter.nomoto_t_s", f.nomoto_t_s, 1.0e5),
+            ("bridge.filter.outlier_nis", f.outlier_nis, 1.0e6),
+            (
+                "bridge.filter.initial_yaw_rate_sigma_dps",
+                f.initial_yaw_rate_sigma_dps,
+                90.0,
+            ),
+            (
+                "bridge.filter.initial_speed_sigma_mps",
+                f.initial_speed_sigma_mps,
+                100.0,
+            ),
+            ("bridge.filter.max_prediction_s", f.max_prediction_s, 600.0),
+        ] {
+            v.positive(key, value, hi)?;
+        }
+        v.range("bridge.filter.nomoto_k_per_s", f.nomoto_k_per_s, 0.0, 10.0)?;
+        v.positive(
+            "bridge.filter.restart_after_refusals",
+            f64::from(f.restart_after_refusals),
+            1.0e6,
+        )
     }
 
     /// Checks the listening address and the allowed senders against their forms

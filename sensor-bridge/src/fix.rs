@@ -116,6 +116,9 @@ pub enum Decoded {
     Void(Fix),
     /// A comment (`#`) or an empty line.
     Comment,
+    /// One CAN frame of a multi-frame (fast-packet) message that it did not
+    /// complete: kept for the rest, or part of a message lost on the way.
+    Frame,
 }
 
 /// Why a line was skipped. Never fatal: the line is counted and the next one read.
@@ -157,6 +160,8 @@ pub struct LineCounts {
     pub void: u64,
     /// Comments and empty lines.
     pub comments: u64,
+    /// CAN frames of fast packets that did not complete their message.
+    pub frames: u64,
     /// Skipped: [`Reject::NotNmea`].
     pub not_nmea: u64,
     /// Skipped: [`Reject::TooLong`].
@@ -177,6 +182,7 @@ impl LineCounts {
             Ok(Decoded::Unused) => &mut self.unused,
             Ok(Decoded::Void(_)) => &mut self.void,
             Ok(Decoded::Comment) => &mut self.comments,
+            Ok(Decoded::Frame) => &mut self.frames,
             Err(Reject::NotNmea) => &mut self.not_nmea,
             Err(Reject::TooLong) => &mut self.too_long,
             Err(Reject::BadChecksum) => &mut self.bad_checksum,
@@ -193,7 +199,7 @@ impl LineCounts {
 
     /// All lines counted.
     pub fn total(&self) -> u64 {
-        self.used + self.unused + self.void + self.comments + self.rejected()
+        self.used + self.unused + self.void + self.comments + self.frames + self.rejected()
     }
 }
 
@@ -201,13 +207,21 @@ impl fmt::Display for LineCounts {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "{} lines: {} used, {} unused, {} without data, {} comments; skipped: \
+            "{} lines: {} used, {} unused, {} without data, {} comments{}; skipped: \
              {} bad checksum, {} unknown sentence, {} malformed field, {} too long, {} not NMEA",
             self.total(),
             self.used,
             self.unused,
             self.void,
             self.comments,
+            if self.frames > 0 {
+                format!(
+                    ", {} frames of fast packets not completing one",
+                    self.frames
+                )
+            } else {
+                String::new()
+            },
             self.bad_checksum,
             self.unknown,
             self.malformed,

@@ -9,6 +9,7 @@ use super::config::BridgeConfig;
 use super::fix::{Fix, Source};
 use super::gate::{AngleRule, Gate, PositionRule, Quantity, ScalarRule, Verdict};
 use super::local_frame::LocalFrame;
+use super::navfilter::{Estimate, Measurement, NavFilter};
 
 /// The gates of the quantities the controller steers on.
 #[derive(Debug, Clone, Copy, Default)]
@@ -60,6 +61,8 @@ pub struct Fusion {
     refused: u64,
     /// The quantity of the last one ([`Quantity::code`]; 0 if none was).
     last_refused: u64,
+    /// The navigation filter, fed only when `[bridge.filter]` is enabled.
+    nav: NavFilter,
 }
 
 impl Fusion {
@@ -86,6 +89,22 @@ impl Fusion {
             gates: Gates::default(),
             refused: 0,
             last_refused: 0,
+            nav: NavFilter::new(&cfg.filter),
+        }
+    }
+
+    /// A measurement for the navigation filter, if it is on.
+    fn filter(&mut self, t_s: f64, m: Measurement) {
+        if self.cfg.filter.enabled {
+            self.nav.update(t_s, m);
+        }
+    }
+
+    /// The rudder command now applied (rad): the filter's input while no rudder
+    /// angle is measured.
+    pub fn rudder_command(&mut self, rudder_rad: f64) {
+        if self.rudder.is_none() {
+            self.nav.set_rudder(rudder_rad);
         }
     }
 
@@ -130,6 +149,9 @@ impl Fusion {
                 self.frame.get_or_insert(LocalFrame::new(a, o));
                 self.lat = Some(stamp(a));
                 self.lon = Some(stamp(o));
+                if let Some((n, e)) = self.north_east() {
+                    self.filter(t_s, Measurement::Position(n, e));
+                }
                 if fix.variation_deg.is_some() {
                     self.gnss_variation_deg = fix.variation_deg;
                 }
@@ -166,6 +188,7 @@ impl Fusion {
                 .judge(t_s, rot, self.cfg.yaw_rate_stale_s, &rule, acquire);
             if self.taken(v, Quantity::RateOfTurn) {
                 self.rot = Some(stamp(rot));
+                self.filter(t_s, Measurement::YawRate(rot.to_radians()));
             }
         }
         let set = |slot: &mut Option<Stamped>, v: Option<f64>| {
@@ -174,6 +197,9 @@ impl Fusion {
             }
         };
         set(&mut self.rudder, fix.rudder_deg);
+        if let Some(d) = fix.rudder_deg.filter(|d| d.is_finite()) {
+            self.nav.set_rudder(d.to_radians());
+        }
         set(&mut self.stw, fix.stw_mps);
         set(&mut self.rudder_order, fix.rudder_order_deg);
         if let Some(h) = fix.heading_true_deg {
@@ -218,6 +244,10 @@ impl Fusion {
         );
         if self.taken(v, Quantity::Course) {
             self.cog = Some(cog);
+            if let Some(sog) = self.sog {
+                let m = Measurement::Velocity(sog.value, cog.value.to_radians());
+                self.filter(cog.at_s, m);
+            }
         }
     }
 
@@ -263,6 +293,7 @@ impl Fusion {
             ));
         }
         let unwrapped = self.heading.map_or(0.0, |(s, _)| s.value);
+        self.filter(h.at_s, Measurement::Heading(unwrapped.to_radians()));
         if self.history_len == HISTORY {
             self.history.copy_within(1.., 0);
             self.history_len -= 1;
@@ -360,6 +391,12 @@ impl Fusion {
             flags,
             refused_samples: self.refused,
             last_refused: self.last_refused,
+            filtered: if c.filter.enabled {
+                self.nav.estimate(t_s)
+            } else {
+                None
+            },
+            filter_refused: self.nav.refused(),
         }
     }
 
@@ -440,4 +477,9 @@ pub struct FusedState {
     pub refused_samples: u64,
     /// The quantity of the last of them ([`ipc_types::sensor_refusal`]; 0: none).
     pub last_refused: u64,
+    /// The navigation filter's estimate, when it is on and has started: what the
+    /// loop steers on, the fields above staying as measured.
+    pub filtered: Option<Estimate>,
+    /// Measurements the filter refused as outliers so far.
+    pub filter_refused: u64,
 }

@@ -1,7 +1,8 @@
 //! # sensor-bridge
 //!
 //! A real ship's sensors in place of the simulated plant, as a pure library: NMEA
-//! 0183 sentences and NMEA 2000 (canboat) lines decoded ([`nmea0183`], [`n2k`]),
+//! 0183 sentences and NMEA 2000 captures decoded ([`nmea0183`], [`n2k`],
+//! [`decoder`]),
 //! judged against what the ship can physically do ([`gate`]), fused into the
 //! loop's [`ShipState`] ([`fusion`]), recorded logs timed and replayed
 //! ([`replay`]), and rudder orders written as HTC/ROR sentences ([`order`]). It
@@ -14,6 +15,7 @@
 //! `docs/sensor-bridge.md`.
 
 pub mod config;
+pub mod decoder;
 pub mod endpoints;
 pub mod fix;
 pub mod fusion;
@@ -21,6 +23,7 @@ pub mod gate;
 pub mod lines;
 pub mod local_frame;
 pub mod n2k;
+pub mod navfilter;
 pub mod nmea0183;
 pub mod order;
 pub mod replay;
@@ -31,19 +34,41 @@ use std::io::Write;
 use ipc_types::{ShipState, LAYOUT_VERSION, NO_LATE_COMMAND};
 
 pub use config::{BridgeConfig, LogFormat, OrderSentence};
+pub use decoder::Decoder;
 pub use endpoints::{Input, Output, Speed};
 pub use fix::{Decoded, Fix, LineCounts, Reject, Source};
 pub use fusion::{FusedState, Fusion};
 pub use gate::GateConfig;
 pub use local_frame::LocalFrame;
 
-/// The state sample for `fused`. A field never received is 0 with its fresh flag
-/// clear; one gone stale keeps its last value, flag clear. Without a rudder
-/// measurement the rudder is the last order sent (`order_rad`), flag clear. The yaw
-/// acceleration is not measured: NaN.
+/// The state sample for `fused`: the navigation filter's estimate where it has
+/// one, the measurements otherwise. A field never received is 0 with its fresh
+/// flag clear; one gone stale keeps its last value, flag clear (the flags say
+/// what the sensors did, filtered or not). Without a rudder measurement the
+/// rudder is the last order sent (`order_rad`), flag clear. The yaw acceleration
+/// is not measured: NaN.
 pub fn ship_state(fused: &FusedState, sequence: u64, order_rad: f64) -> ShipState {
-    let (x, y) = fused.north_east_m.unwrap_or((0.0, 0.0));
-    let u = fused.u_mps.unwrap_or(0.0);
+    let measured = ShipState {
+        x_m: fused.north_east_m.map_or(0.0, |p| p.0),
+        y_m: fused.north_east_m.map_or(0.0, |p| p.1),
+        heading_rad: fused.heading_deg.unwrap_or(0.0).to_radians(),
+        u_ground_mps: fused.u_mps.unwrap_or(0.0),
+        v_ground_mps: fused.v_mps.unwrap_or(0.0),
+        r_radps: fused.rot_dps.unwrap_or(0.0).to_radians(),
+        ..ShipState::default()
+    };
+    let k = match fused.filtered {
+        Some(f) => ShipState {
+            x_m: f.north_east_m.0,
+            y_m: f.north_east_m.1,
+            heading_rad: f.heading_rad,
+            u_ground_mps: f.u_mps,
+            v_ground_mps: f.v_mps,
+            r_radps: f.r_radps,
+            ..measured
+        },
+        None => measured,
+    };
     let rudder_fresh = fused.flags & ipc_types::state_flags::RUDDER_FRESH != 0;
     ShipState {
         layout_version: LAYOUT_VERSION,
@@ -51,19 +76,19 @@ pub fn ship_state(fused: &FusedState, sequence: u64, order_rad: f64) -> ShipStat
         sequence,
         late_command_sequence: NO_LATE_COMMAND,
         t_s: fused.t_s,
-        x_m: x,
-        y_m: y,
-        heading_rad: fused.heading_deg.unwrap_or(0.0).to_radians(),
-        u_ground_mps: u,
-        v_ground_mps: fused.v_mps.unwrap_or(0.0),
-        r_radps: fused.rot_dps.unwrap_or(0.0).to_radians(),
+        x_m: k.x_m,
+        y_m: k.y_m,
+        heading_rad: k.heading_rad,
+        u_ground_mps: k.u_ground_mps,
+        v_ground_mps: k.v_ground_mps,
+        r_radps: k.r_radps,
         r_dot_radps2: f64::NAN,
         rudder_rad: match fused.rudder_deg {
             Some(d) if rudder_fresh => d.to_radians(),
             _ => order_rad,
         },
         // No sway log: the water speed is the log's surge, or the ground speed's.
-        u_water_mps: fused.stw_mps.unwrap_or(u),
+        u_water_mps: fused.stw_mps.unwrap_or(k.u_ground_mps),
         v_water_mps: 0.0,
         refused_sensor_samples: fused.refused_samples,
         last_sensor_refusal: fused.last_refused,
@@ -74,7 +99,9 @@ pub fn ship_state(fused: &FusedState, sequence: u64, order_rad: f64) -> ShipStat
 /// Columns of `--dump-csv`.
 pub const DUMP_HEADER: &str = "t_s,lat_deg,lon_deg,x_north_m,y_east_m,heading_deg,sog_mps,cog_deg,\
 rot_dps,rudder_deg,u_mps,v_mps,stw_mps,rudder_order_deg,position_age_s,heading_age_s,\
-velocity_age_s,yaw_rate_age_s,rudder_age_s,heading_source,yaw_rate_source,flags";
+velocity_age_s,yaw_rate_age_s,rudder_age_s,heading_source,yaw_rate_source,flags,\
+filtered_x_north_m,filtered_y_east_m,filtered_heading_deg,filtered_rot_dps,filtered_u_mps,\
+filtered_v_mps,position_sigma_m,heading_sigma_deg,filter_refused";
 
 /// Writes the header and one row per state.
 pub fn write_dump_csv(w: &mut impl Write, states: &[FusedState]) -> std::io::Result<()> {
@@ -116,7 +143,23 @@ pub fn write_dump_row(w: &mut impl Write, s: &FusedState) -> std::io::Result<()>
             s.yaw_rate_source.label(),
             format!("{}", s.flags),
         ];
-        writeln!(w, "{}", cells.join(","))?;
+        let f = s.filtered;
+        let filtered = [
+            cell(f.map(|f| f.north_east_m.0), 3),
+            cell(f.map(|f| f.north_east_m.1), 3),
+            cell(f.map(|f| f.heading_rad.to_degrees().rem_euclid(360.0)), 2),
+            cell(f.map(|f| f.r_radps.to_degrees()), 4),
+            cell(f.map(|f| f.u_mps), 3),
+            cell(f.map(|f| f.v_mps), 3),
+            cell(f.map(|f| f.sigma.0), 3),
+            cell(f.map(|f| f.sigma.1.to_degrees()), 3),
+            if f.is_some() {
+                s.filter_refused.to_string()
+            } else {
+                String::new()
+            },
+        ];
+        writeln!(w, "{},{}", cells.join(","), filtered.join(","))?;
     }
     Ok(())
 }

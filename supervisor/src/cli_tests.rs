@@ -133,7 +133,7 @@ fn unknown_options(text: &str) -> Vec<String> {
 }
 
 /// The README and every page of the docs.
-const PAGES: [(&str, &str); 13] = [
+const PAGES: [(&str, &str); 15] = [
     ("README.md", include_str!("../../README.md")),
     (
         "docs/user-guide.md",
@@ -173,6 +173,14 @@ const PAGES: [(&str, &str); 13] = [
     (
         "docs/design/ipc.md",
         include_str!("../../docs/design/ipc.md"),
+    ),
+    (
+        "docs/design/nmea2000.md",
+        include_str!("../../docs/design/nmea2000.md"),
+    ),
+    (
+        "docs/design/navigation-filter.md",
+        include_str!("../../docs/design/navigation-filter.md"),
     ),
 ];
 

@@ -20,6 +20,33 @@ const DAY_S: f64 = 86_400.0;
 /// a new second is paced as if the log ended there.
 pub const MAX_LINES_AWAITING_TIME: usize = 4096;
 
+/// A log whose times do not advance as lines come: more lines within one second
+/// of its time than any sender sends.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BrokenClock {
+    /// The line (from 1) at which it showed.
+    pub line: u64,
+    /// Lines within that second.
+    pub lines: u64,
+    /// The log time those lines spanned (s).
+    pub span_s: f64,
+    /// The most lines a second of log time may hold (`max_lines_per_log_s`).
+    pub limit: f64,
+}
+
+impl std::fmt::Display for BrokenClock {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "the log's clock is broken: {} lines within {:.3} s of its time by line {} \
+             (more than max_lines_per_log_s = {} in one second), so its times cannot pace \
+             a replay; replay it in line order with --pace-lines-hz HZ \
+             (bridge.pace_lines_hz) at the rate its sender sent",
+            self.lines, self.span_s, self.line, self.limit
+        )
+    }
+}
+
 /// A timed line, the first of a new second: its line number and clock time (s).
 #[derive(Debug, Clone, Copy)]
 struct Step {
@@ -52,6 +79,13 @@ pub struct LineClock<T> {
     lines: u64,
     /// The time given to the last line so far.
     latest_s: f64,
+    /// Every line this far after the one before, times ignored (s).
+    per_line_s: Option<f64>,
+    /// The most lines within a second of log time before the clock is broken.
+    max_lines_per_s: f64,
+    /// The second of log time being counted: its start and its lines so far.
+    window: Option<(f64, u64)>,
+    broken: Option<BrokenClock>,
 }
 
 impl<T> LineClock<T> {
@@ -73,7 +107,29 @@ impl<T> LineClock<T> {
             waiting: VecDeque::new(),
             lines: 0,
             latest_s: 0.0,
+            per_line_s: None,
+            max_lines_per_s: f64::INFINITY,
+            window: None,
+            broken: None,
         }
+    }
+
+    /// The same clock, taking more than `max_lines_per_s` lines within one second
+    /// of log time as a broken clock ([`LineClock::broken`]).
+    pub fn with_line_limit(mut self, max_lines_per_s: f64) -> Self {
+        self.max_lines_per_s = max_lines_per_s;
+        self
+    }
+
+    /// A clock that ignores the log's times: line n (from 0) at n / `hz` s.
+    pub fn paced_per_line(mut self, hz: f64) -> Self {
+        self.per_line_s = Some(1.0 / hz);
+        self
+    }
+
+    /// Whether, and where, the log's clock showed itself broken.
+    pub fn broken(&self) -> Option<BrokenClock> {
+        self.broken
     }
 
     /// Jumps of the clock stepped over so far.
@@ -97,6 +153,10 @@ impl<T> LineClock<T> {
     ) {
         let n = self.lines;
         self.lines += 1;
+        if let Some(per_line_s) = self.per_line_s {
+            self.give(n as f64 * per_line_s, item, emit);
+            return;
+        }
         let baud_s = self.untimed_s;
         self.untimed_s += wire_len as f64 * self.per_byte_s;
         let second = time_of_day_s.and_then(|t| self.new_second(t));
@@ -120,6 +180,7 @@ impl<T> LineClock<T> {
                 self.waiting.push_back((n, baud_s, item));
             }
         }
+        self.count_in_second(n, second);
         if self.waiting.len() > MAX_LINES_AWAITING_TIME {
             if self.last.is_none() {
                 // No time yet: these lines are untimed, as far as anyone can wait.
@@ -129,6 +190,28 @@ impl<T> LineClock<T> {
                 let t = self.time_of(n, baud_s);
                 self.give(t, item, emit);
             }
+        }
+    }
+
+    /// Counts line `n` in its second of log time (from the first timed line on);
+    /// `second` is the clock time it advanced to, if it did.
+    fn count_in_second(&mut self, n: u64, second: Option<f64>) {
+        match (self.window, second) {
+            (None, Some(t)) => self.window = Some((t, 0)),
+            (Some((start, _)), Some(t)) if t - start >= 1.0 => self.window = Some((t, 0)),
+            _ => {}
+        }
+        let Some((start, lines)) = &mut self.window else {
+            return;
+        };
+        *lines += 1;
+        if *lines as f64 > self.max_lines_per_s && self.broken.is_none() {
+            self.broken = Some(BrokenClock {
+                line: n + 1,
+                lines: *lines,
+                span_s: self.last.map_or(*start, |l| l.t_s) - *start,
+                limit: self.max_lines_per_s,
+            });
         }
     }
 
@@ -265,6 +348,42 @@ mod tests {
         let t = line_times(&alternating, &[10; 1000], 4800);
         assert!(*t.last().unwrap() <= 2.0 * 1000.0, "{}", t.last().unwrap());
         assert!(jumps(&alternating) > 400);
+    }
+
+    /// 23,795 lines stamped within 56 ms (a real capture's clock) is a broken
+    /// clock, found by the 2,001st line; a busy but sound log of 1,500 lines a
+    /// second for a minute is not. Paced by line order, the lines get their
+    /// times from their places.
+    #[test]
+    fn a_clock_that_does_not_advance_is_broken() {
+        let mut clock = LineClock::new(60.0, 4800).with_line_limit(2000.0);
+        for k in 0..23_795 {
+            let t = 19_000.0 + 0.056 * f64::from(k) / 23_795.0;
+            clock.line(Some(t), 40, (), &mut |_, ()| {});
+        }
+        let b = clock.broken().expect("broken");
+        assert_eq!((b.line, b.lines), (2001, 2001));
+        assert!(b.span_s < 0.01, "{b:?}");
+        assert!(b.to_string().contains("--pace-lines-hz"), "{b}");
+        let mut busy = LineClock::new(60.0, 4800).with_line_limit(2000.0);
+        for k in 0..90_000 {
+            busy.line(Some(f64::from(k) / 1500.0), 40, (), &mut |_, ()| {});
+        }
+        assert_eq!(busy.broken(), None);
+        let mut paced = LineClock::new(60.0, 4800).paced_per_line(100.0);
+        let mut times = Vec::new();
+        for k in 0..5 {
+            paced.line(
+                Some(19_000.0 + f64::from(k) * 1e-6),
+                40,
+                (),
+                &mut |t, ()| times.push(t),
+            );
+        }
+        for (k, t) in times.iter().enumerate() {
+            assert!((t - k as f64 * 0.01).abs() < 1e-12, "{times:?}");
+        }
+        assert_eq!(times.len(), 5);
     }
 
     #[test]

@@ -10,12 +10,13 @@ pub mod clock;
 
 use std::collections::VecDeque;
 
-use super::config::{BridgeConfig, LogFormat};
+use super::config::BridgeConfig;
+use super::decoder::Decoder;
 use super::fix::{Decoded, Fix, LineCounts, Reject};
 use super::fusion::{FusedState, Fusion};
 use super::lines::{Line, Lines};
-use super::{n2k, nmea0183};
-use clock::LineClock;
+use super::n2k::fast::FastCounts;
+use clock::{BrokenClock, LineClock};
 
 /// A fix and the log time it belongs to.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -42,18 +43,10 @@ pub struct Log {
     /// before (a wrong time in one sentence, a clock reset): each was taken as one
     /// second on instead, so the log's time stays the time it took.
     pub clock_jumps: u64,
-}
-
-/// Decodes one line of `format`.
-pub fn decode(
-    line: &str,
-    format: LogFormat,
-    decoding: &nmea0183::Decoding,
-) -> Result<Decoded, Reject> {
-    match format {
-        LogFormat::Nmea0183 => nmea0183::decode_line(line, decoding),
-        LogFormat::N2kPlain => n2k::decode_line(line, decoding.rudder_sign),
-    }
+    /// NMEA 2000 fast packets put together and lost.
+    pub fast_packets: FastCounts,
+    /// Whether the log's clock showed itself broken ([`BrokenClock`]).
+    pub broken_clock: Option<BrokenClock>,
 }
 
 /// Reads a log as its bytes come, in chunks of any size: each line decoded,
@@ -70,8 +63,7 @@ pub struct LogReader {
 /// The lines' decoding, counts and times.
 #[derive(Debug)]
 struct TimedLines {
-    format: LogFormat,
-    decoding: nmea0183::Decoding,
+    decoder: Decoder,
     clock: LineClock<Option<Fix>>,
     counts: LineCounts,
     first_rejects: Vec<(u64, Reject)>,
@@ -80,17 +72,20 @@ struct TimedLines {
 }
 
 impl LogReader {
-    /// A reader with the bridge's format, rudder sign, untimed pacing and clock
-    /// step limit.
+    /// A reader with the bridge's format, rudder sign, untimed pacing, clock step
+    /// limit, line rate limit and line pacing.
     pub fn new(cfg: &BridgeConfig) -> Self {
+        let clock = LineClock::new(cfg.max_clock_step_s, cfg.untimed_baud)
+            .with_line_limit(cfg.max_lines_per_log_s);
         LogReader {
             lines: Lines::default(),
             timed: TimedLines {
-                format: cfg.format,
-                decoding: nmea0183::Decoding {
-                    rudder_sign: cfg.rudder_sign,
+                decoder: Decoder::new(cfg.format, cfg.rudder_sign),
+                clock: if cfg.pace_lines_hz > 0.0 {
+                    clock.paced_per_line(cfg.pace_lines_hz)
+                } else {
+                    clock
                 },
-                clock: LineClock::new(cfg.max_clock_step_s, cfg.untimed_baud),
                 counts: LineCounts::default(),
                 first_rejects: Vec::new(),
                 line_number: 0,
@@ -133,6 +128,18 @@ impl LogReader {
         self.timed.clock.jumps()
     }
 
+    /// NMEA 2000 fast packets put together and lost so far.
+    pub fn fast_packets(&self) -> FastCounts {
+        self.timed.decoder.fast_packets()
+    }
+
+    /// Whether the log's clock has shown itself broken: more lines within a second
+    /// of its time than `max_lines_per_log_s`. Its times then mean nothing; a
+    /// caller stops and says so.
+    pub fn broken_clock(&self) -> Option<BrokenClock> {
+        self.timed.clock.broken()
+    }
+
     /// Log time of the last line timed so far (s): the duration once finished.
     pub fn duration_s(&self) -> f64 {
         self.timed.clock.latest_s()
@@ -145,7 +152,7 @@ impl TimedLines {
         let outcome = match line {
             Line::Kept(raw) => std::str::from_utf8(raw)
                 .map_err(|_| Reject::NotNmea)
-                .and_then(|l| decode(l, self.format, &self.decoding)),
+                .and_then(|l| self.decoder.line(l)),
             Line::TooLong(_) => Err(Reject::TooLong),
         };
         self.counts.add(&outcome);
@@ -184,6 +191,8 @@ pub fn read_log(bytes: &[u8], cfg: &BridgeConfig) -> Log {
         duration_s: r.duration_s(),
         first_rejects: r.first_rejects().to_vec(),
         clock_jumps: r.clock_jumps(),
+        fast_packets: r.fast_packets(),
+        broken_clock: r.broken_clock(),
     }
 }
 

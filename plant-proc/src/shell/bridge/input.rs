@@ -11,9 +11,8 @@ use std::time::Duration;
 
 use rt_shell::{monotonic_ns, sleep_until_ns};
 use sensor_bridge::lines::{Line, Lines};
-use sensor_bridge::nmea0183::Decoding;
-use sensor_bridge::replay::{decode, LogReader};
-use sensor_bridge::{BridgeConfig, Decoded, Fix, Input, LineCounts, Reject, Speed};
+use sensor_bridge::replay::LogReader;
+use sensor_bridge::{BridgeConfig, Decoded, Decoder, Fix, Input, LineCounts, Reject, Speed};
 
 /// How long a blocking read waits before it looks at the stop flag.
 const POLL: Duration = Duration::from_millis(200);
@@ -80,9 +79,7 @@ pub(super) fn start(
     let counts = Arc::new(SharedCounts::default());
     let reader = Reader {
         cfg: cfg.clone(),
-        decoding: Decoding {
-            rudder_sign: cfg.rudder_sign,
-        },
+        decoder: Decoder::new(cfg.format, cfg.rudder_sign),
         epoch_ns,
         tx,
         stop: stop.clone(),
@@ -100,7 +97,7 @@ pub(super) fn start(
 
 struct Reader {
     cfg: BridgeConfig,
-    decoding: Decoding,
+    decoder: Decoder,
     epoch_ns: u64,
     tx: rtrb::Producer<Stamped>,
     stop: Arc<AtomicBool>,
@@ -125,7 +122,7 @@ impl Reader {
     fn line(&mut self, bytes: &[u8]) {
         let outcome = std::str::from_utf8(bytes)
             .map_err(|_| Reject::NotNmea)
-            .and_then(|l| decode(l, self.cfg.format, &self.decoding));
+            .and_then(|l| self.decoder.line(l));
         self.counts.add(&outcome);
         if let Ok(Decoded::Used(fix)) = outcome {
             let t = self.now_s();
@@ -253,8 +250,13 @@ impl Reader {
         // The log's first line at the loop's tick 0.
         let start = monotonic_ns().max(self.epoch_ns);
         let mut jumps = 0;
-        super::stream_log(file, &mut log, |log| {
+        let mut broken = None;
+        let read = super::stream_log(file, &mut log, |log| {
             *self.counts.lines() = log.counts();
+            if let Some(b) = log.broken_clock() {
+                broken = Some(b);
+                return false;
+            }
             if log.clock_jumps() > jumps {
                 jumps = log.clock_jumps();
                 eprintln!(
@@ -272,7 +274,13 @@ impl Reader {
                 self.push(t, e.fix);
             }
             !self.stopped()
-        })
+        });
+        match broken {
+            // No more fixes come: the fields go stale and the loop stops steering
+            // on them, as it does when a sensor falls silent.
+            Some(b) => Err(std::io::Error::other(b.to_string())),
+            None => read,
+        }
     }
 }
 

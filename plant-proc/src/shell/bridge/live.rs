@@ -148,6 +148,7 @@ impl Loop<'_> {
             // Every period, even a held one: steering systems drop to their own
             // safe mode when orders stop coming, which is what a dead loop should get.
             let _ = self.order_tx.push(book.rudder_rad().to_degrees());
+            fusion.rudder_command(book.rudder_rad());
         }
         // Whatever ended the loop, the ship is no longer steered: the safe order is
         // the last one the steering system gets.

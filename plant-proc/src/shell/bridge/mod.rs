@@ -61,6 +61,12 @@ pub(crate) enum FormatArg {
     Nmea0183,
     /// canboat PLAIN/FAST NMEA 2000 lines.
     N2kPlain,
+    /// NMEA 2000 frames as `candump -L` logs them.
+    Candump,
+    /// NMEA 2000 frames as a YDWG-02 gateway sends them (raw).
+    Ydwg,
+    /// NMEA 2000 messages in Actisense N2K ASCII.
+    ActisenseAscii,
 }
 
 /// `plant-proc bridge` arguments.
@@ -82,6 +88,10 @@ pub(crate) struct BridgeArgs {
     /// Input format.
     #[arg(long, value_enum)]
     pub format: Option<FormatArg>,
+    /// Pace a replay by line order, this many lines a second, ignoring its times
+    /// (for a log whose clock is broken; bridge.pace_lines_hz).
+    #[arg(long, value_name = "HZ")]
+    pub pace_lines_hz: Option<f64>,
     /// Bridge settings: a scenario with a [bridge] table, or a file of its keys
     /// (default: scenarios/bridge-defaults.toml, built in).
     #[arg(long, value_name = "FILE")]
@@ -110,7 +120,17 @@ pub(crate) fn main(args: &BridgeArgs) -> i32 {
         cfg.format = match f {
             FormatArg::Nmea0183 => LogFormat::Nmea0183,
             FormatArg::N2kPlain => LogFormat::N2kPlain,
+            FormatArg::Candump => LogFormat::Candump,
+            FormatArg::Ydwg => LogFormat::Ydwg,
+            FormatArg::ActisenseAscii => LogFormat::ActisenseAscii,
         };
+    }
+    if let Some(hz) = args.pace_lines_hz {
+        if !(hz.is_finite() && hz > 0.0 && hz <= 1.0e6) {
+            eprintln!("plant-proc bridge: --pace-lines-hz {hz}: expected a rate in (0, 1000000] lines a second");
+            return exit_code::CONFIG;
+        }
+        cfg.pace_lines_hz = hz;
     }
     if let Some(s) = &args.speed {
         match s.parse() {

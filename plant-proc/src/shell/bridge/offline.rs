@@ -49,13 +49,19 @@ pub(super) fn dump(cfg: &BridgeConfig, log: &Path, out: &Path, period_s: f64) ->
         while let Some(e) = r.pop() {
             states.event(&e, &mut row);
         }
-        true
+        r.broken_clock().is_none()
     });
-    states.finish(reader.duration_s(), &mut row);
     if let Err(e) = read {
         eprintln!("plant-proc bridge: {}: cannot read: {e}", log.display());
         return exit_code::CONFIG;
     }
+    if let Some(b) = reader.broken_clock() {
+        // States made from its times would be a long log squeezed into an instant.
+        let _ = std::fs::remove_file(out);
+        eprintln!("plant-proc bridge: {}: {b}", log.display());
+        return exit_code::CONFIG;
+    }
+    states.finish(reader.duration_s(), &mut row);
     if let Err(e) = wrote.and_then(|()| csv.flush()) {
         eprintln!("plant-proc bridge: {}: cannot write: {e}", out.display());
         return exit_code::CONFIG;
@@ -73,6 +79,10 @@ fn report(
     written: &Written,
 ) {
     println!("{}: {}", log.display(), reader.counts());
+    let fast = reader.fast_packets();
+    if fast != Default::default() {
+        println!("  {fast}");
+    }
     for (line, reason) in reader.first_rejects() {
         println!("  line {line}: {reason}");
     }

@@ -1,14 +1,23 @@
-//! NMEA 2000 in canboat's PLAIN and FAST log format,
-//! `timestamp,prio,pgn,src,dst,len,b0,b1,...` (bytes in hex; FAST lines carry a
-//! whole fast-packet message, PLAIN lines one frame of at most 8 bytes).
+//! NMEA 2000: the messages the bridge reads, out of the capture formats real
+//! users have ([`capture`]), with multi-frame messages put together from their
+//! CAN frames ([`fast`]). canboat's PLAIN and FAST log format,
+//! `timestamp,prio,pgn,src,dst,len,b0,b1,...` (bytes in hex), is read here.
 //!
-//! No maintained Rust crate decodes these PGNs from this format without pulling in
-//! a CAN stack, and the six PGNs the bridge reads are fixed little-endian layouts,
-//! so they are decoded here with the field offsets and resolutions of canboat's
-//! PGN database (`docs/canboat.json`). A value in the top three codes of its field
-//! (unknown, out of range, reserved) is "not available", never a number.
+//! No maintained Rust crate decodes these PGNs from these formats without pulling
+//! in a CAN stack, and the seven PGNs the bridge reads are fixed little-endian
+//! layouts, so they are decoded here with the field offsets and resolutions of
+//! canboat's PGN database (`docs/design/nmea2000.md` lists them). A value in the
+//! top three codes of its field (unknown, out of range, reserved) is "not
+//! available", never a number.
+
+pub mod capture;
+pub mod fast;
 
 use super::fix::{Decoded, Fix, Reject, Source};
+
+/// The largest PGN a log line may carry: the 18 bits of a CAN identifier's, and
+/// the gateways' own messages logged above them.
+const MAX_LOGGED_PGN: u32 = 0xF_FFFF;
 
 /// The longest fast-packet payload (bytes).
 const MAX_PAYLOAD: usize = 223;
@@ -19,6 +28,8 @@ const RAD_PER_ANGLE_UNIT: f64 = 1.0e-4;
 const RADPS_PER_RATE_UNIT: f64 = 3.125e-8;
 /// Degrees per unit of PGN 129025's latitude and longitude.
 const DEG_PER_LATLON_UNIT: f64 = 1.0e-7;
+/// Degrees per unit of PGN 129029's latitude and longitude.
+const DEG_PER_GNSS_LATLON_UNIT: f64 = 1.0e-16;
 /// M/s per unit of PGN 129026's SOG.
 const MPS_PER_SOG_UNIT: f64 = 0.01;
 
@@ -49,7 +60,9 @@ pub fn parse_line(line: &str) -> Result<Option<Message>, Reject> {
     };
     let num = |s: &str| s.trim().parse::<u32>().map_err(|_| Reject::NotNmea);
     let (pgn, src, len) = (num(pgn)?, num(src)?, num(len)? as usize);
-    if pgn > 0x3_FFFF || src > 255 || len > MAX_PAYLOAD {
+    // Gateways log their own messages above the 18-bit CAN range (canboat gives
+    // Actisense's 0x40000 and up): well-formed lines, not needed.
+    if pgn > MAX_LOGGED_PGN || src > 255 || len > MAX_PAYLOAD {
         return Err(Reject::NotNmea);
     }
     let data = f
@@ -77,11 +90,18 @@ fn time_of_day(ts: &str) -> Option<f64> {
     (h < 24.0 && m < 60.0 && (0.0..61.0).contains(&s)).then_some(h * 3600.0 + m * 60.0 + s)
 }
 
-/// Decodes one line; `rudder_sign` as in [`super::nmea0183::Decoding`].
+/// Decodes one canboat line as a whole message (a fast packet's single frame
+/// is too short for its PGN: [`crate::decoder::Decoder`] puts frames together);
+/// `rudder_sign` as in [`super::nmea0183::Decoding`].
 pub fn decode_line(line: &str, rudder_sign: f64) -> Result<Decoded, Reject> {
-    let Some(m) = parse_line(line)? else {
-        return Ok(Decoded::Comment);
-    };
+    match parse_line(line)? {
+        Some(m) => decode_message(&m, rudder_sign),
+        None => Ok(Decoded::Comment),
+    }
+}
+
+/// Decodes one whole message.
+pub fn decode_message(m: &Message, rudder_sign: f64) -> Result<Decoded, Reject> {
     let fix = Fix {
         time_of_day_s: m.time_of_day_s,
         ..Fix::from(Source::Nmea2000(m.pgn))
@@ -98,6 +118,7 @@ pub fn decode_line(line: &str, rudder_sign: f64) -> Result<Decoded, Reject> {
         },
         129025 => position(need(d, 8)?, fix)?,
         129026 => cog_sog(need(d, 6)?, fix),
+        129029 => gnss_position(need(d, 43)?, fix)?,
         _ => return Ok(Decoded::Unused),
     };
     Ok(if fix.has_data() {
@@ -129,6 +150,13 @@ fn i16_at(d: &[u8], i: usize) -> Option<i16> {
 fn i32_at(d: &[u8], i: usize) -> Option<i32> {
     let v = i32::from_le_bytes([d[i], d[i + 1], d[i + 2], d[i + 3]]);
     (v < 0x7FFF_FFFD).then_some(v)
+}
+
+fn i64_at(d: &[u8], i: usize) -> Option<i64> {
+    let mut b = [0u8; 8];
+    b.copy_from_slice(&d[i..i + 8]);
+    let v = i64::from_le_bytes(b);
+    (v < i64::MAX - 2).then_some(v)
 }
 
 fn angle_deg(units: impl Into<f64>) -> f64 {
@@ -183,6 +211,12 @@ fn vessel_heading(d: &[u8], fix: Fix) -> Result<Fix, Reject> {
 fn position(d: &[u8], fix: Fix) -> Result<Fix, Reject> {
     let lat = i32_at(d, 0).map(|v| f64::from(v) * DEG_PER_LATLON_UNIT);
     let lon = i32_at(d, 4).map(|v| f64::from(v) * DEG_PER_LATLON_UNIT);
+    on_the_globe(lat, lon, fix)
+}
+
+/// The fix with a position both of whose parts are available; one off the
+/// globe makes the message malformed.
+fn on_the_globe(lat: Option<f64>, lon: Option<f64>, fix: Fix) -> Result<Fix, Reject> {
     match (lat, lon) {
         (Some(a), Some(o)) if a.abs() > 90.0 || o.abs() > 180.0 => Err(Reject::Malformed),
         (Some(a), Some(o)) => Ok(Fix {
@@ -192,6 +226,21 @@ fn position(d: &[u8], fix: Fix) -> Result<Fix, Reject> {
         }),
         _ => Ok(fix),
     }
+}
+
+/// PGN 129029 GNSS Position Data (fast packet, at least 43 bytes): latitude and
+/// longitude in 1e-16 deg (bytes 7-14, 15-22), used only when the method (high
+/// nibble of byte 31) is a satellite fix: 1 GNSS, 2 DGNSS, 3 precise, 4 RTK fixed,
+/// 5 RTK float. "No GNSS" (0), dead reckoning (6), manual input (7) and simulation
+/// (8) are no position, as RMC's modes N, E, M and S are not.
+fn gnss_position(d: &[u8], fix: Fix) -> Result<Fix, Reject> {
+    let method = d[31] >> 4;
+    if !(1..=5).contains(&method) {
+        return Ok(fix);
+    }
+    let lat = i64_at(d, 7).map(|v| v as f64 * DEG_PER_GNSS_LATLON_UNIT);
+    let lon = i64_at(d, 15).map(|v| v as f64 * DEG_PER_GNSS_LATLON_UNIT);
+    on_the_globe(lat, lon, fix)
 }
 
 /// PGN 129026 COG & SOG, Rapid Update; a magnetic COG is left out (true only).
