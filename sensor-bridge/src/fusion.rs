@@ -100,10 +100,13 @@ impl Fusion {
         }
     }
 
-    /// The rudder command now applied (rad): the filter's input while no rudder
-    /// angle is measured.
-    pub fn rudder_command(&mut self, rudder_rad: f64) {
-        if self.rudder.is_none() {
+    /// The rudder command applied from bridge time `t_s` (rad): the filter's
+    /// input while no fresh rudder angle is measured.
+    pub fn rudder_command(&mut self, t_s: f64, rudder_rad: f64) {
+        let measured = self
+            .rudder
+            .is_some_and(|r| t_s - r.at_s <= self.cfg.rudder_stale_s);
+        if !measured {
             self.nav.set_rudder(rudder_rad);
         }
     }

@@ -23,9 +23,9 @@ pub const MAX_FAST_BYTES: usize = 223;
 /// costs this many partial messages, not memory without end.
 pub const MAX_PARTIAL_MESSAGES: usize = 512;
 
-/// The PGNs sent as fast packets, as ranges: those of canboat's PGN database
-/// (v8.0.0) of type "Fast", with the proprietary range 130816-131071 whole (the
-/// standard makes every PGN in it a fast packet).
+/// The PGNs sent as fast packets, as ranges, with the proprietary range
+/// 130816-131071 whole (every PGN in it is one); `docs/design/nmea2000.md` says
+/// where the list comes from.
 const FAST_PGNS: &[(u32, u32)] = &[
     (126208, 126208),
     (126464, 126464),
