@@ -14,7 +14,31 @@ pub(crate) fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
+/// Tests started in the background of a non-interactive shell (`cmd &`) inherit
+/// SIGINT ignored, and so would every supervisor they start, which keeps an
+/// ignored signal ignored as it keeps SIGHUP under `nohup`: a test that sends
+/// SIGINT would then wait for nothing. A handler in this process, which exec
+/// resets to the default in each child, undoes that, and is set only then (a
+/// terminal's Ctrl-C still stops the tests).
+fn sigint_reaches_the_children() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+        let ignored = status
+            .lines()
+            .find_map(|l| l.strip_prefix("SigIgn:"))
+            .and_then(|m| u64::from_str_radix(m.trim(), 16).ok())
+            .unwrap_or(0);
+        let sigint = signal_hook::consts::SIGINT;
+        if ignored & (1 << (sigint - 1)) != 0 {
+            let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+            signal_hook::flag::register(sigint, flag).expect("a SIGINT handler");
+        }
+    });
+}
+
 pub(crate) fn supervisor() -> Command {
+    sigint_reaches_the_children();
     let exe = Path::new(env!("CARGO_BIN_EXE_supervisor"));
     for b in ["plant-proc", "control-proc", "observer-proc"] {
         let p = exe.parent().unwrap().join(b);
