@@ -48,26 +48,27 @@ pub use local_frame::LocalFrame;
 /// rudder is the last order sent (`order_rad`), flag clear. The yaw acceleration
 /// is not measured: NaN.
 pub fn ship_state(fused: &FusedState, sequence: u64, order_rad: f64) -> ShipState {
-    let measured = ShipState {
-        x_m: fused.north_east_m.map_or(0.0, |p| p.0),
-        y_m: fused.north_east_m.map_or(0.0, |p| p.1),
-        heading_rad: fused.heading_deg.unwrap_or(0.0).to_radians(),
-        u_ground_mps: fused.u_mps.unwrap_or(0.0),
-        v_ground_mps: fused.v_mps.unwrap_or(0.0),
-        r_radps: fused.rot_dps.unwrap_or(0.0).to_radians(),
-        ..ShipState::default()
-    };
-    let k = match fused.filtered {
-        Some(f) => ShipState {
-            x_m: f.north_east_m.0,
-            y_m: f.north_east_m.1,
-            heading_rad: f.heading_rad,
-            u_ground_mps: f.u_mps,
-            v_ground_mps: f.v_mps,
-            r_radps: f.r_radps,
-            ..measured
-        },
-        None => measured,
+    // (x, y, heading, u, v, r): the filter's, or the measurements'.
+    let (x, y, heading, u, v, r) = match fused.filtered {
+        Some(f) => (
+            f.north_east_m.0,
+            f.north_east_m.1,
+            f.heading_rad,
+            f.u_mps,
+            f.v_mps,
+            f.r_radps,
+        ),
+        None => {
+            let (x, y) = fused.north_east_m.unwrap_or((0.0, 0.0));
+            (
+                x,
+                y,
+                fused.heading_deg.unwrap_or(0.0).to_radians(),
+                fused.u_mps.unwrap_or(0.0),
+                fused.v_mps.unwrap_or(0.0),
+                fused.rot_dps.unwrap_or(0.0).to_radians(),
+            )
+        }
     };
     let rudder_fresh = fused.flags & ipc_types::state_flags::RUDDER_FRESH != 0;
     ShipState {
@@ -76,19 +77,19 @@ pub fn ship_state(fused: &FusedState, sequence: u64, order_rad: f64) -> ShipStat
         sequence,
         late_command_sequence: NO_LATE_COMMAND,
         t_s: fused.t_s,
-        x_m: k.x_m,
-        y_m: k.y_m,
-        heading_rad: k.heading_rad,
-        u_ground_mps: k.u_ground_mps,
-        v_ground_mps: k.v_ground_mps,
-        r_radps: k.r_radps,
+        x_m: x,
+        y_m: y,
+        heading_rad: heading,
+        u_ground_mps: u,
+        v_ground_mps: v,
+        r_radps: r,
         r_dot_radps2: f64::NAN,
         rudder_rad: match fused.rudder_deg {
             Some(d) if rudder_fresh => d.to_radians(),
             _ => order_rad,
         },
         // No sway log: the water speed is the log's surge, or the ground speed's.
-        u_water_mps: fused.stw_mps.unwrap_or(k.u_ground_mps),
+        u_water_mps: fused.stw_mps.unwrap_or(u),
         v_water_mps: 0.0,
         refused_sensor_samples: fused.refused_samples,
         last_sensor_refusal: fused.last_refused,

@@ -25,6 +25,10 @@ const R: usize = 3;
 const U: usize = 4;
 const V: usize = 5;
 
+/// The longest Euler step of the prediction (s): a tenth of a second is far
+/// inside the yaw dynamics' time constant of any ship.
+const MAX_STEP_S: f64 = 0.1;
+
 /// The filter's tuning: each sensor's noise as its datasheet gives it, and what
 /// the ship can do between two measurements (`[bridge.filter]`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -113,7 +117,6 @@ pub struct NavFilter {
     first_heading: Option<f64>,
     refused: u64,
     refused_in_a_row: u32,
-    restarts: u64,
 }
 
 impl NavFilter {
@@ -129,18 +132,12 @@ impl NavFilter {
             first_heading: None,
             refused: 0,
             refused_in_a_row: 0,
-            restarts: 0,
         }
     }
 
     /// Measurements refused as outliers so far.
     pub fn refused(&self) -> u64 {
         self.refused
-    }
-
-    /// Times the filter started again after refusing too many in a row.
-    pub fn restarts(&self) -> u64 {
-        self.restarts
     }
 
     /// The rudder angle from now on (rad): the input of the yaw dynamics.
@@ -186,9 +183,10 @@ impl NavFilter {
         a
     }
 
-    /// The state and covariance moved on by `dt` s (Euler steps of at most 0.1 s).
+    /// The state and covariance moved on by `dt` s (Euler steps of at most
+    /// [`MAX_STEP_S`]).
     fn propagate(&self, mut x: V6, mut p: M6, dt: f64) -> (V6, M6) {
-        let steps = (dt / 0.1).ceil().max(1.0);
+        let steps = (dt / MAX_STEP_S).ceil().max(1.0);
         let h = dt / steps;
         let qa = self.cfg.yaw_acceleration_noise_dps2.to_radians().powi(2);
         let qv = self.cfg.acceleration_noise_mps2.powi(2);
@@ -206,16 +204,11 @@ impl NavFilter {
 
     /// Moves the filter to `t_s` (a time before its own is taken as its own).
     fn advance(&mut self, t_s: f64) {
-        if let Some(x) = self.x {
-            let dt = t_s - self.t_s;
-            if dt > 0.0 {
-                (self.x, self.p) = {
-                    let (x, p) = self.propagate(x, self.p, dt);
-                    (Some(x), p)
-                };
-                self.t_s = t_s;
-            }
-        }
+        let Some(x) = self.x.filter(|_| t_s > self.t_s) else {
+            return;
+        };
+        let (x, p) = self.propagate(x, self.p, t_s - self.t_s);
+        (self.x, self.p, self.t_s) = (Some(x), p, t_s);
     }
 
     /// The estimate at `t_s`, predicted from the last measurement; None before
@@ -278,7 +271,6 @@ impl NavFilter {
             self.refused_in_a_row += 1;
             if self.refused_in_a_row >= self.cfg.restart_after_refusals {
                 *self = NavFilter {
-                    restarts: self.restarts + 1,
                     refused: self.refused,
                     rudder_rad: self.rudder_rad,
                     ..NavFilter::new(&self.cfg)
@@ -288,19 +280,13 @@ impl NavFilter {
         taken
     }
 
-    /// Speed and course over ground as north and east velocity.
+    /// Speed and course over ground as north and east velocity: the model's own
+    /// (n', e') and their rows of its Jacobian.
     fn velocity(&mut self, x: &V6, sog: f64, cog: f64) -> bool {
-        let (s, c) = x[PSI].sin_cos();
         let (sc, cc) = cog.sin_cos();
         let z = SVector::<f64, 2>::new(sog * cc, sog * sc);
-        let pred = SVector::<f64, 2>::new(x[U] * c - x[V] * s, x[U] * s + x[V] * c);
-        let mut h = SMatrix::<f64, 2, 6>::zeros();
-        h[(0, PSI)] = -x[U] * s - x[V] * c;
-        h[(0, U)] = c;
-        h[(0, V)] = -s;
-        h[(1, PSI)] = x[U] * c - x[V] * s;
-        h[(1, U)] = s;
-        h[(1, V)] = c;
+        let pred = self.rate(x).fixed_rows::<2>(N).into_owned();
+        let h = self.jacobian(x).fixed_rows::<2>(N).into_owned();
         // Noise along the course from the speed, across it from the course.
         let along = self.cfg.sog_noise_mps.powi(2);
         let across =

@@ -147,10 +147,7 @@ fn configs(a: &Args) -> Vec<Config> {
 fn main() -> anyhow::Result<()> {
     let a = Args::parse();
     let machine = helm_report::machine::Machine::at_start();
-    let page = a
-        .write_docs
-        .as_deref()
-        .map(|p| helm_report::results::Page::start("loop-sweep", p, &machine));
+    let page = bench::harness::page("loop-sweep", a.write_docs.as_deref(), &machine);
     let supervisor = bench::harness::supervisor_binary(a.supervisor.as_deref(), "loop-sweep")?;
     if a.plot_only {
         return plot_groups(&a.out, &configs(&a));

@@ -111,7 +111,7 @@ fn main() -> anyhow::Result<()> {
     let body = format!(
         "{}\n\nLatencies in microseconds; `in force` is the plant's privileges beside the \
          1 ns timer slack every run has.\n",
-        table.markdown()
+        table.markdown().trim_end()
     );
     let title = "rt-tail: each real-time privilege on the default run";
     let text = format!("# {title}\n\n{body}");
@@ -167,10 +167,9 @@ fn row_of(label: &str, s: &serde_json::Value, steal: String, exit: String) -> Ve
     let us = |v: &serde_json::Value| v.as_f64().map_or("-".into(), |x| format!("{x:.1}"));
     let in_force: Vec<&str> = s["realtime"]["in_force"]["plant"]
         .as_array()
-        .map(|v| v.iter().filter_map(|x| x.as_str()).collect())
-        .unwrap_or_default();
-    let in_force: Vec<&str> = in_force
         .into_iter()
+        .flatten()
+        .filter_map(|x| x.as_str())
         .filter(|p| *p != "timer_slack")
         .collect();
     let (lp, wake) = (&s["latency"]["loop"], &s["latency"]["wake_lateness_plant"]);

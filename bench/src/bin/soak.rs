@@ -243,12 +243,11 @@ fn report(
     for (name, first, last) in rss {
         mem.row([name.clone(), first.to_string(), last.to_string()]);
     }
-    let body = format!(
-        "{}\n\n{}\n\nLatencies (us), every period included:\n\n{}\n\n{}\n",
-        bench::harness::page_body(&conditions, "").trim_end(),
+    let tables = format!(
+        "{}\n\nLatencies (us), every period included:\n\n{}\n\n{}\n",
         counts.markdown().trim_end(),
         lat.markdown().trim_end(),
         mem.markdown().trim_end()
     );
-    Ok((title, body))
+    Ok((title, bench::harness::page_body(&conditions, &tables)))
 }

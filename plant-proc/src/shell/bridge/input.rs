@@ -250,11 +250,9 @@ impl Reader {
         // The log's first line at the loop's tick 0.
         let start = monotonic_ns().max(self.epoch_ns);
         let mut jumps = 0;
-        let mut broken = None;
         let read = super::stream_log(file, &mut log, |log| {
             *self.counts.lines() = log.counts();
-            if let Some(b) = log.broken_clock() {
-                broken = Some(b);
+            if log.broken_clock().is_some() {
                 return false;
             }
             if log.clock_jumps() > jumps {
@@ -275,7 +273,7 @@ impl Reader {
             }
             !self.stopped()
         });
-        match broken {
+        match log.broken_clock() {
             // No more fixes come: the fields go stale and the loop stops steering
             // on them, as it does when a sensor falls silent.
             Some(b) => Err(std::io::Error::other(b.to_string())),

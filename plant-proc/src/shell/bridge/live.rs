@@ -148,8 +148,8 @@ impl Loop<'_> {
             // Every period, even a held one: steering systems drop to their own
             // safe mode when orders stop coming, which is what a dead loop should get.
             let _ = self.order_tx.push(book.rudder_rad().to_degrees());
-            let applied_s = monotonic_ns().saturating_sub(timing.epoch_ns) as f64 * 1e-9;
-            fusion.rudder_command(applied_s, book.rudder_rad());
+            // The command holds from tick k + 1 on, in bridge time.
+            fusion.rudder_command((tick - timing.epoch_ns) as f64 * 1e-9, book.rudder_rad());
         }
         // Whatever ended the loop, the ship is no longer steered: the safe order is
         // the last one the steering system gets.
