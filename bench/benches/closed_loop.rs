@@ -24,7 +24,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             for kind in ControllerKind::ALL {
                 black_box(
-                    closed_loop::simulate(&s, kind, env.clone(), |_| {})
+                    closed_loop::simulate(&s, kind, env.clone(), Default::default(), |_| {})
                         .unwrap_or_else(|e| panic!("{e}")),
                 );
             }

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::fuzzy::FuzzyConfig;
 use crate::helm::{self, HelmConfig, HelmMemory, ShipFacts};
+use crate::rudder_filter::RudderFilter;
 
 /// Which controller.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -114,6 +115,9 @@ pub struct ControllerConfig {
     pub fuzzy: FuzzyConfig,
     /// helmsman's own controller.
     pub helm: HelmConfig,
+    /// The rudder filter of all four (off: the laws as they are).
+    #[serde(default)]
+    pub rudder_filter: RudderFilter,
 }
 
 impl ControllerConfig {
@@ -449,7 +453,12 @@ impl Controller {
             let h_dot = g.eta * s.abs() - g.leakage_per_s * (st.h_hat - g.h_min);
             st.h_hat = (st.h_hat + h_dot * dt_s).clamp(g.h_min, g.h_max);
         }
-        out.command_rad = demand.clamp(-self.rudder_limit_rad, self.rudder_limit_rad);
+        out.command_rad = c.rudder_filter.apply(
+            st.has_previous.then_some(st.command_rad),
+            demand.clamp(-self.rudder_limit_rad, self.rudder_limit_rad),
+            c.reaching.k_s_per_s,
+            dt_s,
+        );
         out.demand_rad = demand;
         out.saturated = demand.abs() > self.rudder_limit_rad;
         out.h = h;
@@ -481,13 +490,11 @@ impl Controller {
         };
         let d = helm::demand(&seen, &memory, &c.design_model, &c.helm, &self.ship, dt_s);
         let previous = st.has_previous.then_some(st.command_rad);
-        let (command, limited) = helm::limit(
-            d.demand_rad,
-            previous,
-            self.rudder_limit_rad,
-            &self.ship,
-            dt_s,
-        );
+        let filtered = c
+            .rudder_filter
+            .apply(previous, d.demand_rad, d.loop_rate_per_s, dt_s);
+        let (command, limited) =
+            helm::limit(filtered, previous, self.rudder_limit_rad, &self.ship, dt_s);
         let kept = if limited { d.frozen } else { d.next };
         st.integral_m = kept.integral_m;
         st.crab_rad = kept.crab_rad;

@@ -64,6 +64,8 @@ pub struct HelmMemory {
 pub struct HelmDemand {
     /// Rudder demand (rad).
     pub demand_rad: f64,
+    /// The heading loop's natural frequency omega (rad/s): the law's rate.
+    pub loop_rate_per_s: f64,
     /// Desired heading (rad).
     pub heading_desired_rad: f64,
     /// The memory after this step if the integral runs.
@@ -232,6 +234,7 @@ pub fn demand(
         / model.k_per_s;
     HelmDemand {
         demand_rad: demand,
+        loop_rate_per_s: omega,
         heading_desired_rad: heading_desired,
         next: HelmMemory {
             integral_m: integral_next,

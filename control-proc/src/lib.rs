@@ -11,6 +11,7 @@ pub mod controller;
 pub mod fuzzy;
 pub mod helm;
 pub mod process;
+pub mod rudder_filter;
 
 pub use controller::{
     AdaptiveGain, ControlInput, ControlOutput, Controller, ControllerConfig, ControllerKind,
@@ -18,3 +19,4 @@ pub use controller::{
 };
 pub use fuzzy::FuzzyConfig;
 pub use helm::{HelmConfig, ShipFacts};
+pub use rudder_filter::RudderFilter;

@@ -15,6 +15,9 @@ use observer_proc::Ftdo;
 use plant_proc::process::{self as plant, PeriodOutcome};
 use plant_proc::{Environment, Plant, PlantState};
 
+use ipc_types::ShipState;
+
+use crate::sensed::Sensing;
 use crate::trajectory::{assemble_row, Row};
 use crate::Scenario;
 
@@ -24,6 +27,9 @@ pub enum SimulateError {
     /// The path is invalid.
     #[error("{0}: guidance.waypoints_m: {1}")]
     Path(std::path::PathBuf, String),
+    /// The scenario has no sensors to sail through.
+    #[error("{0}: {1}")]
+    Sensing(std::path::PathBuf, String),
 }
 
 /// Everything that evolves in a closed loop: save it, rebuild, `set_state`, and the
@@ -62,6 +68,11 @@ pub struct ClosedLoop {
     observe: bool,
     surface: GuidedSurface,
     design: NomotoModel,
+    /// The rudder the controller orders while its input is stale (rad).
+    stale_rudder_rad: f64,
+    /// The sensors and the bridge between plant and controller, in a twin of a
+    /// hardware-in-the-loop run ([`ClosedLoop::through_sensors`]).
+    sensing: Option<Box<Sensing>>,
 }
 
 impl ClosedLoop {
@@ -98,7 +109,28 @@ impl ClosedLoop {
             observe: true,
             surface: cc.control.surface_for(kind),
             design: cc.control.design_model,
+            stale_rudder_rad: cc.stale_input_rudder_rad,
+            sensing: None,
         })
+    }
+
+    /// The loop sailed through `sensing`: the controller and the observer see the
+    /// bridge's states, the plant follows the orders the bridge sends. The saved
+    /// [`LoopState`] then covers plant, controller and observer only.
+    pub fn through_sensors(mut self, sensing: Sensing) -> Self {
+        self.sensing = Some(Box::new(sensing));
+        self
+    }
+
+    /// The plant's true state now, as a state sample: in a twin, what the
+    /// sensors measure and the rows do not show.
+    pub fn truth(&self) -> ShipState {
+        plant::state_sample(&self.plant, self.sequence, self.last)
+    }
+
+    /// The sensors and the bridge, in a twin.
+    pub fn sensing(&self) -> Option<&Sensing> {
+        self.sensing.as_deref()
     }
 
     /// The loop without its observer, for a controller that does not use the
@@ -132,29 +164,89 @@ impl ClosedLoop {
         self.last = s.last;
     }
 
-    /// One control period; returns the row for the state at its start.
+    /// One control period; returns the row for the state at its start (in a
+    /// twin, the state the bridge published).
     pub fn step(&mut self) -> Row {
-        let state = plant::state_sample(&self.plant, self.sequence, self.last);
-        let out = self
-            .controller
-            .step(&ctl::input_from(&state, self.delta_hat), self.period_s);
-        let command = ctl::command_sample(&out, &state, self.delta_hat);
-        if self.observe {
+        let t_s = self.sequence as f64 * self.period_s;
+        let state = match &self.sensing {
+            Some(s) => s.tick(t_s, self.sequence),
+            None => self.truth(),
+        };
+        // As the controller process: no step on a state without fresh inputs
+        // (a simulated state always has them).
+        let command = if ctl::steerable(&state) {
+            let out = self
+                .controller
+                .step(&ctl::input_from(&state, self.delta_hat), self.period_s);
+            ctl::command_sample(&out, &state, self.delta_hat)
+        } else {
+            let held = self.controller.state();
+            ctl::refusal_sample(&state, &held, self.stale_rudder_rad, self.delta_hat)
+        };
+        if self.observe && obs::command_usable(&command) {
             let estimate = self
                 .observer
                 .step(&obs::input_from(&command, &state), self.period_s);
             self.delta_hat = estimate.delta_hat;
         }
-        self.last = plant::run_period(&mut self.plant, command.command_rad, self.steps);
+        let rate_limited = match self.sensing.take() {
+            None => {
+                self.last = plant::run_period(&mut self.plant, command.command_rad, self.steps);
+                self.last.rate_limited
+            }
+            Some(mut s) => {
+                let limited = self.sail_sensed(&mut s, t_s);
+                s.send_order(t_s + self.period_s, command.command_rad);
+                self.sensing = Some(s);
+                limited
+            }
+        };
         self.sequence += 1;
-        assemble_row(
-            &state,
-            &command,
-            self.last.rate_limited,
-            &self.surface,
-            &self.design,
-        )
+        assemble_row(&state, &command, rate_limited, &self.surface, &self.design)
     }
+
+    /// The plant's steps of the period starting at `t_s`, each on the order the
+    /// ship has then, its sensors measuring at every step; whether the gear's
+    /// rate limit acted in any of them.
+    fn sail_sensed(&mut self, sensing: &mut Sensing, t_s: f64) -> bool {
+        let dt = self.period_s / f64::from(self.steps);
+        let mut limited = false;
+        for j in 0..self.steps {
+            let order = sensing.ship_step(t_s + f64::from(j) * dt, &self.truth());
+            self.last = plant::run_period(&mut self.plant, order, 1);
+            limited |= self.last.rate_limited;
+        }
+        limited
+    }
+}
+
+/// What the controller steers on in an offline run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Sailing {
+    /// The plant's exact state.
+    #[default]
+    Exact,
+    /// The scenario's NMEA ship's sensors read by its bridge ([`Sensing`]): the
+    /// offline twin of its hardware-in-the-loop run.
+    ThroughSensors,
+}
+
+/// The loop for `scenario` and `kind`, sailing as `sailing` says.
+pub fn closed_loop(
+    scenario: &Scenario,
+    kind: ControllerKind,
+    environment: Environment,
+    sailing: Sailing,
+) -> Result<ClosedLoop, SimulateError> {
+    let lp = ClosedLoop::new(scenario, kind, environment)?;
+    Ok(match sailing {
+        Sailing::Exact => lp,
+        Sailing::ThroughSensors => lp.through_sensors(
+            scenario
+                .sensing()
+                .map_err(|e| SimulateError::Sensing(scenario.path.clone(), e))?,
+        ),
+    })
 }
 
 /// Sails `scenario` with controller `kind` for its whole duration and returns one
@@ -163,9 +255,10 @@ pub fn simulate(
     scenario: &Scenario,
     kind: ControllerKind,
     environment: Environment,
+    sailing: Sailing,
     mut progress: impl FnMut(f64),
 ) -> Result<Vec<Row>, SimulateError> {
-    let mut lp = ClosedLoop::new(scenario, kind, environment)?;
+    let mut lp = closed_loop(scenario, kind, environment, sailing)?;
     let steps = scenario.periods(scenario.file.duration_s) as usize;
     let every = (steps / 100).max(1);
     let mut rows = Vec::with_capacity(steps);

@@ -5,7 +5,9 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-use control_proc::{AdaptiveGain, ControllerKind, FuzzyConfig, HelmConfig, ReachingLaw, SmcGains};
+use control_proc::{
+    AdaptiveGain, ControllerKind, FuzzyConfig, HelmConfig, ReachingLaw, RudderFilter, SmcGains,
+};
 use helm_math::{NomotoModel, SlidingSurface, SwitchRule};
 use observer_proc::FtdoConfig;
 use plant_proc::EnvironmentConfig;
@@ -189,6 +191,10 @@ pub struct ControlSection {
     pub fuzzy: FuzzyConfig,
     /// helmsman's own controller.
     pub helm: HelmConfig,
+    /// The rudder filter of all four controllers, for states from real sensors
+    /// (absent: none).
+    #[serde(default)]
+    pub rudder_filter: RudderFilter,
 }
 
 /// Time steps.

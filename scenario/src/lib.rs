@@ -13,9 +13,11 @@ pub mod closed_loop;
 pub mod file;
 pub mod reference;
 mod scenario;
+pub mod sensed;
 pub mod trajectory;
 
-pub use closed_loop::{ClosedLoop, LoopState, SimulateError};
+pub use closed_loop::{ClosedLoop, LoopState, Sailing, SimulateError};
 pub use file::ScenarioFile;
 pub use scenario::Scenario;
+pub use sensed::Sensing;
 pub use trajectory::{assemble_row, Row};

@@ -128,6 +128,7 @@ impl Scenario {
             adaptive: c.adaptive,
             fuzzy: c.fuzzy,
             helm: c.helm,
+            rudder_filter: c.rudder_filter,
         };
         let bridge = match file.plant.map(|p| p.source) {
             Some(PlantSource::Bridge) => {
@@ -245,6 +246,19 @@ impl Scenario {
             orders_udp_port: n.orders_udp_port,
             duration_s: None,
         })
+    }
+
+    /// The NMEA ship's sensors read by this scenario's bridge, for the offline
+    /// twin of its hardware-in-the-loop run; an error names what is missing.
+    pub fn sensing(&self) -> Result<crate::Sensing, String> {
+        let (Some(n), Some(b)) = (&self.file.nmea_ship, &self.bridge) else {
+            return Err(
+                "sailing through the sensors needs an [nmea_ship] table and plant.source = \"bridge\" (scenarios/paper-hil.toml has both)"
+                    .into(),
+            );
+        };
+        crate::Sensing::new(&n.sensors, b, self.file.initial.rudder_deg.to_radians())
+            .map_err(|e| format!("nmea_ship.sensors: {e}"))
     }
 
     /// The bridge process's configuration (with `plant.source = "bridge"`).
@@ -451,6 +465,15 @@ fn validate_gains(v: &Validator, f: &ScenarioFile) -> Result<(), ConfigError> {
         180.0,
     )?;
     v.range("control.fuzzy.rho_max", c.fuzzy.rho_max, 0.0, 1e3)?;
+    validate_helm_and_filter(v, c)?;
+    validate_observer(v, f)
+}
+
+/// `[control.helm]` and `[control.rudder_filter]`.
+fn validate_helm_and_filter(
+    v: &Validator,
+    c: &crate::file::ControlSection,
+) -> Result<(), ConfigError> {
     let h = &c.helm;
     v.range(
         "control.helm.lookahead_ship_lengths",
@@ -474,6 +497,20 @@ fn validate_gains(v: &Validator, f: &ScenarioFile) -> Result<(), ConfigError> {
     v.range("control.helm.heading_damping", h.heading_damping, 0.1, 3.0)?;
     v.range("control.helm.crab_filter_s", h.crab_filter_s, 0.0, 1e3)?;
     v.range("control.helm.turn_rudder_deg", h.turn_rudder_deg, 1.0, 90.0)?;
+    // Below 0.1 the filter is slower than the loop by ten: the loop is no longer
+    // the one designed; 0 turns it off.
+    let corner = c.rudder_filter.corner_over_loop_rate;
+    v.require(
+        corner == 0.0 || (corner.is_finite() && (0.1..=1e3).contains(&corner)),
+        "control.rudder_filter.corner_over_loop_rate",
+        corner,
+        "0 (off) or a number in [0.1, 1000]",
+    )?;
+    Ok(())
+}
+
+/// `[observer]`.
+fn validate_observer(v: &Validator, f: &ScenarioFile) -> Result<(), ConfigError> {
     let o = &f.observer;
     // The observer integrates its rates explicitly over sub-steps: a rate times
     // the sub-step beyond 1 diverges (a = 1e6 was accepted once and gave NaN).

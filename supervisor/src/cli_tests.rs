@@ -133,7 +133,7 @@ fn unknown_options(text: &str) -> Vec<String> {
 }
 
 /// The README and every page of the docs.
-const PAGES: [(&str, &str); 15] = [
+const PAGES: [(&str, &str); 16] = [
     ("README.md", include_str!("../../README.md")),
     (
         "docs/user-guide.md",
@@ -181,6 +181,10 @@ const PAGES: [(&str, &str); 15] = [
     (
         "docs/design/navigation-filter.md",
         include_str!("../../docs/design/navigation-filter.md"),
+    ),
+    (
+        "docs/design/sensed-twin.md",
+        include_str!("../../docs/design/sensed-twin.md"),
     ),
 ];
 

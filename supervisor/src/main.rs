@@ -34,6 +34,9 @@ enum Command {
     IdentifyNomoto(cmd::identify_nomoto::Args),
     /// Run the closed loop offline (the same library code as the real-time loop).
     Simulate(cmd::simulate::Args),
+    /// Every controller through the scenario's sensors (the offline twin of its
+    /// hardware-in-the-loop run): exact, raw, filtered and smoothed.
+    Sensors(cmd::sensors::Args),
     /// FTDO settling time against the initial error (table and PNG).
     FtdoConvergence(cmd::ftdo_convergence::Args),
     /// Compare the standard manoeuvres with reference free-running tests.
@@ -87,6 +90,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Manoeuvre(a) => a.run(),
         Command::IdentifyNomoto(a) => a.run(),
         Command::Simulate(a) => a.run(),
+        Command::Sensors(a) => a.run(),
         Command::FtdoConvergence(a) => a.run(),
         Command::Validate(a) => a.run(),
         Command::Sensitivity(a) => a.run(),

@@ -171,3 +171,82 @@ fn gpsd_reads_position_course_speed_and_heading_from_the_nmea_ship() {
         "{att}"
     );
 }
+
+/// Rudder command total variation (deg) and RMS cross-track error (m) of rows.
+fn tv_and_rms(rows: &[scenario::Row]) -> (f64, f64) {
+    let tv = rows
+        .windows(2)
+        .map(|w| (w[1].rudder_cmd_deg - w[0].rudder_cmd_deg).abs())
+        .sum();
+    let ms = rows.iter().map(|r| r.e_y_m * r.e_y_m).sum::<f64>() / rows.len() as f64;
+    (tv, ms.sqrt())
+}
+
+/// The hardware-in-the-loop run and its offline twin (`simulate
+/// --through-sensors`, the same sensors with the same seed read by the same
+/// bridge code) over `seconds` of ship time: the command's total variation within
+/// 15 % and the RMS cross-track error within 3 % of each other, and the ship
+/// within 10 m at the end. What they cannot share is the real run's timing: which
+/// process wins a race at a tick, a late wake-up on a loaded machine.
+fn the_twin_agrees_with_the_real_run(tag: &str, controller: &str, filter: bool) {
+    let seconds = 60.0;
+    let port = free_port();
+    let tcp = format!("\"tcp:127.0.0.1:{port}\"");
+    let sets = [
+        format!("nmea_ship.serve={tcp}"),
+        format!("bridge.input={tcp}"),
+        format!("bridge.output={tcp}"),
+        format!("bridge.filter.enabled={filter}"),
+        // Without the rudder filter, so that the rudder moves enough in a minute
+        // for its total variation to be compared.
+        "control.rudder_filter.corner_over_loop_rate=0".to_string(),
+    ];
+    let mut args = vec!["--scenario", "scenarios/paper-hil.toml"];
+    let duration = seconds.to_string();
+    args.extend(["--duration-s", &duration, "--controller", controller]);
+    for s in &sets {
+        args.extend(["--set", s]);
+    }
+    let out = temp_dir(tag);
+    finish_ok(
+        start_run(&args, &out, &prefix(tag)),
+        Duration::from_secs(180),
+    );
+    let real = scenario::trajectory::read_csv(&out.join("trajectory.csv")).unwrap();
+    let mut overrides = vec![format!("duration_s={seconds}")];
+    overrides.extend(sets.iter().cloned());
+    let scn = Scenario::load_with(&root().join("scenarios/paper-hil.toml"), &overrides).unwrap();
+    let env = plant_proc::Environment::new(&scn.file.environment, &scn.ship, &scn.path).unwrap();
+    let kind = control_proc::ControllerKind::from_name(controller).unwrap();
+    let twin =
+        scenario::closed_loop::simulate(&scn, kind, env, scenario::Sailing::ThroughSensors, |_| {})
+            .unwrap();
+    assert_eq!(real.len(), twin.len());
+    let ((tv_real, rms_real), (tv_twin, rms_twin)) = (tv_and_rms(&real), tv_and_rms(&twin));
+    eprintln!(
+        "{controller}, filter {filter}: command TV real {tv_real:.0} twin {tv_twin:.0} deg; RMS e_y real {rms_real:.2} twin {rms_twin:.2} m"
+    );
+    assert!(
+        (tv_real / tv_twin - 1.0).abs() < 0.15,
+        "{tv_real} {tv_twin}"
+    );
+    assert!(
+        (rms_real / rms_twin - 1.0).abs() < 0.03,
+        "{rms_real} {rms_twin}"
+    );
+    let (a, b) = (real.last().unwrap(), twin.last().unwrap());
+    let apart = (a.x_m - b.x_m).hypot(a.y_m - b.y_m);
+    assert!(apart < 10.0, "{apart} m apart: {a:?} {b:?}");
+}
+
+#[test]
+fn the_twin_agrees_with_the_real_run_on_raw_sensors() {
+    // The only controller whose rudder chatters in the first minute (the others
+    // hold full rudder through it): the one the agreement can be seen on.
+    the_twin_agrees_with_the_real_run("twinraw", "afsmc-ftdo", false);
+}
+
+#[test]
+fn the_twin_agrees_with_the_real_run_through_the_filter() {
+    the_twin_agrees_with_the_real_run("twinfilt", "afsmc-ftdo", true);
+}

@@ -12,7 +12,7 @@ use std::path::Path;
 use common::{root, supervisor, temp_dir};
 
 /// The pages whose tables follow from the code alone.
-const DETERMINISTIC: [&str; 17] = [
+const DETERMINISTIC: [&str; 18] = [
     "paper.md",
     "paper-retuned.md",
     "beyond-paper-retuned.md",
@@ -28,6 +28,7 @@ const DETERMINISTIC: [&str; 17] = [
     "nomoto-kvlcc2.md",
     "nomoto-tianjin.md",
     "nomoto-tianjin-paper-rudder.md",
+    "sensors-paper-hil.md",
     // Listed so that a page removed or renamed fails here, not silently.
     "campaign.md",
     "campaign-ilos.md",

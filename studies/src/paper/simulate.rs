@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use control_proc::ControllerKind;
 use plant_proc::Environment;
 
-use scenario::closed_loop::simulate;
+use scenario::closed_loop::{simulate, Sailing};
 use scenario::trajectory::write_csv;
 use scenario::{Row, Scenario};
 
@@ -15,11 +15,13 @@ use crate::paper::metrics::{self, Metrics};
 /// Runs `kinds` on `scenario`, writes `out/<controller>/trajectory.csv`,
 /// `out/metrics.json`, `out/metrics.md`, `out/path_errors.md` (the distance to the
 /// planned path, the same measure for every controller) and the figures;
-/// returns the metrics.
+/// returns the metrics. `sailing` says whether the controllers steer on the
+/// exact state or through the scenario's sensors.
 /// `progress(controller, fraction)` reports how far each run is.
 pub fn simulate_all(
     scenario: &Scenario,
     kinds: &[ControllerKind],
+    sailing: Sailing,
     out: &Path,
     mut progress: impl FnMut(&str, f64),
 ) -> anyhow::Result<Vec<Metrics>> {
@@ -28,7 +30,9 @@ pub fn simulate_all(
     let env = Environment::new(&scenario.file.environment, &scenario.ship, &scenario.path)?;
     let mut runs: Vec<(ControllerKind, Vec<Row>)> = Vec::new();
     for &kind in kinds {
-        let rows = simulate(scenario, kind, env.clone(), |f| progress(kind.name(), f))?;
+        let rows = simulate(scenario, kind, env.clone(), sailing, |f| {
+            progress(kind.name(), f)
+        })?;
         let dir: PathBuf = out.join(kind.name());
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
         let csv = dir.join("trajectory.csv");

@@ -24,7 +24,8 @@ pub(crate) fn env(s: &Scenario) -> Environment {
 }
 
 pub(crate) fn run(s: &Scenario, kind: ControllerKind) -> Vec<scenario::Row> {
-    closed_loop::simulate(s, kind, env(s), |_| {}).unwrap_or_else(|e| panic!("{e}"))
+    closed_loop::simulate(s, kind, env(s), Default::default(), |_| {})
+        .unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// A straight leg north in calm water with a 1 m/s current setting east, across

@@ -11,6 +11,7 @@ pub(crate) mod plot;
 pub(crate) mod run;
 pub(crate) mod scenario;
 pub(crate) mod sensitivity;
+pub(crate) mod sensors;
 pub(crate) mod simulate;
 pub(crate) mod validate;
 

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use clap::ValueEnum;
 use control_proc::ControllerKind;
-use scenario::Scenario;
+use scenario::{Sailing, Scenario};
 use studies::paper::{metrics, simulate};
 
 use super::found;
@@ -55,6 +55,12 @@ pub(crate) struct Args {
     /// Override a scenario value, e.g. `--set design_model="paper"` (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     overrides: Vec<String>,
+    /// Steer on what the scenario's NMEA ship's sensors say, read by its bridge
+    /// (noise, rates, latency, dropouts, and the navigation filter when
+    /// `[bridge.filter]` is on), instead of on the exact state: the offline twin of
+    /// the hardware-in-the-loop run (`scenarios/paper-hil.toml`).
+    #[arg(long)]
+    through_sensors: bool,
     #[command(flatten)]
     docs: super::DocsPage,
 }
@@ -68,6 +74,11 @@ impl Args {
             eprintln!("supervisor: notice: {n}");
         }
         let kinds = self.controller.kinds();
+        let sailing = if self.through_sensors {
+            Sailing::ThroughSensors
+        } else {
+            Sailing::Exact
+        };
         let bar = indicatif::ProgressBar::new(1000 * kinds.len() as u64);
         bar.set_style(
             indicatif::ProgressStyle::with_template(
@@ -81,7 +92,7 @@ impl Args {
             .enumerate()
             .map(|(i, k)| (k.name(), i as u64))
             .collect();
-        let all = simulate::simulate_all(&scn, &kinds, &self.out, |name, f| {
+        let all = simulate::simulate_all(&scn, &kinds, sailing, &self.out, |name, f| {
             bar.set_prefix(name.to_string());
             bar.set_position(1000 * index.get(name).copied().unwrap_or(0) + (1000.0 * f) as u64);
         })?;

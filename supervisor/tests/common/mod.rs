@@ -124,7 +124,14 @@ pub(crate) fn offline_rows(duration_s: f64) -> Vec<scenario::Row> {
     )
     .unwrap();
     let env = Environment::new(&scn.file.environment, &scn.ship, &scn.path).unwrap();
-    scenario::closed_loop::simulate(&scn, ControllerKind::AfsmcFtdo, env, |_| {}).unwrap()
+    scenario::closed_loop::simulate(
+        &scn,
+        ControllerKind::AfsmcFtdo,
+        env,
+        Default::default(),
+        |_| {},
+    )
+    .unwrap()
 }
 
 pub(crate) fn summary(out: &Path) -> serde_json::Value {

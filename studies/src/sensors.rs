@@ -1,0 +1,175 @@
+//! Every controller through a scenario's sensors: the offline twin of its
+//! hardware-in-the-loop run ([`scenario::Sensing`]) against the exact-state run,
+//! as the sensors come, through the navigation filter, and with the rudder
+//! filter as well. The path error is measured on the ship's true track (the
+//! twin knows it; the rows show what the bridge saw), the rudder on the command,
+//! both up to the passing of the last waypoint.
+
+use control_proc::ControllerKind;
+use plant_proc::Environment;
+use scenario::closed_loop::{closed_loop, Sailing};
+use scenario::{Row, Scenario};
+
+use crate::track::measure::{measure, Limits, Measured};
+use crate::track::until_past_the_end;
+
+/// The goal set for a controller on real sensors: its command's total
+/// variation at most this many times its exact-state run's...
+pub const GOAL_TV_RATIO: f64 = 1.5;
+/// ...and its RMS path error at most this many times.
+pub const GOAL_RMS_RATIO: f64 = 1.1;
+
+/// How one run sees the ship.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Variant {
+    /// The exact state, the laws as they are.
+    Exact,
+    /// The sensors as they come, the laws as they are.
+    Raw,
+    /// Through the navigation filter, the laws as they are.
+    Filtered,
+    /// Through the navigation filter, with the rudder filter.
+    Smoothed,
+}
+
+impl Variant {
+    /// All four, in the table's order.
+    pub const ALL: [Variant; 4] = [
+        Variant::Exact,
+        Variant::Raw,
+        Variant::Filtered,
+        Variant::Smoothed,
+    ];
+
+    /// Its name in the table.
+    pub fn label(self) -> &'static str {
+        match self {
+            Variant::Exact => "exact state",
+            Variant::Raw => "sensors, raw",
+            Variant::Filtered => "sensors, navigation filter",
+            Variant::Smoothed => "sensors, navigation and rudder filters",
+        }
+    }
+
+    /// The scenario overrides that make it, over the scenario's own values;
+    /// `corner` is the rudder filter's where it is on.
+    fn overrides(self, corner: f64) -> Vec<String> {
+        let filter = |on: bool| format!("bridge.filter.enabled={on}");
+        let rudder = |c: f64| format!("control.rudder_filter.corner_over_loop_rate={c}");
+        match self {
+            Variant::Exact | Variant::Raw => vec![filter(false), rudder(0.0)],
+            Variant::Filtered => vec![filter(true), rudder(0.0)],
+            Variant::Smoothed => vec![filter(true), rudder(corner)],
+        }
+    }
+}
+
+/// One controller on one variant.
+#[derive(Debug, Clone)]
+pub struct Sailed {
+    /// The controller.
+    pub kind: ControllerKind,
+    /// How it saw the ship.
+    pub variant: Variant,
+    /// Sum of |command change| between control steps (deg).
+    pub command_tv_deg: f64,
+    /// The true track's measures.
+    pub truth: Measured,
+}
+
+/// Sails `kind` on `variant` of the scenario at `path` with `overrides`, the
+/// rudder filter's corner `corner` where the variant has it on.
+pub fn sail(
+    path: &std::path::Path,
+    overrides: &[String],
+    kind: ControllerKind,
+    variant: Variant,
+    corner: f64,
+) -> anyhow::Result<Sailed> {
+    let mut o = overrides.to_vec();
+    o.extend(variant.overrides(corner));
+    let s = Scenario::load_with(path, &o)?;
+    let env = Environment::new(&s.file.environment, &s.ship, &s.path)?;
+    let sailing = match variant {
+        Variant::Exact => Sailing::Exact,
+        _ => Sailing::ThroughSensors,
+    };
+    let mut lp = closed_loop(&s, kind, env, sailing)?;
+    let steps = s.periods(s.file.duration_s) as usize;
+    let (mut seen, mut true_rows) = (Vec::with_capacity(steps), Vec::with_capacity(steps));
+    for _ in 0..steps {
+        let t = lp.truth();
+        let row = lp.step();
+        true_rows.push(Row {
+            x_m: t.x_m,
+            y_m: t.y_m,
+            psi_deg: helm_math::wrap_pi(t.heading_rad).to_degrees(),
+            rudder_deg: t.rudder_rad.to_degrees(),
+            ..row
+        });
+        seen.push(row);
+    }
+    let limits = Limits {
+        turn_window_m: s.file.metrics.turn_window_m,
+        lost_distance_m: s.file.metrics.corridor_m,
+    };
+    // Up to the passing of the last waypoint, as every track measure here.
+    let wp = &s.file.guidance.waypoints_m;
+    let true_rows = until_past_the_end(&true_rows, wp, limits.turn_window_m);
+    let truth = measure(true_rows, wp, s.file.timing.control_period_s, &limits);
+    Ok(Sailed {
+        kind,
+        variant,
+        command_tv_deg: seen[..true_rows.len()]
+            .windows(2)
+            .map(|w| (w[1].rudder_cmd_deg - w[0].rudder_cmd_deg).abs())
+            .sum(),
+        truth,
+    })
+}
+
+/// The table of `runs` (each controller's exact run among them).
+pub fn markdown(runs: &[Sailed]) -> String {
+    let mut t = helm_report::Table::new([
+        "controller",
+        "the ship seen",
+        "command total variation (deg)",
+        "x exact",
+        "true RMS path error (m)",
+        "x exact",
+        "true max near the turns (m)",
+        "time saturated (s)",
+        "goal: TV <= 1.5x, RMS <= 1.1x",
+    ]);
+    for r in runs {
+        let exact = runs
+            .iter()
+            .find(|e| e.kind == r.kind && e.variant == Variant::Exact);
+        let ratio = |v: f64, e: Option<f64>| e.map_or("".into(), |e| format!("{:.2}", v / e));
+        let met = exact.filter(|_| r.variant != Variant::Exact).map(|e| {
+            r.command_tv_deg <= GOAL_TV_RATIO * e.command_tv_deg
+                && r.truth.rms_path_error_m <= GOAL_RMS_RATIO * e.truth.rms_path_error_m
+        });
+        t.row([
+            r.kind.name().to_string(),
+            r.variant.label().to_string(),
+            format!("{:.0}", r.command_tv_deg),
+            ratio(r.command_tv_deg, exact.map(|e| e.command_tv_deg)),
+            format!("{:.1}", r.truth.rms_path_error_m),
+            ratio(
+                r.truth.rms_path_error_m,
+                exact.map(|e| e.truth.rms_path_error_m),
+            ),
+            r.truth
+                .max_near_turns_m
+                .map_or("never near".into(), |m| format!("{m:.1}")),
+            format!("{:.0}", r.truth.time_saturated_s),
+            match met {
+                None => "".into(),
+                Some(true) => "met".into(),
+                Some(false) => "**not met**".into(),
+            },
+        ]);
+    }
+    t.markdown()
+}
