@@ -24,6 +24,10 @@ pub const FILES: &[(&str, &str)] = &[
         include_str!("../../scenarios/bridge-replay.toml"),
     ),
     (
+        "campaign-sensors.toml",
+        include_str!("../../scenarios/campaign-sensors.toml"),
+    ),
+    (
         "campaign.toml",
         include_str!("../../scenarios/campaign.toml"),
     ),

@@ -8,8 +8,9 @@
 use control_proc::ControllerKind;
 use plant_proc::Environment;
 use scenario::closed_loop::{closed_loop, Sailing};
-use scenario::{Row, Scenario};
+use scenario::Scenario;
 
+use crate::campaign::sensed::true_row;
 use crate::track::measure::{measure, Limits, Measured};
 use crate::track::until_past_the_end;
 
@@ -100,13 +101,7 @@ pub fn sail(
     for _ in 0..steps {
         let t = lp.truth();
         let row = lp.step();
-        true_rows.push(Row {
-            x_m: t.x_m,
-            y_m: t.y_m,
-            psi_deg: helm_math::wrap_pi(t.heading_rad).to_degrees(),
-            rudder_deg: t.rudder_rad.to_degrees(),
-            ..row
-        });
+        true_rows.push(true_row(&row, &t));
         seen.push(row);
     }
     let limits = Limits {

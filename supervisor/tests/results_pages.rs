@@ -12,7 +12,7 @@ use std::path::Path;
 use common::{root, supervisor, temp_dir};
 
 /// The pages whose tables follow from the code alone.
-const DETERMINISTIC: [&str; 18] = [
+const DETERMINISTIC: [&str; 19] = [
     "paper.md",
     "paper-retuned.md",
     "beyond-paper-retuned.md",
@@ -32,6 +32,7 @@ const DETERMINISTIC: [&str; 18] = [
     // Listed so that a page removed or renamed fails here, not silently.
     "campaign.md",
     "campaign-ilos.md",
+    "campaign-sensors.md",
 ];
 
 /// A page's command line (the program name left out) and its body: what comes

@@ -29,6 +29,25 @@ pub struct CampaignFile {
     /// controllers' guidance law.
     #[serde(default)]
     pub base_set: Vec<String>,
+    /// The sensors' quality, in a campaign that also sails every controller
+    /// through the base scenario's sensors (absent: exact states only).
+    #[serde(default)]
+    pub sensors: Option<SensorRanges>,
+}
+
+/// The sensors' quality drawn per run, over the base scenario's `[nmea_ship]`
+/// sensors and its bridge.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorRanges {
+    /// A factor on every noise figure of the sensors, and on the navigation
+    /// filter's and the plausibility gates' figures for them (both follow the
+    /// sensors' datasheet, so the drawn quality).
+    pub noise_factor: [f64; 2],
+    /// Measurement to wire (ms).
+    pub latency_ms: [f64; 2],
+    /// Each sentence lost with this probability.
+    pub dropout_probability: [f64; 2],
 }
 
 /// Waypoint paths.
@@ -146,6 +165,21 @@ impl CampaignFile {
         )?;
         v.positive("judge.lost_distance_m", f.judge.lost_distance_m, 1e5)?;
         v.positive("judge.turn_window_m", f.judge.turn_window_m, 1e4)?;
+        if let Some(r) = &f.sensors {
+            let pair = |key: &str, [lo, hi]: [f64; 2], min: f64, max: f64| {
+                v.range(key, lo, min, hi)?;
+                v.range(key, hi, lo, max)
+            };
+            // A noise of zero would make the filter's measurement noise zero.
+            pair("sensors.noise_factor", r.noise_factor, 0.1, 10.0)?;
+            pair("sensors.latency_ms", r.latency_ms, 0.0, 2000.0)?;
+            pair(
+                "sensors.dropout_probability",
+                r.dropout_probability,
+                0.0,
+                0.5,
+            )?;
+        }
         Ok(f)
     }
 }
@@ -177,6 +211,22 @@ pub struct Draw {
     pub rudder_area_factor: f64,
     /// Seed of the environment's own draws (wave and gust phases).
     pub environment_seed: u64,
+    /// The sensors' quality, in a campaign through the sensors.
+    #[serde(default)]
+    pub sensors: Option<SensorDraw>,
+}
+
+/// One run's sensors.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SensorDraw {
+    /// Factor on every noise figure ([`SensorRanges::noise_factor`]).
+    pub noise_factor: f64,
+    /// Latency (ms).
+    pub latency_ms: f64,
+    /// Each sentence lost with this probability.
+    pub dropout_probability: f64,
+    /// Seed of the sensors' noise and losses.
+    pub seed: u64,
 }
 
 fn uniform(rng: &mut ChaCha8Rng, [lo, hi]: [f64; 2]) -> f64 {
@@ -221,6 +271,13 @@ pub fn draw(f: &CampaignFile, seed: u64, index: u64) -> Draw {
         rudder_area_factor: uniform(&mut rng, [1.0 - r, 1.0 + r]),
         // A TOML integer is an i64.
         environment_seed: rng.gen_range(0..=i64::MAX as u64),
+        // Drawn last: a campaign without sensors draws what it always drew.
+        sensors: f.sensors.map(|r| SensorDraw {
+            noise_factor: uniform(&mut rng, r.noise_factor),
+            latency_ms: uniform(&mut rng, r.latency_ms),
+            dropout_probability: uniform(&mut rng, r.dropout_probability),
+            seed: rng.gen_range(0..=i64::MAX as u64),
+        }),
     }
 }
 

@@ -6,12 +6,26 @@ use std::path::Path;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use scenario::closed_loop::Sailing;
 
 use helm_report::PlotResult;
 
+use crate::campaign::sensed;
 use crate::campaign::summary::{quantile, METRICS};
 use crate::campaign::{controllers_of, RunRow};
 use crate::track::figures::{legend, Entry, COLOURS, LEGEND_PX};
+
+/// The colour of the campaign's `i`-th controller: the fifth to the eighth (the
+/// four sailed through the sensors) take the first four's hues, paler, so each
+/// pair reads as one controller seen two ways.
+fn colour(i: usize) -> RGBColor {
+    let c = COLOURS[i % COLOURS.len()];
+    if i < COLOURS.len() {
+        return c;
+    }
+    let pale = |v: u8| ((u16::from(v) + 2 * 255) / 3) as u8;
+    RGBColor(pale(c.0), pale(c.1), pale(c.2))
+}
 
 /// One empirical CDF panel of metric `key`. The x axis ends at 1.5 times the
 /// largest 95th percentile, so the tails beyond it are cut (the summary has them).
@@ -47,7 +61,7 @@ fn cdf_panel(
     for (i, name) in controllers.iter().enumerate() {
         let v = values(name);
         let n = v.len().max(1) as f64;
-        let c = COLOURS[i % COLOURS.len()];
+        let c = colour(i);
         let pts: Vec<(f64, f64)> = v
             .iter()
             .enumerate()
@@ -64,7 +78,7 @@ fn entries(rows: &[RunRow], width: u32) -> Vec<Entry> {
     controllers_of(rows)
         .into_iter()
         .enumerate()
-        .map(|(i, name)| (name, COLOURS[i % COLOURS.len()], width))
+        .map(|(i, name)| (name, colour(i), width))
         .collect()
 }
 
@@ -114,7 +128,7 @@ fn scatter(
         .y_desc(y_label)
         .draw()?;
     for (i, name) in controllers.iter().enumerate() {
-        let c = COLOURS[i % COLOURS.len()];
+        let c = colour(i);
         let dx = shift * (i as f64 - 1.5);
         chart.draw_series(
             finite
@@ -172,13 +186,25 @@ pub fn worst_draws(
         }) else {
             continue;
         };
-        let s = crate::campaign::scenario_of(plan, &base, &worst.draw)?;
+        let mut s = crate::campaign::scenario_of(plan, &base, &worst.draw)?;
+        // A sensed controller's worst draw is sailed again through the sensors.
+        let sailing = match worst
+            .draw
+            .sensors
+            .filter(|_| name.ends_with(sensed::SENSED))
+        {
+            Some(d) => {
+                sensed::apply(&mut s, &d).map_err(anyhow::Error::msg)?;
+                Sailing::ThroughSensors
+            }
+            None => Sailing::Exact,
+        };
         let mut runs = Vec::new();
         for kind in &plan.controllers {
-            let window = plan.file.judge.turn_window_m;
+            let at = (worst.draw.index, plan.file.judge.turn_window_m);
             runs.push((
                 kind.name(),
-                crate::campaign::rows_of(&s, *kind, worst.draw.index, window)?,
+                crate::campaign::rows_of(&s, *kind, at, sailing)?,
             ));
         }
         let view: Vec<(&str, &[scenario::Row])> =

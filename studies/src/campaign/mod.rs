@@ -7,6 +7,7 @@
 pub mod draw;
 pub mod figures;
 pub mod output;
+pub mod sensed;
 pub mod summary;
 
 use std::path::{Path, PathBuf};
@@ -14,7 +15,7 @@ use std::path::{Path, PathBuf};
 use control_proc::ControllerKind;
 use plant_proc::{Environment, Ship};
 use rayon::prelude::*;
-use scenario::closed_loop::ClosedLoop;
+use scenario::closed_loop::{closed_loop, Sailing};
 use scenario::{Row, Scenario};
 use serde::{Deserialize, Serialize};
 
@@ -111,19 +112,20 @@ pub fn scenario_of(plan: &Plan, base_ship: &[f64; 5], d: &Draw) -> Result<Scenar
     Ok(s)
 }
 
-/// The rows of controller `kind` sailing scenario `s` (of draw `index`), until
-/// the ship has come within `window_m` of the last waypoint and then passed it,
-/// or until the scenario's duration.
+/// The rows of controller `kind` sailing scenario `s` (of draw `index`) as
+/// `sailing` says, until the ship has come within `window_m` of the last
+/// waypoint and then passed it, or until the scenario's duration. Through the
+/// sensors the rows hold the ship's true track ([`sensed::true_row`]).
 pub fn rows_of(
     s: &Scenario,
     kind: ControllerKind,
-    index: u64,
-    window_m: f64,
+    (index, window_m): (u64, f64),
+    sailing: Sailing,
 ) -> Result<Vec<Row>, RunError> {
     let err = |message: String| RunError { index, message };
     let env =
         Environment::new(&s.file.environment, &s.ship, &s.path).map_err(|e| err(e.to_string()))?;
-    let mut lp = ClosedLoop::new(s, kind, env).map_err(|e| err(e.to_string()))?;
+    let mut lp = closed_loop(s, kind, env, sailing).map_err(|e| err(e.to_string()))?;
     if kind != ControllerKind::AfsmcFtdo {
         lp = lp.without_observer();
     }
@@ -132,7 +134,11 @@ pub fn rows_of(
     let steps = s.periods(s.file.duration_s) as usize;
     let mut rows = Vec::with_capacity(steps);
     for _ in 0..steps {
-        let r = lp.step();
+        let truth = lp.truth();
+        let mut r = lp.step();
+        if sailing == Sailing::ThroughSensors {
+            r = sensed::true_row(&r, &truth);
+        }
         let passed = end.passed(&r);
         rows.push(r);
         if passed {
@@ -142,21 +148,36 @@ pub fn rows_of(
     Ok(rows)
 }
 
-/// Sails every controller of `plan` on draw `d`.
+/// Sails every controller of `plan` on draw `d`: on the exact state, and when
+/// the campaign has sensors, through them too.
 pub fn sail(plan: &Plan, base_ship: &[f64; 5], d: &Draw) -> Result<Vec<RunRow>, RunError> {
     let s = scenario_of(plan, base_ship, d)?;
-    let dt = s.file.timing.control_period_s;
-    plan.controllers
-        .iter()
-        .map(|&kind| {
-            let rows = rows_of(&s, kind, d.index, plan.file.judge.turn_window_m)?;
-            Ok(RunRow {
+    let mut ways = vec![(s, Sailing::Exact)];
+    if let Some(sd) = &d.sensors {
+        let mut sensed = ways[0].0.clone();
+        sensed::apply(&mut sensed, sd).map_err(|message| RunError {
+            index: d.index,
+            message,
+        })?;
+        ways.push((sensed, Sailing::ThroughSensors));
+    }
+    let window = plan.file.judge.turn_window_m;
+    let mut out = Vec::new();
+    for (s, sailing) in &ways {
+        for &kind in &plan.controllers {
+            let rows = rows_of(s, kind, (d.index, window), *sailing)?;
+            let dt = s.file.timing.control_period_s;
+            out.push(RunRow {
                 draw: d.clone(),
-                controller: kind.name().to_string(),
+                controller: match sailing {
+                    Sailing::Exact => kind.name().to_string(),
+                    Sailing::ThroughSensors => sensed::sensed_name(kind),
+                },
                 measured: measure(&rows, &d.waypoints_m, dt, &plan.file.judge.limits()),
-            })
-        })
-        .collect()
+            });
+        }
+    }
+    Ok(out)
 }
 
 /// The unperturbed values of the keys the mismatch changes, from the base

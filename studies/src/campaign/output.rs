@@ -6,12 +6,13 @@ use std::path::Path;
 
 use anyhow::{bail, Context};
 
-use crate::campaign::draw::Draw;
+use crate::campaign::draw::{Draw, SensorDraw};
 use crate::campaign::RunRow;
 use crate::track::measure::Measured;
 
-/// The columns of `runs.csv`, in order.
-pub const COLUMNS: [&str; 26] = [
+/// The columns of `runs.csv`, in order; the last four are empty for a run on
+/// the exact state.
+pub const COLUMNS: [&str; 30] = [
     "run",
     "controller",
     "waypoints",
@@ -38,7 +39,15 @@ pub const COLUMNS: [&str; 26] = [
     "time_to_last_waypoint_s",
     "final_path_error_m",
     "lost",
+    "sensor_noise_factor",
+    "sensor_latency_ms",
+    "sensor_dropout_probability",
+    "sensor_seed",
 ];
+
+/// The columns before the campaign could sail through the sensors: such a file
+/// still reads, its runs on the exact state.
+const COLUMNS_BEFORE_SENSORS: usize = 26;
 
 fn waypoints_text(w: &[[f64; 2]]) -> String {
     w.iter()
@@ -79,6 +88,10 @@ pub fn csv_line(r: &RunRow) -> String {
         opt(m.time_to_last_waypoint_s),
         m.final_path_error_m.to_string(),
         m.lost.to_string(),
+        opt(d.sensors.map(|s| s.noise_factor)),
+        opt(d.sensors.map(|s| s.latency_ms)),
+        opt(d.sensors.map(|s| s.dropout_probability)),
+        d.sensors.map_or(String::new(), |s| s.seed.to_string()),
     ]
     .join(",")
 }
@@ -100,7 +113,7 @@ pub fn read_csv(path: &Path) -> anyhow::Result<Vec<RunRow>> {
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let mut lines = text.lines();
     let header = lines.next().unwrap_or_default();
-    if header != COLUMNS.join(",") {
+    if header != COLUMNS.join(",") && header != COLUMNS[..COLUMNS_BEFORE_SENSORS].join(",") {
         bail!(
             "{}: line 1: not a campaign's runs.csv header",
             path.display()
@@ -115,7 +128,10 @@ pub fn read_csv(path: &Path) -> anyhow::Result<Vec<RunRow>> {
 }
 
 fn parse_line(line: &str) -> anyhow::Result<RunRow> {
-    let c: Vec<&str> = line.split(',').collect();
+    let mut c: Vec<&str> = line.split(',').collect();
+    if c.len() == COLUMNS_BEFORE_SENSORS {
+        c.resize(COLUMNS.len(), "");
+    }
     if c.len() != COLUMNS.len() {
         bail!("{} columns, expected {}", c.len(), COLUMNS.len());
     }
@@ -146,6 +162,16 @@ fn parse_line(line: &str) -> anyhow::Result<RunRow> {
             hull_factors: [f(11)?, f(12)?, f(13)?, f(14)?],
             rudder_area_factor: f(15)?,
             environment_seed: c[16].parse().context("column environment_seed")?,
+            sensors: if c[26].is_empty() {
+                None
+            } else {
+                Some(SensorDraw {
+                    noise_factor: f(26)?,
+                    latency_ms: f(27)?,
+                    dropout_probability: f(28)?,
+                    seed: c[29].parse().context("column sensor_seed")?,
+                })
+            },
         },
         controller: c[1].to_string(),
         measured: Measured {

@@ -77,6 +77,11 @@ pub fn quantile(xs: &[f64], q: f64) -> f64 {
     v[rank - 1]
 }
 
+/// Whether `controller` sailed through the sensors.
+fn sensed(controller: &str) -> bool {
+    controller.ends_with(crate::campaign::sensed::SENSED)
+}
+
 /// Summarises `rows` (as [`super::output::merge`] orders them).
 pub fn summarise(seed: u64, rows: &[RunRow]) -> Summary {
     let names = crate::campaign::controllers_of(rows);
@@ -95,8 +100,10 @@ pub fn summarise(seed: u64, rows: &[RunRow]) -> Summary {
                     let wins = by_run
                         .values()
                         .filter(|run| {
+                            // Among the controllers that saw the ship the same way.
                             let best = run
                                 .iter()
+                                .filter(|r| sensed(&r.controller) == sensed(name))
                                 .map(|r| get(r))
                                 .filter(|x| !x.is_nan())
                                 .fold(f64::INFINITY, f64::min);
@@ -163,7 +170,13 @@ pub fn markdown(s: &Summary) -> String {
         wins.row(b);
     }
     out.push_str(&spread.markdown());
-    out.push_str("\nDraws on which each controller is the best (ties count for each):\n\n");
+    out.push_str(
+        if s.controllers.iter().any(|c| sensed(&c.controller)) {
+            "\nDraws on which each controller is the best, among those that saw the ship the same way, exact or through the sensors (ties count for each):\n\n"
+        } else {
+            "\nDraws on which each controller is the best (ties count for each):\n\n"
+        },
+    );
     out.push_str(&wins.markdown());
     out.push_str("\nLost (ended further than the judge's lost distance from the path):\n\n");
     for c in &s.controllers {
