@@ -400,6 +400,7 @@ impl Fusion {
                 None
             },
             filter_refused: self.nav.refused(),
+            filter_restarts: self.nav.restarts(),
         }
     }
 
@@ -485,4 +486,6 @@ pub struct FusedState {
     pub filtered: Option<Estimate>,
     /// Measurements the filter refused as outliers so far.
     pub filter_refused: u64,
+    /// Times the filter started again after too many refusals in a row.
+    pub filter_restarts: u64,
 }

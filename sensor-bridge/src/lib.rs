@@ -102,7 +102,7 @@ pub const DUMP_HEADER: &str = "t_s,lat_deg,lon_deg,x_north_m,y_east_m,heading_de
 rot_dps,rudder_deg,u_mps,v_mps,stw_mps,rudder_order_deg,position_age_s,heading_age_s,\
 velocity_age_s,yaw_rate_age_s,rudder_age_s,heading_source,yaw_rate_source,flags,\
 filtered_x_north_m,filtered_y_east_m,filtered_heading_deg,filtered_rot_dps,filtered_u_mps,\
-filtered_v_mps,position_sigma_m,heading_sigma_deg,filter_refused";
+filtered_v_mps,position_sigma_m,heading_sigma_deg,filter_refused,filter_restarts";
 
 /// Writes the header and one row per state.
 pub fn write_dump_csv(w: &mut impl Write, states: &[FusedState]) -> std::io::Result<()> {
@@ -145,6 +145,8 @@ pub fn write_dump_row(w: &mut impl Write, s: &FusedState) -> std::io::Result<()>
             format!("{}", s.flags),
         ];
         let f = s.filtered;
+        // The filter's counts only where it gives an estimate.
+        let count = |n: u64| f.map_or(String::new(), |_| n.to_string());
         let filtered = [
             cell(f.map(|f| f.north_east_m.0), 3),
             cell(f.map(|f| f.north_east_m.1), 3),
@@ -154,11 +156,8 @@ pub fn write_dump_row(w: &mut impl Write, s: &FusedState) -> std::io::Result<()>
             cell(f.map(|f| f.v_mps), 3),
             cell(f.map(|f| f.sigma.0), 3),
             cell(f.map(|f| f.sigma.1.to_degrees()), 3),
-            if f.is_some() {
-                s.filter_refused.to_string()
-            } else {
-                String::new()
-            },
+            count(s.filter_refused),
+            count(s.filter_restarts),
         ];
         writeln!(w, "{},{}", cells.join(","), filtered.join(","))?;
     }

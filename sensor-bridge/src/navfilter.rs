@@ -85,6 +85,18 @@ pub enum Measurement {
     Velocity(f64, f64),
 }
 
+impl Measurement {
+    /// Which sensor: 0 position, 1 heading, 2 rate of turn, 3 velocity.
+    fn kind(&self) -> usize {
+        match self {
+            Measurement::Position(..) => 0,
+            Measurement::Heading(_) => 1,
+            Measurement::YawRate(_) => 2,
+            Measurement::Velocity(..) => 3,
+        }
+    }
+}
+
 /// The filtered state and its uncertainty.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Estimate {
@@ -116,7 +128,11 @@ pub struct NavFilter {
     first_position: Option<(f64, f64)>,
     first_heading: Option<f64>,
     refused: u64,
-    refused_in_a_row: u32,
+    /// Refusals in a row of each kind of measurement ([`Measurement::kind`]):
+    /// a good GNSS must not hide a heading refused for ever.
+    refused_in_a_row: [u32; 4],
+    /// Times the filter started again after too many refusals in a row.
+    restarts: u64,
 }
 
 impl NavFilter {
@@ -131,8 +147,15 @@ impl NavFilter {
             first_position: None,
             first_heading: None,
             refused: 0,
-            refused_in_a_row: 0,
+            refused_in_a_row: [0; 4],
+            restarts: 0,
         }
+    }
+
+    /// Times the filter started again, taking itself to be wrong after
+    /// `restart_after_refusals` refusals in a row.
+    pub fn restarts(&self) -> u64 {
+        self.restarts
     }
 
     /// Measurements refused as outliers so far.
@@ -264,14 +287,16 @@ impl NavFilter {
             }
             Measurement::Velocity(sog, cog) => self.velocity(&x, sog, cog),
         };
+        let in_a_row = &mut self.refused_in_a_row[m.kind()];
         if taken {
-            self.refused_in_a_row = 0;
+            *in_a_row = 0;
         } else {
             self.refused += 1;
-            self.refused_in_a_row += 1;
-            if self.refused_in_a_row >= self.cfg.restart_after_refusals {
+            *in_a_row += 1;
+            if *in_a_row >= self.cfg.restart_after_refusals {
                 *self = NavFilter {
                     refused: self.refused,
+                    restarts: self.restarts + 1,
                     rudder_rad: self.rudder_rad,
                     ..NavFilter::new(&self.cfg)
                 };

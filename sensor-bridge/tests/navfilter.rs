@@ -187,3 +187,27 @@ fn silence_widens_the_uncertainty() {
     assert_eq!(f.refused(), 0);
     assert!(f.estimate(40.0 + config().max_prediction_s + 0.1).is_none());
 }
+
+/// A heading that steps 90 deg at 10 s and stays there (a compass replaced, a
+/// misalignment corrected) while the GNSS is still taken: the filter refuses it
+/// `restart_after_refusals` times in a row, takes itself to be wrong, starts
+/// again, and counts it. (Counted over all sensors together, the fixes between
+/// the refusals kept it from ever starting again: 300 headings refused.)
+#[test]
+fn a_heading_refused_for_good_restarts_the_filter_and_is_counted() {
+    let cfg = config();
+    let mut f = NavFilter::new(&cfg);
+    for k in 0..400u32 {
+        let t = f64::from(k) * 0.1;
+        let heading = if t < 10.0 { 0.0 } else { 90f64.to_radians() };
+        f.update(t, Measurement::Heading(heading));
+        if k % 10 == 0 {
+            f.update(t, Measurement::Position(7.0 * t, 0.0));
+        }
+    }
+    assert!(f.restarts() >= 1, "{} refused", f.refused());
+    assert!(f.refused() >= u64::from(cfg.restart_after_refusals));
+    // Started again on the new heading, it takes it.
+    let e = f.estimate(39.9).unwrap();
+    assert!((e.heading_rad - 90f64.to_radians()).abs() < 0.05, "{e:?}");
+}

@@ -67,6 +67,13 @@ pub(crate) fn run(common: &CommonArgs, timing: &TimingArgs) -> Result<i32, Start
         orders: out.as_ref().map(|o| (o.sent.clone(), o.failed.clone())),
     };
     let code = ctx.run(&mut fusion, &mut fix_rx);
+    if cfg.bridge.filter.enabled {
+        let f = fusion.state(0.0);
+        eprintln!(
+            "plant-proc bridge: navigation filter: {} measurements refused as outliers, {} restarts",
+            f.filter_refused, f.filter_restarts
+        );
+    }
     inp.stop.store(true, Ordering::Relaxed);
     let _ = inp.handle.join();
     let counts = inp.counts.snapshot();
