@@ -266,6 +266,17 @@ impl BridgeConfig {
             v.positive(key, value, hi)?;
         }
         v.range("bridge.filter.nomoto_k_per_s", f.nomoto_k_per_s, 0.0, 10.0)?;
+        let l = &f.latency;
+        for (key, value) in [
+            ("bridge.filter.latency.position_s", l.position_s),
+            ("bridge.filter.latency.heading_s", l.heading_s),
+            ("bridge.filter.latency.rate_of_turn_s", l.rate_of_turn_s),
+            ("bridge.filter.latency.velocity_s", l.velocity_s),
+        ] {
+            // Compensated to first order: beyond a few seconds the ship has
+            // turned too far for a straight extrapolation back.
+            v.range(key, value, 0.0, 5.0)?;
+        }
         v.positive(
             "bridge.filter.restart_after_refusals",
             f64::from(f.restart_after_refusals),

@@ -70,6 +70,23 @@ pub struct FilterConfig {
     /// Longer than this without any measurement, the filter gives no estimate
     /// (s): the model alone is not a ship's state, and every field is stale by then.
     pub max_prediction_s: f64,
+    /// How long before it reaches the bridge each sensor measured (s), from its
+    /// datasheet: a measurement is compared with the state that long ago.
+    pub latency: SensorLatency,
+}
+
+/// Each sensor's latency, measurement to bridge (s).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SensorLatency {
+    /// GNSS position.
+    pub position_s: f64,
+    /// Heading.
+    pub heading_s: f64,
+    /// Rate of turn.
+    pub rate_of_turn_s: f64,
+    /// Speed and course over ground.
+    pub velocity_s: f64,
 }
 
 /// One measurement.
@@ -86,6 +103,16 @@ pub enum Measurement {
 }
 
 impl Measurement {
+    /// Its sensor's latency in `l` (s).
+    fn latency_s(&self, l: &SensorLatency) -> f64 {
+        match self {
+            Measurement::Position(..) => l.position_s,
+            Measurement::Heading(_) => l.heading_s,
+            Measurement::YawRate(_) => l.rate_of_turn_s,
+            Measurement::Velocity(..) => l.velocity_s,
+        }
+    }
+
     /// Which sensor: 0 position, 1 heading, 2 rate of turn, 3 velocity.
     fn kind(&self) -> usize {
         match self {
@@ -265,27 +292,31 @@ impl NavFilter {
         }
         self.advance(t_s);
         let Some(x) = self.x else { return true };
+        // The state when the sensor measured, `lag` s ago, to first order:
+        // x - lag f(x), whose Jacobian is I - lag A; a measurement of it is
+        // h(x_then) with the rows of h times that Jacobian.
+        let lag = m.latency_s(&self.cfg.latency);
+        let then = x - self.rate(&x) * lag;
+        let g = M6::identity() - self.jacobian(&x) * lag;
         let taken = match m {
             Measurement::Position(n, e) => {
                 let sd = self.cfg.position_noise_m;
-                let mut h = SMatrix::<f64, 2, 6>::zeros();
-                h[(0, N)] = 1.0;
-                h[(1, E)] = 1.0;
+                let h = g.fixed_rows::<2>(N).into_owned();
                 let r = SMatrix::<f64, 2, 2>::identity() * sd * sd;
-                let y = SVector::<f64, 2>::new(n - x[N], e - x[E]);
+                let y = SVector::<f64, 2>::new(n - then[N], e - then[E]);
                 self.correct(y, h, r)
             }
             Measurement::Heading(psi) => {
                 // The measured heading taken to the turn the state is on.
-                let y = helm_math::wrap_pi(psi - x[PSI]);
+                let y = helm_math::wrap_pi(psi - then[PSI]);
                 let sd = self.cfg.heading_noise_deg.to_radians();
-                self.correct_scalar(y, PSI, sd * sd)
+                self.correct_scalar(y, g.fixed_rows::<1>(PSI).into_owned(), sd * sd)
             }
             Measurement::YawRate(r) => {
                 let sd = self.cfg.rot_noise_dps.to_radians();
-                self.correct_scalar(r - x[R], R, sd * sd)
+                self.correct_scalar(r - then[R], g.fixed_rows::<1>(R).into_owned(), sd * sd)
             }
-            Measurement::Velocity(sog, cog) => self.velocity(&x, sog, cog),
+            Measurement::Velocity(sog, cog) => self.velocity((&then, &g), sog, cog),
         };
         let in_a_row = &mut self.refused_in_a_row[m.kind()];
         if taken {
@@ -306,12 +337,13 @@ impl NavFilter {
     }
 
     /// Speed and course over ground as north and east velocity: the model's own
-    /// (n', e') and their rows of its Jacobian.
-    fn velocity(&mut self, x: &V6, sog: f64, cog: f64) -> bool {
+    /// (n', e') of the state `then` the sensor measured, and their rows of its
+    /// Jacobian through `g`, that state's Jacobian.
+    fn velocity(&mut self, (then, g): (&V6, &M6), sog: f64, cog: f64) -> bool {
         let (sc, cc) = cog.sin_cos();
         let z = SVector::<f64, 2>::new(sog * cc, sog * sc);
-        let pred = self.rate(x).fixed_rows::<2>(N).into_owned();
-        let h = self.jacobian(x).fixed_rows::<2>(N).into_owned();
+        let pred = self.rate(then).fixed_rows::<2>(N).into_owned();
+        let h = self.jacobian(then).fixed_rows::<2>(N).into_owned() * g;
         // Noise along the course from the speed, across it from the course.
         let along = self.cfg.sog_noise_mps.powi(2);
         let across =
@@ -321,9 +353,7 @@ impl NavFilter {
         self.correct(z - pred, h, r)
     }
 
-    fn correct_scalar(&mut self, y: f64, i: usize, r: f64) -> bool {
-        let mut h = SMatrix::<f64, 1, 6>::zeros();
-        h[(0, i)] = 1.0;
+    fn correct_scalar(&mut self, y: f64, h: SMatrix<f64, 1, 6>, r: f64) -> bool {
         self.correct(SVector::<f64, 1>::new(y), h, SMatrix::<f64, 1, 1>::new(r))
     }
 

@@ -211,3 +211,55 @@ fn a_heading_refused_for_good_restarts_the_filter_and_is_counted() {
     let e = f.estimate(39.9).unwrap();
     assert!((e.heading_rad - 90f64.to_radians()).abs() < 0.05, "{e:?}");
 }
+
+/// A ship turning steadily (0.5 deg/s at 7 m/s) whose sensors all reach the
+/// bridge 1 s after they measured: told the latency, the filter's heading and
+/// position are those of now; not told, they lag by r L = 0.5 deg and about
+/// U L = 7 m. (Measured: 5 mm and 4e-7 deg at worst told, 7.0 m and 0.50 deg not.)
+#[test]
+fn a_known_latency_is_taken_out() {
+    let lag_s = 1.0;
+    let (r, u) = (0.5f64.to_radians(), 7.0);
+    let truth = |t: f64| {
+        // A circle of radius u / r from heading 0 at the origin.
+        let psi = r * t;
+        let rad = u / r;
+        (rad * psi.sin(), rad * (1.0 - psi.cos()), psi)
+    };
+    let errors = |told: bool| {
+        let mut cfg = config();
+        cfg.nomoto_k_per_s = 0.0;
+        if told {
+            cfg.latency.position_s = lag_s;
+            cfg.latency.heading_s = lag_s;
+            cfg.latency.rate_of_turn_s = lag_s;
+            cfg.latency.velocity_s = lag_s;
+        }
+        let mut f = NavFilter::new(&cfg);
+        let mut worst: (f64, f64) = (0.0, 0.0);
+        for k in 0..3000u32 {
+            let t = f64::from(k) * 0.1;
+            let (n, e, psi) = truth(t - lag_s);
+            f.update(t, Measurement::Heading(psi));
+            f.update(t, Measurement::YawRate(r));
+            if k % 10 == 0 {
+                f.update(t, Measurement::Position(n, e));
+                f.update(t, Measurement::Velocity(u, psi));
+            }
+            if t > 100.0 {
+                let now = truth(t);
+                let est = f.estimate(t).unwrap();
+                let pos = (est.north_east_m.0 - now.0).hypot(est.north_east_m.1 - now.1);
+                let head = (est.heading_rad - now.2).abs().to_degrees();
+                worst = (worst.0.max(pos), worst.1.max(head));
+            }
+        }
+        worst
+    };
+    let (told, not_told) = (errors(true), errors(false));
+    assert!(
+        not_told.0 > 5.0 && not_told.1 > 0.4,
+        "not told: {not_told:?}"
+    );
+    assert!(told.0 < 1.0 && told.1 < 0.05, "told: {told:?}");
+}

@@ -19,8 +19,8 @@ pub const SENSED: &str = "-sensed";
 /// `s` with draw `d`'s sensors: every noise figure of its NMEA ship's sensors
 /// scaled by the drawn factor, and with them the navigation filter's noise
 /// figures and the plausibility gates' allowances (each set from the sensors'
-/// datasheet, so from the drawn quality); the latency, the losses and the seed
-/// drawn. An error names what the base scenario lacks.
+/// datasheet, so from the drawn quality); the latency (the filter told it too),
+/// the losses and the seed drawn. An error names what the base scenario lacks.
 pub fn apply(s: &mut Scenario, d: &SensorDraw) -> Result<(), String> {
     let (Some(ship), Some(bridge)) = (s.file.nmea_ship.as_mut(), s.bridge.as_mut()) else {
         return Err(format!(
@@ -36,6 +36,14 @@ pub fn apply(s: &mut Scenario, d: &SensorDraw) -> Result<(), String> {
     n.latency_ms = d.latency_ms;
     n.dropout_probability = d.dropout_probability;
     n.seed = d.seed;
+    // The filter is told the sensors' latency, as their datasheet would.
+    let lag_s = d.latency_ms * 1e-3;
+    f.latency = sensor_bridge::navfilter::SensorLatency {
+        position_s: lag_s,
+        heading_s: lag_s,
+        rate_of_turn_s: lag_s,
+        velocity_s: lag_s,
+    };
     for v in [
         &mut n.position_noise_m,
         &mut n.heading_noise_deg,
