@@ -292,3 +292,59 @@ fn a_false_fix_never_steers_the_ship() {
     let s = common::summary(&out);
     assert_eq!(s["faults"]["sensor_refused"].as_u64(), Some(refused), "{s}");
 }
+
+/// A capture whose clock stands still (the Raymarine EV-1 capture shipped with
+/// sensor-bridge: its 5,000 lines within 56 ms of its own time) replayed into the
+/// live loop: the bridge's input says the clock is broken and how to replay it,
+/// and stops, rather than pushing the whole log into one period. Paced by line
+/// order (`bridge.pace_lines_hz`) the same capture replays. Neither run steers
+/// (the capture has no position), and neither looks like a success.
+#[test]
+fn a_live_replay_whose_clock_stands_still_stops_and_says_why() {
+    let log = common::root().join("sensor-bridge/tests/data/real/raymarine-ev1.n2k-plain");
+    let run = |tag: &str, extra: &[&str]| {
+        let out = temp_dir(tag);
+        let mut args = vec![
+            "--scenario".to_string(),
+            "scenarios/bridge-replay.toml".into(),
+            "--duration-s".into(),
+            "4".into(),
+            "--set".into(),
+            format!("bridge.input=\"replay:{}\"", log.display()),
+            "--set".into(),
+            "bridge.format=\"n2k-plain\"".into(),
+        ];
+        for e in extra {
+            args.extend(["--set".to_string(), e.to_string()]);
+        }
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = common::watchdog(
+            start_run(&args, &out, &prefix(tag)),
+            Duration::from_secs(60),
+        );
+        let said = std::fs::read_to_string(out.join("processes.log")).unwrap();
+        (o, said)
+    };
+    let (o, said) = run("bridge-broken-clock", &[]);
+    assert!(!o.status.success(), "{said}");
+    assert!(
+        said.contains("the log's clock is broken") && said.contains("--pace-lines-hz"),
+        "{said}"
+    );
+    let (o, said) = run("bridge-paced", &["bridge.pace_lines_hz=1000.0"]);
+    assert!(!o.status.success(), "{said}");
+    assert!(!said.contains("clock is broken"), "{said}");
+    // 1,000 lines a second for the run's 4 s (4,618 when written).
+    let lines: u64 = said
+        .lines()
+        .find_map(|l| {
+            l.split(".n2k-plain: ")
+                .nth(1)?
+                .split(" lines:")
+                .next()?
+                .parse()
+                .ok()
+        })
+        .unwrap_or(0);
+    assert!((3500..=5000).contains(&lines), "{lines} lines: {said}");
+}
