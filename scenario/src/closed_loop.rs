@@ -128,11 +128,6 @@ impl ClosedLoop {
         plant::state_sample(&self.plant, self.sequence, self.last)
     }
 
-    /// The sensors and the bridge, in a twin.
-    pub fn sensing(&self) -> Option<&Sensing> {
-        self.sensing.as_deref()
-    }
-
     /// The loop without its observer, for a controller that does not use the
     /// estimate when only the track matters (the campaign): its track is the
     /// same to the bit, and a sixth of the time is saved; Delta_hat stays at its

@@ -23,7 +23,7 @@ use std::collections::VecDeque;
 use ipc_types::ShipState;
 use sensor_bridge::nmea0183::{decode_line, Decoding};
 use sensor_bridge::sensors::{SensorConfig, Sensors};
-use sensor_bridge::{ship_state, BridgeConfig, Decoded, FusedState, Fusion, LogFormat};
+use sensor_bridge::{ship_state, BridgeConfig, Decoded, Fusion, LogFormat};
 
 /// The ship's sensors, the wire and the bridge, between the plant and the
 /// controller.
@@ -41,9 +41,6 @@ pub struct Sensing {
     /// The bridge's last order (rad): the rudder it reports while no rudder
     /// angle is measured.
     bridge_order_rad: f64,
-    /// Sentences the bridge could not use (malformed, unknown, implausible
-    /// time), counted as the live bridge counts its rejects.
-    rejected: u64,
 }
 
 impl Sensing {
@@ -70,23 +67,12 @@ impl Sensing {
             orders: VecDeque::new(),
             gear_order_rad: initial_order_rad,
             bridge_order_rad: initial_order_rad,
-            rejected: 0,
         })
     }
 
     /// The state the bridge publishes at its tick `t_s`, as step `sequence`.
     pub fn tick(&self, t_s: f64, sequence: u64) -> ShipState {
         ship_state(&self.fusion.state(t_s), sequence, self.bridge_order_rad)
-    }
-
-    /// What the bridge's fusion holds at `t_s` (measured and filtered).
-    pub fn fused(&self, t_s: f64) -> FusedState {
-        self.fusion.state(t_s)
-    }
-
-    /// Sentences the bridge could not use so far.
-    pub fn rejected(&self) -> u64 {
-        self.rejected
     }
 
     /// The ship at its step `t_s` with true state `truth`: takes the newest order
@@ -105,10 +91,9 @@ impl Sensing {
             if *leaves > t_s + 1e-9 {
                 break;
             }
-            match decode_line(line, &self.decoding) {
-                Ok(Decoded::Used(fix)) => self.fusion.apply(t_s, &fix),
-                Ok(_) => {}
-                Err(_) => self.rejected += 1,
+            // What the bridge cannot use it skips, as the live bridge does.
+            if let Ok(Decoded::Used(fix)) = decode_line(line, &self.decoding) {
+                self.fusion.apply(t_s, &fix);
             }
             self.outgoing.pop_front();
         }

@@ -111,6 +111,12 @@ impl Fusion {
         }
     }
 
+    /// The navigation filter's measurements refused as outliers and its restarts
+    /// so far.
+    pub fn filter_counts(&self) -> (u64, u64) {
+        (self.nav.refused(), self.nav.restarts())
+    }
+
     /// Samples refused as implausible so far, and the last one's quantity code.
     pub fn refusals(&self) -> (u64, u64) {
         (self.refused, self.last_refused)
@@ -368,6 +374,7 @@ impl Fusion {
             state_flags::RUDDER_FRESH,
         );
         let (u, v) = self.body_velocity(slow);
+        let (filter_refused, filter_restarts) = self.filter_counts();
         FusedState {
             t_s,
             lat_deg: self.lat.map(|s| s.value),
@@ -399,8 +406,8 @@ impl Fusion {
             } else {
                 None
             },
-            filter_refused: self.nav.refused(),
-            filter_restarts: self.nav.restarts(),
+            filter_refused,
+            filter_restarts,
         }
     }
 

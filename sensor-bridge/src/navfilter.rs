@@ -105,12 +105,7 @@ pub enum Measurement {
 impl Measurement {
     /// Its sensor's latency in `l` (s).
     fn latency_s(&self, l: &SensorLatency) -> f64 {
-        match self {
-            Measurement::Position(..) => l.position_s,
-            Measurement::Heading(_) => l.heading_s,
-            Measurement::YawRate(_) => l.rate_of_turn_s,
-            Measurement::Velocity(..) => l.velocity_s,
-        }
+        [l.position_s, l.heading_s, l.rate_of_turn_s, l.velocity_s][self.kind()]
     }
 
     /// Which sensor: 0 position, 1 heading, 2 rate of turn, 3 velocity.

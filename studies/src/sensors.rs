@@ -6,13 +6,11 @@
 //! both up to the passing of the last waypoint.
 
 use control_proc::ControllerKind;
-use plant_proc::Environment;
-use scenario::closed_loop::{closed_loop, Sailing};
-use scenario::Scenario;
+use scenario::closed_loop::Sailing;
+use scenario::{Row, Scenario};
 
-use crate::campaign::sensed::true_row;
+use crate::campaign::rows_of;
 use crate::track::measure::{measure, Limits, Measured};
-use crate::track::until_past_the_end;
 
 /// The goal set for a controller on real sensors: its command's total
 /// variation at most this many times its exact-state run's...
@@ -54,7 +52,7 @@ impl Variant {
 
     /// The scenario overrides that make it, over the scenario's own values;
     /// `corner` is the rudder filter's where it is on.
-    fn overrides(self, corner: f64) -> Vec<String> {
+    pub fn overrides(self, corner: f64) -> Vec<String> {
         let filter = |on: bool| format!("bridge.filter.enabled={on}");
         let rudder = |c: f64| format!("control.rudder_filter.corner_over_loop_rate={c}");
         match self {
@@ -90,37 +88,37 @@ pub fn sail(
     let mut o = overrides.to_vec();
     o.extend(variant.overrides(corner));
     let s = Scenario::load_with(path, &o)?;
-    let env = Environment::new(&s.file.environment, &s.ship, &s.path)?;
     let sailing = match variant {
         Variant::Exact => Sailing::Exact,
         _ => Sailing::ThroughSensors,
     };
-    let mut lp = closed_loop(&s, kind, env, sailing)?;
-    let steps = s.periods(s.file.duration_s) as usize;
-    let (mut seen, mut true_rows) = (Vec::with_capacity(steps), Vec::with_capacity(steps));
-    for _ in 0..steps {
-        let t = lp.truth();
-        let row = lp.step();
-        true_rows.push(true_row(&row, &t));
-        seen.push(row);
-    }
     let limits = Limits {
         turn_window_m: s.file.metrics.turn_window_m,
         lost_distance_m: s.file.metrics.corridor_m,
     };
-    // Up to the passing of the last waypoint, as every track measure here.
+    // The campaign's runs: up to the passing of the last waypoint, the true
+    // track through the sensors.
+    let rows = rows_of(&s, kind, (0, limits.turn_window_m), sailing)?;
     let wp = &s.file.guidance.waypoints_m;
-    let true_rows = until_past_the_end(&true_rows, wp, limits.turn_window_m);
-    let truth = measure(true_rows, wp, s.file.timing.control_period_s, &limits);
     Ok(Sailed {
         kind,
         variant,
-        command_tv_deg: seen[..true_rows.len()]
-            .windows(2)
-            .map(|w| (w[1].rudder_cmd_deg - w[0].rudder_cmd_deg).abs())
-            .sum(),
-        truth,
+        command_tv_deg: command_tv_deg(&rows),
+        truth: measure(&rows, wp, s.file.timing.control_period_s, &limits),
     })
+}
+
+/// The commanded rudder's total variation over `rows` (deg): the sum of its
+/// changes from step to step, what sensor noise shows as.
+pub fn command_tv_deg(rows: &[Row]) -> f64 {
+    rows.windows(2)
+        .map(|w| (w[1].rudder_cmd_deg - w[0].rudder_cmd_deg).abs())
+        .sum()
+}
+
+/// The RMS of the cross-track error the controller saw over `rows` (m).
+pub fn rms_cross_track_m(rows: &[Row]) -> f64 {
+    crate::paper::metrics::rms(rows.iter().map(|r| r.e_y_m))
 }
 
 /// The table of `runs` (each controller's exact run among them).

@@ -174,12 +174,8 @@ fn gpsd_reads_position_course_speed_and_heading_from_the_nmea_ship() {
 
 /// Rudder command total variation (deg) and RMS cross-track error (m) of rows.
 fn tv_and_rms(rows: &[scenario::Row]) -> (f64, f64) {
-    let tv = rows
-        .windows(2)
-        .map(|w| (w[1].rudder_cmd_deg - w[0].rudder_cmd_deg).abs())
-        .sum();
-    let ms = rows.iter().map(|r| r.e_y_m * r.e_y_m).sum::<f64>() / rows.len() as f64;
-    (tv, ms.sqrt())
+    use studies::sensors::{command_tv_deg, rms_cross_track_m};
+    (command_tv_deg(rows), rms_cross_track_m(rows))
 }
 
 /// The hardware-in-the-loop run and its offline twin (`simulate

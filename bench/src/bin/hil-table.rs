@@ -15,6 +15,7 @@ use control_proc::ControllerKind;
 use helm_report::Table;
 use scenario::closed_loop::{simulate, Sailing};
 use scenario::{Row, Scenario};
+use studies::sensors::{self, Variant};
 
 #[derive(Parser)]
 #[command(
@@ -41,25 +42,14 @@ struct Args {
 
 const SCENARIO: &str = "scenarios/paper-hil.toml";
 
-/// The two ways each controller is run: (label, overrides).
-fn ways() -> [(&'static str, [&'static str; 2]); 2] {
-    [
-        (
-            "raw sensors, laws as published",
-            [
-                "bridge.filter.enabled=false",
-                "control.rudder_filter.corner_over_loop_rate=0",
-            ],
-        ),
-        (
-            "navigation and rudder filters",
-            [
-                "bridge.filter.enabled=true",
-                "control.rudder_filter.corner_over_loop_rate=2",
-            ],
-        ),
-    ]
-}
+/// The rudder filter's corner where it is on (`supervisor sensors`'s default).
+const CORNER: f64 = 2.0;
+
+/// The two ways each controller is run, as `supervisor sensors` makes them.
+const WAYS: [(&str, Variant); 2] = [
+    ("raw sensors, laws as published", Variant::Raw),
+    ("navigation and rudder filters", Variant::Smoothed),
+];
 
 /// A port nobody listens on now.
 fn free_port() -> anyhow::Result<u16> {
@@ -99,8 +89,8 @@ fn start(a: &Args, sup: &Path, kind: ControllerKind, way: usize) -> anyhow::Resu
     ] {
         cmd.args(["--set", &s]);
     }
-    for s in ways()[way].1 {
-        cmd.args(["--set", s]);
+    for s in WAYS[way].1.overrides(CORNER) {
+        cmd.args(["--set", &s]);
     }
     let child = cmd
         .stdout(Stdio::null())
@@ -117,23 +107,21 @@ fn start(a: &Args, sup: &Path, kind: ControllerKind, way: usize) -> anyhow::Resu
 
 /// Command total variation (deg) and RMS cross-track error (m) of rows.
 fn tv_and_rms(rows: &[Row]) -> (f64, f64) {
-    let tv = rows
-        .windows(2)
-        .map(|w| (w[1].rudder_cmd_deg - w[0].rudder_cmd_deg).abs())
-        .sum();
-    let ms = rows.iter().map(|r| r.e_y_m * r.e_y_m).sum::<f64>() / rows.len().max(1) as f64;
-    (tv, ms.sqrt())
+    (
+        sensors::command_tv_deg(rows),
+        sensors::rms_cross_track_m(rows),
+    )
 }
 
-/// The offline rows of `kind` sailed `sailing` with `overrides`.
+/// The offline rows of `kind` sailed `sailing` as `variant` makes the scenario.
 fn offline(
     a: &Args,
     kind: ControllerKind,
     sailing: Sailing,
-    overrides: &[&str],
+    variant: Variant,
 ) -> anyhow::Result<Vec<Row>> {
     let mut o = vec![format!("duration_s={}", a.seconds)];
-    o.extend(overrides.iter().map(|s| s.to_string()));
+    o.extend(variant.overrides(CORNER));
     let s = Scenario::load_with(Path::new(SCENARIO), &o)?;
     let env = plant_proc::Environment::new(&s.file.environment, &s.ship, &s.path)?;
     Ok(simulate(&s, kind, env, sailing, |_| {})?)
@@ -175,16 +163,21 @@ fn main() -> anyhow::Result<()> {
         "twin: RMS e_y (m)",
         "real: deadline misses",
     ]);
+    // The exact run is the same for both ways of a controller: sailed once.
+    let mut exact: Option<(ControllerKind, (f64, f64))> = None;
     for s in started {
         let out = s.child.wait_with_output()?;
         let summary = bench::harness::run_summary(&s.dir, &out).map_err(anyhow::Error::msg)?;
         let real = scenario::trajectory::read_csv(&s.dir.join("trajectory.csv"))
             .map_err(anyhow::Error::msg)?;
-        let (label, overrides) = ways()[s.way];
-        let twin = offline(&a, s.kind, Sailing::ThroughSensors, &overrides)?;
-        let exact = offline(&a, s.kind, Sailing::Exact, &ways()[0].1)?;
-        let ((tv_r, rms_r), (tv_t, rms_t), (tv_e, rms_e)) =
-            (tv_and_rms(&real), tv_and_rms(&twin), tv_and_rms(&exact));
+        let (label, variant) = WAYS[s.way];
+        let twin = offline(&a, s.kind, Sailing::ThroughSensors, variant)?;
+        let (tv_e, rms_e) = match exact {
+            Some((k, e)) if k == s.kind => e,
+            _ => tv_and_rms(&offline(&a, s.kind, Sailing::Exact, Variant::Exact)?),
+        };
+        exact = Some((s.kind, (tv_e, rms_e)));
+        let ((tv_r, rms_r), (tv_t, rms_t)) = (tv_and_rms(&real), tv_and_rms(&twin));
         t.row([
             s.kind.name().to_string(),
             label.to_string(),

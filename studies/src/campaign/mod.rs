@@ -134,10 +134,11 @@ pub fn rows_of(
     let steps = s.periods(s.file.duration_s) as usize;
     let mut rows = Vec::with_capacity(steps);
     for _ in 0..steps {
-        let truth = lp.truth();
+        // The truth is the row's own on the exact state.
+        let truth = (sailing == Sailing::ThroughSensors).then(|| lp.truth());
         let mut r = lp.step();
-        if sailing == Sailing::ThroughSensors {
-            r = sensed::true_row(&r, &truth);
+        if let Some(t) = truth {
+            r = sensed::true_row(&r, &t);
         }
         let passed = end.passed(&r);
         rows.push(r);

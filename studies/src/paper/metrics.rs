@@ -64,7 +64,8 @@ pub struct Metrics {
     pub scenario_hash: String,
 }
 
-fn rms(xs: impl Iterator<Item = f64>) -> f64 {
+/// The root mean square of `xs` (0 when there are none).
+pub(crate) fn rms(xs: impl Iterator<Item = f64>) -> f64 {
     let (n, sq) = xs.fold((0usize, 0.0), |(n, s), x| (n + 1, s + x * x));
     if n == 0 {
         0.0

@@ -68,10 +68,9 @@ pub(crate) fn run(common: &CommonArgs, timing: &TimingArgs) -> Result<i32, Start
     };
     let code = ctx.run(&mut fusion, &mut fix_rx);
     if cfg.bridge.filter.enabled {
-        let f = fusion.state(0.0);
+        let (refused, restarts) = fusion.filter_counts();
         eprintln!(
-            "plant-proc bridge: navigation filter: {} measurements refused as outliers, {} restarts",
-            f.filter_refused, f.filter_restarts
+            "plant-proc bridge: navigation filter: {refused} measurements refused as outliers, {restarts} restarts"
         );
     }
     inp.stop.store(true, Ordering::Relaxed);
