@@ -9,6 +9,9 @@ use crate::fuzzy::FuzzyConfig;
 use crate::helm::{self, HelmConfig, HelmMemory, ShipFacts};
 use crate::rudder_filter::RudderFilter;
 
+mod track_view;
+pub use track_view::TrackView;
+
 /// Which controller.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "kebab-case")]
@@ -261,6 +264,16 @@ impl Controller {
     /// The state (to save).
     pub fn state(&self) -> ControllerState {
         self.state
+    }
+
+    /// The planned track.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Which controller.
+    pub fn kind(&self) -> ControllerKind {
+        self.kind
     }
 
     /// Restores a saved state.

@@ -305,3 +305,23 @@ pub fn limit(
     let command = clipped.clamp(p - step, p + step);
     (command, command != demand_rad)
 }
+
+/// Heading control: the heading loop of [`demand`] alone, on a set heading
+/// instead of the track's (no guidance, no feed-forward): (the rudder demand,
+/// the loop's natural frequency). The same poles as on a track, so the ship
+/// turns onto a new set heading as it would onto a new leg.
+pub fn hold(
+    heading_rad: f64,
+    set_rad: f64,
+    (speed_mps, r_radps): (f64, f64),
+    model: &NomotoModel,
+    cfg: &HelmConfig,
+    ship: &ShipFacts,
+) -> (f64, f64) {
+    let omega = cfg.heading_speed_ratio * speed_mps / (cfg.lookahead_ship_lengths * ship.length_m);
+    let e = wrap_pi(heading_rad - set_rad);
+    let demand = (r_radps
+        - model.t_s * (2.0 * cfg.heading_damping * omega * r_radps + omega * omega * e))
+        / model.k_per_s;
+    (demand, omega)
+}

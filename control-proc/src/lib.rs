@@ -10,8 +10,10 @@
 pub mod controller;
 pub mod fuzzy;
 pub mod helm;
+pub mod pilot_wire;
 pub mod process;
 pub mod rudder_filter;
+pub mod steering;
 
 pub use controller::{
     AdaptiveGain, ControlInput, ControlOutput, Controller, ControllerConfig, ControllerKind,
@@ -20,3 +22,4 @@ pub use controller::{
 pub use fuzzy::FuzzyConfig;
 pub use helm::{HelmConfig, ShipFacts};
 pub use rudder_filter::RudderFilter;
+pub use steering::Steering;

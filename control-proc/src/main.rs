@@ -5,14 +5,11 @@
 use std::time::Duration;
 
 use clap::Parser;
-use control_proc::process::{
-    command_sample, input_from, refusal_sample, state_in_order, steerable, ControllerProcessConfig,
-    LastSeen,
-};
-use control_proc::Controller;
+use control_proc::process::{state_in_order, ControllerProcessConfig, LastSeen};
+use control_proc::Steering;
 use ipc_types::{
-    exit_code, process_id, request, service, ObserverEstimate, RudderCommand, ShipState,
-    SupervisorRequest,
+    exit_code, process_id, request, service, ObserverEstimate, PilotCommand, PilotEvent,
+    RudderCommand, ShipState, SupervisorRequest,
 };
 use rt_shell::ipc::{termination_requested, Heartbeats, Receiver, Sender};
 use rt_shell::Schedule;
@@ -29,6 +26,8 @@ struct Links {
     estimate_rx: Receiver<ObserverEstimate>,
     command_tx: Sender<RudderCommand>,
     request_rx: Receiver<SupervisorRequest>,
+    pilot_rx: Receiver<PilotCommand>,
+    event_tx: Sender<PilotEvent>,
 }
 
 fn main() {
@@ -40,13 +39,17 @@ fn run(args: &rt_shell::ProcessArgs) -> Result<i32, StartupError> {
     let shell = rt_shell::start(
         &SPEC,
         &args.common,
-        |cfg: &ControllerProcessConfig, _| cfg.build().map_err(|e| format!("waypoints_m: {e}")),
+        |cfg: &ControllerProcessConfig, _| {
+            Steering::new(cfg).map_err(|e| format!("waypoints_m: {e}"))
+        },
         |n| {
             Ok(Links {
                 state_rx: Receiver::open(n, service::SHIP_STATE)?,
                 estimate_rx: Receiver::open(n, service::OBSERVER_ESTIMATE)?,
                 command_tx: Sender::open(n, service::RUDDER_COMMAND)?,
                 request_rx: Receiver::open(n, service::SUPERVISOR)?,
+                pilot_rx: Receiver::open(n, service::PILOT_COMMAND)?,
+                event_tx: Sender::open(n, service::PILOT_EVENT)?,
             })
         },
     )?;
@@ -103,7 +106,7 @@ struct Loop<'a> {
 
 impl Loop<'_> {
     /// Answers state k with command k until the run's last period.
-    fn run(&mut self, ctl: &mut Controller) -> i32 {
+    fn run(&mut self, ctl: &mut Steering) -> i32 {
         while self.next < self.cfg.periods {
             let Some((state, received_ns)) = self.next_state() else {
                 return if self.stop || termination_requested(self.node) {
@@ -206,21 +209,18 @@ impl Loop<'_> {
         }
     }
 
-    /// Steps the controller on `state` (or refuses to steer on stale inputs) and
-    /// publishes command k.
-    fn answer(&mut self, ctl: &mut Controller, state: &ShipState, received_ns: u64) {
+    /// Takes the operator's commands, steps the controller and its pilot on
+    /// `state`, and publishes command k and whatever the pilot did.
+    fn answer(&mut self, ctl: &mut Steering, state: &ShipState, received_ns: u64) {
         let t0 = monotonic_ns();
-        let mut c = if steerable(state) {
-            let out = ctl.step(&input_from(state, self.delta_hat), self.cfg.period_s);
-            command_sample(&out, state, self.delta_hat)
-        } else {
-            refusal_sample(
-                state,
-                &ctl.state(),
-                self.cfg.stale_input_rudder_rad,
-                self.delta_hat,
-            )
+        let event_tx = &self.links.event_tx;
+        let mut emit = |e: PilotEvent| {
+            event_tx.send(e);
         };
+        self.links
+            .pilot_rx
+            .drain(|c| ctl.operator(&c, state, &mut emit));
+        let mut c = ctl.answer(state, self.delta_hat, &mut emit);
         c.state_received_ns = received_ns;
         c.refused_states = self.refused_states;
         c.compute_ns = monotonic_ns() - t0;

@@ -44,6 +44,13 @@ pub struct ControllerProcessConfig {
     /// State to resume from after a restart.
     #[serde(default)]
     pub resume: Option<ControllerState>,
+    /// The track-control system (`[pilot]`); none: the route is steered from
+    /// the start, as before there was one.
+    #[serde(default)]
+    pub pilot: Option<pilot::PilotSetup>,
+    /// The pilot's mode to resume in after a restart.
+    #[serde(default)]
+    pub resume_pilot_mode: Option<pilot::Mode>,
 }
 
 impl ControllerProcessConfig {

@@ -36,6 +36,10 @@ pub const FILES: &[(&str, &str)] = &[
         include_str!("../../scenarios/kvlcc2-sensitivity.toml"),
     ),
     (
+        "north-sea-pilot.toml",
+        include_str!("../../scenarios/north-sea-pilot.toml"),
+    ),
+    (
         "north-sea-route.toml",
         include_str!("../../scenarios/north-sea-route.toml"),
     ),

@@ -11,7 +11,7 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of the sample layouts; bump it, and the type names, on any change.
-pub const LAYOUT_VERSION: u32 = 9;
+pub const LAYOUT_VERSION: u32 = 10;
 
 /// [`ShipState::late_command_sequence`] when no late command arrived.
 pub const NO_LATE_COMMAND: u64 = u64::MAX;
@@ -58,7 +58,7 @@ pub mod state_flags {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::ShipState::v9")
+    type_name("helmsman::ShipState::v10")
 )]
 #[repr(C)]
 pub struct ShipState {
@@ -129,7 +129,7 @@ pub struct ShipState {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::RudderCommand::v9")
+    type_name("helmsman::RudderCommand::v10")
 )]
 #[repr(C)]
 pub struct RudderCommand {
@@ -188,6 +188,20 @@ pub struct RudderCommand {
     pub crab_rad: f64,
     /// helm: the desired heading (rad; NaN for the paper's controllers).
     pub heading_desired_rad: f64,
+    /// The track-control system's mode after this step: a [`pilot_mode`] code
+    /// ([`pilot_mode::NONE`] when the scenario has no `[pilot]`).
+    pub pilot_mode: u32,
+    /// The alarms active after this step, one bit each (bit i: the alarm of
+    /// `ALR` number 101 + i).
+    pub alarms_active: u32,
+    /// The alarms shown and not yet acknowledged, bits as `alarms_active`.
+    pub alarms_unacknowledged: u32,
+    /// Unused, zero.
+    pub reserved: u32,
+    /// The set heading of heading control (rad; NaN in the other modes).
+    pub set_heading_rad: f64,
+    /// Pilot events published so far ([`PilotEvent::sequence`] of the last).
+    pub pilot_events: u64,
 }
 
 /// What the bridge refused as implausible: values of
@@ -255,6 +269,13 @@ pub mod command_flags {
     /// The state lacked a fresh steering input: this is the safe rudder, not a
     /// control step.
     pub const STALE_INPUT: u32 = 4;
+    /// Not a track-control step (the pilot is in standby or heading control):
+    /// the surface terms are not valid, and the observer holds its estimate.
+    pub const NOT_TRACKING: u32 = 8;
+    /// Standby: the autopilot gives no rudder order (the operator steers); a
+    /// bridge sends none, a simulated plant applies `command_rad` (midships) as
+    /// a helmsman holding the wheel there would.
+    pub const STANDBY: u32 = 16;
 }
 
 /// Observer estimate after command k, for the controller's step k+1.
@@ -262,7 +283,7 @@ pub mod command_flags {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::ObserverEstimate::v9")
+    type_name("helmsman::ObserverEstimate::v10")
 )]
 #[repr(C)]
 pub struct ObserverEstimate {
@@ -303,7 +324,7 @@ pub mod process_id {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::Heartbeat::v9")
+    type_name("helmsman::Heartbeat::v10")
 )]
 #[repr(C)]
 pub struct Heartbeat {
@@ -354,7 +375,7 @@ pub mod rt_flags {
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
-    type_name("helmsman::SupervisorRequest::v9")
+    type_name("helmsman::SupervisorRequest::v10")
 )]
 #[repr(C)]
 pub struct SupervisorRequest {
@@ -395,7 +416,14 @@ pub mod service {
     pub const HEARTBEAT: &str = "helmsman/heartbeat";
     /// Supervisor requests.
     pub const SUPERVISOR: &str = "helmsman/supervisor";
+    /// Operator commands to the track-control system.
+    pub const PILOT_COMMAND: &str = "helmsman/pilot_command";
+    /// What the track-control system did: mode changes, replies, alarms.
+    pub const PILOT_EVENT: &str = "helmsman/pilot_event";
 }
+
+mod pilot;
+pub use pilot::{pilot_command, pilot_event, pilot_mode, PilotCommand, PilotEvent};
 
 /// Process exit codes shared by the shells and the supervisor.
 pub mod exit_code {

@@ -27,7 +27,7 @@ fn ship_state_layout() {
 
 #[test]
 fn rudder_command_layout() {
-    assert_eq!(size_of::<RudderCommand>(), 208);
+    assert_eq!(size_of::<RudderCommand>(), 240);
     assert_eq!(align_of::<RudderCommand>(), 8);
     assert_eq!(offset_of!(RudderCommand, state_sequence), 8);
     assert_eq!(offset_of!(RudderCommand, command_rad), 56);
@@ -35,6 +35,21 @@ fn rudder_command_layout() {
     assert_eq!(offset_of!(RudderCommand, h_hat_next), 168);
     assert_eq!(offset_of!(RudderCommand, refused_states), 176);
     assert_eq!(offset_of!(RudderCommand, heading_desired_rad), 200);
+    assert_eq!(offset_of!(RudderCommand, pilot_mode), 208);
+    assert_eq!(offset_of!(RudderCommand, alarms_unacknowledged), 216);
+    assert_eq!(offset_of!(RudderCommand, set_heading_rad), 224);
+    assert_eq!(offset_of!(RudderCommand, pilot_events), 232);
+}
+
+#[test]
+fn pilot_layouts() {
+    assert_eq!(size_of::<PilotCommand>(), 40);
+    assert_eq!(offset_of!(PilotCommand, set_heading_deg), 24);
+    assert_eq!(offset_of!(PilotCommand, origin), 36);
+    assert_eq!(size_of::<PilotEvent>(), 80);
+    assert_eq!(offset_of!(PilotEvent, t_s), 32);
+    assert_eq!(offset_of!(PilotEvent, codes), 40);
+    assert_eq!(offset_of!(PilotEvent, values), 64);
 }
 
 #[test]
@@ -60,6 +75,8 @@ fn type_names_are_pinned_and_versioned() {
             ObserverEstimate::type_name(),
             Heartbeat::type_name(),
             SupervisorRequest::type_name(),
+            PilotCommand::type_name(),
+            PilotEvent::type_name(),
         ]
     };
     for n in names {

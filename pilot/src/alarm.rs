@@ -69,6 +69,16 @@ impl AlarmId {
         }
     }
 
+    /// The alarm an `ALR`/`ACK` number names, if any.
+    pub fn from_alr(number: u16) -> Option<AlarmId> {
+        ALL.into_iter().find(|a| a.alr().0 == number)
+    }
+
+    /// Its bit in a mask of alarms (bit [`AlarmId::index`]).
+    pub fn bit(self) -> u32 {
+        1 << self.index()
+    }
+
     /// Whether it calls the back-up navigator when left unacknowledged: the
     /// course changes and the sensor failures.
     pub fn calls_backup(self) -> bool {

@@ -72,6 +72,28 @@ pub struct PilotConfig {
     pub fallback: Fallback,
 }
 
+/// An operator's action a scenario scripts, taken at the first step at or after
+/// its time (`[[pilot.actions]]`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct Action {
+    /// When (s of ship time).
+    pub at_s: f64,
+    /// What.
+    #[serde(flatten)]
+    pub command: Command,
+}
+
+/// The `[pilot]` table of a scenario: the limits and the scripted actions.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct PilotSetup {
+    /// The limits.
+    #[serde(flatten)]
+    pub limits: PilotConfig,
+    /// The operator's actions, in time order.
+    #[serde(default)]
+    pub actions: Vec<Action>,
+}
+
 /// What the pilot is told at each step: the sensors' validity and the track.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Seen {
@@ -117,6 +139,8 @@ pub enum Command {
         /// Which.
         alarm: AlarmId,
     },
+    /// Acknowledge every alarm shown unacknowledged.
+    AckAll,
 }
 
 /// Why a command was refused.

@@ -15,6 +15,12 @@ impl Pilot {
         }
     }
 
+    /// Resumes in `mode` after a restart of the process it runs in: no event,
+    /// since the mode was announced when it was entered.
+    pub fn resume(&mut self, mode: Mode) {
+        self.mode = mode;
+    }
+
     /// Who steers now.
     pub fn mode(&self) -> Mode {
         self.mode
@@ -23,6 +29,18 @@ impl Pilot {
     /// One alarm's state.
     pub fn alarm(&self, id: AlarmId) -> AlarmState {
         self.alarms[id.index()]
+    }
+
+    /// The masks of the alarms active and shown unacknowledged now
+    /// ([`AlarmId::bit`]).
+    pub fn masks(&self) -> (u32, u32) {
+        ALL.iter().fold((0, 0), |(active, unack), a| {
+            let s = self.alarm(*a);
+            (
+                active | if s.active { a.bit() } else { 0 },
+                unack | if s.unacknowledged { a.bit() } else { 0 },
+            )
+        })
     }
 
     /// The alarms shown now (active, or rectified and not yet acknowledged).
@@ -96,6 +114,24 @@ impl Pilot {
                     None
                 })
                 .ok_or(Refusal::NothingToAcknowledge),
+            Command::AckAll => {
+                let mut any = false;
+                for (k, alarm) in ALL.iter().enumerate() {
+                    if let Some(c) = self.alarms[k].acknowledge() {
+                        any = true;
+                        emit(Event::Alarm {
+                            t_s,
+                            alarm: *alarm,
+                            change: c.into(),
+                        });
+                    }
+                }
+                if any {
+                    Ok(None)
+                } else {
+                    Err(Refusal::NothingToAcknowledge)
+                }
+            }
         };
         match outcome {
             Ok(mode) => {

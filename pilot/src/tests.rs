@@ -316,3 +316,34 @@ fn heading_control_needs_a_heading_and_a_real_set_heading() {
     assert!(raised(&ev, AlarmId::HeadingFailure));
     assert_eq!(p.mode(), Mode::Standby);
 }
+
+#[test]
+fn a_pilot_table_reads_its_limits_and_actions_and_refuses_a_stray_key() {
+    let text = r#"
+engage_max_cross_track_m = 200.0
+engage_max_course_difference_deg = 30.0
+off_track_m = 150.0
+course_difference_deg = 30.0
+low_speed_mps = 2.0
+early_course_change_s = 60.0
+end_of_route_warning_s = 120.0
+backup_navigator_after_s = 30.0
+fallback = "midships"
+actions = [
+  { at_s = 0.0, command = "track" },
+  { at_s = 60.0, command = "heading", set_deg = 45.0 },
+  { at_s = 90.0, command = "ack", alarm = "off-track" },
+  { at_s = 95.0, command = "ack-all" },
+]
+"#;
+    let s: PilotSetup = toml_like(text).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.limits.fallback, Fallback::Midships);
+    assert_eq!(s.actions.len(), 4);
+    assert_eq!(s.actions[1].command, Command::Heading { set_deg: 45.0 });
+    let stray = text.replace("off_track_m", "off_trak_m");
+    assert!(toml_like::<PilotSetup>(&stray).is_err());
+}
+
+fn toml_like<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, String> {
+    toml::from_str(text).map_err(|e| e.to_string())
+}

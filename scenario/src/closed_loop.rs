@@ -7,15 +7,14 @@
 //! the observer produced at k-1; the observer takes command k and state k and
 //! produces the estimate for k+1; the plant then runs the period with command k.
 
-use control_proc::process as ctl;
-use control_proc::{Controller, ControllerKind};
+use control_proc::{ControllerKind, Steering};
 use helm_math::{GuidedSurface, NomotoModel};
 use observer_proc::process as obs;
 use observer_proc::Ftdo;
 use plant_proc::process::{self as plant, PeriodOutcome};
 use plant_proc::{Environment, Plant, PlantState};
 
-use ipc_types::ShipState;
+use ipc_types::{PilotEvent, ShipState};
 
 use crate::sensed::Sensing;
 use crate::trajectory::{assemble_row, Row};
@@ -55,8 +54,8 @@ pub struct LoopState {
 pub struct ClosedLoop {
     /// The plant.
     pub plant: Plant,
-    /// The controller.
-    pub controller: Controller,
+    /// The controller and its track-control system.
+    pub controller: Steering,
     /// The observer.
     pub observer: Ftdo,
     delta_hat: f64,
@@ -68,8 +67,8 @@ pub struct ClosedLoop {
     observe: bool,
     surface: GuidedSurface,
     design: NomotoModel,
-    /// The rudder the controller orders while its input is stale (rad).
-    stale_rudder_rad: f64,
+    /// What the pilot did, in order (none without a `[pilot]`).
+    pub pilot_events: Vec<PilotEvent>,
     /// The sensors and the bridge between plant and controller, in a twin of a
     /// hardware-in-the-loop run ([`ClosedLoop::through_sensors`]).
     sensing: Option<Box<Sensing>>,
@@ -94,8 +93,7 @@ impl ClosedLoop {
             pc.propeller_rps,
             pc.initial,
         );
-        let controller = cc
-            .build()
+        let controller = Steering::new(&cc)
             .map_err(|e| SimulateError::Path(scenario.path.clone(), e.to_string()))?;
         Ok(ClosedLoop {
             plant,
@@ -109,7 +107,7 @@ impl ClosedLoop {
             observe: true,
             surface: cc.control.surface_for(kind),
             design: cc.control.design_model,
-            stale_rudder_rad: cc.stale_input_rudder_rad,
+            pilot_events: Vec::new(),
             sensing: None,
         })
     }
@@ -141,7 +139,7 @@ impl ClosedLoop {
     pub fn state(&self) -> LoopState {
         LoopState {
             plant: *self.plant.state(),
-            controller: self.controller.state(),
+            controller: self.controller.controller().state(),
             observer: self.observer.state(),
             delta_hat: self.delta_hat,
             sequence: self.sequence,
@@ -152,7 +150,7 @@ impl ClosedLoop {
     /// Restores a saved state.
     pub fn set_state(&mut self, s: LoopState) {
         self.plant.set_state(s.plant);
-        self.controller.set_state(s.controller);
+        self.controller.controller_mut().set_state(s.controller);
         self.observer.set_state(s.observer);
         self.delta_hat = s.delta_hat;
         self.sequence = s.sequence;
@@ -167,17 +165,12 @@ impl ClosedLoop {
             Some(s) => s.tick(t_s, self.sequence),
             None => self.truth(),
         };
-        // As the controller process: no step on a state without fresh inputs
-        // (a simulated state always has them).
-        let command = if ctl::steerable(&state) {
-            let out = self
-                .controller
-                .step(&ctl::input_from(&state, self.delta_hat), self.period_s);
-            ctl::command_sample(&out, &state, self.delta_hat)
-        } else {
-            let held = self.controller.state();
-            ctl::refusal_sample(&state, &held, self.stale_rudder_rad, self.delta_hat)
-        };
+        // As the controller process: the pilot's actions and step, then the
+        // rudder of its mode (no step on a state without fresh inputs).
+        let events = &mut self.pilot_events;
+        let command = self
+            .controller
+            .answer(&state, self.delta_hat, &mut |e| events.push(e));
         if self.observe && obs::command_usable(&command) {
             let estimate = self
                 .observer

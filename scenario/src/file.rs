@@ -64,6 +64,10 @@ pub struct ScenarioFile {
     /// the loop for the bridge to steer: a hardware-in-the-loop run.
     #[serde(default)]
     pub nmea_ship: Option<NmeaShipSection>,
+    /// The track-control system: its limits and the operator's scripted
+    /// actions. Without it the loop steers the route from the start.
+    #[serde(default)]
+    pub pilot: Option<pilot::PilotSetup>,
 }
 
 /// The `[nmea_ship]` table.

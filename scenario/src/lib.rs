@@ -11,6 +11,7 @@
 
 pub mod closed_loop;
 pub mod file;
+mod pilot;
 pub mod reference;
 pub mod route;
 mod scenario;

@@ -15,13 +15,14 @@ use crate::{Scenario, ScenarioFile};
 
 /// The shipped scenarios (under `scenarios/`) the page loads: between them they
 /// reach every optional table (the bridge, the NMEA ship).
-pub const SHIPPED_SCENARIOS: [&str; 6] = [
+pub const SHIPPED_SCENARIOS: [&str; 7] = [
     "paper.toml",
     "paper-retuned.toml",
     "sharp-turns.toml",
     "bridge-replay.toml",
     "paper-hil.toml",
     "north-sea-route.toml",
+    "north-sea-pilot.toml",
 ];
 
 /// The generated files.

@@ -249,6 +249,8 @@ impl Scenario {
             stale_input_rudder_rad: self.stale_input_rudder_deg().to_radians(),
             start_sequence: 0,
             resume: None,
+            pilot: self.file.pilot.clone(),
+            resume_pilot_mode: None,
         }
     }
 
@@ -357,6 +359,9 @@ fn guidance_law(
 fn validate(path: &Path, f: &ScenarioFile) -> Result<(), ConfigError> {
     let v = Validator { path };
     v.positive("duration_s", f.duration_s, 1e6)?;
+    if let Some(p) = &f.pilot {
+        crate::pilot::validate(&v, p, f.duration_s)?;
+    }
     if let Some(p) = &f.plant {
         v.range(
             "plant.stale_input_rudder_deg",

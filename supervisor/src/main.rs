@@ -26,6 +26,9 @@ enum Command {
     Scenario(cmd::scenario::ScenarioCmd),
     /// Watch a running loop live: track, errors, rudder and latency in the terminal.
     Watch(supervisor::watch::WatchArgs),
+    /// Command a running loop's track-control system: status, standby,
+    /// heading DEG, track, ack [NUMBER].
+    Pilot(cmd::pilot::Args),
     /// Draw the figures of one or more trajectory.csv files, overlaid.
     Plot(cmd::plot::Args),
     /// Run a standard manoeuvre (turning circle or zig-zag) in calm water.
@@ -89,6 +92,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Campaign(a) => cmd::campaign::campaign_cmd(&a),
         Command::Scenario(c) => cmd::scenario::scenario_cmd(&c),
         Command::Watch(a) => supervisor::watch::watch(&a),
+        Command::Pilot(a) => a.run(),
         Command::Plot(a) => a.run(),
         Command::Manoeuvre(a) => a.run(),
         Command::Route(a) => a.run(),

@@ -7,6 +7,7 @@ pub(crate) mod campaign;
 pub(crate) mod ftdo_convergence;
 pub(crate) mod identify_nomoto;
 pub(crate) mod manoeuvre;
+pub(crate) mod pilot;
 pub(crate) mod plot;
 pub(crate) mod route;
 pub(crate) mod run;

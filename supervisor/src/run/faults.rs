@@ -45,11 +45,13 @@ pub enum EventKind {
     Sigkill,
     /// A process exited.
     Exit,
+    /// The track-control system: a mode change, a command's reply, an alarm.
+    Pilot,
 }
 
 impl EventKind {
     /// Every kind, for the table in docs/faults.md and its test.
-    pub const ALL: [EventKind; 17] = [
+    pub const ALL: [EventKind; 18] = [
         EventKind::DeadlineMiss,
         EventKind::SaturationFault,
         EventKind::SensorStale,
@@ -67,6 +69,7 @@ impl EventKind {
         EventKind::Sigterm,
         EventKind::Sigkill,
         EventKind::Exit,
+        EventKind::Pilot,
     ];
 
     /// The name in `events.jsonl`.
@@ -132,6 +135,9 @@ pub struct Event {
     pub count: u64,
     /// What the supervisor did.
     pub action: Action,
+    /// For [`EventKind::Pilot`]: the pilot's event as it is.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pilot: Option<pilot::Event>,
 }
 
 /// The safe states the plant can be ordered into.
@@ -272,6 +278,13 @@ pub enum StopReason {
     /// The loop finished, but the run's records could not all be written (a full
     /// disk): `trajectory.csv` and `events.jsonl` end at the last whole line.
     RecordsIncomplete,
+    /// Every period ran, but a failed sensor dropped track control to a safe
+    /// mode at ship time `since_s` and it was not engaged again: the route was
+    /// not sailed.
+    PilotFellBack {
+        /// Ship time of the fall-back (s).
+        since_s: f64,
+    },
 }
 
 impl StopReason {
@@ -286,6 +299,7 @@ impl StopReason {
             StopReason::NoSensorData => 7,
             StopReason::NoOrdersSent => 8,
             StopReason::RecordsIncomplete => 9,
+            StopReason::PilotFellBack { .. } => 10,
             StopReason::Interrupted => 130,
         }
     }
@@ -401,6 +415,7 @@ mod tests {
             StopReason::NoSensorData,
             StopReason::NoOrdersSent,
             StopReason::RecordsIncomplete,
+            StopReason::PilotFellBack { since_s: 1.0 },
         ]
         .map(StopReason::exit_code);
         let mut unique = codes.to_vec();
@@ -443,6 +458,7 @@ mod tests {
                 EventKind::Sigterm => 14,
                 EventKind::Sigkill => 15,
                 EventKind::Exit => 16,
+                EventKind::Pilot => 17,
             };
             assert_eq!(at, i);
         }

@@ -9,7 +9,8 @@ use std::process::{Child, Command, Stdio};
 use anyhow::{bail, Context};
 use control_proc::ControllerKind;
 use ipc_types::{
-    service, Heartbeat, ObserverEstimate, RudderCommand, ShipState, SupervisorRequest,
+    service, Heartbeat, ObserverEstimate, PilotCommand, PilotEvent, RudderCommand, ShipState,
+    SupervisorRequest,
 };
 use plant_proc::process::{BridgeProcessConfig, PlantProcessConfig, PlantSlot};
 use rt_shell::ipc::{create_topic, IpcNode, TopicLimits, TopicOwner};
@@ -118,6 +119,10 @@ fn build_siblings_if_run_by_cargo(bin_dir: &Path) -> anyhow::Result<()> {
 /// States a process that joins the run receives at once.
 pub const STATE_HISTORY: usize = 4;
 
+/// Local clients that may command the pilot at once (`supervisor pilot`, the
+/// bridge's `ACK` input, a watch).
+const PILOT_CLIENTS: usize = 6;
+
 /// Creates every service of the run, one publisher each (a second process cannot
 /// publish states or commands), before any process starts. Dropping the owners
 /// removes the services.
@@ -148,12 +153,26 @@ pub fn create_services(node: &IpcNode) -> anyhow::Result<Vec<TopicOwner>> {
         max_subscribers: 4,
         history: 0,
     };
+    let pilot_commands = TopicLimits {
+        max_publishers: PILOT_CLIENTS,
+        max_subscribers: 2,
+        history: 0,
+    };
+    let pilot_events = TopicLimits {
+        max_publishers: 2,
+        max_subscribers: PILOT_CLIENTS + 2,
+        history: 0,
+    };
     Ok(vec![
         create_topic::<ShipState>(node, service::SHIP_STATE, states)?,
         create_topic::<RudderCommand>(node, service::RUDDER_COMMAND, data)?,
         create_topic::<ObserverEstimate>(node, service::OBSERVER_ESTIMATE, data)?,
         create_topic::<Heartbeat>(node, service::HEARTBEAT, heartbeat)?,
         create_topic::<SupervisorRequest>(node, service::SUPERVISOR, requests)?,
+        // Any local client may command the pilot; a restarted controller must
+        // not take an old command again, so nothing is kept for it.
+        create_topic::<PilotCommand>(node, service::PILOT_COMMAND, pilot_commands)?,
+        create_topic::<PilotEvent>(node, service::PILOT_EVENT, pilot_events)?,
     ])
 }
 

@@ -7,14 +7,15 @@ use std::time::Instant;
 
 use helm_math::{GuidedSurface, NomotoModel};
 use ipc_types::{
-    command_flags, heartbeat_state, state_flags, Heartbeat, ObserverEstimate, RudderCommand,
-    ShipState, NO_LATE_COMMAND,
+    command_flags, heartbeat_state, state_flags, Heartbeat, ObserverEstimate, PilotEvent,
+    RudderCommand, ShipState, NO_LATE_COMMAND,
 };
 use rt_shell::ipc::Receiver;
 
 pub use crate::run::faults::Found;
 use crate::run::faults::{Action, Event, EventKind, Fault};
 use crate::run::latency::Latencies;
+use crate::run::pilot_log::PilotLog;
 use crate::run::process::{PerProcess, Process};
 pub use crate::run::rows::Samples;
 use crate::run::sample_order::SampleOrder;
@@ -30,6 +31,8 @@ pub struct Inputs {
     pub estimates: Receiver<ObserverEstimate>,
     /// Heartbeats of every process.
     pub heartbeats: Receiver<Heartbeat>,
+    /// What the track-control system did.
+    pub pilot_events: Receiver<PilotEvent>,
 }
 
 impl Inputs {
@@ -41,6 +44,7 @@ impl Inputs {
             commands: Receiver::open_watcher(node, service::RUDDER_COMMAND)?,
             estimates: Receiver::open_watcher(node, service::OBSERVER_ESTIMATE)?,
             heartbeats: Receiver::open_watcher(node, service::HEARTBEAT)?,
+            pilot_events: Receiver::open_watcher(node, service::PILOT_EVENT)?,
         })
     }
 }
@@ -106,6 +110,8 @@ pub struct Ledger {
     state_faults: StateFaults,
     /// What the order of the samples tells.
     pub order: SampleOrder,
+    /// What the track-control system did.
+    pub pilot: PilotLog,
     last_interval_s: f64,
 }
 
@@ -125,6 +131,7 @@ impl Ledger {
             missed: MissedPeriods::default(),
             unresolved: BTreeMap::new(),
             order: SampleOrder::default(),
+            pilot: PilotLog::default(),
             state_faults: StateFaults::new(rules.consecutive_miss_limit, rules.control_period_s),
             rules,
             saturated_since_s: None,
@@ -159,6 +166,7 @@ impl Ledger {
             detail,
             count: 1,
             action,
+            pilot: None,
         });
     }
 
@@ -177,7 +185,22 @@ impl Ledger {
         inputs.commands.drain(|c| self.take_command(c));
         inputs.estimates.drain(|e| self.take_estimate(e));
         inputs.heartbeats.drain(|b| self.take_heartbeat(b));
+        inputs.pilot_events.drain(|e| self.take_pilot_event(&e));
         self.assemble(false);
+    }
+
+    fn take_pilot_event(&mut self, s: &PilotEvent) {
+        let (detail, pilot) = self.pilot.take(s);
+        self.events.push(Event {
+            wall_s: self.wall_s(),
+            ship_s: Some(s.t_s),
+            kind: EventKind::Pilot,
+            process: Some(Process::Controller),
+            detail,
+            count: 1,
+            action: Action::None,
+            pilot,
+        });
     }
 
     fn take_state(&mut self, s: ShipState) {

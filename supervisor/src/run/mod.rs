@@ -23,6 +23,7 @@ pub mod launch;
 pub mod ledger;
 pub mod options;
 pub mod outputs;
+pub mod pilot_log;
 pub mod process;
 pub mod rows;
 pub mod sample_order;
@@ -486,6 +487,8 @@ impl Running<'_> {
             // The rudder stopped following the controller: not a success, however
             // many periods ran.
             StopReason::SafeState { since_s }
+        } else if let Some(since_s) = w.pilot.fell_back_s() {
+            StopReason::PilotFellBack { since_s }
         } else if w.samples.rows.len() as u64 != periods {
             StopReason::Incomplete
         } else {
@@ -525,6 +528,7 @@ fn record(w: &mut Ledger, f: &Found, action: Action) {
         detail: f.detail.clone(),
         count: f.count,
         action,
+        pilot: None,
     });
 }
 

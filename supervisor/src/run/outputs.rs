@@ -79,6 +79,9 @@ pub struct Summary {
     pub status_lines_dropped: u64,
     /// Why the run's records are incomplete (a full disk), if they are.
     pub records_error: Option<String>,
+    /// What the track-control system did (absent without a `[pilot]`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pilot: Option<crate::run::pilot_log::PilotSummary>,
     /// Lines of the processes' stderr that did not reach the terminal for the
     /// same reason (every one is in `processes.log`).
     pub process_lines_not_shown: u64,
@@ -223,7 +226,8 @@ impl FaultCounts {
                 EventKind::StopRequest
                 | EventKind::Sigterm
                 | EventKind::Sigkill
-                | EventKind::Exit => continue,
+                | EventKind::Exit
+                | EventKind::Pilot => continue,
             };
             // One event may stand for several refused commands or bad states.
             *slot += match e.kind {
@@ -297,6 +301,7 @@ pub fn summary(
         status_lines_dropped: 0,
         process_lines_not_shown: 0,
         records_error: None,
+        pilot: w.pilot.summary(w.samples.commands.values().next_back()),
     }
 }
 
@@ -437,6 +442,9 @@ fn reason_words(r: StopReason) -> String {
         }
         StopReason::NoSensorData => "no sensor data: no state ever had a fresh position, heading, velocity and yaw rate, so the ship was never steered".into(),
         StopReason::RecordsIncomplete => "the run's records are incomplete (see records_error): trajectory.csv and events.jsonl end at their last whole line".into(),
+        StopReason::PilotFellBack { since_s } => format!(
+            "the pilot fell back: at {since_s:.1} s of ship time a failed sensor dropped track control to its safe mode, and it was not engaged again"
+        ),
         StopReason::NoOrdersSent => "no rudder order reached the steering system: every one the bridge tried to send failed, so the loop never steered the ship".into(),
     }
 }

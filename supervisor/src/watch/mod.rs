@@ -191,16 +191,22 @@ fn take(states: &Tap<ShipState>, commands: &Tap<RudderCommand>, live: &mut Live)
 
 /// The run to watch: `--prefix`, or the one live run (waiting `--wait-s` for it).
 fn find_run(a: &WatchArgs) -> anyhow::Result<(String, Option<i32>)> {
-    if let Some(p) = &a.prefix {
-        return Ok((p.clone(), supervisor_of(p)));
+    find_live_run(a.prefix.as_deref(), a.wait_s)
+}
+
+/// The run under `prefix`, or the one live run (waiting up to `wait_s` for one),
+/// with its supervisor's pid where known.
+pub fn find_live_run(prefix: Option<&str>, wait_s: f64) -> anyhow::Result<(String, Option<i32>)> {
+    if let Some(p) = prefix {
+        return Ok((p.to_string(), supervisor_of(p)));
     }
-    let until = Instant::now() + Duration::from_secs_f64(a.wait_s.max(0.0));
+    let until = Instant::now() + Duration::from_secs_f64(wait_s.max(0.0));
     loop {
         let runs = crate::run::sweep::live_runs();
         match runs.len() {
             1 => return Ok((runs[0].0.clone(), Some(runs[0].1))),
             0 if Instant::now() < until => std::thread::sleep(Duration::from_millis(200)),
-            0 => bail!("no running loop found in {:.0} s: start one with `supervisor run` (or give --prefix)", a.wait_s),
+            0 => bail!("no running loop found in {wait_s:.0} s: start one with `supervisor run` (or give --prefix)"),
             _ => bail!(
                 "{} runs are live: give --prefix, one of {}",
                 runs.len(),

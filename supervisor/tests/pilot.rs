@@ -1,0 +1,196 @@
+#![allow(clippy::disallowed_methods, clippy::expect_used, clippy::unwrap_used)] // tests keep their own time and may panic on broken fixtures
+//! The track-control system through real processes: an operator commanding a
+//! running loop with `supervisor pilot` (accepted, refused with the reason,
+//! every answer in `events.jsonl` and the summary), a loop without a pilot
+//! saying so, and a scripted run in lockstep equal to its offline twin.
+
+mod common;
+
+use std::path::Path;
+use std::process::Output;
+use std::time::{Duration, Instant};
+
+use common::{finish_ok, prefix, root, start_run, supervisor, temp_dir, watchdog};
+use control_proc::ControllerKind;
+use plant_proc::Environment;
+use scenario::Scenario;
+
+fn pilot(p: &str, args: &[&str]) -> Output {
+    let child = supervisor()
+        .args(["pilot", "--prefix", p, "--wait-s", "20"])
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    watchdog(child, Duration::from_secs(40))
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+fn wait_for_loop(out: &Path) {
+    let t = Instant::now();
+    while !out.join("config/controller.toml").is_file() && t.elapsed() < Duration::from_secs(30) {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+#[test]
+fn an_operator_commands_a_running_loop_and_every_answer_is_recorded() {
+    let out = temp_dir("pilot-live");
+    let p = prefix("pilot");
+    let run = start_run(
+        &[
+            "--scenario",
+            "scenarios/north-sea-pilot.toml",
+            "--set",
+            "pilot.actions = []",
+            "--duration-s",
+            "400",
+            "--realtime-factor",
+            "10",
+        ],
+        &out,
+        &p,
+    );
+    wait_for_loop(&out);
+    let o = pilot(&p, &["status"]);
+    assert!(
+        o.status.success() && text(&o).contains("mode: standby"),
+        "{}",
+        text(&o)
+    );
+    let o = pilot(&p, &["heading", "400"]);
+    assert!(
+        !o.status.success() && text(&o).contains("BadHeading"),
+        "{}",
+        text(&o)
+    );
+    let o = pilot(&p, &["ack", "105"]);
+    assert!(
+        !o.status.success() && text(&o).contains("NothingToAcknowledge"),
+        "{}",
+        text(&o)
+    );
+    let o = pilot(&p, &["ack", "7"]);
+    assert!(
+        !o.status.success() && text(&o).contains("101 to 110"),
+        "{}",
+        text(&o)
+    );
+    let o = pilot(&p, &["track"]);
+    assert!(
+        o.status.success() && text(&o).contains("accepted"),
+        "{}",
+        text(&o)
+    );
+    let o = pilot(&p, &["status"]);
+    assert!(text(&o).contains("mode: track control"), "{}", text(&o));
+    let o = pilot(&p, &["heading", "10"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = pilot(&p, &["status"]);
+    assert!(
+        text(&o).contains("heading control, set 10.0 deg"),
+        "{}",
+        text(&o)
+    );
+    finish_ok(run, Duration::from_secs(120));
+    let events = std::fs::read_to_string(out.join("events.jsonl")).unwrap();
+    let pilot_lines: Vec<&str> = events
+        .lines()
+        .filter(|l| l.contains("\"kind\":\"pilot\""))
+        .collect();
+    let refused = pilot_lines.iter().filter(|l| l.contains("refused")).count();
+    let by_operator = pilot_lines
+        .iter()
+        .filter(|l| l.contains("by the operator"))
+        .count();
+    assert_eq!((refused, by_operator), (2, 2), "{pilot_lines:#?}");
+    let s = common::summary(&out);
+    let ps = &s["pilot"];
+    assert_eq!(ps["commands_refused"], 2, "{ps}");
+    assert_eq!(ps["mode_changes_by_operator"], 2, "{ps}");
+    assert_eq!(ps["events_lost"], 0, "{ps}");
+    assert_eq!(ps["final_mode"]["mode"], "heading", "{ps}");
+}
+
+#[test]
+fn a_loop_without_a_pilot_says_so_to_the_operator() {
+    let out = temp_dir("pilot-none");
+    let p = prefix("nopilot");
+    let run = start_run(
+        &["--duration-s", "150", "--realtime-factor", "10"],
+        &out,
+        &p,
+    );
+    wait_for_loop(&out);
+    let o = pilot(&p, &["track"]);
+    assert!(
+        !o.status.success() && text(&o).contains("no track-control system"),
+        "{}",
+        text(&o)
+    );
+    let o = pilot(&p, &["status"]);
+    assert!(text(&o).contains("mode: none"), "{}", text(&o));
+    finish_ok(run, Duration::from_secs(120));
+    assert!(common::summary(&out)
+        .get("pilot")
+        .is_some_and(|v| v["commands_refused"] == 1));
+}
+
+/// The operator's script of the shipped scenario, cut to its first 600 s, in
+/// lockstep: the processes take every action at the step the offline loop
+/// does, so the two trajectories are the same to the byte.
+#[test]
+fn a_scripted_pilot_in_lockstep_equals_offline_bit_for_bit() {
+    let out = temp_dir("pilot-lock");
+    let p = prefix("pilotlock");
+    let actions = "pilot.actions = [{ at_s = 0.0, command = \"track\" }, { at_s = 200.0, command = \"heading\", set_deg = 5.0 }, { at_s = 350.0, command = \"standby\" }, { at_s = 400.0, command = \"track\" }]";
+    let run = start_run(
+        &[
+            "--scenario",
+            "scenarios/north-sea-pilot.toml",
+            "--set",
+            actions,
+            "--schedule",
+            "lockstep",
+            "--period-ms",
+            "0.5",
+            "--duration-s",
+            "600",
+        ],
+        &out,
+        &p,
+    );
+    finish_ok(run, Duration::from_secs(180));
+    let scn = Scenario::load_with(
+        &root().join("scenarios/north-sea-pilot.toml"),
+        &[actions.to_string(), "duration_s = 600.0".into()],
+    )
+    .unwrap();
+    let env = Environment::new(&scn.file.environment, &scn.ship, &scn.path).unwrap();
+    let rows = scenario::closed_loop::simulate(
+        &scn,
+        ControllerKind::Helm,
+        env,
+        Default::default(),
+        |_| {},
+    )
+    .unwrap();
+    let offline = out.join("offline.csv");
+    scenario::trajectory::write_csv(&offline, &rows).unwrap();
+    let a = std::fs::read(out.join("trajectory.csv")).unwrap();
+    let b = std::fs::read(&offline).unwrap();
+    assert!(
+        a == b,
+        "the scripted lockstep run differs from its offline twin"
+    );
+    let s = common::summary(&out);
+    assert_eq!(s["pilot"]["mode_changes_by_operator"], 4, "{}", s["pilot"]);
+}
