@@ -6,36 +6,14 @@
 
 mod common;
 
-use std::net::UdpSocket;
 use std::path::PathBuf;
 use std::sync::mpsc;
 use std::time::Duration;
 
-use common::{finish_ok, prefix, start_run, temp_dir};
+use common::{finish_ok, listener, prefix, start_run, temp_dir};
 
 fn bundg() -> Option<PathBuf> {
     common::nmea_log("bundg_zeus_9.log", "the bridge loop")
-}
-
-/// A UDP listener collecting every datagram until the sender side is done.
-fn listener() -> (u16, mpsc::Receiver<String>) {
-    let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
-    sock.set_read_timeout(Some(Duration::from_secs(20)))
-        .unwrap();
-    let port = sock.local_addr().unwrap().port();
-    let (tx, rx) = mpsc::channel();
-    std::thread::spawn(move || {
-        let mut buf = [0u8; 4096];
-        while let Ok(n) = sock.recv(&mut buf) {
-            if tx
-                .send(String::from_utf8_lossy(&buf[..n]).into_owned())
-                .is_err()
-            {
-                return;
-            }
-        }
-    });
-    (port, rx)
 }
 
 fn run_bridge(tag: &str, log: &std::path::Path, port: u16, seconds: &str) -> PathBuf {
@@ -172,17 +150,7 @@ fn orders_that_never_reach_the_steering_system_are_not_a_success() {
 #[test]
 fn cutting_the_heading_stops_the_steering_and_records_a_sensor_fault() {
     let Some(log) = bundg() else { return };
-    // The log without its compass after line 200 (about 6 s in).
-    let text = std::fs::read_to_string(&log).unwrap();
-    let cut: Vec<&str> = text
-        .lines()
-        .enumerate()
-        .filter(|(i, l)| *i < 200 || !l.contains("HDG,"))
-        .map(|(_, l)| l)
-        .collect();
-    let dir = temp_dir("bridge-cut-log");
-    let cut_log = dir.join("no-heading-after-6s.log");
-    std::fs::write(&cut_log, cut.join("\n") + "\n").unwrap();
+    let cut_log = common::without_compass_after_6_s(&log, "bridge-cut-log");
     let (port, rx) = listener();
     let out = run_bridge("bridge-cut", &cut_log, port, "10");
     let sent = orders(&rx);

@@ -58,6 +58,20 @@ pub(crate) struct Book {
     /// Held periods that do not count towards the limit: the supervisor is
     /// restarting the controller ([`request::RESTART_GRACE`]).
     pub grace: u64,
+    /// What the last command said of the pilot: in standby (no order is to
+    /// leave), and the alarms active and unacknowledged.
+    pub pilot: PilotShown,
+}
+
+/// The pilot as the last command shows it.
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct PilotShown {
+    /// Standby: the autopilot gives no order.
+    pub standby: bool,
+    /// Alarms active (bits).
+    pub active: u32,
+    /// Alarms unacknowledged (bits).
+    pub unacknowledged: u32,
 }
 
 impl Book {
@@ -116,6 +130,11 @@ impl Book {
         match inbox.pending.take() {
             Some((c, at)) => {
                 self.command_rad = c.command_rad;
+                self.pilot = PilotShown {
+                    standby: c.flags & ipc_types::command_flags::STANDBY != 0,
+                    active: c.alarms_active,
+                    unacknowledged: c.alarms_unacknowledged,
+                };
                 self.latency_ns = at.saturating_sub(c.state_stamp_ns);
                 self.held = false;
             }
@@ -140,6 +159,12 @@ impl Book {
                 CommandAgeAction::Hold => self.command_rad,
             });
         }
+    }
+
+    /// Whether this period's rudder is to be ordered: not while the pilot is
+    /// in standby, unless the supervisor has ordered a safe state.
+    pub(crate) fn orders_rudder(&self) -> bool {
+        !self.pilot.standby || self.safe.is_some()
     }
 
     /// The process's exit code at the end of the loop.

@@ -72,7 +72,13 @@ impl PilotLog {
         match pilot_wire::decode(s) {
             Ok(e) => {
                 self.tally(&e);
-                (describe(&e), Some(e))
+                let reply = matches!(s.kind, pilot_event::ACCEPTED | pilot_event::REFUSED);
+                let words = if reply {
+                    format!("{}, from {}", describe(&e), origin_words(s.codes[2]))
+                } else {
+                    describe(&e)
+                };
+                (words, Some(e))
             }
             Err(reason) => {
                 s_.commands_refused += 1;
@@ -83,7 +89,11 @@ impl PilotLog {
                     pilot_event::reason::UNKNOWN_COMMAND => "not a command it knows",
                     _ => "an event of unknown kind",
                 };
-                (format!("command {} refused: {why}", s.command_id), None)
+                let from = origin_words(s.codes[2]);
+                (
+                    format!("command {} from {from} refused: {why}", s.command_id),
+                    None,
+                )
             }
         }
     }
@@ -152,6 +162,16 @@ impl PilotLog {
     /// Ship time of a fall-back the run ended in, if it did.
     pub fn fell_back_s(&self) -> Option<f64> {
         self.summary.fell_back_s
+    }
+}
+
+/// Who sent a command, in words.
+fn origin_words(origin: u32) -> &'static str {
+    match origin {
+        pilot_event::origin::SCRIPT => "the scenario's script",
+        pilot_event::origin::LOCAL => "a local client",
+        pilot_event::origin::NMEA => "an ACK sentence on the bridge",
+        _ => "an unknown sender",
     }
 }
 

@@ -2,8 +2,10 @@
 //! Helpers for the tests that run the real process set: each test has its own
 //! iceoryx2 prefix and output folder, and every child runs under a watchdog.
 
+use std::net::UdpSocket;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
+use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use control_proc::ControllerKind;
@@ -212,4 +214,41 @@ pub(crate) fn nmea_log(name: &str, what: &str) -> Option<PathBuf> {
         return None;
     }
     Some(p)
+}
+
+/// A UDP listener on loopback handing over every datagram as it comes, until
+/// the sender has been silent for 30 s.
+pub(crate) fn listener() -> (u16, mpsc::Receiver<String>) {
+    let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
+    sock.set_read_timeout(Some(Duration::from_secs(30)))
+        .unwrap();
+    let port = sock.local_addr().unwrap().port();
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        let mut buf = [0u8; 4096];
+        while let Ok(n) = sock.recv(&mut buf) {
+            if tx
+                .send(String::from_utf8_lossy(&buf[..n]).into_owned())
+                .is_err()
+            {
+                return;
+            }
+        }
+    });
+    (port, rx)
+}
+
+/// `log` without its compass after line 200 (about 6 s in), written into a
+/// folder of its own named by `tag`.
+pub(crate) fn without_compass_after_6_s(log: &Path, tag: &str) -> PathBuf {
+    let text = std::fs::read_to_string(log).unwrap();
+    let cut: Vec<&str> = text
+        .lines()
+        .enumerate()
+        .filter(|(i, l)| *i < 200 || !l.contains("HDG,"))
+        .map(|(_, l)| l)
+        .collect();
+    let p = temp_dir(tag).join("no-heading-after-6s.log");
+    std::fs::write(&p, cut.join("\n") + "\n").unwrap();
+    p
 }

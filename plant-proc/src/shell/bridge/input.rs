@@ -73,6 +73,7 @@ pub(super) fn start(
     cfg: &BridgeConfig,
     epoch_ns: u64,
     tx: rtrb::Producer<Stamped>,
+    acks: rtrb::Producer<u16>,
 ) -> std::io::Result<InputThread> {
     let input = cfg.input.clone();
     let stop = Arc::new(AtomicBool::new(false));
@@ -82,6 +83,7 @@ pub(super) fn start(
         decoder: Decoder::new(cfg.format, cfg.rudder_sign),
         epoch_ns,
         tx,
+        acks,
         stop: stop.clone(),
         counts: counts.clone(),
     };
@@ -100,6 +102,8 @@ struct Reader {
     decoder: Decoder,
     epoch_ns: u64,
     tx: rtrb::Producer<Stamped>,
+    /// The alarm numbers of the `ACK` sentences that came in.
+    acks: rtrb::Producer<u16>,
     stop: Arc<AtomicBool>,
     counts: Arc<SharedCounts>,
 }
@@ -120,6 +124,14 @@ impl Reader {
     }
 
     fn line(&mut self, bytes: &[u8]) {
+        // An alarm panel or a plotter acknowledging one of the pilot's alarms.
+        if let Some(n) = std::str::from_utf8(bytes)
+            .ok()
+            .and_then(sensor_bridge::alert::parse_ack)
+        {
+            let _ = self.acks.push(n);
+            return;
+        }
         let outcome = std::str::from_utf8(bytes)
             .map_err(|_| Reject::NotNmea)
             .and_then(|l| self.decoder.line(l));

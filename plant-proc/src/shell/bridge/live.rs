@@ -7,21 +7,24 @@
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
-use ipc_types::exit_code;
+use ipc_types::{exit_code, pilot_command, pilot_event, service, PilotCommand, LAYOUT_VERSION};
 use plant_proc::process::BridgeProcessConfig;
-use rt_shell::ipc::{termination_requested, Heartbeats, IpcNode};
+use rt_shell::ipc::{termination_requested, Heartbeats, IpcNode, Sender};
 use rt_shell::{monotonic_ns, sleep_until_ns, CommonArgs, Schedule, StartupError, TimingArgs};
 use sensor_bridge::{ship_state, Fusion};
 
+use super::output::Outgoing;
 use super::{input, output};
-use crate::inbox::{Book, Inbox, Links};
+use crate::inbox::{Book, Inbox, Links, PilotShown};
 use crate::sim::SPEC;
 
 /// Fixes buffered between the input thread and the loop: at 100 sentences per
 /// second and a 0.1 s period, 40x what one period brings.
 const INPUT_RING: usize = 4096;
-/// Orders buffered for the order thread.
+/// Orders and alarms buffered for the order thread.
 const ORDER_RING: usize = 256;
+/// `ACK` sentences buffered for the loop: far more than an operator sends.
+const ACK_RING: usize = 64;
 
 /// Runs the bridge as the plant of a loop.
 pub(crate) fn run(common: &CommonArgs, timing: &TimingArgs) -> Result<i32, StartupError> {
@@ -48,7 +51,8 @@ pub(crate) fn run(common: &CommonArgs, timing: &TimingArgs) -> Result<i32, Start
     } = shell;
     let (fix_tx, mut fix_rx) = rtrb::RingBuffer::new(INPUT_RING);
     let (order_tx, order_rx) = rtrb::RingBuffer::new(ORDER_RING);
-    let started = input::start(&cfg.bridge, timing.epoch_ns, fix_tx)
+    let (ack_tx, ack_rx) = rtrb::RingBuffer::new(ACK_RING);
+    let started = input::start(&cfg.bridge, timing.epoch_ns, fix_tx, ack_tx)
         .and_then(|i| Ok((i, output::start(&cfg.bridge, order_rx)?)));
     let (inp, out) = match started {
         Ok(t) => t,
@@ -57,6 +61,11 @@ pub(crate) fn run(common: &CommonArgs, timing: &TimingArgs) -> Result<i32, Start
             return Ok(exit_code::CONFIG);
         }
     };
+    // An `ACK` on the input acknowledges the pilot's alarm; without the
+    // pilot's topic (a loop from another supervisor) it goes nowhere, said once.
+    let pilot_tx = Sender::<PilotCommand>::open(&node, service::PILOT_COMMAND)
+        .map_err(|e| eprintln!("plant-proc bridge: ACK sentences go nowhere: {e}"))
+        .ok();
     let mut ctx = Loop {
         cfg: &cfg,
         links: &links,
@@ -65,6 +74,8 @@ pub(crate) fn run(common: &CommonArgs, timing: &TimingArgs) -> Result<i32, Start
         timing,
         order_tx,
         orders: out.as_ref().map(|o| (o.sent.clone(), o.failed.clone())),
+        acks: (ack_rx, pilot_tx, 0),
+        shown: PilotShown::default(),
     };
     let code = ctx.run(&mut fusion, &mut fix_rx);
     if cfg.bridge.filter.enabled {
@@ -103,10 +114,14 @@ struct Loop<'a> {
     node: &'a IpcNode,
     beats: &'a Heartbeats,
     timing: &'a TimingArgs,
-    order_tx: rtrb::Producer<f64>,
+    order_tx: rtrb::Producer<Outgoing>,
     /// The order thread's counts (sent, failed), reported in every state so the
     /// supervisor knows whether the steering system is being reached.
     orders: Option<(Arc<AtomicU64>, Arc<AtomicU64>)>,
+    /// `ACK`s from the input, the pilot's command topic, and ACKs sent so far.
+    acks: (rtrb::Consumer<u16>, Option<Sender<PilotCommand>>, u64),
+    /// The pilot's alarms as last sent out.
+    shown: PilotShown,
 }
 
 impl Loop<'_> {
@@ -152,14 +167,59 @@ impl Loop<'_> {
             book.lateness_ns = sleep_until_ns(tick);
             book.settle(&mut inbox);
             // Every period, even a held one: steering systems drop to their own
-            // safe mode when orders stop coming, which is what a dead loop should get.
-            let _ = self.order_tx.push(book.rudder_rad().to_degrees());
+            // safe mode when orders stop coming, which is what a dead loop should
+            // get. In standby none leaves: the officer steers.
+            if book.orders_rudder() {
+                let _ = self
+                    .order_tx
+                    .push(Outgoing::Order(book.rudder_rad().to_degrees()));
+            }
+            self.alerts(book.pilot);
+            self.forward_acks();
             // The command holds from tick k + 1 on, in bridge time.
             fusion.rudder_command((tick - timing.epoch_ns) as f64 * 1e-9, book.rudder_rad());
         }
         // Whatever ended the loop, the ship is no longer steered: the safe order is
         // the last one the steering system gets.
-        let _ = self.order_tx.push(self.cfg.safe_order_rad.to_degrees());
+        let _ = self
+            .order_tx
+            .push(Outgoing::Order(self.cfg.safe_order_rad.to_degrees()));
         book.exit_code()
+    }
+
+    /// An `ALR` for every alarm whose state changed since the last period.
+    fn alerts(&mut self, now: PilotShown) {
+        let changed =
+            (now.active ^ self.shown.active) | (now.unacknowledged ^ self.shown.unacknowledged);
+        for (i, alarm) in pilot::alarm::ALL.iter().enumerate() {
+            if changed & (1 << i) != 0 {
+                let bit = |m: u32| m & (1 << i) != 0;
+                let (number, _) = alarm.alr();
+                let _ = self.order_tx.push(Outgoing::Alert(
+                    number,
+                    bit(now.active),
+                    !bit(now.unacknowledged),
+                ));
+            }
+        }
+        self.shown = now;
+    }
+
+    /// The `ACK`s that came in, as the operator's acknowledgements.
+    fn forward_acks(&mut self) {
+        let (rx, tx, sent) = &mut self.acks;
+        while let Ok(number) = rx.pop() {
+            let Some(tx) = tx.as_ref() else { continue };
+            *sent += 1;
+            tx.send(PilotCommand {
+                layout_version: LAYOUT_VERSION,
+                command: pilot_command::ACK,
+                id: *sent,
+                stamp_ns: monotonic_ns(),
+                set_heading_deg: 0.0,
+                alarm: u32::from(number),
+                origin: pilot_event::origin::NMEA,
+            });
+        }
     }
 }

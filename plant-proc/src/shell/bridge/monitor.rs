@@ -33,7 +33,9 @@ pub(super) fn monitor(
     };
     let epoch = monotonic_ns();
     let (tx, mut rx) = rtrb::RingBuffer::new(RING);
-    let inp = match input::start(cfg, epoch, tx) {
+    // A monitor has no pilot to acknowledge to: the ACKs are read and left.
+    let (acks, _unread) = rtrb::RingBuffer::new(1);
+    let inp = match input::start(cfg, epoch, tx, acks) {
         Ok(i) => i,
         Err(e) => {
             eprintln!("plant-proc bridge: input {}: {e}", cfg.input);

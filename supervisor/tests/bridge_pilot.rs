@@ -1,0 +1,189 @@
+#![allow(clippy::disallowed_methods, clippy::expect_used, clippy::unwrap_used)] // tests keep their own time and may panic on broken fixtures
+//! The track-control system on a real ship's data, through the sensor bridge
+//! (a recorded log from `../shared/data/nmea/`; the tests say so and skip when
+//! it is absent): a compass lost mid-run drops track control to its safe mode,
+//! the bridge stops ordering the rudder and raises the alarm as an `ALR`, and
+//! the run is not a success; an `ACK` sentence on the bridge's input
+//! acknowledges an alarm.
+
+mod common;
+
+use std::net::UdpSocket;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use common::{listener, prefix, start_run, temp_dir, watchdog};
+
+fn bundg() -> Option<PathBuf> {
+    common::nmea_log("bundg_zeus_9.log", "the bridge's pilot")
+}
+
+/// A pilot engaged 3 s in (the first fixes have come) anywhere near the log's
+/// short track, so what is tested is the sensors, not the route; `off_track_m`
+/// as given.
+fn pilot_table(off_track_m: f64) -> String {
+    format!(
+        "pilot = {{ engage_max_cross_track_m = 5000.0, engage_max_course_difference_deg = 180.0, off_track_m = {off_track_m:?}, course_difference_deg = 180.0, low_speed_mps = 0.0, early_course_change_s = 60.0, end_of_route_warning_s = 0.0, backup_navigator_after_s = 30.0, fallback = \"last-heading\", actions = [{{ at_s = 3.0, command = \"track\" }}] }}"
+    )
+}
+
+fn run(
+    out: &Path,
+    tag: &str,
+    input: &str,
+    output_port: u16,
+    set: &[String],
+    seconds: &str,
+) -> std::process::Child {
+    let mut args = vec![
+        "--scenario".to_string(),
+        "scenarios/bridge-replay.toml".into(),
+        "--duration-s".into(),
+        seconds.into(),
+        "--set".into(),
+        format!("bridge.input=\"{input}\""),
+        "--set".into(),
+        format!("bridge.output=\"udp:127.0.0.1:{output_port}\""),
+    ];
+    for s in set {
+        args.push("--set".into());
+        args.push(s.clone());
+    }
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    start_run(&args, out, &prefix(tag))
+}
+
+/// The ALR sentences among `datagrams`, as (number, active, acknowledged).
+fn alarms(datagrams: &[String]) -> Vec<(String, bool, bool)> {
+    datagrams
+        .iter()
+        .flat_map(|d| d.lines())
+        .filter(|l| l.contains("ALR,"))
+        .map(|l| {
+            let f: Vec<&str> = l.split('*').next().unwrap().split(',').collect();
+            (f[2].to_string(), f[3] == "A", f[4] == "A")
+        })
+        .collect()
+}
+
+#[test]
+fn a_lost_compass_drops_track_control_to_its_safe_mode_and_the_run_is_not_a_success() {
+    let Some(log) = bundg() else { return };
+    let cut_log = common::without_compass_after_6_s(&log, "pilot-cut-log");
+    let (port, rx) = listener();
+    let out = temp_dir("pilot-cut");
+    let input = format!("replay:{}", cut_log.display());
+    let child = run(&out, "pilotcut", &input, port, &[pilot_table(5000.0)], "12");
+    let o = watchdog(child, Duration::from_secs(60));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(10), "{stderr}");
+    let s = common::summary(&out);
+    assert_eq!(s["stop_reason"]["reason"], "pilot_fell_back", "{s}");
+    let since = s["stop_reason"]["since_s"].as_f64().unwrap();
+    assert!((5.0..9.0).contains(&since), "{since}");
+    assert_eq!(
+        s["pilot"]["final_mode"]["mode"], "standby",
+        "{}",
+        s["pilot"]
+    );
+    let datagrams: Vec<String> = rx.try_iter().collect();
+    // The heading sensor failure went out as an ALR, active and unacknowledged.
+    let alr = alarms(&datagrams);
+    assert!(alr.contains(&("107".into(), true, false)), "{alr:?}");
+    // Orders before the fall-back; after it none but the last, midships one.
+    let orders: Vec<&String> = datagrams.iter().filter(|d| d.contains("ROR,")).collect();
+    let expected_before = (since / 0.1) as usize;
+    assert!(
+        orders.len() >= expected_before / 2 && orders.len() <= expected_before + 3,
+        "{} orders for a fall-back at {since} s",
+        orders.len()
+    );
+    let events = std::fs::read_to_string(out.join("events.jsonl")).unwrap();
+    assert!(events.contains("as the rules prescribe"), "{events}");
+}
+
+#[test]
+fn an_ack_sentence_on_the_bridge_acknowledges_the_alarm_it_names() {
+    let Some(log) = bundg() else { return };
+    let input_port = UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let (port, rx) = listener();
+    let out = temp_dir("pilot-ack");
+    // Off track beyond 1 m: raised as soon as track control is engaged.
+    let child = run(
+        &out,
+        "pilotack",
+        &format!("udp:{input_port}"),
+        port,
+        &[pilot_table(1.0)],
+        "25",
+    );
+    // The log sent as a sensor would, a second of it each second.
+    let done = Arc::new(AtomicBool::new(false));
+    let feeding = done.clone();
+    let text = std::fs::read_to_string(&log).unwrap();
+    let to = format!("127.0.0.1:{input_port}");
+    let feeder = std::thread::spawn(move || {
+        let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
+        let mut last_time = String::new();
+        for l in text.lines().filter(|l| l.starts_with('$')) {
+            if feeding.load(Ordering::Relaxed) {
+                return;
+            }
+            if let Some(t) = l.strip_prefix("$GPGGA,").and_then(|r| r.split(',').next()) {
+                if !last_time.is_empty() && t != last_time {
+                    std::thread::sleep(Duration::from_secs(1));
+                }
+                last_time = t.to_string();
+            }
+            let _ = sock.send_to(format!("{l}\r\n").as_bytes(), &to);
+        }
+    });
+    let mut seen = Vec::new();
+    let wait_for = |seen: &mut Vec<String>, want: (&str, bool, bool)| {
+        let t = Instant::now();
+        while t.elapsed() < Duration::from_secs(20) {
+            if let Ok(d) = rx.recv_timeout(Duration::from_millis(200)) {
+                seen.push(d);
+            }
+            if alarms(seen).contains(&(want.0.into(), want.1, want.2)) {
+                return true;
+            }
+        }
+        false
+    };
+    assert!(
+        wait_for(&mut seen, ("103", true, false)),
+        "no off-track ALR: {:?}",
+        alarms(&seen)
+    );
+    let ack = "$ECACK,103*";
+    let sum = ack[1..ack.len() - 1].bytes().fold(0u8, |a, b| a ^ b);
+    UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .send_to(
+            format!("{ack}{sum:02X}\r\n").as_bytes(),
+            format!("127.0.0.1:{input_port}"),
+        )
+        .unwrap();
+    assert!(
+        wait_for(&mut seen, ("103", true, true)),
+        "not acknowledged: {:?}",
+        alarms(&seen)
+    );
+    let o = watchdog(child, Duration::from_secs(90));
+    done.store(true, Ordering::Relaxed);
+    let _ = feeder.join();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let events = std::fs::read_to_string(out.join("events.jsonl")).unwrap();
+    assert!(
+        events.contains("from an ACK sentence on the bridge"),
+        "{events}\n{stderr}"
+    );
+    assert!(events.contains("Acknowledged"), "{events}");
+}
