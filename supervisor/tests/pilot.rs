@@ -41,24 +41,27 @@ fn wait_for_loop(out: &Path) {
     }
 }
 
+/// The shipped pilot scenario without its script: the pilot waits in standby
+/// for the test's commands; `duration_s` of ship time at 10x real time.
+fn start_unscripted(out: &Path, p: &str, duration_s: &str) -> std::process::Child {
+    let args = [
+        "--scenario",
+        "scenarios/north-sea-pilot.toml",
+        "--set",
+        "pilot.actions = []",
+        "--duration-s",
+        duration_s,
+        "--realtime-factor",
+        "10",
+    ];
+    start_run(&args, out, p)
+}
+
 #[test]
 fn an_operator_commands_a_running_loop_and_every_answer_is_recorded() {
     let out = temp_dir("pilot-live");
     let p = prefix("pilot");
-    let run = start_run(
-        &[
-            "--scenario",
-            "scenarios/north-sea-pilot.toml",
-            "--set",
-            "pilot.actions = []",
-            "--duration-s",
-            "400",
-            "--realtime-factor",
-            "10",
-        ],
-        &out,
-        &p,
-    );
+    let run = start_unscripted(&out, &p, "400");
     wait_for_loop(&out);
     let o = pilot(&p, &["status"]);
     assert!(
@@ -193,4 +196,68 @@ fn a_scripted_pilot_in_lockstep_equals_offline_bit_for_bit() {
     );
     let s = common::summary(&out);
     assert_eq!(s["pilot"]["mode_changes_by_operator"], 4, "{}", s["pilot"]);
+}
+
+/// The live view's keys command the pilot: `supervisor watch` on a
+/// pseudo-terminal, `t` typed into it, and track control engaged by a local
+/// client; the view shows the pilot's line and the answer.
+#[test]
+fn a_key_in_the_live_view_engages_track_control() {
+    use std::io::{Read, Write};
+    let out = temp_dir("pilot-watch");
+    let p = prefix("pilotwatch");
+    let run = start_unscripted(&out, &p, "300");
+    wait_for_loop(&out);
+    let size = nix::pty::Winsize {
+        ws_row: 45,
+        ws_col: 140,
+        ws_xpixel: 0,
+        ws_ypixel: 0,
+    };
+    let pty = nix::pty::openpty(Some(&size), None).unwrap();
+    let slave = std::fs::File::from(pty.slave);
+    let snapshot = out.join("watch.txt");
+    let watcher = supervisor()
+        .args(["watch", "--prefix", &p, "--snapshot"])
+        .arg(&snapshot)
+        .stdin(slave.try_clone().unwrap())
+        .stdout(slave.try_clone().unwrap())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(slave);
+    let mut master = std::fs::File::from(pty.master);
+    // The screen is read and thrown away, so the view never blocks on it.
+    let mut reader = master.try_clone().unwrap();
+    std::thread::spawn(move || {
+        let mut buf = [0u8; 65_536];
+        while reader.read(&mut buf).is_ok_and(|n| n > 0) {}
+    });
+    // Once the view shows the loop, the officer engages.
+    let t = Instant::now();
+    while pilot(&p, &["status"]).status.code() != Some(0) && t.elapsed() < Duration::from_secs(20) {
+    }
+    std::thread::sleep(Duration::from_secs(2));
+    master.write_all(b"t").unwrap();
+    let t = Instant::now();
+    while !text(&pilot(&p, &["status"])).contains("track control") {
+        assert!(
+            t.elapsed() < Duration::from_secs(20),
+            "the key never engaged track control"
+        );
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    std::thread::sleep(Duration::from_secs(1));
+    master.write_all(b"q").unwrap();
+    let w = watchdog(watcher, Duration::from_secs(30));
+    assert!(w.status.success(), "{}", String::from_utf8_lossy(&w.stderr));
+    let screen = std::fs::read_to_string(&snapshot).unwrap();
+    assert!(screen.contains("pilot: track control"), "{screen}");
+    assert!(screen.contains("Track accepted"), "{screen}");
+    finish_ok(run, Duration::from_secs(120));
+    let events = std::fs::read_to_string(out.join("events.jsonl")).unwrap();
+    assert!(
+        events.contains("command Track accepted, from a local client"),
+        "{events}"
+    );
 }

@@ -8,11 +8,11 @@
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context};
-use control_proc::pilot_wire;
-use ipc_types::{pilot_event, pilot_mode, service, PilotCommand, PilotEvent, RudderCommand};
-use pilot::alarm::{AlarmId, ALL};
-use pilot::{Command, Event, Mode};
-use rt_shell::ipc::{node, Sender, Tap};
+use ipc_types::{service, RudderCommand};
+use pilot::alarm::AlarmId;
+use pilot::Command;
+use rt_shell::ipc::{node, IpcNode, Tap};
+use supervisor::watch::pilot::{alarm_lines, mode_words, Client};
 
 /// `supervisor pilot` options.
 #[derive(clap::Args, Debug, Clone)]
@@ -64,59 +64,36 @@ impl Args {
                 })?,
             },
         };
-        let events = Tap::<PilotEvent>::open(&n, service::PILOT_EVENT)
+        let mut client = Client::open(&n)
             .context("this run has no pilot topics (was it started by an older supervisor?)")?;
-        let tx = Sender::<PilotCommand>::open(&n, service::PILOT_COMMAND)?;
         // A command is kept for nobody: sent before the controller listens, it
         // would be lost. Its first rudder command shows it listens.
         last_command(&n, self.wait_s)?;
-        let id = (u64::from(std::process::id()) << 20)
-            | u64::from(rt_shell::monotonic_ns() as u32 >> 12);
-        let mut sample = pilot_wire::command_sample(command, id, pilot_event::origin::LOCAL);
-        sample.stamp_ns = rt_shell::monotonic_ns();
-        anyhow::ensure!(tx.send(sample), "the command could not be published");
-        let reply = wait_for(&events, id, self.wait_s)?;
-        match reply {
-            (pilot_event::ACCEPTED, _) => {
-                println!("accepted: {command:?}");
-                Ok(())
+        let id = client
+            .send(command)
+            .context("the command could not be published")?;
+        let until = Instant::now() + Duration::from_secs_f64(self.wait_s.max(0.0));
+        loop {
+            if let Some((_, accepted, words)) = client.answers().into_iter().find(|a| a.0 == id) {
+                if accepted {
+                    println!("{words}");
+                    return Ok(());
+                }
+                bail!("{words}");
             }
-            (_, text) => bail!("refused: {text}"),
-        }
-    }
-}
-
-/// The reply to command `id`: its kind and its words.
-fn wait_for(events: &Tap<PilotEvent>, id: u64, wait_s: f64) -> anyhow::Result<(u32, String)> {
-    let until = Instant::now() + Duration::from_secs_f64(wait_s.max(0.0));
-    loop {
-        let mut reply = None;
-        events.drain(|e| {
-            let answer = matches!(e.kind, pilot_event::ACCEPTED | pilot_event::REFUSED);
-            if answer && e.command_id == id {
-                let text = match pilot_wire::decode(&e) {
-                    Ok(Event::Refused { reason, .. }) => format!("{reason:?}"),
-                    Ok(ev) => supervisor::run::pilot_log::describe(&ev),
-                    Err(pilot_event::reason::NO_PILOT) => {
-                        "this run's scenario has no track-control system ([pilot])".into()
-                    }
-                    Err(_) => "the loop did not understand the command".into(),
-                };
-                reply = Some((e.kind, text));
+            if Instant::now() >= until {
+                bail!(
+                    "no answer from the controller within {} s (is the loop still running?)",
+                    self.wait_s
+                );
             }
-        });
-        if let Some(r) = reply {
-            return Ok(r);
+            std::thread::sleep(Duration::from_millis(20));
         }
-        if Instant::now() >= until {
-            bail!("no answer from the controller within {wait_s} s (is the loop still running?)");
-        }
-        std::thread::sleep(Duration::from_millis(20));
     }
 }
 
 /// The controller's latest rudder command (the topic keeps one for a newcomer).
-fn last_command(n: &rt_shell::ipc::IpcNode, wait_s: f64) -> anyhow::Result<RudderCommand> {
+fn last_command(n: &IpcNode, wait_s: f64) -> anyhow::Result<RudderCommand> {
     let commands = Tap::<RudderCommand>::open(n, service::RUDDER_COMMAND)?;
     let until = Instant::now() + Duration::from_secs_f64(wait_s.max(0.0));
     loop {
@@ -132,38 +109,17 @@ fn last_command(n: &rt_shell::ipc::IpcNode, wait_s: f64) -> anyhow::Result<Rudde
     }
 }
 
-fn status(n: &rt_shell::ipc::IpcNode, wait_s: f64) -> anyhow::Result<()> {
+fn status(n: &IpcNode, wait_s: f64) -> anyhow::Result<()> {
     let last = last_command(n, wait_s)?;
-    if last.pilot_mode == pilot_mode::NONE {
+    let Some(mode) = mode_words(&last) else {
         println!(
             "mode: none (this run's scenario has no [pilot]: the route is steered from the start)"
         );
         return Ok(());
-    }
-    let mode = match pilot_wire::mode_of(last.pilot_mode, last.set_heading_rad) {
-        Some(Mode::Heading { set_rad }) => format!(
-            "heading control, set {:.1} deg",
-            set_rad.to_degrees().rem_euclid(360.0)
-        ),
-        Some(Mode::Track) => "track control".into(),
-        Some(Mode::Standby) => "standby".into(),
-        None => format!("unknown ({})", last.pilot_mode),
     };
     println!("mode: {mode}");
-    for a in ALL {
-        let (active, unack) = (
-            last.alarms_active & a.bit() != 0,
-            last.alarms_unacknowledged & a.bit() != 0,
-        );
-        if active || unack {
-            let (k, text) = a.alr();
-            let state = match (active, unack) {
-                (true, true) => "active, unacknowledged",
-                (true, false) => "active, acknowledged",
-                _ => "rectified, unacknowledged",
-            };
-            println!("alarm {k} {text}: {state}");
-        }
+    for a in alarm_lines(&last) {
+        println!("alarm {a}");
     }
     println!("events so far: {}", last.pilot_events);
     Ok(())

@@ -4,6 +4,7 @@
 //! wakes it (`rt_shell::ipc::Tap`); its effect on the loop's latency is measured
 //! by `bench --bin watch-effect`.
 
+pub mod pilot;
 pub mod state;
 pub mod view;
 
@@ -97,16 +98,21 @@ pub fn watch(a: &WatchArgs) -> anyhow::Result<()> {
         while !end.over(&live) && !termination_requested(&n) {
             std::thread::sleep(every);
             take(&states, &commands, &mut live);
-            println!("watch: {}", live.status());
+            match live.pilot_line() {
+                Some(p) => println!("watch: {}  |  {p}", live.status()),
+                None => println!("watch: {}", live.status()),
+            }
         }
     } else {
         let frame = Duration::from_secs_f64(1.0 / a.fps.clamp(0.2, 30.0));
+        // The keys command the pilot; a run from an older supervisor has no
+        // pilot topics, and its view has no keys but q.
+        let mut client = pilot::Client::open(&n).ok();
         tui(
-            &states,
-            &commands,
+            (&states, &commands),
             &mut live,
             (&prefix, frame),
-            &mut end,
+            (&mut end, client.as_mut()),
             &n,
         )?;
     }
@@ -142,27 +148,42 @@ fn clean_up_after(prefix: &str, supervisor: Option<i32>) {
 }
 
 fn tui(
-    states: &Tap<ShipState>,
-    commands: &Tap<RudderCommand>,
+    (states, commands): (&Tap<ShipState>, &Tap<RudderCommand>),
     live: &mut Live,
     (prefix, frame): (&str, Duration),
-    end: &mut End,
+    (end, mut client): (&mut End, Option<&mut pilot::Client>),
     n: &rt_shell::ipc::IpcNode,
 ) -> anyhow::Result<()> {
     use ratatui::crossterm::event::{self, Event, KeyCode, KeyModifiers};
     let mut term = ratatui::init();
+    let mut asked: Option<u64> = None;
     let result = (|| -> anyhow::Result<()> {
         while !end.over(live) && !termination_requested(n) {
             let next = Instant::now() + frame;
             take(states, commands, live);
+            if let Some(c) = client.as_deref() {
+                for (id, _, words) in c.answers() {
+                    if asked == Some(id) {
+                        live.pilot_answer = Some(words);
+                    }
+                }
+            }
             term.draw(|f| view::draw(f, live, prefix))?;
-            // One frame each `frame`; a key ends the view.
+            // One frame each `frame`; q ends the view, the pilot's keys send.
             if event::poll(next.saturating_duration_since(Instant::now()))? {
                 if let Event::Key(k) = event::read()? {
                     let ctrl_c =
                         k.code == KeyCode::Char('c') && k.modifiers.contains(KeyModifiers::CONTROL);
                     if matches!(k.code, KeyCode::Char('q') | KeyCode::Esc) || ctrl_c {
                         break;
+                    }
+                    let command = match k.code {
+                        KeyCode::Char(ch) => live.key_command(ch),
+                        _ => None,
+                    };
+                    if let (Some(cmd), Some(c)) = (command, client.as_deref_mut()) {
+                        asked = c.send(cmd);
+                        live.pilot_answer = Some(format!("{cmd:?} sent"));
                     }
                 }
             }

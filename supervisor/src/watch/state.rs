@@ -61,6 +61,8 @@ pub struct Live {
     pub commands: u64,
     /// States the watcher's buffer dropped (gaps in the sequence it saw).
     pub missed_by_watch: u64,
+    /// The answer to the last command sent from the view's keys.
+    pub pilot_answer: Option<String>,
 }
 
 impl Live {
@@ -77,6 +79,7 @@ impl Live {
             states: 0,
             commands: 0,
             missed_by_watch: 0,
+            pilot_answer: None,
         }
     }
 
@@ -171,6 +174,46 @@ impl Live {
     }
 }
 
+impl Live {
+    /// The pilot's mode and the alarms shown, if the run has a pilot.
+    pub fn pilot_line(&self) -> Option<String> {
+        let c = self.command?;
+        let mode = super::pilot::mode_words(&c)?;
+        let alarms = super::pilot::alarm_lines(&c);
+        Some(if alarms.is_empty() {
+            format!("pilot: {mode}, no alarm")
+        } else {
+            format!("pilot: {mode}; alarms: {}", alarms.join("; "))
+        })
+    }
+
+    /// What the key `key` of the view asks the pilot: `t` track control, `s`
+    /// standby, `h` heading control on the present heading, `[` and `]` the
+    /// set heading 5 deg to port and to starboard (from the present heading
+    /// outside heading control), `a` acknowledge every alarm.
+    pub fn key_command(&self, key: char) -> Option<pilot::Command> {
+        let c = self.command?;
+        let present = self.state.map(|s| s.heading_rad)?;
+        let set = if c.pilot_mode == ipc_types::pilot_mode::HEADING {
+            c.set_heading_rad
+        } else {
+            present
+        };
+        let deg = |rad: f64, by: f64| pilot::Command::Heading {
+            set_deg: ((rad.to_degrees() + by).rem_euclid(360.0) * 10.0).round() / 10.0 % 360.0,
+        };
+        match key {
+            't' => Some(pilot::Command::Track),
+            's' => Some(pilot::Command::Standby),
+            'a' => Some(pilot::Command::AckAll),
+            'h' => Some(deg(present, 0.0)),
+            '[' => Some(deg(set, -5.0)),
+            ']' => Some(deg(set, 5.0)),
+            _ => None,
+        }
+    }
+}
+
 /// Keep every state early on, then thin the track so it spans the whole run.
 fn decimation(states: u64) -> u64 {
     (states / TRACK_POINTS as u64).max(1)
@@ -213,6 +256,41 @@ mod tests {
         assert_eq!(live.latency.len(), 10);
         assert_eq!(live.track.back().copied(), Some((1.8, 0.9)));
         assert!(live.status().contains("e_y +9.0 m"), "{}", live.status());
+    }
+
+    #[test]
+    fn the_pilot_line_and_the_keys_follow_the_last_command() {
+        let mut live = Live::new(RunFacts::default());
+        live.on_state(ShipState {
+            heading_rad: 1.0,
+            ..state(0, 0.0, 0)
+        });
+        live.on_command(RudderCommand::default());
+        assert_eq!(live.pilot_line(), None);
+        live.on_command(RudderCommand {
+            pilot_mode: ipc_types::pilot_mode::HEADING,
+            set_heading_rad: 358.0f64.to_radians(),
+            alarms_active: pilot::alarm::AlarmId::OffTrack.bit(),
+            alarms_unacknowledged: pilot::alarm::AlarmId::OffTrack.bit(),
+            ..RudderCommand::default()
+        });
+        let line = live.pilot_line().unwrap_or_default();
+        assert!(line.contains("heading control, set 358.0 deg"), "{line}");
+        assert!(
+            line.contains("103 OFF TRACK: active, unacknowledged"),
+            "{line}"
+        );
+        // Starboard past north wraps; `h` takes the present heading.
+        assert_eq!(
+            live.key_command(']'),
+            Some(pilot::Command::Heading { set_deg: 3.0 })
+        );
+        let present = (1.0f64.to_degrees() * 10.0).round() / 10.0;
+        assert_eq!(
+            live.key_command('h'),
+            Some(pilot::Command::Heading { set_deg: present })
+        );
+        assert_eq!(live.key_command('x'), None);
     }
 
     #[test]

@@ -14,7 +14,7 @@ use super::state::{Live, Point, WINDOW_S};
 /// Draws the whole screen.
 pub fn draw(f: &mut Frame, live: &Live, prefix: &str) {
     let [head, body, foot] = Layout::vertical([
-        Constraint::Length(4),
+        Constraint::Length(5),
         Constraint::Min(12),
         Constraint::Length(1),
     ])
@@ -24,8 +24,12 @@ pub fn draw(f: &mut Frame, live: &Live, prefix: &str) {
     } else {
         format!(" helmsman watch - {} - {prefix} ", live.facts.title)
     };
+    let mut text = live.status();
+    if let Some(p) = live.pilot_line() {
+        text = format!("{text}\n{p}");
+    }
     f.render_widget(
-        Paragraph::new(live.status())
+        Paragraph::new(text)
             .wrap(Wrap { trim: true })
             .block(Block::bordered().title(title)),
         head,
@@ -72,10 +76,19 @@ pub fn draw(f: &mut Frame, live: &Live, prefix: &str) {
         " loop latency per period (us): magenta measured, red the period ",
         &lat,
     );
-    f.render_widget(
-        Line::from(" q quit   (the loop does not wait for this view: it reads what was published)"),
-        foot,
-    );
+    let keys = match (&live.pilot_answer, live.pilot_line().is_some()) {
+        (Some(a), _) => {
+            format!(" q quit  t track  s standby  h hold heading  [ ] -/+5 deg  a ack all   {a}")
+        }
+        (None, true) => {
+            " q quit  t track  s standby  h hold heading  [ ] -/+5 deg  a ack all".to_string()
+        }
+        (None, false) => {
+            " q quit   (the loop does not wait for this view: it reads what was published)"
+                .to_string()
+        }
+    };
+    f.render_widget(Line::from(keys), foot);
 }
 
 /// The screen as text, `width` x `height`, as a terminal of that size shows it.
