@@ -187,3 +187,115 @@ fn an_ack_sentence_on_the_bridge_acknowledges_the_alarm_it_names() {
     );
     assert!(events.contains("Acknowledged"), "{events}");
 }
+
+/// `log` without its GNSS after line 200 (about 6 s in): no position, no speed
+/// or course over ground.
+fn without_gnss_after_6_s(log: &Path, tag: &str) -> PathBuf {
+    let text = std::fs::read_to_string(log).unwrap();
+    let gnss = ["GGA,", "RMC,", "GLL,", "VTG,", "GNS,"];
+    let cut: Vec<&str> = text
+        .lines()
+        .enumerate()
+        .filter(|(i, l)| *i < 200 || !gnss.iter().any(|g| l.contains(g)))
+        .map(|(_, l)| l)
+        .collect();
+    let p = temp_dir(tag).join("no-gnss-after-6s.log");
+    std::fs::write(&p, cut.join("\n") + "\n").unwrap();
+    p
+}
+
+/// The pilot's events of a run, as `events.jsonl` has them.
+fn pilot_events(out: &Path) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(out.join("events.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .filter(|v| v["kind"] == "pilot")
+        .map(|v| v["pilot"].clone())
+        .collect()
+}
+
+fn raised(events: &[serde_json::Value], alarm: &str) -> bool {
+    events
+        .iter()
+        .any(|e| e["event"] == "alarm" && e["alarm"] == alarm && e["change"] == "raised")
+}
+
+/// A prescribed change of mode to `to` ("heading", "standby").
+fn fell_to(events: &[serde_json::Value], to: &str) -> bool {
+    events
+        .iter()
+        .any(|e| e["event"] == "mode-changed" && e["by_operator"] == false && e["to"]["mode"] == to)
+}
+
+/// A 12 s run of the bridge on `input` with the pilot `table`, which must end
+/// in a fall-back (exit 10): the pilot's events.
+fn fell_back(
+    out: &Path,
+    tag: &str,
+    input: &str,
+    port: u16,
+    table: String,
+) -> Vec<serde_json::Value> {
+    let child = run(out, tag, input, port, &[table], "12");
+    let o = watchdog(child, Duration::from_secs(60));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(10), "{stderr}");
+    pilot_events(out)
+}
+
+#[test]
+fn a_lost_gnss_drops_track_control_to_the_configured_fall_back() {
+    let Some(log) = bundg() else { return };
+    let cut = without_gnss_after_6_s(&log, "pilot-gnss-log");
+    let input = format!("replay:{}", cut.display());
+    for (fallback, to) in [("last-heading", "heading"), ("midships", "standby")] {
+        let (port, _rx) = listener();
+        let out = temp_dir(&format!("pilot-gnss-{fallback}"));
+        // Engaged at 3 s, and asked again at 10 s with the GNSS gone: refused.
+        let table = pilot_table(5000.0)
+            .replace("last-heading", fallback)
+            .replace(
+                "command = \"track\" }]",
+                "command = \"track\" }, { at_s = 10.0, command = \"track\" }]",
+            );
+        let ev = fell_back(&out, &format!("gnss{to}"), &input, port, table);
+        // Whichever of the GNSS's quantities went stale first: the fall-back
+        // follows at once, and the other's alarm (a track-control one) never comes.
+        assert!(
+            raised(&ev, "position-failure") || raised(&ev, "speed-failure"),
+            "{ev:#?}"
+        );
+        assert!(!raised(&ev, "heading-failure"), "{ev:#?}");
+        assert!(fell_to(&ev, to), "{fallback}: {ev:#?}");
+        let refused = ev
+            .iter()
+            .find(|e| e["event"] == "refused")
+            .unwrap_or_else(|| panic!("{ev:#?}"));
+        assert_eq!(refused["reason"]["reason"], "sensor-invalid", "{refused}");
+    }
+}
+
+/// Heading control needs only the compass, and a lost compass ends it in
+/// standby.
+#[test]
+fn heading_control_ends_in_standby_when_its_compass_is_lost() {
+    let Some(log) = bundg() else { return };
+    let cut = common::without_compass_after_6_s(&log, "pilot-hold-log");
+    let (port, _rx) = listener();
+    let out = temp_dir("pilot-hold");
+    let table = pilot_table(5000.0).replace(
+        "actions = [{ at_s = 3.0, command = \"track\" }]",
+        "actions = [{ at_s = 3.0, command = \"heading\", set_deg = 240.0 }]",
+    );
+    let input = format!("replay:{}", cut.display());
+    let ev = fell_back(&out, "pilothold", &input, port, table);
+    assert!(raised(&ev, "heading-failure"), "{ev:#?}");
+    assert!(fell_to(&ev, "standby"), "{ev:#?}");
+    assert!(
+        ev.iter().any(|e| e["event"] == "mode-changed"
+            && e["from"]["mode"] == "heading"
+            && e["to"]["mode"] == "standby"),
+        "{ev:#?}"
+    );
+}

@@ -147,36 +147,33 @@ fn a_loop_without_a_pilot_says_so_to_the_operator() {
         .is_some_and(|v| v["commands_refused"] == 1));
 }
 
-/// The operator's script of the shipped scenario, cut to its first 600 s, in
-/// lockstep: the processes take every action at the step the offline loop
-/// does, so the two trajectories are the same to the byte.
-#[test]
-fn a_scripted_pilot_in_lockstep_equals_offline_bit_for_bit() {
-    let out = temp_dir("pilot-lock");
-    let p = prefix("pilotlock");
-    let actions = "pilot.actions = [{ at_s = 0.0, command = \"track\" }, { at_s = 200.0, command = \"heading\", set_deg = 5.0 }, { at_s = 350.0, command = \"standby\" }, { at_s = 400.0, command = \"track\" }]";
-    let run = start_run(
-        &[
-            "--scenario",
-            "scenarios/north-sea-pilot.toml",
-            "--set",
-            actions,
-            "--schedule",
-            "lockstep",
-            "--period-ms",
-            "0.5",
-            "--duration-s",
-            "600",
-        ],
-        &out,
-        &p,
+/// `scenarios/north-sea-pilot.toml` with `set`, for `duration_s`, in lockstep
+/// through the processes and offline: the output folder, once the two
+/// trajectories were found the same to the byte (the processes take every
+/// action at the step the offline loop does).
+fn lockstep_equals_offline(tag: &str, set: &[&str], duration_s: f64) -> std::path::PathBuf {
+    let out = temp_dir(tag);
+    let duration = format!("{duration_s}");
+    let mut args = vec!["--scenario", "scenarios/north-sea-pilot.toml"];
+    for s in set {
+        args.extend(["--set", s]);
+    }
+    args.extend([
+        "--schedule",
+        "lockstep",
+        "--period-ms",
+        "0.5",
+        "--duration-s",
+        &duration,
+    ]);
+    finish_ok(
+        start_run(&args, &out, &prefix(tag)),
+        Duration::from_secs(300),
     );
-    finish_ok(run, Duration::from_secs(180));
-    let scn = Scenario::load_with(
-        &root().join("scenarios/north-sea-pilot.toml"),
-        &[actions.to_string(), "duration_s = 600.0".into()],
-    )
-    .unwrap();
+    let mut overrides: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+    overrides.push(format!("duration_s = {duration_s:?}"));
+    let scn =
+        Scenario::load_with(&root().join("scenarios/north-sea-pilot.toml"), &overrides).unwrap();
     let env = Environment::new(&scn.file.environment, &scn.ship, &scn.path).unwrap();
     let rows = scenario::closed_loop::simulate(
         &scn,
@@ -194,8 +191,70 @@ fn a_scripted_pilot_in_lockstep_equals_offline_bit_for_bit() {
         a == b,
         "the scripted lockstep run differs from its offline twin"
     );
+    out
+}
+
+/// The officer's whole watch on the north-sea route through the processes,
+/// made to raise every alarm a route can: no acknowledgement (so the back-up
+/// navigator is called), a low-speed limit above the ship's speed and a tight
+/// course-difference limit; standby at the end. Every mode change of the
+/// script and the one the end of the route prescribes is in the record.
+#[test]
+fn a_whole_scripted_watch_in_lockstep_raises_every_route_alarm_and_equals_offline() {
+    let actions = "pilot.actions = [{ at_s = 0.0, command = \"track\" }, { at_s = 2500.0, command = \"heading\", set_deg = 92.0 }, { at_s = 2800.0, command = \"track\" }, { at_s = 2800.0, command = \"heading\", set_deg = 50.0 }, { at_s = 3150.0, command = \"track\" }, { at_s = 3500.0, command = \"standby\" }]";
+    let set = [
+        actions,
+        "pilot.low_speed_mps = 7.5",
+        "pilot.course_difference_deg = 10.0",
+    ];
+    let out = lockstep_equals_offline("pilot-watch-all", &set, 3600.0);
+    let ev: Vec<serde_json::Value> = std::fs::read_to_string(out.join("events.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .filter(|v| v["kind"] == "pilot")
+        .map(|v| v["pilot"].clone())
+        .collect();
+    let change = |alarm: &str, change: &str| {
+        ev.iter()
+            .any(|e| e["event"] == "alarm" && e["alarm"] == alarm && e["change"] == change)
+    };
+    for alarm in [
+        "early-course-change",
+        "course-change",
+        "off-track",
+        "course-difference",
+        "low-speed",
+        "end-of-route-approaching",
+        "end-of-route-reached",
+    ] {
+        assert!(change(alarm, "raised"), "{alarm} never raised: {ev:#?}");
+    }
+    assert!(change("early-course-change", "backup-navigator"), "{ev:#?}");
+    let modes: Vec<(String, String, bool)> = ev
+        .iter()
+        .filter(|e| e["event"] == "mode-changed")
+        .map(|e| {
+            let m = |v: &serde_json::Value| v["mode"].as_str().unwrap().to_string();
+            (m(&e["from"]), m(&e["to"]), e["by_operator"] == true)
+        })
+        .collect();
+    let want = [
+        ("standby", "track", true),
+        ("track", "heading", true),
+        ("heading", "heading", true),
+        ("heading", "track", true),
+        ("track", "heading", false),
+        ("heading", "standby", true),
+    ];
+    let got: Vec<(&str, &str, bool)> = modes
+        .iter()
+        .map(|(a, b, c)| (a.as_str(), b.as_str(), *c))
+        .collect();
+    assert_eq!(got, want);
     let s = common::summary(&out);
-    assert_eq!(s["pilot"]["mode_changes_by_operator"], 4, "{}", s["pilot"]);
+    assert_eq!(s["pilot"]["commands_refused"], 1, "{}", s["pilot"]);
+    assert_eq!(s["stop_reason"]["reason"], "finished", "{s}");
 }
 
 /// The live view's keys command the pilot: `supervisor watch` on a
