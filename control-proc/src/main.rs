@@ -9,7 +9,7 @@ use control_proc::process::{state_in_order, ControllerProcessConfig, LastSeen};
 use control_proc::Steering;
 use ipc_types::{
     exit_code, process_id, request, service, ObserverEstimate, PilotCommand, PilotEvent,
-    RudderCommand, ShipState, SupervisorRequest,
+    RouteOffer, RudderCommand, ShipState, SupervisorRequest,
 };
 use rt_shell::ipc::{termination_requested, Heartbeats, Receiver, Sender};
 use rt_shell::Schedule;
@@ -27,6 +27,7 @@ struct Links {
     command_tx: Sender<RudderCommand>,
     request_rx: Receiver<SupervisorRequest>,
     pilot_rx: Receiver<PilotCommand>,
+    route_rx: Receiver<RouteOffer>,
     event_tx: Sender<PilotEvent>,
 }
 
@@ -49,6 +50,7 @@ fn run(args: &rt_shell::ProcessArgs) -> Result<i32, StartupError> {
                 command_tx: Sender::open(n, service::RUDDER_COMMAND)?,
                 request_rx: Receiver::open(n, service::SUPERVISOR)?,
                 pilot_rx: Receiver::open(n, service::PILOT_COMMAND)?,
+                route_rx: Receiver::open(n, service::ROUTE_OFFER)?,
                 event_tx: Sender::open(n, service::PILOT_EVENT)?,
             })
         },
@@ -217,6 +219,9 @@ impl Loop<'_> {
         let mut emit = |e: PilotEvent| {
             event_tx.send(e);
         };
+        self.links
+            .route_rx
+            .drain(|o| ctl.offer(&o, state, &mut emit));
         self.links
             .pilot_rx
             .drain(|c| ctl.operator(&c, state, &mut emit));

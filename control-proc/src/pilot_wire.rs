@@ -51,6 +51,7 @@ pub fn command_of(c: &PilotCommand) -> Option<Command> {
         cmd::TRACK => Some(Command::Track),
         cmd::ACK => alarm_of(c.alarm).map(|alarm| Command::Ack { alarm }),
         cmd::ACK_ALL => Some(Command::AckAll),
+        cmd::ACCEPT_ROUTE => Some(Command::AcceptRoute { route: c.route }),
         _ => None,
     }
 }
@@ -67,6 +68,14 @@ pub fn command_sample(command: Command, id: u64, origin: u32) -> PilotCommand {
         set_heading_deg,
         alarm,
         origin,
+        route: route_of(command),
+    }
+}
+
+fn route_of(c: Command) -> u64 {
+    match c {
+        Command::AcceptRoute { route } => route,
+        _ => 0,
     }
 }
 
@@ -77,6 +86,7 @@ fn command_codes(c: Command) -> (u32, f64, u32) {
         Command::Track => (cmd::TRACK, 0.0, 0),
         Command::Ack { alarm } => (cmd::ACK, 0.0, alarm_number(alarm)),
         Command::AckAll => (cmd::ACK_ALL, 0.0, 0),
+        Command::AcceptRoute { .. } => (cmd::ACCEPT_ROUTE, 0.0, 0),
     }
 }
 
@@ -92,6 +102,7 @@ fn reason_codes(r: Refusal) -> (u32, u32, f64) {
         Refusal::NoHeading => (ev::reason::NO_HEADING, 0, 0.0),
         Refusal::BadHeading => (ev::reason::BAD_HEADING, 0, 0.0),
         Refusal::NothingToAcknowledge => (ev::reason::NOTHING_TO_ACKNOWLEDGE, 0, 0.0),
+        Refusal::NoSuchRoute => (ev::reason::NO_SUCH_ROUTE, 0, 0.0),
     }
 }
 
@@ -147,9 +158,20 @@ pub fn encode(e: &Event, sequence: u64, state_sequence: u64, from: Origin) -> Pi
                 ev::REFUSED
             };
             s.t_s = t_s;
+            s.route = route_of(command);
             s.command_id = from.id;
             s.codes = [code, alarm, from.origin, reason, reason_alarm, 0];
             s.values = [set_deg, value];
+        }
+        Event::RouteOffered {
+            t_s,
+            route,
+            waypoints,
+        } => {
+            s.kind = ev::ROUTE_OFFERED;
+            s.t_s = t_s;
+            s.route = route;
+            s.codes[0] = waypoints;
         }
         Event::Alarm { t_s, alarm, change } => {
             s.kind = ev::ALARM;
@@ -172,6 +194,7 @@ pub fn unreadable(c: &PilotCommand, reason: u32, t_s: f64, seq: (u64, u64)) -> P
         t_s,
         codes: [c.command, c.alarm, c.origin, reason, 0, 0],
         values: [c.set_heading_deg, 0.0],
+        route: c.route,
     }
 }
 
@@ -186,6 +209,7 @@ pub fn decode(s: &PilotEvent) -> Result<Event, u32> {
             command: c[0],
             set_heading_deg: s.values[0],
             alarm: c[1],
+            route: s.route,
             ..PilotCommand::default()
         };
         command_of(&sample)
@@ -212,6 +236,11 @@ pub fn decode(s: &PilotEvent) -> Result<Event, u32> {
                 reason,
             })
         }
+        ev::ROUTE_OFFERED => Ok(Event::RouteOffered {
+            t_s,
+            route: s.route,
+            waypoints: c[0],
+        }),
         ev::ALARM => {
             let alarm = alarm_of(c[0]).ok_or(0u32)?;
             let change = match c[1] {
@@ -241,6 +270,7 @@ fn refusal_of(reason: u32, alarm: u32, value: f64) -> Option<Refusal> {
         ev::reason::NO_HEADING => Refusal::NoHeading,
         ev::reason::BAD_HEADING => Refusal::BadHeading,
         ev::reason::NOTHING_TO_ACKNOWLEDGE => Refusal::NothingToAcknowledge,
+        ev::reason::NO_SUCH_ROUTE => Refusal::NoSuchRoute,
         _ => return None,
     })
 }
@@ -280,6 +310,20 @@ mod tests {
                 t_s: 4.0,
                 alarm: AlarmId::EndOfRouteReached,
                 change: AlarmChange::BackupNavigator,
+            },
+            Event::RouteOffered {
+                t_s: 5.0,
+                route: 3,
+                waypoints: 4,
+            },
+            Event::Refused {
+                t_s: 6.0,
+                command: Command::AcceptRoute { route: 2 },
+                reason: Refusal::NoSuchRoute,
+            },
+            Event::Accepted {
+                t_s: 6.0,
+                command: Command::AcceptRoute { route: 3 },
             },
         ];
         let from = Origin { id: 7, origin: 2 };

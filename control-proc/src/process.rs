@@ -51,6 +51,10 @@ pub struct ControllerProcessConfig {
     /// The pilot's mode to resume in after a restart.
     #[serde(default)]
     pub resume_pilot_mode: Option<pilot::Mode>,
+    /// The radius planned at each turn of a route offered while the loop runs
+    /// (m; 0: its corners), by the scenario's `[guidance.turns]`.
+    #[serde(default)]
+    pub live_route_turn_radius_m: f64,
 }
 
 impl ControllerProcessConfig {

@@ -202,6 +202,11 @@ pub struct RudderCommand {
     pub set_heading_rad: f64,
     /// Pilot events published so far ([`PilotEvent::sequence`] of the last).
     pub pilot_events: u64,
+    /// The route waiting for the operator's acceptance ([`RouteOffer::id`]; 0:
+    /// none).
+    pub route_offered: u64,
+    /// The route in force ([`RouteOffer::id`]; 0: the scenario's).
+    pub route: u64,
 }
 
 /// What the bridge refused as implausible: values of
@@ -420,10 +425,15 @@ pub mod service {
     pub const PILOT_COMMAND: &str = "helmsman/pilot_command";
     /// What the track-control system did: mode changes, replies, alarms.
     pub const PILOT_EVENT: &str = "helmsman/pilot_event";
+    /// Routes offered to the running loop.
+    pub const ROUTE_OFFER: &str = "helmsman/route_offer";
 }
 
 mod pilot;
-pub use pilot::{pilot_command, pilot_event, pilot_mode, PilotCommand, PilotEvent};
+pub use pilot::{
+    pilot_command, pilot_event, pilot_mode, PilotCommand, PilotEvent, RouteOffer,
+    MAX_ROUTE_WAYPOINTS,
+};
 
 /// Process exit codes shared by the shells and the supervisor.
 pub mod exit_code {

@@ -30,6 +30,8 @@ pub mod pilot_command {
     pub const ACK: u32 = 4;
     /// Acknowledge every alarm shown.
     pub const ACK_ALL: u32 = 5;
+    /// Accept the route offered as [`super::PilotCommand::route`].
+    pub const ACCEPT_ROUTE: u32 = 6;
 }
 
 /// An operator's command, from `supervisor pilot`, an `ACK` sentence, or any
@@ -56,6 +58,9 @@ pub struct PilotCommand {
     pub alarm: u32,
     /// Who sent it, for the record: a [`pilot_event::origin`] code.
     pub origin: u32,
+    /// For [`pilot_command::ACCEPT_ROUTE`]: the route's number
+    /// ([`RouteOffer::id`]).
+    pub route: u64,
 }
 
 /// What the track-control system did, one sample per event.
@@ -67,7 +72,11 @@ pub struct PilotCommand {
 /// - [`pilot_event::ACCEPTED`], [`pilot_event::REFUSED`]: `codes` = [command,
 ///   its alarm number, origin, refusal reason, the reason's alarm number],
 ///   `values` = [its set heading (deg), the reason's value];
-/// - [`pilot_event::ALARM`]: `codes` = [alarm number, change].
+/// - [`pilot_event::ALARM`]: `codes` = [alarm number, change];
+/// - [`pilot_event::ROUTE_OFFERED`]: `codes` = [its waypoints], `route` its
+///   number.
+///
+/// A reply to [`pilot_command::ACCEPT_ROUTE`] has the route's number in `route`.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 #[cfg_attr(
     feature = "zero-copy",
@@ -92,6 +101,49 @@ pub struct PilotEvent {
     pub codes: [u32; 6],
     /// Values, by kind.
     pub values: [f64; 2],
+    /// The route an event is about (0: none).
+    pub route: u64,
+}
+
+/// The most waypoints a route offered to a running loop has.
+pub const MAX_ROUTE_WAYPOINTS: usize = 32;
+
+/// A route offered to a running loop (a chart plotter's `WPL` + `RTE`, read by
+/// the bridge), in the loop's local frame. It takes effect only when the
+/// operator accepts it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "zero-copy",
+    derive(ZeroCopySend),
+    type_name("helmsman::RouteOffer::v10")
+)]
+#[repr(C)]
+pub struct RouteOffer {
+    /// Always [`crate::LAYOUT_VERSION`].
+    pub layout_version: u32,
+    /// Waypoints used in `waypoints_m` (2 to [`MAX_ROUTE_WAYPOINTS`]).
+    pub count: u32,
+    /// The sender's number for it, at least 1: what the operator accepts.
+    pub id: u64,
+    /// Monotonic clock at publication (ns).
+    pub stamp_ns: u64,
+    /// Waypoints [north, east] in the loop's frame (m).
+    pub waypoints_m: [[f64; 2]; MAX_ROUTE_WAYPOINTS],
+    /// The route's name, UTF-8, zero-padded.
+    pub name: [u8; 32],
+}
+
+impl Default for RouteOffer {
+    fn default() -> Self {
+        RouteOffer {
+            layout_version: 0,
+            count: 0,
+            id: 0,
+            stamp_ns: 0,
+            waypoints_m: [[0.0; 2]; MAX_ROUTE_WAYPOINTS],
+            name: [0; 32],
+        }
+    }
 }
 
 /// Values of [`PilotEvent::kind`] and the codes it carries.
@@ -104,6 +156,8 @@ pub mod pilot_event {
     pub const REFUSED: u32 = 3;
     /// An alarm changed.
     pub const ALARM: u32 = 4;
+    /// A route was offered and waits for the operator.
+    pub const ROUTE_OFFERED: u32 = 5;
 
     /// Who sent a command.
     pub mod origin {
@@ -145,5 +199,7 @@ pub mod pilot_event {
         pub const UNKNOWN_COMMAND: u32 = 7;
         /// The scenario has no track-control system.
         pub const NO_PILOT: u32 = 8;
+        /// No route with that number is waiting to be accepted.
+        pub const NO_SUCH_ROUTE: u32 = 9;
     }
 }

@@ -27,7 +27,7 @@ fn ship_state_layout() {
 
 #[test]
 fn rudder_command_layout() {
-    assert_eq!(size_of::<RudderCommand>(), 240);
+    assert_eq!(size_of::<RudderCommand>(), 256);
     assert_eq!(align_of::<RudderCommand>(), 8);
     assert_eq!(offset_of!(RudderCommand, state_sequence), 8);
     assert_eq!(offset_of!(RudderCommand, command_rad), 56);
@@ -39,14 +39,19 @@ fn rudder_command_layout() {
     assert_eq!(offset_of!(RudderCommand, alarms_unacknowledged), 216);
     assert_eq!(offset_of!(RudderCommand, set_heading_rad), 224);
     assert_eq!(offset_of!(RudderCommand, pilot_events), 232);
+    assert_eq!(offset_of!(RudderCommand, route), 248);
 }
 
 #[test]
 fn pilot_layouts() {
-    assert_eq!(size_of::<PilotCommand>(), 40);
+    assert_eq!(size_of::<PilotCommand>(), 48);
+    assert_eq!(offset_of!(PilotCommand, route), 40);
     assert_eq!(offset_of!(PilotCommand, set_heading_deg), 24);
     assert_eq!(offset_of!(PilotCommand, origin), 36);
-    assert_eq!(size_of::<PilotEvent>(), 80);
+    assert_eq!(size_of::<PilotEvent>(), 88);
+    assert_eq!(offset_of!(PilotEvent, route), 80);
+    assert_eq!(size_of::<RouteOffer>(), 24 + 512 + 32);
+    assert_eq!(offset_of!(RouteOffer, waypoints_m), 24);
     assert_eq!(offset_of!(PilotEvent, t_s), 32);
     assert_eq!(offset_of!(PilotEvent, codes), 40);
     assert_eq!(offset_of!(PilotEvent, values), 64);
@@ -77,6 +82,7 @@ fn type_names_are_pinned_and_versioned() {
             SupervisorRequest::type_name(),
             PilotCommand::type_name(),
             PilotEvent::type_name(),
+            RouteOffer::type_name(),
         ]
     };
     for n in names {

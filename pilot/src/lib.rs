@@ -141,6 +141,11 @@ pub enum Command {
     },
     /// Acknowledge every alarm shown unacknowledged.
     AckAll,
+    /// Accept the route offered under this number: it becomes the track.
+    AcceptRoute {
+        /// The offer's number.
+        route: u64,
+    },
 }
 
 /// Why a command was refused.
@@ -168,6 +173,8 @@ pub enum Refusal {
     BadHeading,
     /// Nothing to acknowledge.
     NothingToAcknowledge,
+    /// No route of that number waits to be accepted.
+    NoSuchRoute,
 }
 
 /// What happened, for `events.jsonl`, the live view and the `ALR` output.
@@ -200,6 +207,15 @@ pub enum Event {
         command: Command,
         /// Why.
         reason: Refusal,
+    },
+    /// A route was offered; it waits for the operator.
+    RouteOffered {
+        /// Time (s).
+        t_s: f64,
+        /// Its number.
+        route: u64,
+        /// Its waypoints.
+        waypoints: u32,
     },
     /// An alarm changed.
     Alarm {
@@ -244,6 +260,8 @@ pub struct Pilot {
     mode: Mode,
     alarms: [AlarmState; ALL.len()],
     last_heading_rad: Option<f64>,
+    /// The route waiting for the operator, by number.
+    offered: Option<u64>,
 }
 
 mod machine;

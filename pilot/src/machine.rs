@@ -12,6 +12,7 @@ impl Pilot {
             mode: Mode::Standby,
             alarms: [AlarmState::default(); ALL.len()],
             last_heading_rad: None,
+            offered: None,
         }
     }
 
@@ -19,6 +20,22 @@ impl Pilot {
     /// since the mode was announced when it was entered.
     pub fn resume(&mut self, mode: Mode) {
         self.mode = mode;
+    }
+
+    /// A route offered under number `route`: it waits for the operator's
+    /// acceptance, in place of any other waiting.
+    pub fn offer(&mut self, route: u64, waypoints: u32, t_s: f64, emit: &mut dyn FnMut(Event)) {
+        self.offered = Some(route);
+        emit(Event::RouteOffered {
+            t_s,
+            route,
+            waypoints,
+        });
+    }
+
+    /// The route waiting for the operator, if one is.
+    pub fn offered(&self) -> Option<u64> {
+        self.offered
     }
 
     /// Who steers now.
@@ -114,6 +131,11 @@ impl Pilot {
                     None
                 })
                 .ok_or(Refusal::NothingToAcknowledge),
+            Command::AcceptRoute { route } if self.offered == Some(route) => {
+                self.offered = None;
+                Ok(None)
+            }
+            Command::AcceptRoute { .. } => Err(Refusal::NoSuchRoute),
             Command::AckAll => {
                 let mut any = false;
                 for (k, alarm) in ALL.iter().enumerate() {

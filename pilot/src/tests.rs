@@ -347,3 +347,36 @@ actions = [
 fn toml_like<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, String> {
     toml::from_str(text).map_err(|e| e.to_string())
 }
+
+#[test]
+fn only_the_route_waiting_can_be_accepted_and_only_once() {
+    let mut p = engaged();
+    let accept = |route| Command::AcceptRoute { route };
+    assert_eq!(
+        refusal(&mut p, accept(1), &on_track(1.0)),
+        Some(Refusal::NoSuchRoute)
+    );
+    let ev = events(&mut p, |p, e| p.offer(4, 6, 2.0, e));
+    assert!(matches!(
+        ev[..],
+        [Event::RouteOffered {
+            route: 4,
+            waypoints: 6,
+            ..
+        }]
+    ));
+    // A newer offer replaces it.
+    events(&mut p, |p, e| p.offer(5, 3, 3.0, e));
+    assert_eq!(p.offered(), Some(5));
+    assert_eq!(
+        refusal(&mut p, accept(4), &on_track(4.0)),
+        Some(Refusal::NoSuchRoute)
+    );
+    let ev = events(&mut p, |p, e| p.command(accept(5), &on_track(5.0), e));
+    assert!(matches!(ev[..], [Event::Accepted { .. }]), "{ev:?}");
+    assert_eq!((p.offered(), p.mode()), (None, Mode::Track));
+    assert_eq!(
+        refusal(&mut p, accept(5), &on_track(6.0)),
+        Some(Refusal::NoSuchRoute)
+    );
+}

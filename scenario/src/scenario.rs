@@ -40,6 +40,9 @@ pub struct Scenario {
     /// The radius of the turn planned at each waypoint (m; 0: a corner), before
     /// fitting it between the legs (`[guidance.turns]`).
     pub turn_radii_m: Vec<f64>,
+    /// The radius of every turn of a route offered while the loop runs (m; 0:
+    /// corners), by the same plan.
+    pub live_route_turn_radius_m: f64,
 }
 
 /// The documented defaults of the tables added to the format after the first
@@ -154,7 +157,7 @@ impl Scenario {
             helm: c.helm,
             rudder_filter: c.rudder_filter,
         };
-        let (turn_radii_m, turn_notices) =
+        let (turn_radii_m, turn_notices, live_route_turn_radius_m) =
             crate::turns::plan(path, &file, &route, &ship, &design_model)?;
         notices.extend(turn_notices);
         Ok(Scenario {
@@ -168,6 +171,7 @@ impl Scenario {
             notices,
             route,
             turn_radii_m,
+            live_route_turn_radius_m,
         })
     }
 
@@ -251,6 +255,7 @@ impl Scenario {
             resume: None,
             pilot: self.file.pilot.clone(),
             resume_pilot_mode: None,
+            live_route_turn_radius_m: self.live_route_turn_radius_m,
         }
     }
 

@@ -120,15 +120,16 @@ impl TurnPlan {
     }
 }
 
-/// The radius planned at each waypoint, and a notice for each turn whose legs
-/// are too short for it.
+/// The radius planned at each waypoint, a notice for each turn whose legs are
+/// too short for it, and the radius of a turn of a route offered while the
+/// loop runs (which gives none of its own).
 pub(crate) fn plan(
     path: &Path,
     file: &ScenarioFile,
     route: &Option<LoadedRoute>,
     ship: &Ship,
     model: &helm_math::NomotoModel,
-) -> Result<(Vec<f64>, Vec<String>), ConfigError> {
+) -> Result<(Vec<f64>, Vec<String>, f64), ConfigError> {
     let t = &file.guidance.turns;
     let v = Validator { path };
     v.range("guidance.turns.radius_m", t.radius_m, 0.0, 1e5)?;
@@ -152,7 +153,7 @@ pub(crate) fn plan(
     };
     let wps = &file.guidance.waypoints_m;
     if t.plan == TurnShape::Polyline {
-        return Ok((vec![0.0; wps.len()], Vec::new()));
+        return Ok((vec![0.0; wps.len()], Vec::new(), 0.0));
     }
     v.require(
         speed > 0.0,
@@ -187,5 +188,6 @@ pub(crate) fn plan(
             })
             .collect()
     });
-    Ok((radii, notices))
+    let live = t.radii_m(&[], 3, &inputs)[1];
+    Ok((radii, notices, live))
 }

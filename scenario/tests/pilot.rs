@@ -184,3 +184,108 @@ fn a_bad_pilot_table_is_refused_naming_the_key() {
         vec!["pilot.actions = [{ at_s = 1.0, command = \"steer-left\" }]".into()];
     assert!(Scenario::load_with(&shipped("north-sea-pilot.toml"), &set).is_err());
 }
+
+/// A route offered while the loop runs (as the bridge offers a plotter's):
+/// nothing changes until the operator accepts it; in track control a route
+/// the ship is far from is refused and the old one stays; one it is near
+/// becomes the track at once.
+#[test]
+fn an_offered_route_is_the_track_only_once_accepted_and_only_where_it_could_be_engaged() {
+    use ipc_types::{PilotEvent, RouteOffer, LAYOUT_VERSION};
+    let s = load(&["pilot.actions = [{ at_s = 0.0, command = \"track\" }]"]);
+    let env = Environment::new(&s.file.environment, &s.ship, &s.path).unwrap();
+    let mut lp = ClosedLoop::new(&s, ControllerKind::Helm, env).unwrap();
+    for _ in 0..100 {
+        lp.step();
+    }
+    let offer = |id: u64, east_m: f64, count: u32| {
+        let mut o = RouteOffer {
+            layout_version: LAYOUT_VERSION,
+            count,
+            id,
+            ..RouteOffer::default()
+        };
+        o.waypoints_m[0] = [0.0, east_m];
+        o.waypoints_m[1] = [8000.0, east_m];
+        o.waypoints_m[2] = [9000.0, east_m + 3000.0];
+        o
+    };
+    let mut got: Vec<PilotEvent> = Vec::new();
+    let accept =
+        |route: u64| pilot_wire::command_sample(pilot::Command::AcceptRoute { route }, 9, 2);
+    let truth = lp.truth();
+    let c = &mut lp.controller;
+    // Not a route: nothing happens.
+    c.offer(&offer(1, 1000.0, 1), &truth, &mut |e| got.push(e));
+    assert!(got.is_empty());
+    // 900 m from the ship: offered, waiting, refused in track control.
+    c.offer(&offer(2, 1000.0, 3), &truth, &mut |e| got.push(e));
+    c.operator(&accept(7), &truth, &mut |e| got.push(e));
+    c.operator(&accept(2), &truth, &mut |e| got.push(e));
+    let ev: Vec<Event> = got.iter().map(|e| pilot_wire::decode(e).unwrap()).collect();
+    assert!(
+        matches!(
+            ev[0],
+            Event::RouteOffered {
+                route: 2,
+                waypoints: 3,
+                ..
+            }
+        ),
+        "{ev:?}"
+    );
+    assert!(
+        matches!(
+            ev[1],
+            Event::Refused {
+                reason: pilot::Refusal::NoSuchRoute,
+                ..
+            }
+        ),
+        "{ev:?}"
+    );
+    assert!(
+        matches!(
+            ev[2],
+            Event::Refused {
+                reason: pilot::Refusal::OffTrack { .. },
+                ..
+            }
+        ),
+        "{ev:?}"
+    );
+    let before = lp.step();
+    assert!(
+        (before.e_y_m.abs()) < 150.0,
+        "still the scenario's track: {}",
+        before.e_y_m
+    );
+    // 100 m to port of the ship: accepted, the track from the next step.
+    let truth = lp.truth();
+    got.clear();
+    lp.controller
+        .offer(&offer(3, truth.y_m - 100.0, 3), &truth, &mut |e| {
+            got.push(e)
+        });
+    lp.controller
+        .operator(&accept(3), &truth, &mut |e| got.push(e));
+    let ev: Vec<Event> = got.iter().map(|e| pilot_wire::decode(e).unwrap()).collect();
+    assert!(
+        matches!(
+            ev[1],
+            Event::Accepted {
+                command: pilot::Command::AcceptRoute { route: 3 },
+                ..
+            }
+        ),
+        "{ev:?}"
+    );
+    let row = lp.step();
+    assert!(
+        (row.e_y_m - 100.0).abs() < 5.0,
+        "the new track, 100 m to port: {}",
+        row.e_y_m
+    );
+    let c = lp.controller.answer(&lp.truth(), 0.0, &mut |_| {});
+    assert_eq!((c.route, c.route_offered), (3, 0));
+}

@@ -104,30 +104,13 @@ fn a_lost_compass_drops_track_control_to_its_safe_mode_and_the_run_is_not_a_succ
     assert!(events.contains("as the rules prescribe"), "{events}");
 }
 
-#[test]
-fn an_ack_sentence_on_the_bridge_acknowledges_the_alarm_it_names() {
-    let Some(log) = bundg() else { return };
-    let input_port = UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port();
-    let (port, rx) = listener();
-    let out = temp_dir("pilot-ack");
-    // Off track beyond 1 m: raised as soon as track control is engaged.
-    let child = run(
-        &out,
-        "pilotack",
-        &format!("udp:{input_port}"),
-        port,
-        &[pilot_table(1.0)],
-        "25",
-    );
-    // The log sent as a sensor would, a second of it each second.
+/// `log` sent to `port` as a sensor would send it, a second of it each second,
+/// until the flag is set.
+fn feed(log: &Path, port: u16) -> (Arc<AtomicBool>, std::thread::JoinHandle<()>) {
     let done = Arc::new(AtomicBool::new(false));
     let feeding = done.clone();
-    let text = std::fs::read_to_string(&log).unwrap();
-    let to = format!("127.0.0.1:{input_port}");
+    let text = std::fs::read_to_string(log).unwrap();
+    let to = format!("127.0.0.1:{port}");
     let feeder = std::thread::spawn(move || {
         let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
         let mut last_time = String::new();
@@ -144,6 +127,39 @@ fn an_ack_sentence_on_the_bridge_acknowledges_the_alarm_it_names() {
             let _ = sock.send_to(format!("{l}\r\n").as_bytes(), &to);
         }
     });
+    (done, feeder)
+}
+
+/// `body` as an NMEA 0183 sentence with its checksum, ending in CR LF.
+fn sentence(body: &str) -> String {
+    let sum = body.bytes().fold(0u8, |a, b| a ^ b);
+    format!("${body}*{sum:02X}\r\n")
+}
+
+fn free_udp_port() -> u16 {
+    UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+#[test]
+fn an_ack_sentence_on_the_bridge_acknowledges_the_alarm_it_names() {
+    let Some(log) = bundg() else { return };
+    let input_port = free_udp_port();
+    let (port, rx) = listener();
+    let out = temp_dir("pilot-ack");
+    // Off track beyond 1 m: raised as soon as track control is engaged.
+    let child = run(
+        &out,
+        "pilotack",
+        &format!("udp:{input_port}"),
+        port,
+        &[pilot_table(1.0)],
+        "25",
+    );
+    let (done, feeder) = feed(&log, input_port);
     let mut seen = Vec::new();
     let wait_for = |seen: &mut Vec<String>, want: (&str, bool, bool)| {
         let t = Instant::now();
@@ -162,12 +178,10 @@ fn an_ack_sentence_on_the_bridge_acknowledges_the_alarm_it_names() {
         "no off-track ALR: {:?}",
         alarms(&seen)
     );
-    let ack = "$ECACK,103*";
-    let sum = ack[1..ack.len() - 1].bytes().fold(0u8, |a, b| a ^ b);
     UdpSocket::bind("127.0.0.1:0")
         .unwrap()
         .send_to(
-            format!("{ack}{sum:02X}\r\n").as_bytes(),
+            sentence("ECACK,103").as_bytes(),
             format!("127.0.0.1:{input_port}"),
         )
         .unwrap();
@@ -297,5 +311,76 @@ fn heading_control_ends_in_standby_when_its_compass_is_lost() {
             && e["from"]["mode"] == "heading"
             && e["to"]["mode"] == "standby"),
         "{ev:#?}"
+    );
+}
+
+/// A chart plotter sends a route as WPL and RTE sentences to the bridge while
+/// the loop runs in track control: it is offered, not steered, until the
+/// operator accepts it with `supervisor pilot accept-route`; then it is the
+/// track, and the summary counts both.
+#[test]
+fn a_route_from_a_plotter_is_steered_only_once_the_operator_accepts_it() {
+    let Some(log) = bundg() else { return };
+    let input_port = free_udp_port();
+    let (port, _rx) = listener();
+    let out = temp_dir("pilot-route");
+    // `run` names the run's prefix after its tag.
+    let p = prefix("pilotroute");
+    let input = format!("udp:{input_port}");
+    let child = run(
+        &out,
+        "pilotroute",
+        &input,
+        port,
+        &[pilot_table(5000.0)],
+        "30",
+    );
+    let (done, feeder) = feed(&log, input_port);
+    let t = Instant::now();
+    while !common::text(&common::pilot(&p, &["status"])).contains("mode: track control") {
+        assert!(t.elapsed() < Duration::from_secs(20), "never engaged");
+        std::thread::sleep(Duration::from_millis(300));
+    }
+    // From near the log's first fix, 1 NM towards 230 deg, as OpenCPN sends it.
+    let route = [
+        sentence("ECWPL,5251.0094,N,00518.8172,E,HERE"),
+        sentence("ECWPL,5250.3400,N,00517.6400,E,THERE"),
+        sentence("ECRTE,1,1,c,NEW,HERE,THERE"),
+    ];
+    let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
+    for l in &route {
+        sock.send_to(l.as_bytes(), format!("127.0.0.1:{input_port}"))
+            .unwrap();
+    }
+    let t = Instant::now();
+    while !common::text(&common::pilot(&p, &["status"])).contains("route offered: 1") {
+        assert!(t.elapsed() < Duration::from_secs(20), "never offered");
+        std::thread::sleep(Duration::from_millis(300));
+    }
+    let status = common::text(&common::pilot(&p, &["status"]));
+    assert!(status.contains("route: the scenario's"), "{status}");
+    let o = common::pilot(&p, &["accept-route"]);
+    assert!(o.status.success(), "{}", common::text(&o));
+    let status = common::text(&common::pilot(&p, &["status"]));
+    assert!(status.contains("route: 1,"), "{status}");
+    let o = common::pilot(&p, &["accept-route"]);
+    assert!(
+        !o.status.success() && common::text(&o).contains("no route is waiting"),
+        "{}",
+        common::text(&o)
+    );
+    let w = watchdog(child, Duration::from_secs(90));
+    done.store(true, Ordering::Relaxed);
+    let _ = feeder.join();
+    let s = common::summary(&out);
+    let ps = &s["pilot"];
+    assert_eq!(
+        (
+            ps["routes_offered"].as_u64(),
+            ps["routes_accepted"].as_u64()
+        ),
+        (Some(1), Some(1)),
+        "{ps}\n{}",
+        String::from_utf8_lossy(&w.stderr)
     );
 }

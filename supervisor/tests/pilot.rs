@@ -7,32 +7,12 @@
 mod common;
 
 use std::path::Path;
-use std::process::Output;
 use std::time::{Duration, Instant};
 
-use common::{finish_ok, prefix, root, start_run, supervisor, temp_dir, watchdog};
+use common::{finish_ok, pilot, prefix, root, start_run, supervisor, temp_dir, text, watchdog};
 use control_proc::ControllerKind;
 use plant_proc::Environment;
 use scenario::Scenario;
-
-fn pilot(p: &str, args: &[&str]) -> Output {
-    let child = supervisor()
-        .args(["pilot", "--prefix", p, "--wait-s", "20"])
-        .args(args)
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    watchdog(child, Duration::from_secs(40))
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
 
 fn wait_for_loop(out: &Path) {
     let t = Instant::now();

@@ -94,6 +94,22 @@ impl Controller {
         (from..p.segments()).fold(from, |best, k| if off(k) < off(best) { k } else { best })
     }
 
+    /// The same controller on another track (a route the operator accepted),
+    /// from its start: the learnt adaptive gain kept, everything the old track
+    /// meant (leg, integral, previous sample) left behind.
+    pub fn with_path(&self, path: helm_math::Path) -> Controller {
+        let mut c = Controller::new(
+            self.kind,
+            self.config,
+            path,
+            self.switching,
+            self.rudder_limit_rad,
+            self.ship,
+        );
+        c.state.h_hat = self.state.h_hat;
+        c
+    }
+
     /// Takes the track up again at (x, y) after steering in another mode: the
     /// nearest leg, the integral emptied (it stood for a drift across the track
     /// it was steering, not this one), no previous sample to difference against.

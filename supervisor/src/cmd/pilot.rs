@@ -46,6 +46,12 @@ enum What {
         /// The alarm's number; none: all.
         number: Option<u16>,
     },
+    /// Accept the route a chart plotter offered (in track control only where
+    /// it could be engaged): it becomes the track.
+    AcceptRoute {
+        /// The route's number (`status` shows it); none: the one waiting.
+        number: Option<u64>,
+    },
 }
 
 impl Args {
@@ -54,6 +60,11 @@ impl Args {
         let n = node(&prefix, "pilot-client").context("joining the run")?;
         let command = match self.what {
             What::Status => return status(&n, self.wait_s),
+            What::AcceptRoute { number: Some(route) } => Command::AcceptRoute { route },
+            What::AcceptRoute { number: None } => match last_command(&n, self.wait_s)?.route_offered {
+                0 => bail!("no route is waiting to be accepted (a chart plotter sends one to the bridge's input as WPL and RTE sentences)"),
+                route => Command::AcceptRoute { route },
+            },
             What::Standby => Command::Standby,
             What::Heading { deg } => Command::Heading { set_deg: deg },
             What::Track => Command::Track,
@@ -120,6 +131,16 @@ fn status(n: &IpcNode, wait_s: f64) -> anyhow::Result<()> {
     println!("mode: {mode}");
     for a in alarm_lines(&last) {
         println!("alarm {a}");
+    }
+    match last.route {
+        0 => println!("route: the scenario's"),
+        k => println!("route: {k}, offered while the loop ran"),
+    }
+    if last.route_offered != 0 {
+        println!(
+            "route offered: {} (supervisor pilot accept-route)",
+            last.route_offered
+        );
     }
     println!("events so far: {}", last.pilot_events);
     Ok(())

@@ -9,8 +9,8 @@ use std::process::{Child, Command, Stdio};
 use anyhow::{bail, Context};
 use control_proc::ControllerKind;
 use ipc_types::{
-    service, Heartbeat, ObserverEstimate, PilotCommand, PilotEvent, RudderCommand, ShipState,
-    SupervisorRequest,
+    service, Heartbeat, ObserverEstimate, PilotCommand, PilotEvent, RouteOffer, RudderCommand,
+    ShipState, SupervisorRequest,
 };
 use plant_proc::process::{BridgeProcessConfig, PlantProcessConfig, PlantSlot};
 use rt_shell::ipc::{create_topic, IpcNode, TopicLimits, TopicOwner};
@@ -173,6 +173,7 @@ pub fn create_services(node: &IpcNode) -> anyhow::Result<Vec<TopicOwner>> {
         // not take an old command again, so nothing is kept for it.
         create_topic::<PilotCommand>(node, service::PILOT_COMMAND, pilot_commands)?,
         create_topic::<PilotEvent>(node, service::PILOT_EVENT, pilot_events)?,
+        create_topic::<RouteOffer>(node, service::ROUTE_OFFER, pilot_commands)?,
     ])
 }
 

@@ -35,6 +35,10 @@ pub struct PilotSummary {
     pub unacknowledged_at_end: Vec<String>,
     /// Events the supervisor never received: gaps in their numbering.
     pub events_lost: u64,
+    /// Routes offered while the loop ran.
+    pub routes_offered: u64,
+    /// Routes the operator accepted.
+    pub routes_accepted: u64,
 }
 
 /// The supervisor's tally of pilot events.
@@ -120,7 +124,13 @@ impl PilotLog {
                 }
                 s.final_mode = Some(to);
             }
-            Event::Accepted { .. } => s.commands_accepted += 1,
+            Event::RouteOffered { .. } => s.routes_offered += 1,
+            Event::Accepted { command, .. } => {
+                s.commands_accepted += 1;
+                if matches!(command, pilot::Command::AcceptRoute { .. }) {
+                    s.routes_accepted += 1;
+                }
+            }
             Event::Refused { .. } => s.commands_refused += 1,
             Event::Alarm { alarm, change, .. } => {
                 let sensor = SENSORS.contains(&alarm);
@@ -203,6 +213,11 @@ pub fn describe(e: &Event) -> String {
             } else {
                 "as the rules prescribe"
             }
+        ),
+        Event::RouteOffered {
+            route, waypoints, ..
+        } => format!(
+            "route {route} offered ({waypoints} waypoints): it waits for the operator's acceptance"
         ),
         Event::Accepted { command, .. } => format!("command {command:?} accepted"),
         Event::Refused {

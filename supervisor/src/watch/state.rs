@@ -180,17 +180,22 @@ impl Live {
         let c = self.command?;
         let mode = super::pilot::mode_words(&c)?;
         let alarms = super::pilot::alarm_lines(&c);
+        let offered = match c.route_offered {
+            0 => String::new(),
+            k => format!("; route {k} offered (r accepts)"),
+        };
         Some(if alarms.is_empty() {
-            format!("pilot: {mode}, no alarm")
+            format!("pilot: {mode}, no alarm{offered}")
         } else {
-            format!("pilot: {mode}; alarms: {}", alarms.join("; "))
+            format!("pilot: {mode}; alarms: {}{offered}", alarms.join("; "))
         })
     }
 
     /// What the key `key` of the view asks the pilot: `t` track control, `s`
     /// standby, `h` heading control on the present heading, `[` and `]` the
     /// set heading 5 deg to port and to starboard (from the present heading
-    /// outside heading control), `a` acknowledge every alarm.
+    /// outside heading control), `a` acknowledge every alarm, `r` accept the
+    /// route offered.
     pub fn key_command(&self, key: char) -> Option<pilot::Command> {
         let c = self.command?;
         let present = self.state.map(|s| s.heading_rad)?;
@@ -206,6 +211,9 @@ impl Live {
             't' => Some(pilot::Command::Track),
             's' => Some(pilot::Command::Standby),
             'a' => Some(pilot::Command::AckAll),
+            'r' if c.route_offered != 0 => Some(pilot::Command::AcceptRoute {
+                route: c.route_offered,
+            }),
             'h' => Some(deg(present, 0.0)),
             '[' => Some(deg(set, -5.0)),
             ']' => Some(deg(set, 5.0)),

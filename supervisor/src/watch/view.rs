@@ -78,10 +78,11 @@ pub fn draw(f: &mut Frame, live: &Live, prefix: &str) {
     );
     let keys = match (&live.pilot_answer, live.pilot_line().is_some()) {
         (Some(a), _) => {
-            format!(" q quit  t track  s standby  h hold heading  [ ] -/+5 deg  a ack all   {a}")
+            format!(" q quit  t track  s standby  h hold heading  [ ] -/+5 deg  a ack all  r accept route   {a}")
         }
         (None, true) => {
-            " q quit  t track  s standby  h hold heading  [ ] -/+5 deg  a ack all".to_string()
+            " q quit  t track  s standby  h hold heading  [ ] -/+5 deg  a ack all  r accept route"
+                .to_string()
         }
         (None, false) => {
             " q quit   (the loop does not wait for this view: it reads what was published)"

@@ -252,3 +252,24 @@ pub(crate) fn without_compass_after_6_s(log: &Path, tag: &str) -> PathBuf {
     std::fs::write(&p, cut.join("\n") + "\n").unwrap();
     p
 }
+
+/// `supervisor pilot ARGS` for the run under `p`, under a watchdog.
+pub(crate) fn pilot(p: &str, args: &[&str]) -> Output {
+    let child = supervisor()
+        .args(["pilot", "--prefix", p, "--wait-s", "20"])
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    watchdog(child, Duration::from_secs(40))
+}
+
+/// Everything a command said, stdout then stderr.
+pub(crate) fn text(o: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}

@@ -22,6 +22,25 @@ const RECONNECT: Duration = Duration::from_secs(1);
 /// A fix and its bridge time (s since the epoch).
 pub(super) type Stamped = (f64, Fix);
 
+/// A route a plotter sent (`WPL` + `RTE`), for the loop to put in its frame.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct PlottedRoute {
+    /// Waypoints used.
+    pub count: usize,
+    /// [latitude, longitude] of each (deg).
+    pub lat_lon_deg: [[f64; 2]; ipc_types::MAX_ROUTE_WAYPOINTS],
+    /// Its name, UTF-8, cut to 32 bytes.
+    pub name: [u8; 32],
+}
+
+/// What the input hands the loop besides fixes: `ACK` numbers and routes.
+pub(super) struct Asides {
+    /// The alarm numbers of the `ACK` sentences that came in.
+    pub acks: rtrb::Producer<u16>,
+    /// The routes that came in whole.
+    pub routes: rtrb::Producer<PlottedRoute>,
+}
+
 /// Line counts, shared with whoever reports them. Only the input thread writes,
 /// and the loop reads them once it has ended (the monitor once a second), so the
 /// lock is never on the loop's path.
@@ -73,7 +92,7 @@ pub(super) fn start(
     cfg: &BridgeConfig,
     epoch_ns: u64,
     tx: rtrb::Producer<Stamped>,
-    acks: rtrb::Producer<u16>,
+    asides: Asides,
 ) -> std::io::Result<InputThread> {
     let input = cfg.input.clone();
     let stop = Arc::new(AtomicBool::new(false));
@@ -83,7 +102,8 @@ pub(super) fn start(
         decoder: Decoder::new(cfg.format, cfg.rudder_sign),
         epoch_ns,
         tx,
-        acks,
+        asides,
+        routes: sensor_bridge::route::RouteAssembler::default(),
         stop: stop.clone(),
         counts: counts.clone(),
     };
@@ -102,8 +122,9 @@ struct Reader {
     decoder: Decoder,
     epoch_ns: u64,
     tx: rtrb::Producer<Stamped>,
-    /// The alarm numbers of the `ACK` sentences that came in.
-    acks: rtrb::Producer<u16>,
+    asides: Asides,
+    /// A route being put together from its sentences.
+    routes: sensor_bridge::route::RouteAssembler,
     stop: Arc<AtomicBool>,
     counts: Arc<SharedCounts>,
 }
@@ -125,11 +146,14 @@ impl Reader {
 
     fn line(&mut self, bytes: &[u8]) {
         // An alarm panel or a plotter acknowledging one of the pilot's alarms.
-        if let Some(n) = std::str::from_utf8(bytes)
-            .ok()
-            .and_then(sensor_bridge::alert::parse_ack)
-        {
-            let _ = self.acks.push(n);
+        let text = std::str::from_utf8(bytes).ok();
+        if let Some(n) = text.and_then(sensor_bridge::alert::parse_ack) {
+            let _ = self.asides.acks.push(n);
+            return;
+        }
+        // A plotter sending a route: WPL and RTE sentences.
+        if let Some(t) = text.filter(|t| t.get(3..7).is_some_and(|k| k == "WPL," || k == "RTE,")) {
+            self.route_line(t);
             return;
         }
         let outcome = std::str::from_utf8(bytes)
@@ -140,6 +164,42 @@ impl Reader {
             let t = self.now_s();
             self.push(t, fix);
         }
+    }
+
+    fn route_line(&mut self, line: &str) {
+        let route = match self.routes.feed(line) {
+            Ok(Some(r)) => r,
+            Ok(None) => return,
+            Err(e) => {
+                eprintln!("plant-proc bridge: a route sentence refused: {e}");
+                return;
+            }
+        };
+        let n = route.points.len();
+        if n > ipc_types::MAX_ROUTE_WAYPOINTS {
+            eprintln!(
+                "plant-proc bridge: route {:?} has {n} waypoints, more than the {} a loop takes: not offered",
+                route.name,
+                ipc_types::MAX_ROUTE_WAYPOINTS
+            );
+            return;
+        }
+        let mut p = PlottedRoute {
+            count: n,
+            lat_lon_deg: [[0.0; 2]; ipc_types::MAX_ROUTE_WAYPOINTS],
+            name: [0; 32],
+        };
+        for (slot, w) in p.lat_lon_deg.iter_mut().zip(&route.points) {
+            *slot = [w.lat_deg, w.lon_deg];
+        }
+        let name = route.name.as_bytes();
+        let cut = name.len().min(32);
+        p.name[..cut].copy_from_slice(&name[..cut]);
+        eprintln!(
+            "plant-proc bridge: route {:?} of {n} waypoints received from the input",
+            route.name
+        );
+        let _ = self.asides.routes.push(p);
     }
 
     fn run(mut self, input: Input) {

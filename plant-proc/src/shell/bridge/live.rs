@@ -7,7 +7,9 @@
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
-use ipc_types::{exit_code, pilot_command, pilot_event, service, PilotCommand, LAYOUT_VERSION};
+use ipc_types::{
+    exit_code, pilot_command, pilot_event, service, PilotCommand, RouteOffer, LAYOUT_VERSION,
+};
 use plant_proc::process::BridgeProcessConfig;
 use rt_shell::ipc::{termination_requested, Heartbeats, IpcNode, Sender};
 use rt_shell::{monotonic_ns, sleep_until_ns, CommonArgs, Schedule, StartupError, TimingArgs};
@@ -25,6 +27,8 @@ const INPUT_RING: usize = 4096;
 const ORDER_RING: usize = 256;
 /// `ACK` sentences buffered for the loop: far more than an operator sends.
 const ACK_RING: usize = 64;
+/// Routes buffered for the loop: a plotter sends one when asked.
+const ROUTE_RING: usize = 4;
 
 /// Runs the bridge as the plant of a loop.
 pub(crate) fn run(common: &CommonArgs, timing: &TimingArgs) -> Result<i32, StartupError> {
@@ -52,7 +56,12 @@ pub(crate) fn run(common: &CommonArgs, timing: &TimingArgs) -> Result<i32, Start
     let (fix_tx, mut fix_rx) = rtrb::RingBuffer::new(INPUT_RING);
     let (order_tx, order_rx) = rtrb::RingBuffer::new(ORDER_RING);
     let (ack_tx, ack_rx) = rtrb::RingBuffer::new(ACK_RING);
-    let started = input::start(&cfg.bridge, timing.epoch_ns, fix_tx, ack_tx)
+    let (route_tx, route_rx) = rtrb::RingBuffer::new(ROUTE_RING);
+    let asides = input::Asides {
+        acks: ack_tx,
+        routes: route_tx,
+    };
+    let started = input::start(&cfg.bridge, timing.epoch_ns, fix_tx, asides)
         .and_then(|i| Ok((i, output::start(&cfg.bridge, order_rx)?)));
     let (inp, out) = match started {
         Ok(t) => t,
@@ -66,6 +75,9 @@ pub(crate) fn run(common: &CommonArgs, timing: &TimingArgs) -> Result<i32, Start
     let pilot_tx = Sender::<PilotCommand>::open(&node, service::PILOT_COMMAND)
         .map_err(|e| eprintln!("plant-proc bridge: ACK sentences go nowhere: {e}"))
         .ok();
+    let offer_tx = Sender::<RouteOffer>::open(&node, service::ROUTE_OFFER)
+        .map_err(|e| eprintln!("plant-proc bridge: routes from the input go nowhere: {e}"))
+        .ok();
     let mut ctx = Loop {
         cfg: &cfg,
         links: &links,
@@ -75,9 +87,16 @@ pub(crate) fn run(common: &CommonArgs, timing: &TimingArgs) -> Result<i32, Start
         order_tx,
         orders: out.as_ref().map(|o| (o.sent.clone(), o.failed.clone())),
         acks: (ack_rx, pilot_tx, 0),
+        routes: (route_rx, offer_tx, 0, 0),
         shown: PilotShown::default(),
     };
     let code = ctx.run(&mut fusion, &mut fix_rx);
+    let (_, _, offered, unplaced) = ctx.routes;
+    if offered + unplaced > 0 {
+        eprintln!(
+            "plant-proc bridge: {offered} routes offered to the pilot, {unplaced} dropped before the bridge had an origin to place them"
+        );
+    }
     if cfg.bridge.filter.enabled {
         let (refused, restarts) = fusion.filter_counts();
         eprintln!(
@@ -108,6 +127,13 @@ pub(crate) fn run(common: &CommonArgs, timing: &TimingArgs) -> Result<i32, Start
     Ok(code)
 }
 
+type RouteLinks = (
+    rtrb::Consumer<input::PlottedRoute>,
+    Option<Sender<RouteOffer>>,
+    u64,
+    u64,
+);
+
 struct Loop<'a> {
     cfg: &'a BridgeProcessConfig,
     links: &'a Links,
@@ -120,6 +146,9 @@ struct Loop<'a> {
     orders: Option<(Arc<AtomicU64>, Arc<AtomicU64>)>,
     /// `ACK`s from the input, the pilot's command topic, and ACKs sent so far.
     acks: (rtrb::Consumer<u16>, Option<Sender<PilotCommand>>, u64),
+    /// Routes from the input, the route topic, routes offered, routes dropped
+    /// for want of a frame to place them in.
+    routes: RouteLinks,
     /// The pilot's alarms as last sent out.
     shown: PilotShown,
 }
@@ -176,6 +205,7 @@ impl Loop<'_> {
             }
             self.alerts(book.pilot);
             self.forward_acks();
+            self.offer_routes(fusion);
             // The command holds from tick k + 1 on, in bridge time.
             fusion.rudder_command((tick - timing.epoch_ns) as f64 * 1e-9, book.rudder_rad());
         }
@@ -205,6 +235,31 @@ impl Loop<'_> {
         self.shown = now;
     }
 
+    /// The routes that came in, in the bridge's frame, offered to the pilot.
+    fn offer_routes(&mut self, fusion: &Fusion) {
+        let (rx, tx, offered, unplaced) = &mut self.routes;
+        while let Ok(r) = rx.pop() {
+            let (Some(tx), Some(frame)) = (tx.as_ref(), fusion.frame()) else {
+                *unplaced += 1;
+                continue;
+            };
+            *offered += 1;
+            let mut o = RouteOffer {
+                layout_version: LAYOUT_VERSION,
+                count: r.count as u32,
+                id: *offered,
+                stamp_ns: monotonic_ns(),
+                name: r.name,
+                ..RouteOffer::default()
+            };
+            for (m, [lat, lon]) in o.waypoints_m.iter_mut().zip(r.lat_lon_deg).take(r.count) {
+                let (n, e) = frame.to_north_east(lat, lon);
+                *m = [n, e];
+            }
+            tx.send(o);
+        }
+    }
+
     /// The `ACK`s that came in, as the operator's acknowledgements.
     fn forward_acks(&mut self) {
         let (rx, tx, sent) = &mut self.acks;
@@ -219,6 +274,7 @@ impl Loop<'_> {
                 set_heading_deg: 0.0,
                 alarm: u32::from(number),
                 origin: pilot_event::origin::NMEA,
+                route: 0,
             });
         }
     }

@@ -33,9 +33,10 @@ pub(super) fn monitor(
     };
     let epoch = monotonic_ns();
     let (tx, mut rx) = rtrb::RingBuffer::new(RING);
-    // A monitor has no pilot to acknowledge to: the ACKs are read and left.
-    let (acks, _unread) = rtrb::RingBuffer::new(1);
-    let inp = match input::start(cfg, epoch, tx, acks) {
+    // A monitor has no pilot: acknowledgements and routes are read and left.
+    let (acks, _unread_acks) = rtrb::RingBuffer::new(1);
+    let (routes, _unread_routes) = rtrb::RingBuffer::new(1);
+    let inp = match input::start(cfg, epoch, tx, input::Asides { acks, routes }) {
         Ok(i) => i,
         Err(e) => {
             eprintln!("plant-proc bridge: input {}: {e}", cfg.input);

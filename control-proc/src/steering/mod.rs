@@ -21,6 +21,8 @@ use crate::process::{
 };
 use crate::Controller;
 
+mod routes;
+
 /// The controller and, with a `[pilot]`, its track-control system.
 #[derive(Debug, Clone)]
 pub struct Steering {
@@ -35,6 +37,10 @@ pub struct Steering {
     tracking: bool,
     /// Events published so far.
     events: u64,
+    /// A route offered, waiting for the operator.
+    waiting: Option<routes::Waiting>,
+    /// The route in force (0: the scenario's).
+    route: u64,
 }
 
 impl Steering {
@@ -65,6 +71,8 @@ impl Steering {
             last_command_rad: None,
             tracking,
             events: 0,
+            waiting: None,
+            route: 0,
         })
     }
 
@@ -87,30 +95,7 @@ impl Steering {
     /// the track from the leg being steered (in track control) or the one it
     /// would be taken up on.
     pub fn seen(&self, s: &ShipState) -> Seen {
-        let f = |bit: u32| s.flags & bit != 0;
-        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
-        let speed = s.u_ground_mps.hypot(s.v_ground_mps);
-        let c = &self.controller;
-        let segment = if self.tracking {
-            c.state().segment
-        } else {
-            c.rejoin_segment(s.x_m, s.y_m)
-        };
-        let view = c.track_view(segment, (s.x_m, s.y_m, s.heading_rad), speed);
-        Seen {
-            t_s: s.t_s,
-            position_valid: f(state_flags::POSITION_FRESH) && finite(&[s.x_m, s.y_m]),
-            heading_valid: f(state_flags::HEADING_FRESH) && finite(&[s.heading_rad]),
-            speed_valid: f(state_flags::VELOCITY_FRESH)
-                && finite(&[s.u_ground_mps, s.v_ground_mps]),
-            heading_rad: s.heading_rad,
-            speed_mps: speed,
-            cross_track_m: view.cross_m,
-            course_difference_rad: view.course_difference_rad,
-            to_wheel_over_s: view.to_wheel_over_s,
-            to_end_s: view.to_end_s,
-            end_reached: view.end_reached,
-        }
+        seen_on(&self.controller, self.tracking, s)
     }
 
     /// An operator's command sample, at state `s`; its reply (and any change
@@ -145,14 +130,34 @@ impl Steering {
         emit: &mut dyn FnMut(PilotEvent),
     ) {
         let seen = self.seen(s);
+        let refusal = self.route_refusal(command, s);
         let Some(p) = self.pilot.as_mut() else {
             return;
         };
         let events = &mut self.events;
-        p.command(command, &seen, &mut |e: Event| {
+        let mut accepted_route = None;
+        let mut send = |e: Event| {
+            if let Event::Accepted {
+                command: Command::AcceptRoute { route },
+                ..
+            } = e
+            {
+                accepted_route = Some(route);
+            }
             *events += 1;
             emit(pilot_wire::encode(&e, *events, s.sequence, from));
-        });
+        };
+        match refusal {
+            Some(reason) => send(Event::Refused {
+                t_s: s.t_s,
+                command,
+                reason,
+            }),
+            None => p.command(command, &seen, &mut send),
+        }
+        if let Some(route) = accepted_route {
+            self.take_route(route);
+        }
     }
 
     /// Command k answering state `s` with the observer's `delta_hat`: the
@@ -288,5 +293,33 @@ impl Steering {
         c.alarms_active = active;
         c.alarms_unacknowledged = unack;
         c.pilot_events = self.events;
+        (c.route_offered, c.route) = self.routes();
+    }
+}
+
+/// What the pilot sees in state `s` with controller `c`: on the leg being
+/// steered when `tracking`, else on the leg it would take the track up on.
+fn seen_on(c: &Controller, tracking: bool, s: &ShipState) -> Seen {
+    let f = |bit: u32| s.flags & bit != 0;
+    let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+    let speed = s.u_ground_mps.hypot(s.v_ground_mps);
+    let segment = if tracking {
+        c.state().segment
+    } else {
+        c.rejoin_segment(s.x_m, s.y_m)
+    };
+    let view = c.track_view(segment, (s.x_m, s.y_m, s.heading_rad), speed);
+    Seen {
+        t_s: s.t_s,
+        position_valid: f(state_flags::POSITION_FRESH) && finite(&[s.x_m, s.y_m]),
+        heading_valid: f(state_flags::HEADING_FRESH) && finite(&[s.heading_rad]),
+        speed_valid: f(state_flags::VELOCITY_FRESH) && finite(&[s.u_ground_mps, s.v_ground_mps]),
+        heading_rad: s.heading_rad,
+        speed_mps: speed,
+        cross_track_m: view.cross_m,
+        course_difference_rad: view.course_difference_rad,
+        to_wheel_over_s: view.to_wheel_over_s,
+        to_end_s: view.to_end_s,
+        end_reached: view.end_reached,
     }
 }

@@ -1,0 +1,96 @@
+//! Routes offered while the loop runs (a chart plotter's, through the bridge):
+//! checked, kept waiting, and made the track only when the operator accepts
+//! one. In track control an accepted route must meet the engage conditions
+//! where the ship is, as engaging does; otherwise the acceptance is refused
+//! with the reason and the old route stays.
+
+use helm_math::{Path, MAX_WAYPOINTS};
+use ipc_types::{PilotEvent, RouteOffer, ShipState, LAYOUT_VERSION, MAX_ROUTE_WAYPOINTS};
+use pilot::{Command, Event, Mode, Pilot};
+
+use super::Steering;
+use crate::pilot_wire::{self, Origin};
+
+/// A route waiting for the operator.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Waiting {
+    /// Its number.
+    pub id: u64,
+    /// The track it would be, its turns planned.
+    pub path: Path,
+}
+
+/// The track of an offer, its turns planned with `radius_m` (0: corners);
+/// `None` for an offer that is no route (another layout, too few or too many
+/// waypoints, a value that is not a number, two waypoints at one place).
+pub(super) fn path_of(o: &RouteOffer, radius_m: f64) -> Option<Path> {
+    let n = o.count as usize;
+    let usable = o.layout_version == LAYOUT_VERSION
+        && o.id > 0
+        && (2..=MAX_ROUTE_WAYPOINTS.min(MAX_WAYPOINTS)).contains(&n)
+        && o.waypoints_m[..n].iter().flatten().all(|v| v.is_finite());
+    if !usable {
+        return None;
+    }
+    let mut radii = [0.0; MAX_WAYPOINTS];
+    radii[1..n - 1].fill(radius_m);
+    Path::new(&o.waypoints_m[..n])
+        .ok()
+        .map(|p| p.with_turn_radii(&radii[..n]))
+}
+
+impl Steering {
+    /// A route offered at state `s`: kept for the operator (announced through
+    /// the pilot) if it is one; a loop without a pilot has nobody to accept it.
+    pub fn offer(&mut self, o: &RouteOffer, s: &ShipState, emit: &mut dyn FnMut(PilotEvent)) {
+        let Some(path) = path_of(o, self.cfg.live_route_turn_radius_m) else {
+            return;
+        };
+        let Some(p) = self.pilot.as_mut() else {
+            return;
+        };
+        self.waiting = Some(Waiting { id: o.id, path });
+        let events = &mut self.events;
+        p.offer(o.id, o.count, s.t_s, &mut |e: Event| {
+            *events += 1;
+            emit(pilot_wire::encode(
+                &e,
+                *events,
+                s.sequence,
+                Origin { id: 0, origin: 0 },
+            ));
+        });
+    }
+
+    /// Whether accepting a route must be refused before the pilot hears of it:
+    /// in track control, the ship too far from it or off its course.
+    pub(super) fn route_refusal(&self, command: Command, s: &ShipState) -> Option<pilot::Refusal> {
+        let Command::AcceptRoute { route } = command else {
+            return None;
+        };
+        let w = self.waiting.filter(|w| w.id == route)?;
+        let p = self.pilot.as_ref()?;
+        if p.mode() != Mode::Track {
+            return None;
+        }
+        let candidate = self.controller.with_path(w.path);
+        p.track_refusal(&super::seen_on(&candidate, false, s))
+    }
+
+    /// After the pilot accepted route `route`: it is the track from now on,
+    /// taken up where the ship is at the next step of track control.
+    pub(super) fn take_route(&mut self, route: u64) {
+        if let Some(w) = self.waiting.filter(|w| w.id == route) {
+            self.controller = self.controller.with_path(w.path);
+            self.tracking = false;
+            self.route = w.id;
+            self.waiting = None;
+        }
+    }
+
+    /// The route waiting and the route in force, for the command sample.
+    pub(super) fn routes(&self) -> (u64, u64) {
+        let offered = self.pilot.as_ref().and_then(Pilot::offered).unwrap_or(0);
+        (offered, self.route)
+    }
+}
