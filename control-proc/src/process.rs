@@ -51,6 +51,13 @@ pub struct ControllerProcessConfig {
     /// The pilot's mode to resume in after a restart.
     #[serde(default)]
     pub resume_pilot_mode: Option<pilot::Mode>,
+    /// The pilot's events published before a restart, so that the numbering
+    /// goes on (a gap in it is events lost).
+    #[serde(default)]
+    pub resume_pilot_events: u64,
+    /// The route accepted while the loop ran, to resume on after a restart.
+    #[serde(default)]
+    pub resume_route: Option<ResumedRoute>,
     /// The radius planned at each turn of a route offered while the loop runs
     /// (m; 0: its corners), by the scenario's `[guidance.turns]`.
     #[serde(default)]
@@ -94,6 +101,41 @@ impl ControllerProcessConfig {
             crab_rad: c.crab_rad,
             command_rad: c.command_rad,
         }
+    }
+}
+
+/// A route accepted while the loop ran, as a restarted controller takes it up.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ResumedRoute {
+    /// Its number ([`ipc_types::RouteOffer::id`]).
+    pub id: u64,
+    /// Its waypoints [north, east] in the loop's frame (m).
+    pub waypoints_m: Vec<[f64; 2]>,
+}
+
+impl ResumedRoute {
+    /// The route of an offer.
+    pub fn of(o: &ipc_types::RouteOffer) -> ResumedRoute {
+        let n = (o.count as usize).min(o.waypoints_m.len());
+        ResumedRoute {
+            id: o.id,
+            waypoints_m: o.waypoints_m[..n].to_vec(),
+        }
+    }
+
+    /// As the offer it was.
+    pub fn offer(&self) -> ipc_types::RouteOffer {
+        let mut o = ipc_types::RouteOffer {
+            layout_version: LAYOUT_VERSION,
+            count: self.waypoints_m.len() as u32,
+            id: self.id,
+            ..ipc_types::RouteOffer::default()
+        };
+        for (slot, w) in o.waypoints_m.iter_mut().zip(&self.waypoints_m) {
+            *slot = *w;
+        }
+        o
     }
 }
 

@@ -214,6 +214,11 @@ pub struct TopicLimits {
     /// Samples a new subscriber receives on connecting (1 lets a restarted process
     /// see the last state or command at once).
     pub history: usize,
+    /// The deepest buffer a subscriber may ask for: [`WATCHER_BUFFER`] where the
+    /// supervisor must keep up with every sample of the loop, less for a topic
+    /// of a few samples a run, since every publisher's shared memory grows with
+    /// it.
+    pub subscriber_buffer: usize,
 }
 
 /// Keeps a created topic's services alive: iceoryx2 removes a service when its
@@ -236,7 +241,7 @@ pub fn create_topic<T: Debug + ZeroCopySend + Copy + 'static>(
         .publish_subscribe::<T>()
         .max_publishers(limits.max_publishers)
         .max_subscribers(limits.max_subscribers)
-        .subscriber_max_buffer_size(WATCHER_BUFFER)
+        .subscriber_max_buffer_size(limits.subscriber_buffer)
         .history_size(limits.history)
         .enable_safe_overflow(true)
         .create()
@@ -469,11 +474,21 @@ pub struct Tap<T: Debug + ZeroCopySend + Copy + 'static> {
 impl<T: Debug + ZeroCopySend + Copy + 'static> Tap<T> {
     /// Opens a tap on an existing topic, with the supervisor's deep buffer.
     pub fn open(node: &IpcNode, name: &str) -> Result<Self, IpcError> {
+        Self::open_with_buffer(node, name, WATCHER_BUFFER)
+    }
+
+    /// Opens a tap on a topic of a few samples a run, with the loop's buffer
+    /// ([`SUBSCRIBER_BUFFER`]).
+    pub fn open_shallow(node: &IpcNode, name: &str) -> Result<Self, IpcError> {
+        Self::open_with_buffer(node, name, SUBSCRIBER_BUFFER)
+    }
+
+    fn open_with_buffer(node: &IpcNode, name: &str, buffer: usize) -> Result<Self, IpcError> {
         let (ps, _) = open_services::<T>(node, name)?;
         Ok(Tap {
             subscriber: ps
                 .subscriber_builder()
-                .buffer_size(WATCHER_BUFFER)
+                .buffer_size(buffer)
                 .create()
                 .map_err(|e| err(format!("creating a subscriber on {name}"), e))?,
         })

@@ -18,6 +18,7 @@ const ONE_PUBLISHER: TopicLimits = TopicLimits {
     max_publishers: 1,
     max_subscribers: 2,
     history: 1,
+    subscriber_buffer: rt_shell::ipc::WATCHER_BUFFER,
 };
 
 #[test]

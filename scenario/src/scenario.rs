@@ -255,6 +255,8 @@ impl Scenario {
             resume: None,
             pilot: self.file.pilot.clone(),
             resume_pilot_mode: None,
+            resume_pilot_events: 0,
+            resume_route: None,
             live_route_turn_radius_m: self.live_route_turn_radius_m,
         }
     }

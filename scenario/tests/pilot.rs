@@ -289,3 +289,26 @@ fn an_offered_route_is_the_track_only_once_accepted_and_only_where_it_could_be_e
     let c = lp.controller.answer(&lp.truth(), 0.0, &mut |_| {});
     assert_eq!((c.route, c.route_offered), (3, 0));
 }
+
+/// A controller restarted after the operator accepted a live route resumes on
+/// it (the supervisor hands it the route with the saved state), not on the
+/// scenario's.
+#[test]
+fn a_restarted_controller_resumes_on_the_route_accepted() {
+    use control_proc::process::ResumedRoute;
+    let s = load(&["pilot.actions = []"]);
+    let mut cfg = s.controller_config(ControllerKind::Helm, 100);
+    cfg.resume_pilot_mode = Some(Mode::Track);
+    cfg.resume_route = Some(ResumedRoute {
+        id: 4,
+        waypoints_m: vec![[0.0, 500.0], [9000.0, 500.0]],
+    });
+    cfg.resume = Some(control_proc::ControllerState::default());
+    let mut st = control_proc::Steering::new(&cfg).unwrap();
+    let env = Environment::new(&s.file.environment, &s.ship, &s.path).unwrap();
+    let lp = ClosedLoop::new(&s, ControllerKind::Helm, env).unwrap();
+    let c = st.answer(&lp.truth(), 0.0, &mut |_| {});
+    assert_eq!((c.route, c.pilot_mode), (4, pilot_mode::TRACK));
+    // The ship starts 100 m east of the scenario's first leg: 400 m west of this one.
+    assert!((c.e_y_m + 400.0).abs() < 1.0, "{}", c.e_y_m);
+}

@@ -300,3 +300,38 @@ fn a_key_in_the_live_view_engages_track_control() {
         "{events}"
     );
 }
+
+/// A controller killed in heading control is restarted in heading control, its
+/// events numbered on: the pilot does not drop to standby, take its scripted
+/// actions again, or lose the count.
+#[test]
+fn a_restarted_controller_keeps_the_pilots_mode_and_its_events_numbering() {
+    let out = temp_dir("pilot-restart");
+    let p = prefix("pilotrst");
+    let args = [
+        "--scenario",
+        "scenarios/north-sea-pilot.toml",
+        "--set",
+        "pilot.actions = [{ at_s = 0.0, command = \"track\" }, { at_s = 5.0, command = \"heading\", set_deg = 20.0 }]",
+        "--schedule",
+        "lockstep",
+        "--period-ms",
+        "2",
+        "--duration-s",
+        "200",
+        "--max-restarts",
+        "1",
+    ];
+    let run = start_run(&args, &out, &p);
+    common::kill_when_running("control-proc", &p);
+    finish_ok(run, Duration::from_secs(120));
+    let events = std::fs::read_to_string(out.join("events.jsonl")).unwrap();
+    assert!(events.contains("\"restart\""), "{events}");
+    let s = common::summary(&out);
+    let ps = &s["pilot"];
+    assert_eq!(ps["final_mode"]["mode"], "heading", "{ps}");
+    assert_eq!(ps["mode_changes_by_operator"], 2, "{ps}");
+    assert_eq!(ps["mode_changes_prescribed"], 0, "{ps}");
+    assert_eq!(ps["commands_accepted"], 2, "{ps}");
+    assert_eq!(ps["events_lost"], 0, "{ps}");
+}

@@ -215,17 +215,6 @@ fn a_saturation_fault_puts_the_plant_in_the_safe_state() {
     assert!(shm_files(&p).is_empty());
 }
 
-/// SIGKILL for this run's `binary`, 1.5 s after it has started.
-fn kill_when_running(binary: &str, prefix: &str) {
-    let pid = common::pid_when_running(binary, prefix);
-    std::thread::sleep(Duration::from_millis(1500));
-    nix::sys::signal::kill(
-        nix::unistd::Pid::from_raw(pid),
-        nix::sys::signal::Signal::SIGKILL,
-    )
-    .unwrap();
-}
-
 #[test]
 fn a_killed_controller_is_restarted_and_resumes_from_its_samples() {
     let out = temp_dir("restart");
@@ -245,7 +234,7 @@ fn a_killed_controller_is_restarted_and_resumes_from_its_samples() {
         &p,
     );
     // Kill the controller once the loop is well under way.
-    kill_when_running("control-proc", &p);
+    common::kill_when_running("control-proc", &p);
     finish_ok(run, Duration::from_secs(90));
     let events = std::fs::read_to_string(out.join("events.jsonl")).unwrap();
     assert!(
@@ -287,7 +276,7 @@ fn a_killed_observer_in_lockstep_is_restarted_and_the_run_equals_offline_byte_fo
         "1",
     ];
     let run = start_run(&args, &out, &p);
-    kill_when_running("observer-proc", &p);
+    common::kill_when_running("observer-proc", &p);
     // Before the fix, the restarted observer waited for a state the plant no longer
     // published, and the run died of the 5 s peer timeout.
     finish_ok(run, Duration::from_secs(90));

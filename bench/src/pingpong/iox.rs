@@ -87,6 +87,7 @@ pub fn create(prefix: &str, p: Payload) -> Result<Services, String> {
         max_publishers: 1,
         max_subscribers: 1,
         history: 0,
+        subscriber_buffer: rt_shell::ipc::WATCHER_BUFFER,
     };
     let owners = match p {
         Payload::State => pair::<ShipState>(&node, limits),

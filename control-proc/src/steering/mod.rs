@@ -62,17 +62,31 @@ impl Steering {
         let tracking = pilot
             .as_ref()
             .is_none_or(|p| p.mode() == Mode::Track && cfg.resume.is_some());
+        // A route accepted before a restart is the track again, and the saved
+        // state (its leg, integral, previous sample) is the state on it.
+        let mut controller = cfg.build()?;
+        let mut route = 0;
+        let resumed = cfg.resume_route.as_ref().and_then(|r| {
+            routes::path_of(&r.offer(), cfg.live_route_turn_radius_m).map(|p| (r.id, p))
+        });
+        if let Some((id, path)) = resumed {
+            controller = controller.with_path(path);
+            if let Some(st) = cfg.resume {
+                controller.set_state(st);
+            }
+            route = id;
+        }
         Ok(Steering {
-            controller: cfg.build()?,
+            controller,
             pilot,
             actions,
             next_action,
             cfg: cfg.clone(),
             last_command_rad: None,
             tracking,
-            events: 0,
+            events: cfg.resume_pilot_events,
             waiting: None,
-            route: 0,
+            route,
         })
     }
 

@@ -13,7 +13,9 @@ use ipc_types::{
     ShipState, SupervisorRequest,
 };
 use plant_proc::process::{BridgeProcessConfig, PlantProcessConfig, PlantSlot};
-use rt_shell::ipc::{create_topic, IpcNode, TopicLimits, TopicOwner};
+use rt_shell::ipc::{
+    create_topic, IpcNode, TopicLimits, TopicOwner, SUBSCRIBER_BUFFER, WATCHER_BUFFER,
+};
 use rt_shell::{monotonic_ns, Schedule};
 use scenario::file::PlantSource;
 use scenario::Scenario;
@@ -133,6 +135,7 @@ pub fn create_services(node: &IpcNode) -> anyhow::Result<Vec<TopicOwner>> {
         max_publishers: 1,
         max_subscribers: 6,
         history: 1,
+        subscriber_buffer: WATCHER_BUFFER,
     };
     // A restarted observer needs the state its first command answers. In lockstep
     // the plant has published the next state by then (that command's answer does
@@ -147,21 +150,27 @@ pub fn create_services(node: &IpcNode) -> anyhow::Result<Vec<TopicOwner>> {
         max_publishers: Process::ALL.len(),
         max_subscribers: 2,
         history: 0,
+        subscriber_buffer: WATCHER_BUFFER,
     };
     let requests = TopicLimits {
         max_publishers: 1,
         max_subscribers: 4,
         history: 0,
+        subscriber_buffer: WATCHER_BUFFER,
     };
+    // A few samples a run: the loop's buffer, not the watchers' (every
+    // publisher's shared memory grows with it).
     let pilot_commands = TopicLimits {
         max_publishers: PILOT_CLIENTS,
-        max_subscribers: 2,
+        max_subscribers: 3,
         history: 0,
+        subscriber_buffer: SUBSCRIBER_BUFFER,
     };
     let pilot_events = TopicLimits {
         max_publishers: 2,
         max_subscribers: PILOT_CLIENTS + 2,
         history: 0,
+        subscriber_buffer: SUBSCRIBER_BUFFER,
     };
     Ok(vec![
         create_topic::<ShipState>(node, service::SHIP_STATE, states)?,
@@ -173,7 +182,7 @@ pub fn create_services(node: &IpcNode) -> anyhow::Result<Vec<TopicOwner>> {
         // not take an old command again, so nothing is kept for it.
         create_topic::<PilotCommand>(node, service::PILOT_COMMAND, pilot_commands)?,
         create_topic::<PilotEvent>(node, service::PILOT_EVENT, pilot_events)?,
-        create_topic::<RouteOffer>(node, service::ROUTE_OFFER, pilot_commands)?,
+        create_topic::<RouteOffer>(node, service::ROUTE_OFFER, pilot_events)?,
     ])
 }
 
@@ -452,6 +461,15 @@ impl ConfigSource<'_> {
                         st, c,
                     ));
                     cfg.start_sequence = c.state_sequence + 1;
+                    // The pilot goes on as it was: its mode, its events'
+                    // numbering, the route the operator accepted.
+                    cfg.resume_pilot_mode =
+                        control_proc::pilot_wire::mode_of(c.pilot_mode, c.set_heading_rad);
+                    cfg.resume_pilot_events = c.pilot_events;
+                    cfg.resume_route = samples
+                        .routes
+                        .get(&c.route)
+                        .map(control_proc::process::ResumedRoute::of);
                 }
                 if let Some(e) = samples.last_estimate {
                     cfg.initial_delta_hat = e.delta_hat;

@@ -33,6 +33,8 @@ pub struct Inputs {
     pub heartbeats: Receiver<Heartbeat>,
     /// What the track-control system did.
     pub pilot_events: Receiver<PilotEvent>,
+    /// Routes offered while the loop runs.
+    pub routes: Receiver<ipc_types::RouteOffer>,
 }
 
 impl Inputs {
@@ -44,7 +46,8 @@ impl Inputs {
             commands: Receiver::open_watcher(node, service::RUDDER_COMMAND)?,
             estimates: Receiver::open_watcher(node, service::OBSERVER_ESTIMATE)?,
             heartbeats: Receiver::open_watcher(node, service::HEARTBEAT)?,
-            pilot_events: Receiver::open_watcher(node, service::PILOT_EVENT)?,
+            pilot_events: Receiver::open(node, service::PILOT_EVENT)?,
+            routes: Receiver::open(node, service::ROUTE_OFFER)?,
         })
     }
 }
@@ -186,6 +189,10 @@ impl Ledger {
         inputs.estimates.drain(|e| self.take_estimate(e));
         inputs.heartbeats.drain(|b| self.take_heartbeat(b));
         inputs.pilot_events.drain(|e| self.take_pilot_event(&e));
+        // A plotter sends a route when asked: a handful in a run.
+        inputs.routes.drain(|r| {
+            self.samples.routes.insert(r.id, r);
+        });
         self.assemble(false);
     }
 

@@ -27,6 +27,9 @@ pub struct Samples {
     pub in_force: Option<RudderCommand>,
     /// The last observer estimate.
     pub last_estimate: Option<ObserverEstimate>,
+    /// The routes offered while the loop ran, by number: a restarted
+    /// controller resumes on the one accepted.
+    pub routes: BTreeMap<u64, ipc_types::RouteOffer>,
 }
 
 /// What the plant steered on before any command came: its initial rudder, held.

@@ -157,11 +157,13 @@ pub(super) fn run_facts<'a>(
 }
 
 /// Shared memory a run's iceoryx2 segments take at most (every process's ports
-/// and data segments, the supervisor's 8,192-sample buffers included): 38 MiB
-/// measured as the apparent size of one run's files in `/dev/shm`, rounded up.
+/// and data segments, the supervisor's 8,192-sample buffers included): 41 MiB
+/// measured as the apparent size of one run's files in `/dev/shm` at layout
+/// v10 with a watch and a pilot client attached (38 MiB at v9), rounded up with
+/// room for the bridge's route publisher and a second watch.
 /// tmpfs gives a page only when it is first touched, and a page it cannot give
 /// kills the process with SIGBUS, so the whole of it must be free at the start.
-const SHM_NEEDED_BYTES: u64 = 40 << 20;
+const SHM_NEEDED_BYTES: u64 = 48 << 20;
 
 /// Refuses to start when `/dev/shm` has less room than a run may touch: with a
 /// 2 MiB `/dev/shm` the plant and the controller died of SIGBUS in their first

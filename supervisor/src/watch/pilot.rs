@@ -22,7 +22,7 @@ impl Client {
     /// none: the error says which).
     pub fn open(n: &IpcNode) -> Result<Client, IpcError> {
         Ok(Client {
-            events: Tap::open(n, service::PILOT_EVENT)?,
+            events: Tap::open_shallow(n, service::PILOT_EVENT)?,
             tx: Sender::open(n, service::PILOT_COMMAND)?,
             // Numbers no other client of the run uses: this process's id above.
             base: u64::from(std::process::id()) << 32,

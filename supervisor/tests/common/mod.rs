@@ -273,3 +273,14 @@ pub(crate) fn text(o: &Output) -> String {
         String::from_utf8_lossy(&o.stderr)
     )
 }
+
+/// SIGKILL for this run's `binary`, 1.5 s after it has started.
+pub(crate) fn kill_when_running(binary: &str, prefix: &str) {
+    let pid = pid_when_running(binary, prefix);
+    std::thread::sleep(Duration::from_millis(1500));
+    nix::sys::signal::kill(
+        nix::unistd::Pid::from_raw(pid),
+        nix::sys::signal::Signal::SIGKILL,
+    )
+    .unwrap();
+}
