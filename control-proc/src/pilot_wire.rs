@@ -124,6 +124,25 @@ pub struct Origin {
     pub origin: u32,
 }
 
+impl Origin {
+    /// No command: the pilot's own events (alarms, prescribed changes, offers).
+    pub const NONE: Origin = Origin { id: 0, origin: 0 };
+}
+
+/// A sink for the pilot's events that numbers each one on from `*events` and
+/// hands it to `emit` as a sample of state `state_sequence`.
+pub fn numbered<'a>(
+    events: &'a mut u64,
+    state_sequence: u64,
+    from: Origin,
+    emit: &'a mut dyn FnMut(PilotEvent),
+) -> impl FnMut(Event) + 'a {
+    move |e: Event| {
+        *events += 1;
+        emit(encode(&e, *events, state_sequence, from));
+    }
+}
+
 /// Event `e` as a sample: number `sequence`, at state `state_sequence`; `from`
 /// names the command a reply answers.
 pub fn encode(e: &Event, sequence: u64, state_sequence: u64, from: Origin) -> PilotEvent {

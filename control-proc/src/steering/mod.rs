@@ -148,26 +148,27 @@ impl Steering {
         let Some(p) = self.pilot.as_mut() else {
             return;
         };
-        let events = &mut self.events;
         let mut accepted_route = None;
-        let mut send = |e: Event| {
-            if let Event::Accepted {
-                command: Command::AcceptRoute { route },
-                ..
-            } = e
-            {
-                accepted_route = Some(route);
+        {
+            let mut numbered = pilot_wire::numbered(&mut self.events, s.sequence, from, emit);
+            let mut send = |e: Event| {
+                if let Event::Accepted {
+                    command: Command::AcceptRoute { route },
+                    ..
+                } = e
+                {
+                    accepted_route = Some(route);
+                }
+                numbered(e);
+            };
+            match refusal {
+                Some(reason) => send(Event::Refused {
+                    t_s: s.t_s,
+                    command,
+                    reason,
+                }),
+                None => p.command(command, &seen, &mut send),
             }
-            *events += 1;
-            emit(pilot_wire::encode(&e, *events, s.sequence, from));
-        };
-        match refusal {
-            Some(reason) => send(Event::Refused {
-                t_s: s.t_s,
-                command,
-                reason,
-            }),
-            None => p.command(command, &seen, &mut send),
         }
         if let Some(route) = accepted_route {
             self.take_route(route);
@@ -195,24 +196,18 @@ impl Steering {
             };
             self.command(a.command, s, from, emit);
         }
-        let seen = self.seen(s);
-        if let Some(p) = self.pilot.as_mut() {
-            let events = &mut self.events;
-            p.step(&seen, &mut |e: Event| {
-                *events += 1;
-                emit(pilot_wire::encode(
-                    &e,
-                    *events,
-                    s.sequence,
-                    Origin { id: 0, origin: 0 },
-                ));
-            });
+        // Without a pilot nothing looks at the track beyond the controller's
+        // own step, so nothing else is computed.
+        let seen = self.pilot.is_some().then(|| self.seen(s));
+        if let (Some(p), Some(seen)) = (self.pilot.as_mut(), &seen) {
+            let mut send = pilot_wire::numbered(&mut self.events, s.sequence, Origin::NONE, emit);
+            p.step(seen, &mut send);
         }
         let mode = self.pilot.as_ref().map(Pilot::mode);
-        let mut c = match mode {
-            None | Some(Mode::Track) => self.track(s, delta_hat),
-            Some(Mode::Heading { set_rad }) => self.hold(s, set_rad, &seen, delta_hat),
-            Some(Mode::Standby) => self.standby(s, &seen, delta_hat),
+        let mut c = match (mode, &seen) {
+            (Some(Mode::Heading { set_rad }), Some(seen)) => self.hold(s, set_rad, seen, delta_hat),
+            (Some(Mode::Standby), Some(seen)) => self.standby(s, seen, delta_hat),
+            _ => self.track(s, delta_hat),
         };
         self.tracking = matches!(mode, None | Some(Mode::Track));
         self.last_command_rad = Some(c.command_rad);

@@ -6,7 +6,7 @@
 
 use helm_math::{Path, MAX_WAYPOINTS};
 use ipc_types::{PilotEvent, RouteOffer, ShipState, LAYOUT_VERSION, MAX_ROUTE_WAYPOINTS};
-use pilot::{Command, Event, Mode, Pilot};
+use pilot::{Command, Mode, Pilot};
 
 use super::Steering;
 use crate::pilot_wire::{self, Origin};
@@ -50,16 +50,8 @@ impl Steering {
             return;
         };
         self.waiting = Some(Waiting { id: o.id, path });
-        let events = &mut self.events;
-        p.offer(o.id, o.count, s.t_s, &mut |e: Event| {
-            *events += 1;
-            emit(pilot_wire::encode(
-                &e,
-                *events,
-                s.sequence,
-                Origin { id: 0, origin: 0 },
-            ));
-        });
+        let mut send = pilot_wire::numbered(&mut self.events, s.sequence, Origin::NONE, emit);
+        p.offer(o.id, o.count, s.t_s, &mut send);
     }
 
     /// Whether accepting a route must be refused before the pilot hears of it:

@@ -156,8 +156,8 @@ impl Reader {
             self.route_line(t);
             return;
         }
-        let outcome = std::str::from_utf8(bytes)
-            .map_err(|_| Reject::NotNmea)
+        let outcome = text
+            .ok_or(Reject::NotNmea)
             .and_then(|l| self.decoder.line(l));
         self.counts.add(&outcome);
         if let Ok(Decoded::Used(fix)) = outcome {

@@ -1,7 +1,8 @@
 //! The order thread: takes each period's rudder order from the loop through a
 //! lock-free ring and sends it as HTC/ROR sentences, and each change of a
-//! pilot's alarm as an ALR sentence, so the loop itself makes no socket call. It looks for orders every [`POLL`]: an order leaves at most that
-//! long after the loop has it.
+//! pilot's alarm as an ALR sentence, so the loop itself makes no socket call.
+//! It looks for orders every [`POLL`]: an order leaves at most that long after
+//! the loop has it.
 
 use std::io::Write;
 use std::net::{TcpStream, UdpSocket};
