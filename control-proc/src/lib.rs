@@ -12,6 +12,7 @@ pub mod fuzzy;
 pub mod helm;
 pub mod pilot_wire;
 pub mod process;
+pub mod route_check;
 pub mod rudder_filter;
 pub mod steering;
 
@@ -21,5 +22,6 @@ pub use controller::{
 };
 pub use fuzzy::FuzzyConfig;
 pub use helm::{HelmConfig, ShipFacts};
+pub use route_check::RouteCheck;
 pub use rudder_filter::RudderFilter;
 pub use steering::Steering;

@@ -103,6 +103,10 @@ fn reason_codes(r: Refusal) -> (u32, u32, f64) {
         Refusal::BadHeading => (ev::reason::BAD_HEADING, 0, 0.0),
         Refusal::NothingToAcknowledge => (ev::reason::NOTHING_TO_ACKNOWLEDGE, 0, 0.0),
         Refusal::NoSuchRoute => (ev::reason::NO_SUCH_ROUTE, 0, 0.0),
+        Refusal::TurnTooTight {
+            waypoint,
+            rudder_share,
+        } => (ev::reason::TURN_TOO_TIGHT, waypoint, rudder_share),
     }
 }
 
@@ -290,6 +294,10 @@ fn refusal_of(reason: u32, alarm: u32, value: f64) -> Option<Refusal> {
         ev::reason::BAD_HEADING => Refusal::BadHeading,
         ev::reason::NOTHING_TO_ACKNOWLEDGE => Refusal::NothingToAcknowledge,
         ev::reason::NO_SUCH_ROUTE => Refusal::NoSuchRoute,
+        ev::reason::TURN_TOO_TIGHT => Refusal::TurnTooTight {
+            waypoint: alarm,
+            rudder_share: value,
+        },
         _ => return None,
     })
 }
@@ -343,6 +351,14 @@ mod tests {
             Event::Accepted {
                 t_s: 6.0,
                 command: Command::AcceptRoute { route: 3 },
+            },
+            Event::Refused {
+                t_s: 7.0,
+                command: Command::AcceptRoute { route: 4 },
+                reason: Refusal::TurnTooTight {
+                    waypoint: 3,
+                    rudder_share: 1.25,
+                },
             },
         ];
         let from = Origin { id: 7, origin: 2 };

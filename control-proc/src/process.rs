@@ -62,6 +62,10 @@ pub struct ControllerProcessConfig {
     /// (m; 0: its corners), by the scenario's `[guidance.turns]`.
     #[serde(default)]
     pub live_route_turn_radius_m: f64,
+    /// The route check a route offered while the loop runs must pass to be
+    /// accepted (none: corners, nothing to check).
+    #[serde(default)]
+    pub live_route_check: Option<crate::RouteCheck>,
 }
 
 impl ControllerProcessConfig {

@@ -182,10 +182,7 @@ impl Path {
         };
         let pick = [i + 1, i].into_iter().find_map(|w| {
             let a = self.arc(w)?;
-            let ramp = ramp_m
-                .min(a.tangent_m)
-                .min(0.5 * a.radius_m * a.turn_rad.abs())
-                .max(0.0);
+            let ramp = a.eased_ramp_m(ramp_m);
             near(w, &a, ramp).map(|(u, len)| (a, u, len, ramp))
         });
         let Some((a, u, len, ramp)) = pick else {

@@ -2,18 +2,21 @@
 //!
 //! The one home of the maths that the controller and the observer must agree on
 //! (ARCHITECTURE.md): angle wrapping, path errors and segment switching, turns
-//! planned as arcs of a radius, and the
+//! planned as arcs of a radius with the route check of what rudder each needs
+//! (`route_check.rs`), and the
 //! sliding surface with its A and B terms (docs/design/controller.md, sections 1 and 3).
 //! Pure functions and `Copy` data; no allocation.
 
 pub mod arc;
 pub mod guided;
 pub mod path;
+pub mod route_check;
 pub mod surface;
 
 pub use arc::{Arc, TrackErrors};
 pub use guided::{GuidanceLaw, GuidedSurface};
 pub use path::{Path, PathError, PathErrors, SwitchRule, MAX_WAYPOINTS};
+pub use route_check::TightestTurn;
 pub use surface::{NomotoModel, SlidingSurface};
 
 /// Wraps an angle into (-pi, pi].

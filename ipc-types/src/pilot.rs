@@ -201,5 +201,9 @@ pub mod pilot_event {
         pub const NO_PILOT: u32 = 8;
         /// No route with that number is waiting to be accepted.
         pub const NO_SUCH_ROUTE: u32 = 9;
+        /// The route waiting has a turn that fails the route check (its
+        /// waypoint in the next code, 1-based; the value: the share of the
+        /// rudder limit it needs).
+        pub const TURN_TOO_TIGHT: u32 = 10;
     }
 }

@@ -175,6 +175,50 @@ pub enum Refusal {
     NothingToAcknowledge,
     /// No route of that number waits to be accepted.
     NoSuchRoute,
+    /// The route waiting has a turn that fails the route check: the ship is
+    /// unlikely to be held on its arc.
+    TurnTooTight {
+        /// The turn's waypoint (1-based, as a chart plotter numbers them).
+        waypoint: u32,
+        /// The share of the rudder limit it needs (1: the limit).
+        rudder_share: f64,
+    },
+}
+
+impl std::fmt::Display for Refusal {
+    /// The reason in an officer's words.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Refusal::SensorInvalid { sensor } => {
+                let name = match sensor {
+                    AlarmId::PositionFailure => "position",
+                    AlarmId::HeadingFailure => "heading",
+                    AlarmId::SpeedFailure => "speed",
+                    _ => sensor.alr().1,
+                };
+                write!(f, "the {name} sensor is not valid")
+            }
+            Refusal::OffTrack { cross_track_m } => {
+                write!(f, "the ship is {cross_track_m:.0} m off the track")
+            }
+            Refusal::CourseDifference { difference_deg } => write!(
+                f,
+                "the heading is {difference_deg:.0} deg off the track's course"
+            ),
+            Refusal::NoHeading => f.write_str("no valid heading to hold"),
+            Refusal::BadHeading => f.write_str("a set heading must be in [0, 360) deg"),
+            Refusal::NothingToAcknowledge => f.write_str("nothing to acknowledge"),
+            Refusal::NoSuchRoute => f.write_str("no route of that number waits"),
+            Refusal::TurnTooTight {
+                waypoint,
+                rudder_share,
+            } => write!(
+                f,
+                "the turn at WP{waypoint} needs {:.0} % of the rudder limit: the route check fails, the ship could not be held on its arc",
+                100.0 * rudder_share
+            ),
+        }
+    }
 }
 
 /// What happened, for `events.jsonl`, the live view and the `ALR` output.

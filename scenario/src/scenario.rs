@@ -43,6 +43,11 @@ pub struct Scenario {
     /// The radius of every turn of a route offered while the loop runs (m; 0:
     /// corners), by the same plan.
     pub live_route_turn_radius_m: f64,
+    /// The route check of those routes (none: corners).
+    pub live_route_check: Option<control_proc::RouteCheck>,
+    /// The planned track's most demanding turn by the route check (none: no
+    /// arcs).
+    pub tightest_turn: Option<helm_math::TightestTurn>,
 }
 
 /// The documented defaults of the tables added to the format after the first
@@ -157,9 +162,8 @@ impl Scenario {
             helm: c.helm,
             rudder_filter: c.rudder_filter,
         };
-        let (turn_radii_m, turn_notices, live_route_turn_radius_m) =
-            crate::turns::plan(path, &file, &route, &ship, &design_model)?;
-        notices.extend(turn_notices);
+        let planned = crate::turns::plan(path, &file, &route, &ship, &design_model)?;
+        notices.extend(planned.notices);
         Ok(Scenario {
             path: path.to_path_buf(),
             file,
@@ -170,8 +174,10 @@ impl Scenario {
             bridge,
             notices,
             route,
-            turn_radii_m,
-            live_route_turn_radius_m,
+            turn_radii_m: planned.radii_m,
+            live_route_turn_radius_m: planned.live_radius_m,
+            live_route_check: planned.live_check,
+            tightest_turn: planned.tightest,
         })
     }
 
@@ -258,6 +264,7 @@ impl Scenario {
             resume_pilot_events: 0,
             resume_route: None,
             live_route_turn_radius_m: self.live_route_turn_radius_m,
+            live_route_check: self.live_route_check,
         }
     }
 

@@ -10,12 +10,19 @@
 //! on `rudder_share` of the rudder limit, R >= U / (K share delta_max), so that
 //! the rest of the rudder is left to correct. A turn whose legs are too short for
 //! its radius gets the largest that fits, and the scenario says so.
+//!
+//! The route check then asks of every arc what rudder the design model needs at
+//! the end of helm's ease onto it (`helm_math::route_check`); a turn that needs
+//! more than `route_check_rudder_share` of the limit is named in a notice, and a
+//! route offered while the loop runs with such a turn cannot be accepted.
 
 use std::path::Path;
 
 use helm_config::{ConfigError, Validator};
 use plant_proc::Ship;
 use serde::{Deserialize, Serialize};
+
+use control_proc::RouteCheck;
 
 use crate::file::ScenarioFile;
 use crate::route::LoadedRoute;
@@ -55,6 +62,12 @@ pub struct TurnPlan {
     /// state on the design model (0-1]: R >= U / (K share delta_max).
     #[serde(default = "default_share")]
     pub rudder_share: f64,
+    /// The largest share of the rudder limit a planned turn may need at the end
+    /// of the ease onto its arc, on the design model, to pass the route check
+    /// (0-1]; the rest is what is left to correct for current, wind and the
+    /// model's error.
+    #[serde(default = "default_check_share")]
+    pub route_check_rudder_share: f64,
 }
 
 fn default_rate() -> f64 {
@@ -65,6 +78,10 @@ fn default_share() -> f64 {
     0.4
 }
 
+fn default_check_share() -> f64 {
+    0.9
+}
+
 impl Default for TurnPlan {
     fn default() -> Self {
         TurnPlan {
@@ -73,6 +90,7 @@ impl Default for TurnPlan {
             rate_of_turn_dpm: default_rate(),
             planned_speed_mps: 0.0,
             rudder_share: default_share(),
+            route_check_rudder_share: default_check_share(),
         }
     }
 }
@@ -120,16 +138,31 @@ impl TurnPlan {
     }
 }
 
-/// The radius planned at each waypoint, a notice for each turn whose legs are
-/// too short for it, and the radius of a turn of a route offered while the
-/// loop runs (which gives none of its own).
+/// What planning the turns gave.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Planned {
+    /// The radius wanted at each waypoint (m; 0: a corner), before fitting.
+    pub radii_m: Vec<f64>,
+    /// A notice for each turn whose legs were too short for it or that fails
+    /// the route check.
+    pub notices: Vec<String>,
+    /// The radius of a turn of a route offered while the loop runs.
+    pub live_radius_m: f64,
+    /// The route check applied to routes offered while the loop runs.
+    pub live_check: Option<RouteCheck>,
+    /// The scenario's own route's most demanding turn.
+    pub tightest: Option<helm_math::TightestTurn>,
+}
+
+/// The radius planned at each waypoint, the notices, and the route check of
+/// the planned track and of routes offered while the loop runs.
 pub(crate) fn plan(
     path: &Path,
     file: &ScenarioFile,
     route: &Option<LoadedRoute>,
     ship: &Ship,
     model: &helm_math::NomotoModel,
-) -> Result<(Vec<f64>, Vec<String>, f64), ConfigError> {
+) -> Result<Planned, ConfigError> {
     let t = &file.guidance.turns;
     let v = Validator { path };
     v.range("guidance.turns.radius_m", t.radius_m, 0.0, 1e5)?;
@@ -146,6 +179,12 @@ pub(crate) fn plan(
         20.0,
     )?;
     v.range("guidance.turns.rudder_share", t.rudder_share, 0.05, 1.0)?;
+    v.range(
+        "guidance.turns.route_check_rudder_share",
+        t.route_check_rudder_share,
+        0.05,
+        1.0,
+    )?;
     let speed = if t.planned_speed_mps > 0.0 {
         t.planned_speed_mps
     } else {
@@ -153,7 +192,13 @@ pub(crate) fn plan(
     };
     let wps = &file.guidance.waypoints_m;
     if t.plan == TurnShape::Polyline {
-        return Ok((vec![0.0; wps.len()], Vec::new(), 0.0));
+        return Ok(Planned {
+            radii_m: vec![0.0; wps.len()],
+            notices: Vec::new(),
+            live_radius_m: 0.0,
+            live_check: None,
+            tightest: None,
+        });
     }
     v.require(
         speed > 0.0,
@@ -171,23 +216,64 @@ pub(crate) fn plan(
         .map(|r| r.route.turn_radii_m())
         .unwrap_or_default();
     let radii = t.radii_m(&given, wps.len(), &inputs);
+    let check = RouteCheck {
+        speed_mps: speed,
+        rudder_share: t.route_check_rudder_share,
+    };
     let planned = helm_math::Path::new(wps).map(|p| p.with_turn_radii(&radii));
-    let notices = planned.map_or(Vec::new(), |p| {
+    let notices = planned.as_ref().map_or(Vec::new(), |p| {
         (1..wps.len().saturating_sub(1))
-            .filter_map(|w| {
-                let fitted = p.arc(w)?.radius_m;
-                (fitted < radii[w] - 1e-6).then(|| {
-                    format!(
-                        "{}: the turn at WP{} is planned with radius {fitted:.0} m, not {:.0} m: its legs are too short (the plan's least radius is {:.0} m)",
-                        path.display(),
-                        w + 1,
-                        radii[w],
-                        t.min_radius_m(&inputs)
-                    )
-                })
-            })
+            .flat_map(|w| turn_notices(path, p, w, radii[w], t, &inputs, model, &check))
             .collect()
     });
-    let live = t.radii_m(&[], 3, &inputs)[1];
-    Ok((radii, notices, live))
+    Ok(Planned {
+        live_radius_m: t.radii_m(&[], 3, &inputs)[1],
+        radii_m: radii,
+        notices,
+        live_check: Some(check),
+        tightest: planned
+            .ok()
+            .and_then(|p| check.tightest(&p, model, inputs.rudder_limit_rad)),
+    })
+}
+
+/// What is to be said of the turn at waypoint `w`: its radius cut to fit, its
+/// rudder beyond the route check's.
+#[allow(clippy::too_many_arguments)]
+fn turn_notices(
+    path: &Path,
+    p: &helm_math::Path,
+    w: usize,
+    wanted_m: f64,
+    t: &TurnPlan,
+    inputs: &TurnInputs,
+    model: &helm_math::NomotoModel,
+    check: &RouteCheck,
+) -> Vec<String> {
+    let Some(a) = p.arc(w) else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    if a.radius_m < wanted_m - 1e-6 {
+        out.push(format!(
+            "{}: the turn at WP{} is planned with radius {:.0} m, not {wanted_m:.0} m: its legs are too short (the plan's least radius is {:.0} m)",
+            path.display(),
+            w + 1,
+            a.radius_m,
+            t.min_radius_m(inputs)
+        ));
+    }
+    let share = check.share_of(&a, model, inputs.rudder_limit_rad);
+    if share > check.rudder_share {
+        out.push(format!(
+            "{}: route check: the turn at WP{} (radius {:.0} m at {:.1} m/s) needs {:.0} % of the rudder limit on the design model as the ship is eased onto it, more than guidance.turns.route_check_rudder_share = {}: the ship is unlikely to be held on its arc",
+            path.display(),
+            w + 1,
+            a.radius_m,
+            check.speed_mps,
+            100.0 * share,
+            check.rudder_share
+        ));
+    }
+    out
 }

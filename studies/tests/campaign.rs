@@ -101,3 +101,44 @@ fn the_same_seed_gives_the_same_rows_and_shards_merge_into_one_campaign() {
     // A shard given twice is refused.
     assert!(output::merge(vec![a.clone(), a]).is_err());
 }
+
+/// With its turns planned as arcs, every draw's track is route-checked: the
+/// verdict goes into `runs.csv` and back, the summary sets the draws that
+/// fail apart, and a file from before the check still reads.
+#[test]
+fn a_campaign_with_arcs_route_checks_every_draw_and_says_which_fail() {
+    let dir = temp("routecheck");
+    let file = small_file(&dir);
+    let mut p = plan(&file, 8, (0, 1));
+    p.file
+        .base_set
+        .push("guidance.turns.plan = \"radius\"".into());
+    let rows = run(&p, &|| {}).unwrap();
+    assert!(rows.iter().all(|r| r.route_check.is_some()));
+    // Legs of 1.5-1.8 km leave no room for the radius of a sharp turn.
+    let failing: Vec<u64> = rows
+        .iter()
+        .filter(|r| r.controller == "helm" && !r.route_check.unwrap().passed)
+        .map(|r| r.draw.index)
+        .collect();
+    assert!(!failing.is_empty() && failing.len() < 8, "{failing:?}");
+    let s = studies::campaign::summary::summarise(7, &rows);
+    let rc = s.route_check.as_ref().unwrap();
+    assert_eq!(rc.failing_draws, failing);
+    assert_eq!(rc.passing.draws, 8 - failing.len());
+    let md = studies::campaign::summary::markdown(&s);
+    assert!(md.contains("draws that pass the route check"), "{md}");
+    let csv = dir.join("runs.csv");
+    output::write_csv(&csv, &rows).unwrap();
+    assert_eq!(output::read_csv(&csv).unwrap(), rows);
+    // The file as the campaign wrote it before the route check.
+    let old: String = std::fs::read_to_string(&csv)
+        .unwrap()
+        .lines()
+        .map(|l| l.split(',').take(30).collect::<Vec<_>>().join(",") + "\n")
+        .collect();
+    std::fs::write(&csv, old).unwrap();
+    let back = output::read_csv(&csv).unwrap();
+    assert!(back.iter().all(|r| r.route_check.is_none()));
+    assert_eq!(back.len(), rows.len());
+}

@@ -327,12 +327,13 @@ fn a_route_from_a_plotter_is_steered_only_once_the_operator_accepts_it() {
     // `run` names the run's prefix after its tag.
     let p = prefix("pilotroute");
     let input = format!("udp:{input_port}");
+    let radius = "guidance.turns.plan=\"radius\"".to_string();
     let child = run(
         &out,
         "pilotroute",
         &input,
         port,
-        &[pilot_table(5000.0)],
+        &[pilot_table(5000.0), radius],
         "30",
     );
     let (done, feeder) = feed(&log, input_port);
@@ -341,28 +342,52 @@ fn a_route_from_a_plotter_is_steered_only_once_the_operator_accepts_it() {
         assert!(t.elapsed() < Duration::from_secs(20), "never engaged");
         std::thread::sleep(Duration::from_millis(300));
     }
-    // From near the log's first fix, 1 NM towards 230 deg, as OpenCPN sends it.
-    let route = [
-        sentence("ECWPL,5251.0094,N,00518.8172,E,HERE"),
-        sentence("ECWPL,5250.3400,N,00517.6400,E,THERE"),
-        sentence("ECRTE,1,1,c,NEW,HERE,THERE"),
-    ];
     let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
-    for l in &route {
-        sock.send_to(l.as_bytes(), format!("127.0.0.1:{input_port}"))
-            .unwrap();
-    }
-    let t = Instant::now();
-    while !common::text(&common::pilot(&p, &["status"])).contains("route offered: 1") {
-        assert!(t.elapsed() < Duration::from_secs(20), "never offered");
-        std::thread::sleep(Duration::from_millis(300));
-    }
+    let offer = |route: &[String], number: &str| {
+        for l in route {
+            sock.send_to(l.as_bytes(), format!("127.0.0.1:{input_port}"))
+                .unwrap();
+        }
+        let t = Instant::now();
+        while !common::text(&common::pilot(&p, &["status"]))
+            .contains(&format!("route offered: {number}"))
+        {
+            assert!(t.elapsed() < Duration::from_secs(20), "never offered");
+            std::thread::sleep(Duration::from_millis(300));
+        }
+    };
+    // A right angle between legs of 1 km: no room for the radius the ship
+    // turns on, so the route check refuses it.
+    offer(
+        &[
+            sentence("ECWPL,5251.0094,N,00518.8172,E,HERE"),
+            sentence("ECWPL,5251.5494,N,00518.8172,E,NORTH"),
+            sentence("ECWPL,5251.5494,N,00519.7116,E,EAST"),
+            sentence("ECRTE,1,1,c,TIGHT,HERE,NORTH,EAST"),
+        ],
+        "1",
+    );
+    let o = common::pilot(&p, &["accept-route"]);
+    let said = common::text(&o);
+    assert!(
+        !o.status.success() && said.contains("the turn at WP2 needs"),
+        "{said}"
+    );
+    // From near the log's first fix, 1 NM towards 230 deg, as OpenCPN sends it.
+    offer(
+        &[
+            sentence("ECWPL,5251.0094,N,00518.8172,E,HERE"),
+            sentence("ECWPL,5250.3400,N,00517.6400,E,THERE"),
+            sentence("ECRTE,1,1,c,NEW,HERE,THERE"),
+        ],
+        "2",
+    );
     let status = common::text(&common::pilot(&p, &["status"]));
     assert!(status.contains("route: the scenario's"), "{status}");
     let o = common::pilot(&p, &["accept-route"]);
     assert!(o.status.success(), "{}", common::text(&o));
     let status = common::text(&common::pilot(&p, &["status"]));
-    assert!(status.contains("route: 1,"), "{status}");
+    assert!(status.contains("route: 2,"), "{status}");
     let o = common::pilot(&p, &["accept-route"]);
     assert!(
         !o.status.success() && common::text(&o).contains("no route is waiting"),
@@ -379,7 +404,7 @@ fn a_route_from_a_plotter_is_steered_only_once_the_operator_accepts_it() {
             ps["routes_offered"].as_u64(),
             ps["routes_accepted"].as_u64()
         ),
-        (Some(1), Some(1)),
+        (Some(2), Some(1)),
         "{ps}\n{}",
         String::from_utf8_lossy(&w.stderr)
     );

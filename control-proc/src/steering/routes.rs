@@ -2,7 +2,10 @@
 //! checked, kept waiting, and made the track only when the operator accepts
 //! one. In track control an accepted route must meet the engage conditions
 //! where the ship is, as engaging does; otherwise the acceptance is refused
-//! with the reason and the old route stays.
+//! with the reason and the old route stays. In every mode a route with a turn
+//! that fails the route check (`crate::route_check`) is refused: a plotter's
+//! route with sharp turns between short legs would have its radii cut to fit,
+//! and the ship could not be held on them.
 
 use helm_math::{Path, MAX_WAYPOINTS};
 use ipc_types::{PilotEvent, RouteOffer, ShipState, LAYOUT_VERSION, MAX_ROUTE_WAYPOINTS};
@@ -18,6 +21,8 @@ pub(super) struct Waiting {
     pub id: u64,
     /// The track it would be, its turns planned.
     pub path: Path,
+    /// Its most demanding turn, if that fails the route check.
+    pub too_tight: Option<helm_math::TightestTurn>,
 }
 
 /// The track of an offer, its turns planned with `radius_m` (0: corners);
@@ -49,19 +54,37 @@ impl Steering {
         let Some(p) = self.pilot.as_mut() else {
             return;
         };
-        self.waiting = Some(Waiting { id: o.id, path });
+        let too_tight = self.cfg.live_route_check.and_then(|c| {
+            c.failing(
+                &path,
+                &self.cfg.control.design_model,
+                self.cfg.rudder_limit_rad,
+            )
+        });
+        self.waiting = Some(Waiting {
+            id: o.id,
+            path,
+            too_tight,
+        });
         let mut send = pilot_wire::numbered(&mut self.events, s.sequence, Origin::NONE, emit);
         p.offer(o.id, o.count, s.t_s, &mut send);
     }
 
     /// Whether accepting a route must be refused before the pilot hears of it:
-    /// in track control, the ship too far from it or off its course.
+    /// a turn that fails the route check; in track control, the ship too far
+    /// from it or off its course.
     pub(super) fn route_refusal(&self, command: Command, s: &ShipState) -> Option<pilot::Refusal> {
         let Command::AcceptRoute { route } = command else {
             return None;
         };
         let w = self.waiting.filter(|w| w.id == route)?;
         let p = self.pilot.as_ref()?;
+        if let Some(t) = w.too_tight {
+            return Some(pilot::Refusal::TurnTooTight {
+                waypoint: t.waypoint as u32 + 1,
+                rudder_share: t.rudder_share,
+            });
+        }
         if p.mode() != Mode::Track {
             return None;
         }

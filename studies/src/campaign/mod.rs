@@ -31,6 +31,29 @@ pub struct RunRow {
     pub controller: String,
     /// What it did.
     pub measured: Measured,
+    /// The route check of the draw's planned track, where its turns are arcs.
+    #[serde(default)]
+    pub route_check: Option<RouteVerdict>,
+}
+
+/// What the route check said of a draw's track (`guidance.turns`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RouteVerdict {
+    /// The share of the rudder limit its most demanding turn needs.
+    pub rudder_share: f64,
+    /// Whether every turn is within the check's share.
+    pub passed: bool,
+}
+
+/// The route check of `s`'s planned track on the draw's path.
+fn verdict(s: &Scenario, path: Option<&helm_math::Path>) -> Option<RouteVerdict> {
+    let check = s.live_route_check?;
+    let limit = s.ship.file.steering_gear.max_angle_deg.to_radians();
+    let t = check.tightest(path?, &s.control.design_model, limit)?;
+    Some(RouteVerdict {
+        rudder_share: t.rudder_share,
+        passed: t.rudder_share <= check.rudder_share,
+    })
 }
 
 /// The controllers of `rows`, in the order they first appear (the campaign's).
@@ -175,6 +198,7 @@ pub fn sail(plan: &Plan, base_ship: &[f64; 5], d: &Draw) -> Result<Vec<RunRow>, 
                     Sailing::ThroughSensors => sensed::sensed_name(kind),
                 },
                 measured: measured(&rows, d, s, dt, &plan.file.judge.limits()),
+                route_check: verdict(s, planned(d, s).as_ref()),
             });
         }
     }
@@ -190,10 +214,18 @@ fn measured(
     dt_s: f64,
     limits: &crate::track::measure::Limits,
 ) -> Measured {
-    match helm_math::Path::new(&d.waypoints_m) {
-        Ok(p) => measure_on(rows, &p.with_turn_radii(&s.turn_radii_m), dt_s, limits),
-        Err(_) => crate::track::measure::measure(rows, &d.waypoints_m, dt_s, limits),
+    match planned(d, s) {
+        Some(p) => measure_on(rows, &p, dt_s, limits),
+        None => crate::track::measure::measure(rows, &d.waypoints_m, dt_s, limits),
     }
+}
+
+/// The draw's path (as drawn, not as rounded into the scenario) with the turns
+/// the scenario plans.
+fn planned(d: &Draw, s: &Scenario) -> Option<helm_math::Path> {
+    helm_math::Path::new(&d.waypoints_m)
+        .ok()
+        .map(|p| p.with_turn_radii(&s.turn_radii_m))
 }
 
 /// The unperturbed values of the keys the mismatch changes, from the base

@@ -7,12 +7,12 @@ use std::path::Path;
 use anyhow::{bail, Context};
 
 use crate::campaign::draw::{Draw, SensorDraw};
-use crate::campaign::RunRow;
+use crate::campaign::{RouteVerdict, RunRow};
 use crate::track::measure::Measured;
 
-/// The columns of `runs.csv`, in order; the last four are empty for a run on
-/// the exact state.
-pub const COLUMNS: [&str; 30] = [
+/// The columns of `runs.csv`, in order; the four sensor columns are empty for
+/// a run on the exact state, the route check's two where the turns are corners.
+pub const COLUMNS: [&str; 32] = [
     "run",
     "controller",
     "waypoints",
@@ -43,11 +43,16 @@ pub const COLUMNS: [&str; 30] = [
     "sensor_latency_ms",
     "sensor_dropout_probability",
     "sensor_seed",
+    "route_check_rudder_share",
+    "route_check_passed",
 ];
 
 /// The columns before the campaign could sail through the sensors: such a file
 /// still reads, its runs on the exact state.
 const COLUMNS_BEFORE_SENSORS: usize = 26;
+
+/// The columns before the route check: such a file reads without one.
+const COLUMNS_BEFORE_ROUTE_CHECK: usize = 30;
 
 fn waypoints_text(w: &[[f64; 2]]) -> String {
     w.iter()
@@ -92,6 +97,9 @@ pub fn csv_line(r: &RunRow) -> String {
         opt(d.sensors.map(|s| s.latency_ms)),
         opt(d.sensors.map(|s| s.dropout_probability)),
         d.sensors.map_or(String::new(), |s| s.seed.to_string()),
+        opt(r.route_check.map(|v| v.rudder_share)),
+        r.route_check
+            .map_or(String::new(), |v| v.passed.to_string()),
     ]
     .join(",")
 }
@@ -113,7 +121,12 @@ pub fn read_csv(path: &Path) -> anyhow::Result<Vec<RunRow>> {
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let mut lines = text.lines();
     let header = lines.next().unwrap_or_default();
-    if header != COLUMNS.join(",") && header != COLUMNS[..COLUMNS_BEFORE_SENSORS].join(",") {
+    let known = [
+        COLUMNS_BEFORE_SENSORS,
+        COLUMNS_BEFORE_ROUTE_CHECK,
+        COLUMNS.len(),
+    ];
+    if !known.iter().any(|&n| header == COLUMNS[..n].join(",")) {
         bail!(
             "{}: line 1: not a campaign's runs.csv header",
             path.display()
@@ -129,7 +142,7 @@ pub fn read_csv(path: &Path) -> anyhow::Result<Vec<RunRow>> {
 
 fn parse_line(line: &str) -> anyhow::Result<RunRow> {
     let mut c: Vec<&str> = line.split(',').collect();
-    if c.len() == COLUMNS_BEFORE_SENSORS {
+    if [COLUMNS_BEFORE_SENSORS, COLUMNS_BEFORE_ROUTE_CHECK].contains(&c.len()) {
         c.resize(COLUMNS.len(), "");
     }
     if c.len() != COLUMNS.len() {
@@ -184,6 +197,14 @@ fn parse_line(line: &str) -> anyhow::Result<RunRow> {
             time_to_last_waypoint_s: if c[23].is_empty() { None } else { Some(f(23)?) },
             final_path_error_m: f(24)?,
             lost: c[25].parse().context("column lost")?,
+        },
+        route_check: if c[30].is_empty() {
+            None
+        } else {
+            Some(RouteVerdict {
+                rudder_share: f(30)?,
+                passed: c[31].parse().context("column route_check_passed")?,
+            })
         },
     })
 }

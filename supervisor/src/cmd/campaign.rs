@@ -203,7 +203,7 @@ fn write_all(
     )?;
     let s = summary::summarise(plan.seed, rows);
     std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(&s)?)?;
-    let md = summary::markdown(&s);
+    let md = summary::markdown_with_rows(&s, rows);
     std::fs::write(out.join("summary.md"), &md)?;
     println!("{md}");
     if figures {

@@ -222,7 +222,7 @@ pub fn describe(e: &Event) -> String {
         Event::Accepted { command, .. } => format!("command {command:?} accepted"),
         Event::Refused {
             command, reason, ..
-        } => format!("command {command:?} refused: {reason:?}"),
+        } => format!("command {command:?} refused: {reason}"),
         Event::Alarm { alarm, change, .. } => {
             let (n, text) = alarm.alr();
             format!("alarm {n} {text}: {change:?}")

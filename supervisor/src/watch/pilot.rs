@@ -61,7 +61,7 @@ fn answer_words(e: &PilotEvent) -> String {
     match pilot_wire::decode(e) {
         Ok(Event::Refused {
             command, reason, ..
-        }) => format!("{command:?} refused: {reason:?}"),
+        }) => format!("{command:?} refused: {reason}"),
         Ok(Event::Accepted { command, .. }) => format!("{command:?} accepted"),
         Ok(_) => "not an answer".into(),
         Err(pilot_event::reason::NO_PILOT) => {
