@@ -47,6 +47,19 @@ fn loop_origin(file: &ScenarioFile, bridge: Option<&BridgeConfig>) -> Option<(f6
     b.origin_lat_deg.zip(b.origin_lon_deg)
 }
 
+impl crate::Scenario {
+    /// Where the loop's local frame lies on the chart, if the scenario says:
+    /// its route's frame, else the NMEA ship's or the bridge's fixed origin.
+    /// `None` for a simulated ship without a route file, and for a bridge that
+    /// takes its first fix as origin (known to the bridge alone).
+    pub fn chart_origin(&self) -> Option<(f64, f64)> {
+        if let Some(r) = &self.route {
+            return Some((r.frame.lat0_deg, r.frame.lon0_deg));
+        }
+        loop_origin(&self.file, self.bridge.as_ref())
+    }
+}
+
 /// Reads `file.guidance.route_file`, if named, and fills `waypoints_m` from it.
 /// `scenario` is the scenario's path (the route is relative to its folder);
 /// `bridge` the bridge's settings when the plant is the bridge.

@@ -8,7 +8,8 @@
 //! ([`replay`]), rudder orders written as HTC/ROR sentences ([`order`]), and
 //! routes from chart plotters and ECDIS read (WPL+RTE, GPX, RTZ: [`route`]). It
 //! also holds the other direction, a simulated ship's sensors talking NMEA
-//! ([`sensors`]), so the two can be tested against each other.
+//! ([`sensors`]), so the two can be tested against each other, and the loop's
+//! ship told to chart plotters and Signal K servers ([`broadcast`]).
 //!
 //! No I/O, no clock and no threads here: the `plant-proc bridge` shell reads the
 //! sockets, serial ports and files and keeps the time, so a replayed log gives the
@@ -16,6 +17,7 @@
 //! `docs/sensor-bridge.md`.
 
 pub mod alert;
+pub mod broadcast;
 pub mod config;
 pub mod decoder;
 pub mod endpoints;

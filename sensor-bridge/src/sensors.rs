@@ -283,7 +283,7 @@ fn tenth(v: f64) -> f64 {
 }
 
 /// Signed degrees as NMEA `ddmm.mmmmm` and the hemisphere letter.
-fn ddmm(deg: f64, positive: char, negative: char) -> (f64, char) {
+pub(crate) fn ddmm(deg: f64, positive: char, negative: char) -> (f64, char) {
     let a = deg.abs();
     let d = a.trunc();
     // 1e-5 minute is 2 cm: finer than any GNSS, short enough for 82 characters.

@@ -133,7 +133,7 @@ fn unknown_options(text: &str) -> Vec<String> {
 }
 
 /// The README and every page of the docs.
-const PAGES: [(&str, &str); 16] = [
+const PAGES: [(&str, &str); 17] = [
     ("README.md", include_str!("../../README.md")),
     (
         "docs/user-guide.md",
@@ -156,6 +156,10 @@ const PAGES: [(&str, &str); 16] = [
     (
         "docs/sensor-bridge.md",
         include_str!("../../docs/sensor-bridge.md"),
+    ),
+    (
+        "docs/chart-plotters.md",
+        include_str!("../../docs/chart-plotters.md"),
     ),
     (
         "docs/development.md",

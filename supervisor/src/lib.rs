@@ -7,8 +7,23 @@
 //! `the_runtime_does_not_reach_the_studies`).
 #![allow(clippy::disallowed_methods)] // the supervisor owns the clock and its threads
 
+pub mod nmea_server;
 pub mod run;
 pub mod watch;
+
+/// `LAT,LON` in degrees from the command line (an origin of the local frame).
+pub fn parse_origin(s: &str) -> Result<(f64, f64), String> {
+    let bad = || format!("{s:?}: expected LAT,LON in degrees, e.g. 51.98,3.70");
+    let (a, o) = s.split_once(',').ok_or_else(bad)?;
+    let (a, o) = (
+        a.trim().parse::<f64>().map_err(|_| bad())?,
+        o.trim().parse::<f64>().map_err(|_| bad())?,
+    );
+    if !(a.abs() <= 90.0 && o.abs() <= 180.0) {
+        return Err(bad());
+    }
+    Ok((a, o))
+}
 
 #[cfg(test)]
 mod tests {
@@ -18,7 +33,7 @@ mod tests {
     fn the_runtime_does_not_reach_the_studies() {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
         let mut read = 0;
-        let files = ["src/run", "src/watch"]
+        let files = ["src/run", "src/watch", "src/nmea_server"]
             .iter()
             .flat_map(|d| std::fs::read_dir(root.join(d)).unwrap());
         for entry in files {

@@ -26,6 +26,8 @@ enum Command {
     Scenario(cmd::scenario::ScenarioCmd),
     /// Watch a running loop live: track, errors, rudder and latency in the terminal.
     Watch(supervisor::watch::WatchArgs),
+    /// Tell chart plotters and Signal K servers about a running loop: NMEA 0183 over TCP (port 10110).
+    NmeaServer(supervisor::nmea_server::NmeaServerArgs),
     /// Command a running loop's track-control system: status, standby,
     /// heading DEG, track, ack [NUMBER].
     Pilot(cmd::pilot::Args),
@@ -92,6 +94,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Campaign(a) => cmd::campaign::campaign_cmd(&a),
         Command::Scenario(c) => cmd::scenario::scenario_cmd(&c),
         Command::Watch(a) => supervisor::watch::watch(&a),
+        Command::NmeaServer(a) => supervisor::nmea_server::serve(&a),
         Command::Pilot(a) => a.run(),
         Command::Plot(a) => a.run(),
         Command::Manoeuvre(a) => a.run(),

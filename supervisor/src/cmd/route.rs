@@ -18,21 +18,8 @@ pub(crate) struct Args {
     file: PathBuf,
     /// Origin of the local frame, `LAT,LON` in degrees (default: the first
     /// waypoint; use the bridge's origin for a live run).
-    #[arg(long, value_parser = parse_origin)]
+    #[arg(long, value_parser = supervisor::parse_origin)]
     origin: Option<(f64, f64)>,
-}
-
-fn parse_origin(s: &str) -> Result<(f64, f64), String> {
-    let bad = || format!("{s:?}: expected LAT,LON in degrees, e.g. 51.98,3.70");
-    let (a, o) = s.split_once(',').ok_or_else(bad)?;
-    let (a, o) = (
-        a.trim().parse::<f64>().map_err(|_| bad())?,
-        o.trim().parse::<f64>().map_err(|_| bad())?,
-    );
-    if a.abs() > 90.0 || o.abs() > 180.0 {
-        return Err(bad());
-    }
-    Ok((a, o))
 }
 
 impl Args {

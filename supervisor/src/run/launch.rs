@@ -129,11 +129,12 @@ const PILOT_CLIENTS: usize = 6;
 /// publish states or commands), before any process starts. Dropping the owners
 /// removes the services.
 pub fn create_services(node: &IpcNode) -> anyhow::Result<Vec<TopicOwner>> {
-    // Two more subscribers than the loop and the supervisor use, kept for
-    // `supervisor watch` (a restarting process may hold a second port briefly).
+    // Three more subscribers than the loop and the supervisor use, kept for
+    // `supervisor watch` and `supervisor nmea-server` (a restarting process may
+    // hold a second port briefly).
     let data = TopicLimits {
         max_publishers: 1,
-        max_subscribers: 6,
+        max_subscribers: 7,
         history: 1,
         subscriber_buffer: WATCHER_BUFFER,
     };
@@ -303,6 +304,41 @@ impl Launcher {
             .arg(self.epoch_ns.to_string());
         let child = self.start(cmd, "nmea-ship", &self.binaries[Process::Plant])?;
         Ok(NmeaShip(child))
+    }
+}
+
+/// `supervisor nmea-server` serving the loop to chart plotters: started after
+/// the loop's processes, ended (SIGTERM, then waited for) when dropped.
+pub struct NmeaServer(Child);
+
+impl Launcher {
+    /// Starts `supervisor nmea-server` on `addr` for this run.
+    pub fn spawn_nmea_server(
+        &self,
+        addr: std::net::SocketAddr,
+        origin: Option<(f64, f64)>,
+    ) -> anyhow::Result<NmeaServer> {
+        let me = std::env::current_exe().context("finding the supervisor's own program")?;
+        let mut cmd = Command::new(&me);
+        cmd.arg("nmea-server")
+            .arg("--prefix")
+            .arg(&self.prefix)
+            .arg("--supervisor-pid")
+            .arg(std::process::id().to_string())
+            .arg("--listen")
+            .arg(addr.to_string());
+        if let Some((lat, lon)) = origin {
+            cmd.arg("--origin").arg(format!("{lat},{lon}"));
+        }
+        Ok(NmeaServer(self.start(cmd, "nmea-server", &me)?))
+    }
+}
+
+impl Drop for NmeaServer {
+    fn drop(&mut self) {
+        let pid = nix::unistd::Pid::from_raw(self.0.id() as i32);
+        let _ = nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGTERM);
+        let _ = self.0.wait();
     }
 }
 

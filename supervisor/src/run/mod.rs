@@ -137,6 +137,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
     for p in Process::ALL {
         children.0[p].child = Some(launcher.spawn(p, &configs[p])?);
     }
+    let server = nmea_server(opts, &launcher);
     let rules = Rules {
         control_period_s: plan.control_period_s,
         saturation_fault_s: opts.saturation_fault_s,
@@ -164,7 +165,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
     let reason = r.finish(&mut w, reason, plan.periods);
     // The simulated NMEA ship ends with the loop (SIGTERM, waited for): its pipe
     // must close too before the voices are settled, or they wait for it in vain.
-    drop(ship);
+    drop((server, ship));
     voices.settle(Duration::from_secs(2));
     let mut facts = run_facts(opts, &plan, r.launcher.wait.name(), &prefix);
     facts.cpu_before = cpu_before;
@@ -182,6 +183,17 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
         }
     }
     Ok(summary)
+}
+
+/// `--nmea-tcp`'s server. The loop runs already: a server that cannot start
+/// is said, not fatal.
+fn nmea_server(opts: &RunOptions, launcher: &Launcher) -> Option<launch::NmeaServer> {
+    opts.nmea_tcp.and_then(|addr| {
+        launcher
+            .spawn_nmea_server(addr, opts.nmea_origin)
+            .map_err(|e| eprintln!("supervisor: warning: {e:#}: no NMEA 0183 server"))
+            .ok()
+    })
 }
 
 impl Running<'_> {

@@ -113,6 +113,14 @@ pub struct RunOptions {
     /// Override a scenario value (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub overrides: Vec<String>,
+    /// Tell chart plotters and Signal K servers about the loop as NMEA 0183
+    /// over TCP on this address, e.g. 127.0.0.1:10110 (`supervisor nmea-server`).
+    #[arg(long, value_name = "ADDR")]
+    pub nmea_tcp: Option<std::net::SocketAddr>,
+    /// The local frame's origin on the chart for `--nmea-tcp`, `LAT,LON` in
+    /// degrees, where the scenario gives none.
+    #[arg(long, value_parser = crate::parse_origin)]
+    pub nmea_origin: Option<(f64, f64)>,
     /// iceoryx2 prefix (default: fresh per run; tests set it to find the run).
     #[arg(long, hide = true)]
     pub prefix: Option<String>,

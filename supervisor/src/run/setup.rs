@@ -74,6 +74,7 @@ pub(super) fn plan(opts: &RunOptions) -> anyhow::Result<Plan> {
         );
     }
     check_spin_under_fifo(opts, &scenario)?;
+    check_nmea_tcp(opts, &scenario)?;
     Ok(Plan {
         periods: scenario.periods(duration_s),
         scenario,
@@ -157,13 +158,14 @@ pub(super) fn run_facts<'a>(
 }
 
 /// Shared memory a run's iceoryx2 segments take at most (every process's ports
-/// and data segments, the supervisor's 8,192-sample buffers included): 41 MiB
+/// and data segments, the supervisor's 8,192-sample buffers included): 47 MiB
 /// measured as the apparent size of one run's files in `/dev/shm` at layout
-/// v10 with a watch and a pilot client attached (38 MiB at v9), rounded up with
-/// room for the bridge's route publisher and a second watch.
+/// v10 with a watch, the NMEA server and a pilot client attached (41 MiB
+/// before the server's subscriber slot), rounded up with room for the bridge's
+/// route publisher and a second watch.
 /// tmpfs gives a page only when it is first touched, and a page it cannot give
 /// kills the process with SIGBUS, so the whole of it must be free at the start.
-const SHM_NEEDED_BYTES: u64 = 48 << 20;
+const SHM_NEEDED_BYTES: u64 = 56 << 20;
 
 /// Refuses to start when `/dev/shm` has less room than a run may touch: with a
 /// 2 MiB `/dev/shm` the plant and the controller died of SIGBUS in their first
@@ -188,6 +190,22 @@ pub(super) fn check_shm_space() -> anyhow::Result<()> {
 
 /// The line that says which prefix the run has (what `supervisor watch
 /// --prefix` needs) and where it writes.
+/// `--nmea-tcp`: the ship must be on a chart, and its address free, before
+/// anything starts.
+fn check_nmea_tcp(opts: &RunOptions, scenario: &Scenario) -> anyhow::Result<()> {
+    let Some(addr) = opts.nmea_tcp else {
+        return Ok(());
+    };
+    anyhow::ensure!(
+        opts.nmea_origin.is_some() || scenario.chart_origin().is_some(),
+        "--nmea-tcp: {} does not place its ship on a chart (no route file, no bridge or NMEA ship with a fixed origin): give --nmea-origin LAT,LON",
+        opts.scenario.display()
+    );
+    std::net::TcpListener::bind(addr)
+        .map(drop)
+        .with_context(|| format!("--nmea-tcp {addr}: cannot listen there"))
+}
+
 pub(super) fn announcement(prefix: &str, out: &Path) -> String {
     format!(
         "supervisor: run {prefix} into {} (watch it live: supervisor watch --prefix {prefix})\n",

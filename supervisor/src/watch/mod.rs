@@ -54,48 +54,16 @@ pub fn watch(a: &WatchArgs) -> anyhow::Result<()> {
     }
     let (prefix, pid) = find_run(a)?;
     let facts = pid.and_then(run_facts).unwrap_or_default();
-    // A run just started may not have made its topics yet; one that does not
-    // exist must not get a management segment from the watcher's node.
-    let until = Instant::now() + Duration::from_secs_f64(a.wait_s.max(0.0));
-    while rt_shell::ipc::shm_files(&prefix).is_empty() {
-        anyhow::ensure!(
-            Instant::now() < until,
-            "no loop under the prefix {prefix}: nothing of it in /dev/shm after {} s",
-            a.wait_s
-        );
-        std::thread::sleep(Duration::from_millis(100));
-    }
-    let n = node(&prefix, "watch").context("joining the run")?;
-    let taps = loop {
-        let taps = Tap::<ShipState>::open(&n, service::SHIP_STATE)
-            .and_then(|s| Tap::<RudderCommand>::open(&n, service::RUDDER_COMMAND).map(|c| (s, c)));
-        match taps {
-            Ok(t) => break Ok(t),
-            Err(_) if Instant::now() < until => std::thread::sleep(Duration::from_millis(100)),
-            Err(e) => break Err(e),
-        }
-    };
-    let (states, commands) = match taps {
-        Ok(t) => t,
-        Err(e) => {
-            drop(n);
-            clean_up_after(&prefix, pid);
-            return Err(anyhow::anyhow!("no loop under the prefix {prefix}: {e}"));
-        }
-    };
+    let (n, states, commands) = attach(&prefix, pid, a.wait_s, "watch")?;
     eprintln!(
         "watch: attached to the run under prefix {prefix}{}",
         pid.map_or(String::new(), |p| format!(" (supervisor pid {p})"))
     );
     let mut live = Live::new(facts);
-    let mut end = End {
-        pid,
-        seen: 0,
-        since: Instant::now(),
-    };
+    let mut end = End::new(pid);
     if a.plain {
         let every = Duration::from_secs_f64(a.every_s.max(0.05));
-        while !end.over(&live) && !termination_requested(&n) {
+        while !end.over(live.states) && !termination_requested(&n) {
             std::thread::sleep(every);
             take(&states, &commands, &mut live);
             match live.pilot_line() {
@@ -133,11 +101,49 @@ pub fn watch(a: &WatchArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Joins the run under `prefix` as node `name` and taps its states and
+/// commands, waiting up to `wait_s` for its topics.
+pub(crate) fn attach(
+    prefix: &str,
+    pid: Option<i32>,
+    wait_s: f64,
+    name: &str,
+) -> anyhow::Result<(rt_shell::ipc::IpcNode, Tap<ShipState>, Tap<RudderCommand>)> {
+    // A run just started may not have made its topics yet; one that does not
+    // exist must not get a management segment from this node.
+    let until = Instant::now() + Duration::from_secs_f64(wait_s.max(0.0));
+    while rt_shell::ipc::shm_files(prefix).is_empty() {
+        anyhow::ensure!(
+            Instant::now() < until,
+            "no loop under the prefix {prefix}: nothing of it in /dev/shm after {wait_s} s"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let n = node(prefix, name).context("joining the run")?;
+    let taps = loop {
+        let taps = Tap::<ShipState>::open(&n, service::SHIP_STATE)
+            .and_then(|s| Tap::<RudderCommand>::open(&n, service::RUDDER_COMMAND).map(|c| (s, c)));
+        match taps {
+            Ok(t) => break Ok(t),
+            Err(_) if Instant::now() < until => std::thread::sleep(Duration::from_millis(100)),
+            Err(e) => break Err(e),
+        }
+    };
+    match taps {
+        Ok((s, c)) => Ok((n, s, c)),
+        Err(e) => {
+            drop(n);
+            clean_up_after(prefix, pid);
+            Err(anyhow::anyhow!("no loop under the prefix {prefix}: {e}"))
+        }
+    }
+}
+
 /// A watcher that outlives its run (or found none) removes the run's management
 /// segment, which the supervisor leaves while any node of the run, the watcher's
 /// included, is still there: only once the supervisor is gone and the segment is
 /// the prefix's last file, so no other node of the run can still need it.
-fn clean_up_after(prefix: &str, supervisor: Option<i32>) {
+pub(crate) fn clean_up_after(prefix: &str, supervisor: Option<i32>) {
     let alive = supervisor.is_some_and(crate::run::process::alive);
     if alive || rt_shell::ipc::shm_files(prefix).len() > 1 {
         return;
@@ -158,7 +164,7 @@ fn tui(
     let mut term = ratatui::init();
     let mut asked: Option<u64> = None;
     let result = (|| -> anyhow::Result<()> {
-        while !end.over(live) && !termination_requested(n) {
+        while !end.over(live.states) && !termination_requested(n) {
             let next = Instant::now() + frame;
             take(states, commands, live);
             if let Some(c) = client.as_deref() {
@@ -254,7 +260,7 @@ fn supervisor_of(prefix: &str) -> Option<i32> {
 
 /// Whether the run is over: its supervisor is gone, or (supervisor unknown) no
 /// state came for [`QUIET`] after some had.
-struct End {
+pub(crate) struct End {
     pid: Option<i32>,
     seen: u64,
     since: Instant,
@@ -264,9 +270,19 @@ struct End {
 const QUIET: Duration = Duration::from_secs(3);
 
 impl End {
-    fn over(&mut self, live: &Live) -> bool {
-        if live.states != self.seen {
-            self.seen = live.states;
+    /// The end of the run of supervisor `pid` (unknown: none).
+    pub(crate) fn new(pid: Option<i32>) -> End {
+        End {
+            pid,
+            seen: 0,
+            since: Instant::now(),
+        }
+    }
+
+    /// Whether the run is over, `states` taken so far.
+    pub(crate) fn over(&mut self, states: u64) -> bool {
+        if states != self.seen {
+            self.seen = states;
             self.since = Instant::now();
         }
         match self.pid {
@@ -276,8 +292,9 @@ impl End {
     }
 }
 
-/// The run's scenario, read from its supervisor's command line and folder.
-fn run_facts(pid: i32) -> Option<RunFacts> {
+/// The scenario and the options of the run supervisor `pid` was started
+/// with, read from its command line and folder.
+pub(crate) fn run_line(pid: i32) -> Option<(Scenario, RunOptions)> {
     #[derive(Parser)]
     struct RunLine {
         #[command(flatten)]
@@ -293,6 +310,12 @@ fn run_facts(pid: i32) -> Option<RunFacts> {
     let o = line.opts;
     let path = scenario_path(&cwd, &o.scenario)?;
     let s = Scenario::load_with(&path, &o.overrides).ok()?;
+    Some((s, o))
+}
+
+/// The run's scenario, read from its supervisor's command line and folder.
+fn run_facts(pid: i32) -> Option<RunFacts> {
+    let (s, o) = run_line(pid)?;
     let controller = o.controller.unwrap_or(s.file.controller);
     let period_ms = crate::run::period_ms(&o, &s);
     Some(RunFacts {
