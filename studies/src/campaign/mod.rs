@@ -238,6 +238,23 @@ pub fn base_ship_values(plan: &Plan) -> Result<[f64; 5], RunError> {
     Ok([h.y_v, h.y_r, h.n_v, h.n_r, s.ship.file.rudder.area_m2])
 }
 
+/// [`run`] on `threads` threads of its own (a batch engine's share of a node)
+/// instead of one per core; the rows are the same whatever the number.
+pub fn run_on_threads(
+    plan: &Plan,
+    threads: usize,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Vec<RunRow>, RunError> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.max(1))
+        .build()
+        .map_err(|e| RunError {
+            index: 0,
+            message: format!("starting {threads} threads: {e}"),
+        })?;
+    pool.install(|| run(plan, progress))
+}
+
 /// Runs this shard of `plan` in parallel; `progress` is called after each draw.
 /// Rows come sorted by run index, then in the order of `plan.controllers`.
 pub fn run(plan: &Plan, progress: &(dyn Fn() + Sync)) -> Result<Vec<RunRow>, RunError> {

@@ -40,6 +40,10 @@ pub(crate) struct CampaignArgs {
     /// Leave out the pictures.
     #[arg(long)]
     pub no_figures: bool,
+    /// Threads to sail on (default: SLURM_CPUS_PER_TASK when a Slurm job sets
+    /// it, else one per core).
+    #[arg(long)]
+    pub threads: Option<usize>,
     /// Override a value of the base scenario for every draw (repeatable), e.g.
     /// `--set 'guidance.law="ilos"'`; after the campaign file's `base_set`.
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -62,6 +66,9 @@ pub(crate) enum CampaignCommand {
         /// Leave out the pictures.
         #[arg(long)]
         no_figures: bool,
+        /// Merge even when draws are missing (a shard failed), saying which.
+        #[arg(long)]
+        partial: bool,
     },
 }
 
@@ -116,15 +123,32 @@ fn controllers(names: &[String]) -> anyhow::Result<Vec<ControllerKind>> {
         .collect()
 }
 
+/// The threads to sail on: `--threads`, else the CPUs a Slurm job was given,
+/// else one per core.
+fn threads(given: Option<usize>) -> anyhow::Result<usize> {
+    if let Some(n) = given {
+        anyhow::ensure!((1..=4096).contains(&n), "--threads {n}: expected 1 to 4096");
+        return Ok(n);
+    }
+    if let Ok(v) = std::env::var("SLURM_CPUS_PER_TASK") {
+        return match v.trim().parse::<usize>() {
+            Ok(n) if n >= 1 => Ok(n),
+            _ => bail!("SLURM_CPUS_PER_TASK={v:?}: expected a number of CPUs (or give --threads)"),
+        };
+    }
+    Ok(std::thread::available_parallelism().map_or(1, usize::from))
+}
+
 /// Runs `supervisor campaign`.
 pub(crate) fn campaign_cmd(a: &CampaignArgs) -> anyhow::Result<()> {
     if let Some(CampaignCommand::Merge {
         dirs,
         out,
         no_figures,
+        partial,
     }) = &a.merge
     {
-        return merge_cmd(dirs, out, *no_figures);
+        return merge_cmd(dirs, out, *no_figures, *partial);
     }
     let runs = if a.quick { 50 } else { a.runs };
     if runs == 0 {
@@ -142,12 +166,12 @@ pub(crate) fn campaign_cmd(a: &CampaignArgs) -> anyhow::Result<()> {
         controllers: controllers(&a.controllers)?,
     };
     let n = plan.indices().len() as u64;
+    let threads = threads(a.threads)?;
     eprintln!(
-        "campaign: {n} of {runs} draws (shard {}/{}), {} controllers, {} cores",
+        "campaign: {n} of {runs} draws (shard {}/{}), {} controllers, {threads} threads",
         plan.shard.0,
         plan.shard.1,
         plan.controllers.len(),
-        std::thread::available_parallelism().map_or(1, usize::from)
     );
     let bar = indicatif::ProgressBar::new(n);
     bar.set_style(
@@ -159,7 +183,7 @@ pub(crate) fn campaign_cmd(a: &CampaignArgs) -> anyhow::Result<()> {
     );
     let page = a.docs.start();
     let t = std::time::Instant::now();
-    let rows = campaign::run(&plan, &|| bar.inc(1))?;
+    let rows = campaign::run_on_threads(&plan, threads, &|| bar.inc(1))?;
     bar.finish_and_clear();
     eprintln!("campaign: {n} draws in {:.1} s", t.elapsed().as_secs_f64());
     let made = Made {
@@ -223,7 +247,7 @@ fn write_all(
     Ok(md)
 }
 
-fn merge_cmd(dirs: &[PathBuf], out: &Path, no_figures: bool) -> anyhow::Result<()> {
+fn merge_cmd(dirs: &[PathBuf], out: &Path, no_figures: bool, partial: bool) -> anyhow::Result<()> {
     let mut shards = Vec::new();
     let mut first: Option<Made> = None;
     let mut covered = Vec::new();
@@ -233,11 +257,17 @@ fn merge_cmd(dirs: &[PathBuf], out: &Path, no_figures: bool) -> anyhow::Result<(
             std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?;
         let made: Made = serde_json::from_str(&text).with_context(|| format!("{}", p.display()))?;
         if let Some(f) = &first {
-            if (f.seed, f.runs, &f.controllers, &f.file)
-                != (made.seed, made.runs, &made.controllers, &made.file)
+            if (f.seed, f.runs, &f.controllers, &f.file, &f.set)
+                != (
+                    made.seed,
+                    made.runs,
+                    &made.controllers,
+                    &made.file,
+                    &made.set,
+                )
             {
                 bail!(
-                    "{}: another campaign (seed, runs, controllers or file differ from {})",
+                    "{}: another campaign (seed, runs, controllers, file or --set differ from {})",
                     p.display(),
                     dirs[0].display()
                 );
@@ -253,11 +283,19 @@ fn merge_cmd(dirs: &[PathBuf], out: &Path, no_figures: bool) -> anyhow::Result<(
     let rows = output::merge(shards)?;
     let draws: std::collections::BTreeSet<u64> = rows.iter().map(|r| r.draw.index).collect();
     if draws.len() as u64 != made.runs {
-        eprintln!(
-            "campaign merge: warning: {} of {} draws present (shards {covered:?})",
+        let of = made.shard.1;
+        let missing: Vec<u64> = (0..of).filter(|i| !covered.contains(&(*i, of))).collect();
+        let what = format!(
+            "{} of {} draws present; shards {missing:?} of {of} missing",
             draws.len(),
             made.runs
         );
+        // A failed shard must not make a campaign that looks whole.
+        anyhow::ensure!(
+            partial,
+            "campaign merge: {what}: did a shard fail? (--partial merges what there is)"
+        );
+        eprintln!("campaign merge: warning: {what} (--partial)");
     }
     let file_path = helm_config::shipped::locate(&made.file)?;
     let mut file = CampaignFile::load(&file_path)?;
