@@ -10,7 +10,7 @@ use scenario::closed_loop::Sailing;
 use scenario::{Row, Scenario};
 
 use crate::campaign::rows_of;
-use crate::track::measure::{measure, Limits, Measured};
+use crate::track::measure::{measure_planned, Limits, Measured};
 
 /// The goal set for a controller on real sensors: its command's total
 /// variation at most this many times its exact-state run's...
@@ -100,11 +100,14 @@ pub fn sail(
     // track through the sensors.
     let rows = rows_of(&s, kind, (0, limits.turn_window_m), sailing)?;
     let wp = &s.file.guidance.waypoints_m;
+    let dt = s.file.timing.control_period_s;
+    // To the planned track, its arcs included where the turns are planned so.
+    let truth = measure_planned(&rows, wp, &s.turn_radii_m, dt, &limits);
     Ok(Sailed {
         kind,
         variant,
         command_tv_deg: command_tv_deg(&rows),
-        truth: measure(&rows, wp, s.file.timing.control_period_s, &limits),
+        truth,
     })
 }
 

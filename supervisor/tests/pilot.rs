@@ -51,13 +51,13 @@ fn an_operator_commands_a_running_loop_and_every_answer_is_recorded() {
     );
     let o = pilot(&p, &["heading", "400"]);
     assert!(
-        !o.status.success() && text(&o).contains("BadHeading"),
+        !o.status.success() && text(&o).contains("a set heading must be in [0, 360) deg"),
         "{}",
         text(&o)
     );
     let o = pilot(&p, &["ack", "105"]);
     assert!(
-        !o.status.success() && text(&o).contains("NothingToAcknowledge"),
+        !o.status.success() && text(&o).contains("nothing to acknowledge"),
         "{}",
         text(&o)
     );

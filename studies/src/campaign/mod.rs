@@ -20,7 +20,7 @@ use scenario::{Row, Scenario};
 use serde::{Deserialize, Serialize};
 
 use crate::campaign::draw::{draw, CampaignFile, Draw};
-use crate::track::measure::{measure_on, Measured, PastTheEnd};
+use crate::track::measure::{Measured, PastTheEnd};
 
 /// One row of `runs.csv`: one controller on one draw.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -214,10 +214,7 @@ fn measured(
     dt_s: f64,
     limits: &crate::track::measure::Limits,
 ) -> Measured {
-    match planned(d, s) {
-        Some(p) => measure_on(rows, &p, dt_s, limits),
-        None => crate::track::measure::measure(rows, &d.waypoints_m, dt_s, limits),
-    }
+    crate::track::measure::measure_planned(rows, &d.waypoints_m, &s.turn_radii_m, dt_s, limits)
 }
 
 /// The draw's path (as drawn, not as rounded into the scenario) with the turns

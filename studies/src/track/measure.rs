@@ -134,6 +134,22 @@ pub fn measure(rows: &[Row], waypoints: &[[f64; 2]], dt_s: f64, limits: &Limits)
     }
 }
 
+/// [`measure`] on the track planned with `turn_radii_m` at the waypoints (a
+/// scenario's `turn_radii_m`: arcs where its turns are planned so, else the
+/// polyline).
+pub fn measure_planned(
+    rows: &[Row],
+    waypoints: &[[f64; 2]],
+    turn_radii_m: &[f64],
+    dt_s: f64,
+    limits: &Limits,
+) -> Measured {
+    match Path::new(waypoints) {
+        Ok(path) => measure_on(rows, &path.with_turn_radii(turn_radii_m), dt_s, limits),
+        Err(_) => lost(),
+    }
+}
+
 /// The metrics of `rows` on the planned track `path` (its arcs included).
 pub fn measure_on(rows: &[Row], path: &Path, dt_s: f64, limits: &Limits) -> Measured {
     let waypoints = path.waypoints();
