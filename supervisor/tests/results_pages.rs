@@ -12,7 +12,7 @@ use std::path::Path;
 use common::{root, supervisor, temp_dir};
 
 /// The pages whose tables follow from the code alone.
-const DETERMINISTIC: [&str; 22] = [
+const DETERMINISTIC: [&str; 23] = [
     "paper.md",
     "paper-retuned.md",
     "beyond-paper-retuned.md",
@@ -29,6 +29,7 @@ const DETERMINISTIC: [&str; 22] = [
     "nomoto-tianjin.md",
     "nomoto-tianjin-paper-rudder.md",
     "sensors-paper-hil.md",
+    "sensors-paper-hil-radius.md",
     "radius-turns-north-sea.md",
     "radius-turns-sharp-turns.md",
     // Listed so that a page removed or renamed fails here, not silently.
