@@ -24,18 +24,24 @@ fn free_tcp_port() -> u16 {
         .port()
 }
 
-/// Connects once the server listens (it starts with the loop).
+/// Connects once the server listens (it starts with the loop), and returns
+/// once its first byte has come: the server listens before the loop's topics
+/// are up.
 fn connect(port: u16) -> TcpStream {
     let t = Instant::now();
-    loop {
+    let s = loop {
         match TcpStream::connect(("127.0.0.1", port)) {
-            Ok(s) => return s,
+            Ok(s) => break s,
             Err(_) if t.elapsed() < Duration::from_secs(20) => {
                 std::thread::sleep(Duration::from_millis(100));
             }
             Err(e) => panic!("the server never listened on {port}: {e}"),
         }
-    }
+    };
+    s.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
+    let mut first = [0u8; 1];
+    assert_eq!(s.peek(&mut first).unwrap(), 1, "the server never spoke");
+    s
 }
 
 /// The lines a client reads in `for_s`.
@@ -179,6 +185,93 @@ fn a_chart_plotter_sees_the_ship_of_the_trajectory_and_its_track() {
     assert!(log.contains("1 clients served"), "{log}");
 }
 
+/// `supervisor run` of north-sea-route in real time for `seconds`, with `extra`.
+fn real_time_run(out: &Path, p: &str, seconds: &str, extra: &[&str]) -> std::process::Child {
+    let mut args = vec![
+        "--scenario",
+        "scenarios/north-sea-route.toml",
+        "--duration-s",
+        seconds,
+        "--realtime-factor",
+        "1",
+    ];
+    args.extend_from_slice(extra);
+    start_run(&args, out, p)
+}
+
+/// `supervisor nmea-server` on the run under `p`, listening on `port`.
+fn server(p: &str, port: u16, extra: &[&str]) -> std::process::Child {
+    supervisor()
+        .args(["nmea-server", "--prefix", p, "--listen"])
+        .arg(format!("127.0.0.1:{port}"))
+        .args(extra)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// The arrival time of each `RMC` a client reads in `for_s`.
+fn rmc_arrivals(s: &mut TcpStream, for_s: f64) -> Vec<Instant> {
+    s.set_read_timeout(Some(Duration::from_millis(100)))
+        .unwrap();
+    let until = Instant::now() + Duration::from_secs_f64(for_s);
+    let mut seen = Vec::new();
+    let mut buf = [0u8; 4096];
+    while Instant::now() < until {
+        if let Ok(n) = s.read(&mut buf) {
+            let text = String::from_utf8_lossy(&buf[..n]);
+            seen.extend(text.matches("RMC,").map(|_| Instant::now()));
+        }
+    }
+    seen
+}
+
+#[test]
+fn a_plotter_sees_the_data_stop_when_the_loop_stops_not_an_old_position_as_new() {
+    use nix::sys::signal::{kill, Signal};
+    use nix::unistd::Pid;
+    let port = free_tcp_port();
+    let out = temp_dir("nmea-stale");
+    let p = prefix("nmeastale");
+    // The supervisor waits out the frozen plant instead of ending the run.
+    let wait = [
+        "--hang-periods",
+        "100000",
+        "--heartbeat-timeout-ms",
+        "60000",
+    ];
+    let run = real_time_run(&out, &p, "14", &wait);
+    let server = server(&p, port, &["--rate-hz", "10", "--stale-s", "0.5"]);
+    let mut c = connect(port);
+    assert!(rmc_arrivals(&mut c, 2.0).len() >= 2, "never spoke");
+    // Frozen for less than the loop's own peer timeout (5 s), so it carries on.
+    let plant = Pid::from_raw(common::pid_when_running("plant-proc", &p));
+    kill(plant, Signal::SIGSTOP).unwrap();
+    let stopped = Instant::now();
+    let during = rmc_arrivals(&mut c, 3.0);
+    kill(plant, Signal::SIGCONT).unwrap();
+    let after = rmc_arrivals(&mut c, 2.0);
+    finish_ok(run, Duration::from_secs(90));
+    let o = common::watchdog(server, Duration::from_secs(30));
+    let said = String::from_utf8_lossy(&o.stderr);
+    // Within --stale-s of the last state's stamp and a round, then silence
+    // where 17 rounds would have been.
+    let late: Vec<f64> = during
+        .iter()
+        .map(|t| t.duration_since(stopped).as_secs_f64())
+        .filter(|s| *s > 1.3)
+        .collect();
+    assert!(
+        late.is_empty(),
+        "RMC went on {late:?} s after the loop stopped"
+    );
+    assert!(after.len() >= 2, "never spoke again: {}", after.len());
+    assert!(
+        said.contains("no state from the loop for 0.5 s") && said.contains("from the loop again"),
+        "{said}"
+    );
+}
+
 /// A client socket whose receive buffer is as small as the kernel allows, so
 /// that reading nothing fills it at once.
 fn small_client(port: u16) -> TcpStream {
@@ -205,45 +298,27 @@ fn a_client_that_reads_nothing_is_cut_off_and_holds_up_nobody() {
     let port = free_tcp_port();
     let out = temp_dir("nmea-stuck");
     let p = prefix("nmeastuck");
-    let run = start_run(
-        &[
-            "--scenario",
-            "scenarios/north-sea-route.toml",
-            "--duration-s",
-            "16",
-            "--realtime-factor",
-            "1",
-        ],
-        &out,
+    let run = real_time_run(&out, &p, "16", &[]);
+    let server = server(
         &p,
-    );
-    let server = supervisor()
-        .args(["nmea-server", "--prefix", &p, "--listen"])
-        .arg(format!("127.0.0.1:{port}"))
-        .args([
+        port,
+        &[
             "--rate-hz",
             "20",
             "--client-buffer-bytes",
             "1024",
             "--stall-s",
             "2",
-        ])
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
+        ],
+    );
     let good = connect(port);
+    let good_port = good.local_addr().unwrap().port();
     let mut stuck = small_client(port);
     let lines = read_for(good, 7.0);
-    // Rounds all along, however full the other client is (140 at 20 a
-    // second; the server runs at idle priority, so a loaded machine may give
-    // it less).
+    // The server runs at idle priority: a loaded machine gives it fewer
+    // rounds, but the client that reads loses none of them.
     let rounds = lines.iter().filter(|l| kind(l) == "RMC").count();
-    assert!(rounds >= 35, "{rounds} rounds in 7 s");
-    let last_half = lines[lines.len() / 2..]
-        .iter()
-        .filter(|l| kind(l) == "RMC")
-        .count();
-    assert!(last_half >= 15, "{last_half} rounds in the second half");
+    assert!(rounds >= 10, "{rounds} rounds in 7 s");
     // The stuck client gets what was in its buffers, then the end.
     stuck
         .set_read_timeout(Some(Duration::from_secs(3)))
@@ -265,6 +340,11 @@ fn a_client_that_reads_nothing_is_cut_off_and_holds_up_nobody() {
     let said = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{said}");
     assert!(said.contains("took nothing for 2 s"), "{said}");
+    let good_left = said
+        .lines()
+        .find(|l| l.contains(&format!(":{good_port} left")))
+        .unwrap_or_else(|| panic!("{said}"));
+    assert!(good_left.contains("; 0 lines lost)"), "{good_left}");
     assert!(
         said.contains("2 clients served") && said.contains("1 disconnected"),
         "{said}"

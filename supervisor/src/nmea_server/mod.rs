@@ -55,6 +55,10 @@ pub struct NmeaServerArgs {
     /// Seconds between repeats of an active or unacknowledged alarm's ALR.
     #[arg(long, default_value_t = 30.0)]
     pub alarm_repeat_s: f64,
+    /// Seconds without a new state after which nothing more is sent until one
+    /// comes: a plotter must see the data stop, not an old position as new.
+    #[arg(long, default_value_t = 2.0)]
+    pub stale_s: f64,
     /// Seconds to wait for a run to appear.
     #[arg(long, default_value_t = 10.0)]
     pub wait_s: f64,
@@ -82,8 +86,15 @@ impl NmeaServerArgs {
             "--client-buffer-bytes must be within 512-1,048,576",
         )?;
         ok(
-            self.arrival_radius_m > 0.0 && self.stall_s > 0.0 && self.alarm_repeat_s > 0.0,
-            "--arrival-radius-m, --stall-s and --alarm-repeat-s must be above 0",
+            [
+                self.arrival_radius_m,
+                self.stall_s,
+                self.alarm_repeat_s,
+                self.stale_s,
+            ]
+            .iter()
+            .all(|v| *v > 0.0),
+            "--arrival-radius-m, --stall-s, --alarm-repeat-s and --stale-s must be above 0",
         )
     }
 }
@@ -138,6 +149,8 @@ pub fn serve(a: &NmeaServerArgs) -> anyhow::Result<()> {
     let mut end = crate::watch::End::new(pid);
     let period = Duration::from_secs_f64(1.0 / a.rate_hz);
     let mut next = Instant::now();
+    let stale = Duration::from_secs_f64(a.stale_s);
+    let mut was_fresh = true;
     while !end.over(book.states) && !termination_requested(&n) {
         for peer in clients.accept() {
             eprintln!("nmea-server: {peer} connected");
@@ -151,11 +164,18 @@ pub fn serve(a: &NmeaServerArgs) -> anyhow::Result<()> {
             if next <= now {
                 next = now + period;
             }
-            for line in book.lines(&made, utc_now_s()) {
-                clients.queue(&line);
+            let fresh = book.fresh(stale);
+            if fresh {
+                for line in book.lines(&made, utc_now_s()) {
+                    clients.queue(&line);
+                }
+                for line in alarms.lines(book.command.as_ref(), &a.talker) {
+                    clients.queue(&line);
+                }
             }
-            for line in alarms.lines(book.command.as_ref(), &a.talker) {
-                clients.queue(&line);
+            if fresh != was_fresh {
+                was_fresh = fresh;
+                say_freshness(fresh, a.stale_s);
             }
         }
         for (peer, why) in clients.flush() {
@@ -172,6 +192,16 @@ pub fn serve(a: &NmeaServerArgs) -> anyhow::Result<()> {
     drop(n);
     crate::watch::clean_up_after(&prefix, pid);
     Ok(())
+}
+
+fn say_freshness(fresh: bool, stale_s: f64) {
+    if fresh {
+        eprintln!("nmea-server: states from the loop again: sending");
+    } else {
+        eprintln!(
+            "nmea-server: no state from the loop for {stale_s:.1} s: sending nothing until one comes"
+        );
+    }
 }
 
 fn utc_now_s() -> f64 {
@@ -226,6 +256,15 @@ impl Book {
                 self.offered.push((o.id, o.waypoints_m[..n].to_vec()));
             });
         }
+    }
+
+    /// Whether the newest state was published within `stale` (by its own
+    /// stamp, so a server held off the CPU does not take old data for new;
+    /// none yet: nothing to say until the first).
+    fn fresh(&self, stale: Duration) -> bool {
+        self.state.as_ref().is_none_or(|s| {
+            rt_shell::monotonic_ns().saturating_sub(s.publish_stamp_ns) <= stale.as_nanos() as u64
+        })
     }
 
     /// The leg the newest command steers, if its route is known here.
