@@ -309,11 +309,20 @@ fn a_client_that_reads_nothing_is_cut_off_and_holds_up_nobody() {
             "1024",
             "--stall-s",
             "2",
+            "--max-clients",
+            "2",
         ],
     );
     let good = connect(port);
     let good_port = good.local_addr().unwrap().port();
     let mut stuck = small_client(port);
+    // One more than --max-clients is closed at once.
+    let mut third = TcpStream::connect(("127.0.0.1", port)).unwrap();
+    third
+        .set_read_timeout(Some(Duration::from_secs(5)))
+        .unwrap();
+    let mut nothing = Vec::new();
+    assert_eq!(third.read_to_end(&mut nothing).unwrap(), 0);
     let lines = read_for(good, 7.0);
     // The server runs at idle priority: a loaded machine gives it fewer
     // rounds, but the client that reads loses none of them.
@@ -346,7 +355,9 @@ fn a_client_that_reads_nothing_is_cut_off_and_holds_up_nobody() {
         .unwrap_or_else(|| panic!("{said}"));
     assert!(good_left.contains("; 0 lines lost)"), "{good_left}");
     assert!(
-        said.contains("2 clients served") && said.contains("1 disconnected"),
+        said.contains("2 clients served")
+            && said.contains("1 disconnected")
+            && said.contains("1 refused as too many"),
         "{said}"
     );
 }

@@ -28,6 +28,8 @@ pub struct Served {
     pub dropped_lines: u64,
     /// Clients disconnected for reading nothing.
     pub stalled: u64,
+    /// Clients refused for being one too many.
+    pub refused: u64,
 }
 
 /// Every client, and the listener that takes new ones.
@@ -39,6 +41,8 @@ pub struct Clients {
     pub buffer_bytes: usize,
     /// How long a client may take nothing before it is disconnected.
     pub stall: Duration,
+    /// Clients served at once; one more is closed as it connects.
+    pub max: usize,
     /// Totals.
     pub served: Served,
 }
@@ -56,14 +60,22 @@ impl Clients {
             clients: Vec::new(),
             buffer_bytes,
             stall,
+            max: 16,
             served: Served::default(),
         })
     }
 
-    /// Takes every client waiting to connect; returns their addresses.
-    pub fn accept(&mut self) -> Vec<SocketAddr> {
+    /// Takes every client waiting to connect; returns their addresses, and
+    /// whether each was refused for being one too many.
+    pub fn accept(&mut self) -> Vec<(SocketAddr, bool)> {
         let mut new = Vec::new();
         while let Ok((stream, peer)) = self.listener.accept() {
+            if self.clients.len() >= self.max {
+                // Dropped: closed at once.
+                self.served.refused += 1;
+                new.push((peer, true));
+                continue;
+            }
             if stream.set_nonblocking(true).is_err() {
                 continue;
             }
@@ -83,7 +95,7 @@ impl Clients {
                 last_progress: Instant::now(),
             });
             self.served.clients += 1;
-            new.push(peer);
+            new.push((peer, false));
         }
         new
     }

@@ -52,6 +52,9 @@ pub struct NmeaServerArgs {
     /// Seconds a client may take nothing before it is disconnected.
     #[arg(long, default_value_t = 10.0)]
     pub stall_s: f64,
+    /// Clients served at once (1-1,000); one more is refused at once.
+    #[arg(long, default_value_t = 16)]
+    pub max_clients: usize,
     /// Seconds between repeats of an active or unacknowledged alarm's ALR.
     #[arg(long, default_value_t = 30.0)]
     pub alarm_repeat_s: f64,
@@ -84,6 +87,10 @@ impl NmeaServerArgs {
         ok(
             (512..=1 << 20).contains(&self.client_buffer_bytes),
             "--client-buffer-bytes must be within 512-1,048,576",
+        )?;
+        ok(
+            (1..=1000).contains(&self.max_clients),
+            "--max-clients must be within 1-1,000",
         )?;
         ok(
             [
@@ -138,6 +145,7 @@ pub fn serve(a: &NmeaServerArgs) -> anyhow::Result<()> {
         .with_context(|| format!("nmea-server: cannot listen on {}", a.listen))?;
     let stall = Duration::from_secs_f64(a.stall_s);
     let mut clients = Clients::new(listener, a.client_buffer_bytes, stall)?;
+    clients.max = a.max_clients;
     let (n, states, commands) = crate::watch::attach(&prefix, pid, a.wait_s, "nmea-server")?;
     let offers = Tap::<RouteOffer>::open_shallow(&n, service::ROUTE_OFFER).ok();
     eprintln!(
@@ -152,8 +160,16 @@ pub fn serve(a: &NmeaServerArgs) -> anyhow::Result<()> {
     let stale = Duration::from_secs_f64(a.stale_s);
     let mut was_fresh = true;
     while !end.over(book.states) && !termination_requested(&n) {
-        for peer in clients.accept() {
-            eprintln!("nmea-server: {peer} connected");
+        for (peer, refused) in clients.accept() {
+            // A flood of connections must not flood the log: the first few.
+            if refused && clients.served.refused <= 3 {
+                eprintln!(
+                    "nmea-server: {peer} refused: {} clients already",
+                    a.max_clients
+                );
+            } else if !refused {
+                eprintln!("nmea-server: {peer} connected");
+            }
         }
         book.take(&states, &commands, offers.as_ref());
         let now = Instant::now();
@@ -185,8 +201,8 @@ pub fn serve(a: &NmeaServerArgs) -> anyhow::Result<()> {
     }
     let s = clients.served;
     eprintln!(
-        "nmea-server: {} clients served, {} lines sent, {} lost by slow clients, {} disconnected for taking nothing",
-        s.clients, s.lines, s.dropped_lines, s.stalled
+        "nmea-server: {} clients served, {} lines sent, {} lost by slow clients, {} disconnected for taking nothing, {} refused as too many",
+        s.clients, s.lines, s.dropped_lines, s.stalled, s.refused
     );
     drop((states, commands, offers));
     drop(n);
@@ -209,6 +225,10 @@ fn utc_now_s() -> f64 {
         .duration_since(UNIX_EPOCH)
         .map_or(0.0, |d| d.as_secs_f64())
 }
+
+/// Routes offered while the server listens that it keeps (the one accepted
+/// is among the newest).
+const OFFERS_KEPT: usize = 16;
 
 /// The newest samples and the routes the loop may steer.
 struct Book {
@@ -253,6 +273,10 @@ impl Book {
             o.drain(|o| {
                 let n = (o.count as usize).min(o.waypoints_m.len());
                 self.offered.retain(|(id, _)| *id != o.id);
+                // A flood of offers must not grow the server: the newest few.
+                if self.offered.len() >= OFFERS_KEPT {
+                    self.offered.remove(0);
+                }
                 self.offered.push((o.id, o.waypoints_m[..n].to_vec()));
             });
         }
