@@ -310,20 +310,28 @@ fn a_client_that_reads_nothing_is_cut_off_and_holds_up_nobody() {
             "--stall-s",
             "2",
             "--max-clients",
-            "2",
+            "3",
         ],
     );
     let good = connect(port);
     let good_port = good.local_addr().unwrap().port();
     let mut stuck = small_client(port);
-    // One more than --max-clients is closed at once.
-    let mut third = TcpStream::connect(("127.0.0.1", port)).unwrap();
-    third
+    // A client that sends without end (nothing it sends is read as a command).
+    let mut chatty = TcpStream::connect(("127.0.0.1", port)).unwrap();
+    let flood = std::thread::spawn(move || {
+        let junk = [b'$'; 4096];
+        let until = Instant::now() + Duration::from_secs(6);
+        while Instant::now() < until && std::io::Write::write_all(&mut chatty, &junk).is_ok() {}
+    });
+    // One more than --max-clients (the three above) is closed at once.
+    let mut extra = TcpStream::connect(("127.0.0.1", port)).unwrap();
+    extra
         .set_read_timeout(Some(Duration::from_secs(5)))
         .unwrap();
     let mut nothing = Vec::new();
-    assert_eq!(third.read_to_end(&mut nothing).unwrap(), 0);
+    assert_eq!(extra.read_to_end(&mut nothing).unwrap(), 0);
     let lines = read_for(good, 7.0);
+    flood.join().unwrap();
     // The server runs at idle priority: a loaded machine gives it fewer
     // rounds, but the client that reads loses none of them.
     let rounds = lines.iter().filter(|l| kind(l) == "RMC").count();
@@ -354,9 +362,10 @@ fn a_client_that_reads_nothing_is_cut_off_and_holds_up_nobody() {
         .find(|l| l.contains(&format!(":{good_port} left")))
         .unwrap_or_else(|| panic!("{said}"));
     assert!(good_left.contains("; 0 lines lost)"), "{good_left}");
+    // The stuck client, and the chatty one if it too filled its buffers.
     assert!(
-        said.contains("2 clients served")
-            && said.contains("1 disconnected")
+        said.contains("3 clients served")
+            && (said.contains("1 disconnected") || said.contains("2 disconnected"))
             && said.contains("1 refused as too many"),
         "{said}"
     );

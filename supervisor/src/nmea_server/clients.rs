@@ -169,15 +169,22 @@ fn pump(c: &mut Client) -> std::io::Result<()> {
         c.last_progress = Instant::now();
     }
     // Nothing a client sends is a command here; it is read so that its
-    // buffers never fill, and an end of stream is its leaving.
+    // buffers never fill, and an end of stream is its leaving. At most
+    // READ_PER_ROUND a round: a client that sends without end must not keep
+    // the server from the others.
     let mut sink = [0u8; 512];
-    loop {
+    let mut read = 0;
+    while read < READ_PER_ROUND {
         match c.stream.read(&mut sink) {
             Ok(0) => return Err(ErrorKind::UnexpectedEof.into()),
-            Ok(_) => {}
+            Ok(n) => read += n,
             Err(e) if e.kind() == ErrorKind::WouldBlock => return Ok(()),
             Err(e) if e.kind() == ErrorKind::Interrupted => {}
             Err(e) => return Err(e),
         }
     }
+    Ok(())
 }
+
+/// Bytes read from one client in one round.
+const READ_PER_ROUND: usize = 64 * 1024;
