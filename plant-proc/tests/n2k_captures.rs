@@ -22,9 +22,11 @@ fn out_dir(tag: &str) -> PathBuf {
 
 /// Bridge settings with a magnetic variation: these boats' compasses send a
 /// magnetic heading without one, which the bridge does not take for a true
-/// heading (any value serves here; on a boat, the chart's).
-fn settings() -> PathBuf {
-    let p = std::env::temp_dir().join(format!("helmsman-n2k-{}-settings.toml", std::process::id()));
+/// heading (any value serves here; on a boat, the chart's). One file per dump,
+/// beside its CSV: one shared file rewritten by the tests running in parallel
+/// was read empty by another's bridge now and then (CI on 93d4b28: no heading).
+fn settings(csv: &Path) -> PathBuf {
+    let p = csv.with_extension("settings.toml");
     std::fs::write(&p, "magnetic_variation_deg = -1.0\n").unwrap();
     p
 }
@@ -34,7 +36,7 @@ fn dump(capture: &Path, format: &str, csv: &Path, extra: &[&str]) -> Output {
         .args(["bridge", "--speed", "max", "--format", format, "--replay"])
         .arg(capture)
         .arg("--settings")
-        .arg(settings())
+        .arg(settings(csv))
         .arg("--dump-csv")
         .arg(csv)
         .args(extra)
