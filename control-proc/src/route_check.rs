@@ -20,6 +20,11 @@ pub struct RouteCheck {
 }
 
 impl RouteCheck {
+    /// Whether a turn that needs `share` of the rudder limit passes.
+    pub fn allows(&self, share: f64) -> bool {
+        share <= self.rudder_share
+    }
+
     /// The share of `rudder_limit_rad` arc `a` needs.
     pub fn share_of(&self, a: &Arc, model: &NomotoModel, rudder_limit_rad: f64) -> f64 {
         let ramp = helm::ramp_m(self.speed_mps, model);
@@ -45,6 +50,6 @@ impl RouteCheck {
         rudder_limit_rad: f64,
     ) -> Option<TightestTurn> {
         self.tightest(p, model, rudder_limit_rad)
-            .filter(|t| t.rudder_share > self.rudder_share)
+            .filter(|t| !self.allows(t.rudder_share))
     }
 }

@@ -79,6 +79,15 @@ impl AlarmId {
         1 << self.index()
     }
 
+    /// Whether it is active and whether acknowledged, in the masks of active
+    /// and of unacknowledged alarms a command sample carries.
+    pub fn state_in(self, active_mask: u32, unacknowledged_mask: u32) -> (bool, bool) {
+        (
+            active_mask & self.bit() != 0,
+            unacknowledged_mask & self.bit() == 0,
+        )
+    }
+
     /// Whether it calls the back-up navigator when left unacknowledged: the
     /// course changes and the sensor failures.
     pub fn calls_backup(self) -> bool {

@@ -43,11 +43,9 @@ pub struct Scenario {
     /// The radius of every turn of a route offered while the loop runs (m; 0:
     /// corners), by the same plan.
     pub live_route_turn_radius_m: f64,
-    /// The route check of those routes (none: corners).
+    /// The route check of those routes and of the scenario's own
+    /// (`Scenario::route_check_of`; none: corners).
     pub live_route_check: Option<control_proc::RouteCheck>,
-    /// The planned track's most demanding turn by the route check (none: no
-    /// arcs).
-    pub tightest_turn: Option<helm_math::TightestTurn>,
 }
 
 /// The documented defaults of the tables added to the format after the first
@@ -177,7 +175,6 @@ impl Scenario {
             turn_radii_m: planned.radii_m,
             live_route_turn_radius_m: planned.live_radius_m,
             live_route_check: planned.live_check,
-            tightest_turn: planned.tightest,
         })
     }
 

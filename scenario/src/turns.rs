@@ -150,8 +150,6 @@ pub(crate) struct Planned {
     pub live_radius_m: f64,
     /// The route check applied to routes offered while the loop runs.
     pub live_check: Option<RouteCheck>,
-    /// The scenario's own route's most demanding turn.
-    pub tightest: Option<helm_math::TightestTurn>,
 }
 
 /// The radius planned at each waypoint, the notices, and the route check of
@@ -197,7 +195,6 @@ pub(crate) fn plan(
             notices: Vec::new(),
             live_radius_m: 0.0,
             live_check: None,
-            tightest: None,
         });
     }
     v.require(
@@ -221,9 +218,9 @@ pub(crate) fn plan(
         rudder_share: t.route_check_rudder_share,
     };
     let planned = helm_math::Path::new(wps).map(|p| p.with_turn_radii(&radii));
-    let notices = planned.as_ref().map_or(Vec::new(), |p| {
+    let notices = planned.map_or(Vec::new(), |p| {
         (1..wps.len().saturating_sub(1))
-            .flat_map(|w| turn_notices(path, p, w, radii[w], t, &inputs, model, &check))
+            .flat_map(|w| turn_notices(path, &p, w, radii[w], t, &inputs, model, &check))
             .collect()
     });
     Ok(Planned {
@@ -231,10 +228,29 @@ pub(crate) fn plan(
         radii_m: radii,
         notices,
         live_check: Some(check),
-        tightest: planned
-            .ok()
-            .and_then(|p| check.tightest(&p, model, inputs.rudder_limit_rad)),
     })
+}
+
+impl crate::Scenario {
+    /// The route check of `path`, its turns planned by this scenario: its most
+    /// demanding turn and whether the check passes it; none where the turns
+    /// are corners.
+    pub fn route_check_of(
+        &self,
+        path: &helm_math::Path,
+    ) -> Option<(helm_math::TightestTurn, bool)> {
+        let check = self.live_route_check?;
+        let limit = self.ship.file.steering_gear.max_angle_deg.to_radians();
+        let t = check.tightest(path, &self.control.design_model, limit)?;
+        Some((t, check.allows(t.rudder_share)))
+    }
+
+    /// The most demanding turn of the scenario's own planned track.
+    pub fn tightest_turn(&self) -> Option<helm_math::TightestTurn> {
+        let p = helm_math::Path::new(&self.file.guidance.waypoints_m).ok()?;
+        self.route_check_of(&p.with_turn_radii(&self.turn_radii_m))
+            .map(|(t, _)| t)
+    }
 }
 
 /// What is to be said of the turn at waypoint `w`: its radius cut to fit, its
@@ -264,7 +280,7 @@ fn turn_notices(
         ));
     }
     let share = check.share_of(&a, model, inputs.rudder_limit_rad);
-    if share > check.rudder_share {
+    if !check.allows(share) {
         out.push(format!(
             "{}: route check: the turn at WP{} (radius {:.0} m at {:.1} m/s) needs {:.0} % of the rudder limit on the design model as the ship is eased onto it, more than guidance.turns.route_check_rudder_share = {}: the ship is unlikely to be held on its arc",
             path.display(),

@@ -32,13 +32,13 @@ fn right_angle(leg_m: f64, [x, y]: [f64; 2]) -> [[f64; 2]; 3] {
 fn a_turn_the_ship_cannot_be_held_on_is_named_and_a_roomy_one_is_not() {
     let radius = ["guidance.turns.plan = \"radius\""];
     let roomy = load("sharp-turns.toml", &radius);
-    let t = roomy.tightest_turn.unwrap();
+    let t = roomy.tightest_turn().unwrap();
     assert!(t.rudder_share <= 0.9, "{t:?}");
     assert!(!roomy.notices.iter().any(|n| n.contains("route check")));
     let wps = right_angle(1600.0, [0.0, 0.0]);
     let set = format!("guidance.waypoints_m = {wps:?}");
     let tight = load("sharp-turns.toml", &[radius[0], &set]);
-    let t = tight.tightest_turn.unwrap();
+    let t = tight.tightest_turn().unwrap();
     assert_eq!(t.waypoint, 1);
     assert!(t.rudder_share > 1.0, "{t:?}");
     let said: Vec<_> = tight
@@ -49,7 +49,7 @@ fn a_turn_the_ship_cannot_be_held_on_is_named_and_a_roomy_one_is_not() {
     assert_eq!(said.len(), 1, "{:#?}", tight.notices);
     assert!(said[0].contains("route_check_rudder_share"), "{}", said[0]);
     // The corners of the paper's path are not checked: there is no arc.
-    assert_eq!(load("sharp-turns.toml", &[]).tightest_turn, None);
+    assert_eq!(load("sharp-turns.toml", &[]).tightest_turn(), None);
 }
 
 fn offer(id: u64, wps: &[[f64; 2]]) -> RouteOffer {

@@ -6,7 +6,7 @@
 
 mod common;
 
-use std::net::{TcpListener, TcpStream};
+use std::net::TcpStream;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -14,15 +14,6 @@ use std::time::{Duration, Instant};
 use common::{finish_ok, prefix, root, start_run, temp_dir};
 use scenario::Scenario;
 use sensor_bridge::LocalFrame;
-
-/// A port nobody listens on now.
-fn free_port() -> u16 {
-    TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
 
 fn plant_proc_bin() -> PathBuf {
     Path::new(env!("CARGO_BIN_EXE_supervisor"))
@@ -53,7 +44,7 @@ fn wait_for_port(port: u16) {
 
 #[test]
 fn the_loop_steers_the_nmea_ship_through_the_bridge() {
-    let port = free_port();
+    let port = common::free_tcp_port();
     let out = temp_dir("hil");
     let tcp = format!("\"tcp:127.0.0.1:{port}\"");
     let args = [
@@ -106,7 +97,7 @@ fn gpsd_reads_position_course_speed_and_heading_from_the_nmea_ship() {
         );
         return;
     }
-    let (ship_port, gpsd_port) = (free_port(), free_port());
+    let (ship_port, gpsd_port) = (common::free_tcp_port(), common::free_tcp_port());
     let mut scn = Scenario::load_with(
         &root().join("scenarios/paper-hil.toml"),
         &[format!("nmea_ship.serve = \"tcp:127.0.0.1:{ship_port}\"")],
@@ -186,7 +177,7 @@ fn tv_and_rms(rows: &[scenario::Row]) -> (f64, f64) {
 /// process wins a race at a tick, a late wake-up on a loaded machine.
 fn the_twin_agrees_with_the_real_run(tag: &str, controller: &str, filter: bool) {
     let seconds = 60.0;
-    let port = free_port();
+    let port = common::free_tcp_port();
     let tcp = format!("\"tcp:127.0.0.1:{port}\"");
     let sets = [
         format!("nmea_ship.serve={tcp}"),

@@ -12,17 +12,9 @@ use std::os::fd::AsFd;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use common::{finish_ok, prefix, start_run, supervisor, temp_dir};
+use common::{finish_ok, free_tcp_port, prefix, start_run, supervisor, temp_dir};
 use scenario::Scenario;
 use sensor_bridge::LocalFrame;
-
-fn free_tcp_port() -> u16 {
-    TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
 
 /// Connects once the server listens (it starts with the loop), and returns
 /// once its first byte has come: the server listens before the loop's topics

@@ -32,14 +32,6 @@ impl Drop for Cluster {
     }
 }
 
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
-
 /// Brings the cluster up, or says why the test skips.
 fn cluster(dir: &Path) -> Option<Cluster> {
     if !nix::unistd::Uid::effective().is_root() {
@@ -65,7 +57,10 @@ fn cluster(dir: &Path) -> Option<Cluster> {
     let o = Command::new(root().join("contrib/slurm/one-node"))
         .arg("start")
         .arg(dir)
-        .env("SLURM_PORTS", format!("{} {}", free_port(), free_port()))
+        .env(
+            "SLURM_PORTS",
+            format!("{} {}", common::free_tcp_port(), common::free_tcp_port()),
+        )
         .output()
         .unwrap();
     assert!(

@@ -47,12 +47,10 @@ pub struct RouteVerdict {
 
 /// The route check of `s`'s planned track on the draw's path.
 fn verdict(s: &Scenario, path: Option<&helm_math::Path>) -> Option<RouteVerdict> {
-    let check = s.live_route_check?;
-    let limit = s.ship.file.steering_gear.max_angle_deg.to_radians();
-    let t = check.tightest(path?, &s.control.design_model, limit)?;
+    let (t, passed) = s.route_check_of(path?)?;
     Some(RouteVerdict {
         rudder_share: t.rudder_share,
-        passed: t.rudder_share <= check.rudder_share,
+        passed,
     })
 }
 

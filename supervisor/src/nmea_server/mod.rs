@@ -344,8 +344,7 @@ impl Alarms {
         let time_of_day = utc_now_s() % 86_400.0;
         let mut out = Vec::new();
         for (a, last) in ALL.iter().zip(self.last.iter_mut()) {
-            let active = c.alarms_active & a.bit() != 0;
-            let acknowledged = c.alarms_unacknowledged & a.bit() == 0;
+            let (active, acknowledged) = a.state_in(c.alarms_active, c.alarms_unacknowledged);
             let changed = (active, acknowledged) != (last.0, last.1);
             let due =
                 (active || !acknowledged) && last.2.is_none_or(|t| t.elapsed() >= self.repeat);

@@ -334,19 +334,22 @@ impl Launcher {
     }
 }
 
+/// Ends a process that lives beside the loop: SIGTERM, then waited for.
+fn end_companion(child: &mut Child) {
+    let pid = nix::unistd::Pid::from_raw(child.id() as i32);
+    let _ = nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGTERM);
+    let _ = child.wait();
+}
+
 impl Drop for NmeaServer {
     fn drop(&mut self) {
-        let pid = nix::unistd::Pid::from_raw(self.0.id() as i32);
-        let _ = nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGTERM);
-        let _ = self.0.wait();
+        end_companion(&mut self.0);
     }
 }
 
 impl Drop for NmeaShip {
     fn drop(&mut self) {
-        let pid = nix::unistd::Pid::from_raw(self.0.id() as i32);
-        let _ = nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGTERM);
-        let _ = self.0.wait();
+        end_companion(&mut self.0);
     }
 }
 

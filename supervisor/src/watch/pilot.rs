@@ -92,13 +92,11 @@ pub fn mode_words(c: &RudderCommand) -> Option<String> {
 pub fn alarm_lines(c: &RudderCommand) -> Vec<String> {
     ALL.iter()
         .filter_map(|a| {
-            let active = c.alarms_active & a.bit() != 0;
-            let unack = c.alarms_unacknowledged & a.bit() != 0;
-            let state = match (active, unack) {
-                (true, true) => "active, unacknowledged",
-                (true, false) => "active, acknowledged",
-                (false, true) => "rectified, unacknowledged",
-                (false, false) => return None,
+            let state = match a.state_in(c.alarms_active, c.alarms_unacknowledged) {
+                (true, false) => "active, unacknowledged",
+                (true, true) => "active, acknowledged",
+                (false, false) => "rectified, unacknowledged",
+                (false, true) => return None,
             };
             let (k, text) = a.alr();
             Some(format!("{k} {text}: {state}"))

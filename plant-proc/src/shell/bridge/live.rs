@@ -219,17 +219,17 @@ impl Loop<'_> {
 
     /// An `ALR` for every alarm whose state changed since the last period.
     fn alerts(&mut self, now: PilotShown) {
-        let changed =
-            (now.active ^ self.shown.active) | (now.unacknowledged ^ self.shown.unacknowledged);
-        for (i, alarm) in pilot::alarm::ALL.iter().enumerate() {
-            if changed & (1 << i) != 0 {
-                let bit = |m: u32| m & (1 << i) != 0;
-                let (number, _) = alarm.alr();
-                let _ = self.order_tx.push(Outgoing::Alert(
-                    number,
-                    bit(now.active),
-                    !bit(now.unacknowledged),
-                ));
+        // Most periods change nothing: then no alarm is looked at.
+        let was = (self.shown.active, self.shown.unacknowledged);
+        if (now.active, now.unacknowledged) != was {
+            for alarm in pilot::alarm::ALL {
+                let (active, acknowledged) = alarm.state_in(now.active, now.unacknowledged);
+                if (active, acknowledged) != alarm.state_in(was.0, was.1) {
+                    let (number, _) = alarm.alr();
+                    let _ = self
+                        .order_tx
+                        .push(Outgoing::Alert(number, active, acknowledged));
+                }
             }
         }
         self.shown = now;
