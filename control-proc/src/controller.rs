@@ -230,6 +230,8 @@ pub struct Controller {
     rudder_limit_rad: f64,
     ship: ShipFacts,
     state: ControllerState,
+    /// helm's wheel-over distances per turn at 1 m/s (empty for the others).
+    wheel_overs: helm::WheelOvers,
 }
 
 /// sat(x) = x clipped to [-1, 1].
@@ -247,6 +249,11 @@ impl Controller {
         rudder_limit_rad: f64,
         ship: ShipFacts,
     ) -> Self {
+        let wheel_overs = if kind == ControllerKind::Helm {
+            helm::WheelOvers::new(&path, &config.design_model, &config.helm)
+        } else {
+            helm::WheelOvers::none()
+        };
         Controller {
             kind,
             config,
@@ -254,6 +261,7 @@ impl Controller {
             switching,
             rudder_limit_rad,
             ship,
+            wheel_overs,
             state: ControllerState {
                 h_hat: config.adaptive.h_initial,
                 ..ControllerState::default()
@@ -397,10 +405,9 @@ impl Controller {
     fn next_segment(&self, input: &ControlInput) -> usize {
         if self.kind == ControllerKind::Helm {
             helm::advance(
-                &self.path,
+                (&self.path, &self.wheel_overs),
                 self.state.segment,
-                input.x_m,
-                input.y_m,
+                (input.x_m, input.y_m),
                 input.u_mps.hypot(input.v_mps),
                 &self.config.design_model,
                 &self.config.helm,

@@ -67,9 +67,16 @@ pub fn firing(e_y_norm: f64, e_psi_norm: f64) -> [f64; 5] {
     let my = input_memberships(e_y_norm);
     let mp = input_memberships(e_psi_norm);
     let mut w = [0.0f64; 5];
+    // At most two sets of each input fire; a rule with an input at 0 fires at
+    // 0 and leaves its output's strength as it was.
     for (i, row) in RULES.iter().enumerate() {
+        if my[i] <= 0.0 {
+            continue;
+        }
         for (j, &out) in row.iter().enumerate() {
-            w[out] = w[out].max(my[i].min(mp[j]));
+            if mp[j] > 0.0 {
+                w[out] = w[out].max(my[i].min(mp[j]));
+            }
         }
     }
     w
@@ -78,6 +85,7 @@ pub fn firing(e_y_norm: f64, e_psi_norm: f64) -> [f64; 5] {
 /// Aggregated output membership at y for firing strengths `w`.
 pub fn aggregated(w: &[f64; 5], y: f64) -> f64 {
     (0..5)
+        .filter(|&j| w[j] > 0.0)
         .map(|j| w[j].min(output_membership(j, y)))
         .fold(0.0, f64::max)
 }
@@ -115,14 +123,38 @@ pub fn centroid(w: &[f64; 5]) -> f64 {
         }
     }
     let knots = &mut knots[..n];
-    knots.sort_unstable_by(f64::total_cmp);
+    // At most 30 knots, all finite: an insertion sort on `<` is the cheapest.
+    for k in 1..knots.len() {
+        let y = knots[k];
+        let mut m = k;
+        while m > 0 && y < knots[m - 1] {
+            knots[m] = knots[m - 1];
+            m -= 1;
+        }
+        knots[m] = y;
+    }
+    // The aggregate over the sets that fire only: one that does not adds 0 to
+    // the max, as in `aggregated`.
+    let mut fired = [0usize; 5];
+    let mut m = 0;
+    for j in (0..5).filter(|&j| w[j] > 0.0) {
+        fired[m] = j;
+        m += 1;
+    }
+    let fired = &fired[..m];
+    let at = |y: f64| {
+        fired
+            .iter()
+            .map(|&j| w[j].min(output_membership(j, y)))
+            .fold(0.0, f64::max)
+    };
     let (mut area, mut moment) = (0.0, 0.0);
     let mut a = knots[0];
-    let mut ma = aggregated(w, a);
+    let mut ma = at(a);
     for &b in &knots[1..] {
         let len = b - a;
         if len > 0.0 {
-            let mb = aggregated(w, b);
+            let mb = at(b);
             area += 0.5 * (ma + mb) * len;
             moment += len / 6.0 * (a * (2.0 * ma + mb) + b * (ma + 2.0 * mb));
             a = b;
@@ -203,5 +235,73 @@ mod tests {
         assert!((max - 11.0 / 12.0).abs() < 1e-12, "{max}");
         // Same sign (moving away from the path) is larger than opposite sign.
         assert!(centroid(&firing(0.5, 0.5)) > centroid(&firing(0.5, -0.5)));
+    }
+
+    /// The inference as first written: every rule, every set, a full sort. The
+    /// cheaper one must give the same bits, as the results pages promise.
+    fn firing_every_rule(e_y_norm: f64, e_psi_norm: f64) -> [f64; 5] {
+        let (my, mp) = (input_memberships(e_y_norm), input_memberships(e_psi_norm));
+        let mut w = [0.0f64; 5];
+        for (i, row) in RULES.iter().enumerate() {
+            for (j, &out) in row.iter().enumerate() {
+                w[out] = w[out].max(my[i].min(mp[j]));
+            }
+        }
+        w
+    }
+
+    fn centroid_every_set(w: &[f64; 5]) -> f64 {
+        let every = |y: f64| {
+            (0..5)
+                .map(|j| w[j].min(output_membership(j, y)))
+                .fold(0.0, f64::max)
+        };
+        let mut knots = vec![0.0, 0.25, 0.5, 0.75, 1.0];
+        for j in (0..5).filter(|&j| w[j] > 0.0) {
+            let c = OUT_PEAK[j];
+            knots.push(c - OUT_HALF_WIDTH * (1.0 - w[j]));
+            knots.push(c + OUT_HALF_WIDTH * (1.0 - w[j]));
+            if j + 1 < 5 && w[j + 1] > 0.0 {
+                knots.push(c + 0.5 * OUT_HALF_WIDTH);
+                knots.push(c + OUT_HALF_WIDTH * (1.0 - w[j + 1]));
+                knots.push(OUT_PEAK[j + 1] - OUT_HALF_WIDTH * (1.0 - w[j]));
+            }
+        }
+        knots.retain(|y| (0.0..=1.0).contains(y));
+        knots.sort_unstable_by(f64::total_cmp);
+        let (mut area, mut moment) = (0.0, 0.0);
+        let (mut a, mut ma) = (knots[0], every(knots[0]));
+        for &b in &knots[1..] {
+            let len = b - a;
+            if len > 0.0 {
+                let mb = every(b);
+                area += 0.5 * (ma + mb) * len;
+                moment += len / 6.0 * (a * (2.0 * ma + mb) + b * (ma + 2.0 * mb));
+                a = b;
+                ma = mb;
+            }
+        }
+        if area > 0.0 {
+            moment / area
+        } else {
+            0.5
+        }
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn the_cheap_inference_is_the_full_one_to_the_bit(
+            ey in -1.5f64..1.5, ep in -1.5f64..1.5, grid in 0usize..6
+        ) {
+            // Half the cases on the sets' own peaks and feet, where ties are.
+            let (ey, ep) = if grid > 2 {
+                ((ey * 4.0).round() / 4.0, (ep * 4.0).round() / 4.0)
+            } else {
+                (ey, ep)
+            };
+            let w = firing(ey, ep);
+            proptest::prop_assert_eq!(w.map(f64::to_bits), firing_every_rule(ey, ep).map(f64::to_bits));
+            proptest::prop_assert_eq!(centroid(&w).to_bits(), centroid_every_set(&w).to_bits());
+        }
     }
 }

@@ -17,8 +17,11 @@
 //!
 //! Pure functions of `Copy` data, called by [`crate::Controller::step`].
 
-use helm_math::{wrap_pi, NomotoModel, Path};
+use helm_math::{wrap_pi, NomotoModel};
+
+mod wheel_over;
 use serde::{Deserialize, Serialize};
+pub use wheel_over::{advance, advance_transfer, wheel_over_m, WheelOvers};
 
 /// The `[control.helm]` table of a scenario.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -103,34 +106,6 @@ pub struct Seen {
     pub r_radps: f64,
 }
 
-/// The time step of the turn's integration (s): a numerical choice, not a
-/// property of the ship (a VLCC turns over minutes).
-const TURN_STEP_S: f64 = 1.0;
-
-/// Advance and transfer (m) of the design model T r_dot + r = K delta turning
-/// through `turn_rad` at `speed_mps` from straight running, the rudder put to
-/// `rudder_rad` at once: the heading is psi(t) = K delta (t - T (1 - e^(-t/T))),
-/// and the track its integral (steps of `TURN_STEP_S`, midpoint heading).
-pub fn advance_transfer(
-    speed_mps: f64,
-    model: &NomotoModel,
-    rudder_rad: f64,
-    turn_rad: f64,
-) -> (f64, f64) {
-    let rate = model.k_per_s * rudder_rad.abs();
-    let psi = |t: f64| rate * (t - model.t_s * (1.0 - (-t / model.t_s).exp()));
-    let (mut x, mut y, mut t) = (0.0, 0.0, 0.0);
-    // psi(t) >= rate (t - T): the turn is over by turn / rate + T at the latest.
-    let end_s = turn_rad / rate + model.t_s + TURN_STEP_S;
-    while psi(t) < turn_rad && t < end_s {
-        let (s, c) = psi(t + 0.5 * TURN_STEP_S).sin_cos();
-        x += speed_mps * TURN_STEP_S * c;
-        y += speed_mps * TURN_STEP_S * s;
-        t += TURN_STEP_S;
-    }
-    (x, y)
-}
-
 /// How far either side of an arc's tangent points its curvature is eased in and
 /// out (m): the run over the design model's time constant T, U T, so the rate of
 /// turn changes from 0 to U / R over 2 T. On T r_dot + r = K delta that asks for
@@ -138,76 +113,6 @@ pub fn advance_transfer(
 /// rudder (`helm_math::Path::eased_errors`; docs/design/controller.md, section 9).
 pub fn ramp_m(speed_mps: f64, model: &NomotoModel) -> f64 {
     speed_mps * model.t_s
-}
-
-/// Distance before the end of segment `i` at which to put the rudder over for
-/// segment `i + 1` (m): from the design model's advance a and transfer r through
-/// the turn angle theta at `turn_rudder_deg`, the point from which the turn ends
-/// on the new leg, a - r / tan(theta). At most half of either leg, so that a
-/// short leg is not skipped.
-pub fn wheel_over_m(
-    path: &Path,
-    i: usize,
-    speed_mps: f64,
-    model: &NomotoModel,
-    cfg: &HelmConfig,
-) -> f64 {
-    if i + 1 >= path.segments() {
-        return 0.0;
-    }
-    let here = path.errors(i, 0.0, 0.0, 0.0);
-    let next = path.errors(i + 1, 0.0, 0.0, 0.0);
-    let turn = wrap_pi(next.direction_rad - here.direction_rad).abs();
-    if turn < 1e-6 {
-        return 0.0;
-    }
-    let (advance, transfer) =
-        advance_transfer(speed_mps, model, cfg.turn_rudder_deg.to_radians(), turn);
-    let d = advance - transfer / turn.tan();
-    d.clamp(0.0, here.segment_length_m / 2.0)
-        .min(next.segment_length_m / 2.0)
-}
-
-/// An upper bound of [`wheel_over_m`] that costs nothing: the whole turn's run.
-fn wheel_over_bound_m(speed_mps: f64, model: &NomotoModel, cfg: &HelmConfig) -> f64 {
-    let rate = model.k_per_s * cfg.turn_rudder_deg.to_radians();
-    speed_mps * (std::f64::consts::PI / rate + model.t_s + TURN_STEP_S)
-}
-
-/// The segment to steer on: moves on while the distance left on the current one
-/// is below its wheel-over distance. The last segment is never left.
-pub fn advance(
-    path: &Path,
-    segment: usize,
-    x_m: f64,
-    y_m: f64,
-    speed_mps: f64,
-    model: &NomotoModel,
-    cfg: &HelmConfig,
-) -> usize {
-    let mut i = segment.min(path.segments() - 1);
-    while i + 1 < path.segments() {
-        // A turn planned as an arc is steered along it: the leg changes at the
-        // arc's middle, where the errors to either leg's arc are the same.
-        if path.arc(i + 1).is_some() {
-            if !path.past_arc_middle(i, x_m, y_m) {
-                break;
-            }
-            i += 1;
-            continue;
-        }
-        let e = path.errors(i, x_m, y_m, 0.0);
-        let left = e.segment_length_m - e.along_m;
-        // The turn's own run bounds the wheel-over distance: the model's turn is
-        // computed only when the ship is within it.
-        if left >= wheel_over_bound_m(speed_mps, model, cfg)
-            || left >= wheel_over_m(path, i, speed_mps, model, cfg)
-        {
-            break;
-        }
-        i += 1;
-    }
-    i
 }
 
 /// The helm law for one step of `dt_s`.

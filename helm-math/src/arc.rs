@@ -59,6 +59,7 @@ impl Path {
     /// whose tangent points would not fit within half of each adjacent leg is
     /// reduced until they do, so that consecutive arcs never overlap.
     pub fn with_turn_radii(mut self, radii_m: &[f64]) -> Path {
+        self.arcs = [None; crate::path::MAX_WAYPOINTS];
         for i in 1..self.len - 1 {
             let r = radii_m.get(i).copied().unwrap_or(0.0);
             self.radii[i] = 0.0;
@@ -70,6 +71,9 @@ impl Path {
             let half = (0.5 * turn).tan();
             self.radii[i] = r.min(room / half);
         }
+        for i in 1..self.len - 1 {
+            self.arcs[i] = self.planned_arc(i);
+        }
         self
     }
 
@@ -79,9 +83,7 @@ impl Path {
     }
 
     fn leg_length_m(&self, i: usize) -> f64 {
-        let [x0, y0] = self.points[i];
-        let [x1, y1] = self.points[i + 1];
-        (x1 - x0).hypot(y1 - y0)
+        self.errors(i, 0.0, 0.0, 0.0).segment_length_m
     }
 
     /// The turn angle at interior waypoint `i`, positive to starboard (rad).
@@ -96,6 +98,10 @@ impl Path {
 
     /// The arc planned at waypoint `i`, if there is one.
     pub fn arc(&self, i: usize) -> Option<Arc> {
+        self.arcs.get(i).copied().flatten()
+    }
+
+    fn planned_arc(&self, i: usize) -> Option<Arc> {
         let radius_m = *self.radii.get(i).filter(|r| **r > 0.0)?;
         let turn_rad = self.turn_rad(i);
         let phi = self.errors(i - 1, 0.0, 0.0, 0.0).direction_rad;

@@ -33,6 +33,34 @@ pub struct Path {
     /// The radius of the turn planned at each interior waypoint (m); 0: none, the
     /// polyline's corner (see `arc.rs`).
     pub(crate) radii: [f64; MAX_WAYPOINTS],
+    /// Each leg's direction, its sine and cosine and its length, computed once:
+    /// every controller and every metric asks for them at every step, and a
+    /// value computed once is the same to the bit as one computed each time.
+    legs: [Leg; MAX_WAYPOINTS],
+    /// The arc planned at each waypoint, computed once its radius is known.
+    pub(crate) arcs: [Option<crate::Arc>; MAX_WAYPOINTS],
+}
+
+/// One leg's constants.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct Leg {
+    direction_rad: f64,
+    sin: f64,
+    cos: f64,
+    length_m: f64,
+}
+
+impl Leg {
+    fn between([x0, y0]: [f64; 2], [x1, y1]: [f64; 2]) -> Leg {
+        let direction_rad = (y1 - y0).atan2(x1 - x0);
+        let (sin, cos) = direction_rad.sin_cos();
+        Leg {
+            direction_rad,
+            sin,
+            cos,
+            length_m: (x1 - x0).hypot(y1 - y0),
+        }
+    }
 }
 
 /// The ship's errors relative to one segment.
@@ -89,10 +117,16 @@ impl Path {
             }
             points[i] = *p;
         }
+        let mut legs = [Leg::default(); MAX_WAYPOINTS];
+        for (i, leg) in legs.iter_mut().enumerate().take(waypoints.len() - 1) {
+            *leg = Leg::between(points[i], points[i + 1]);
+        }
         Ok(Path {
             points,
             len: waypoints.len(),
             radii: [0.0; MAX_WAYPOINTS],
+            legs,
+            arcs: [None; MAX_WAYPOINTS],
         })
     }
 
@@ -126,9 +160,12 @@ impl Path {
     pub fn errors(&self, segment: usize, x_m: f64, y_m: f64, psi_rad: f64) -> PathErrors {
         let i = segment.min(self.segments() - 1);
         let [x0, y0] = self.points[i];
-        let [x1, y1] = self.points[i + 1];
-        let phi = (y1 - y0).atan2(x1 - x0);
-        let (s, c) = phi.sin_cos();
+        let Leg {
+            direction_rad: phi,
+            sin: s,
+            cos: c,
+            length_m,
+        } = self.legs[i];
         let (dx, dy) = (x_m - x0, y_m - y0);
         PathErrors {
             segment: i,
@@ -136,7 +173,7 @@ impl Path {
             along_m: c * dx + s * dy,
             cross_m: -s * dx + c * dy,
             heading_error_rad: wrap_pi(psi_rad - phi),
-            segment_length_m: (x1 - x0).hypot(y1 - y0),
+            segment_length_m: length_m,
         }
     }
 

@@ -1,5 +1,7 @@
 //! The plant: MMG model + steering gear + environment, advanced by fixed-step RK4.
 
+use std::cell::Cell;
+
 use serde::{Deserialize, Serialize};
 
 use crate::environment::{Environment, EnvironmentLoads};
@@ -63,9 +65,30 @@ pub struct Plant {
     /// taken there too, so each gust sum is computed once (it is a pure function
     /// of time, so a hit is the same value to the bit).
     wind_at_end: Option<(u64, f64)>,
+    /// The derivative at the current state, once asked for: the state sample's
+    /// acceleration is exactly the next step's first stage (same time, state,
+    /// rudder and wind), so that stage is computed once. Cleared whenever the
+    /// state changes.
+    first_stage: Cell<Option<Stage>>,
+    /// The current's earth-frame velocity, a constant of the run.
+    current_earth_mps: (f64, f64),
 }
 
 type Vec6 = [f64; 6];
+
+fn vec6(s: &PlantState) -> Vec6 {
+    [
+        s.x_m,
+        s.y_m,
+        s.heading_rad,
+        s.velocity.u_mps,
+        s.velocity.v_mps,
+        s.velocity.r_radps,
+    ]
+}
+
+/// One evaluation of the derivative and what it found on the way.
+type Stage = (Vec6, MmgForces, EnvironmentLoads, BodyVelocity);
 
 impl Plant {
     /// A plant at `state` with propeller revolutions `propeller_rps` held constant.
@@ -77,6 +100,7 @@ impl Plant {
         state: PlantState,
     ) -> Self {
         let gear = SteeringGear::new(&model.ship().file.steering_gear);
+        let current_earth_mps = environment.current.earth_velocity();
         Plant {
             model,
             gear,
@@ -85,6 +109,8 @@ impl Plant {
             propeller_rps,
             state,
             wind_at_end: None,
+            first_stage: Cell::new(None),
+            current_earth_mps,
         }
     }
 
@@ -117,6 +143,7 @@ impl Plant {
     /// Replaces the state (restore after a restart).
     pub fn set_state(&mut self, state: PlantState) {
         self.state = state;
+        self.first_stage.set(None);
     }
 
     /// The force model.
@@ -156,13 +183,7 @@ impl Plant {
         )
     }
 
-    fn derivative(
-        &self,
-        t_s: f64,
-        wind_speed_mps: f64,
-        y: &Vec6,
-        rudder_rad: f64,
-    ) -> (Vec6, MmgForces, EnvironmentLoads, BodyVelocity) {
+    fn derivative(&self, t_s: f64, wind_speed_mps: f64, y: &Vec6, rudder_rad: f64) -> Stage {
         let [x, yy, psi, u, v, r] = *y;
         let vel = BodyVelocity {
             u_mps: u,
@@ -178,7 +199,7 @@ impl Plant {
         let acc = self
             .model
             .accelerations(&vel, &(forces.total() + env.total()));
-        let (c_north, c_east) = current.earth_velocity();
+        let (c_north, c_east) = self.current_earth_mps;
         let (s, c) = psi.sin_cos();
         (
             [
@@ -203,20 +224,37 @@ impl Plant {
         }
     }
 
+    /// The times, ascending, at which `steps` steps of `step_s` from `t0_s` ask
+    /// for the wind: each step's start, middle and end, computed as
+    /// [`Plant::step`] computes them.
+    pub fn wind_times(t0_s: f64, step_s: f64, steps: usize) -> Vec<f64> {
+        let mut times = Vec::with_capacity(2 * steps + 1);
+        let mut t = t0_s;
+        times.push(t);
+        for _ in 0..steps {
+            times.push(t + 0.5 * step_s);
+            t += step_s;
+            times.push(t);
+        }
+        times
+    }
+
     /// Accelerations (u_dot, v_dot, r_dot) at the current state and rudder angle:
     /// exactly the first RK4 stage of the next step.
     pub fn acceleration_now(&self) -> BodyVelocity {
+        self.stage_now().3
+    }
+
+    /// The derivative at the current state (the first RK4 stage), computed at
+    /// most once per state.
+    fn stage_now(&self) -> Stage {
+        if let Some(stage) = self.first_stage.get() {
+            return stage;
+        }
         let s = &self.state;
-        let y0: Vec6 = [
-            s.x_m,
-            s.y_m,
-            s.heading_rad,
-            s.velocity.u_mps,
-            s.velocity.v_mps,
-            s.velocity.r_radps,
-        ];
-        self.derivative(s.t_s, self.wind_speed_mps(s.t_s), &y0, s.rudder_rad)
-            .3
+        let stage = self.derivative(s.t_s, self.wind_speed_mps(s.t_s), &vec6(s), s.rudder_rad);
+        self.first_stage.set(Some(stage));
+        stage
     }
 
     /// Advances one step with rudder command `command_rad`. The gear moves the
@@ -227,24 +265,12 @@ impl Plant {
         let s0 = self.state;
         let gear = self.gear.step(s0.rudder_rad, command_rad, h);
         let (d0, d1) = (s0.rudder_rad, gear.rudder_rad);
-        let y0: Vec6 = [
-            s0.x_m,
-            s0.y_m,
-            s0.heading_rad,
-            s0.velocity.u_mps,
-            s0.velocity.v_mps,
-            s0.velocity.r_radps,
-        ];
+        let y0 = vec6(&s0);
         let add = |y: &Vec6, k: &Vec6, f: f64| -> Vec6 { std::array::from_fn(|i| y[i] + f * k[i]) };
         let t = s0.t_s;
         let env = &self.environment;
-        let (w0, w_mid, w1) = (
-            self.wind_speed_mps(t),
-            env.wind_speed_mps(t + 0.5 * h),
-            env.wind_speed_mps(t + h),
-        );
-        self.wind_at_end = Some(((t + h).to_bits(), w1));
-        let (k1, forces, environment, acceleration) = self.derivative(t, w0, &y0, d0);
+        let (k1, forces, environment, acceleration) = self.stage_now();
+        let (w_mid, w1) = (env.wind_speed_mps(t + 0.5 * h), env.wind_speed_mps(t + h));
         let mid = 0.5 * (d0 + d1);
         let k2 = self
             .derivative(t + 0.5 * h, w_mid, &add(&y0, &k1, 0.5 * h), mid)
@@ -255,6 +281,8 @@ impl Plant {
         let k4 = self.derivative(t + h, w1, &add(&y0, &k3, h), d1).0;
         let y1: Vec6 =
             std::array::from_fn(|i| y0[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+        self.wind_at_end = Some(((t + h).to_bits(), w1));
+        self.first_stage.set(None);
         self.state = PlantState {
             t_s: t + h,
             x_m: y1[0],

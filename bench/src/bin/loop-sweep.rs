@@ -222,6 +222,8 @@ fn main() -> anyhow::Result<()> {
             "misses_per_100k": 1e5 * o.run.misses as f64 / o.run.periods.max(1) as f64,
             "cores_busy": o.run.cores_busy,
             "not_completed": o.run.not_completed,
+            "loop_p99_us": o.loop_latency.p99_us,
+            "floor_p99_us": o.floor.p99_us,
             "loop_p99_over_floor_p99": o.loop_latency.p99_us / o.floor.p99_us,
         })).collect::<Vec<_>>(),
         "shortest_zero_miss_period_ms": shortest_zero_miss(&outcomes),

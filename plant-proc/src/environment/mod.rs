@@ -322,6 +322,13 @@ impl Environment {
         })
     }
 
+    /// This environment with its wind speed kept at `times_s` (ascending) once
+    /// computed, shared by its clones ([`Wind::tabulated`]).
+    pub fn with_wind_tabulated(mut self, times_s: Vec<f64>) -> Environment {
+        self.wind = self.wind.map(|w| w.tabulated(times_s));
+        self
+    }
+
     /// True wind speed at `t_s` (m/s), 0 without wind. Depends on time only, so a
     /// caller can evaluate it once for several loads at the same instant.
     pub fn wind_speed_mps(&self, t_s: f64) -> f64 {

@@ -54,6 +54,8 @@ struct Component {
 pub struct Waves {
     components: Vec<Component>,
     propagation_rad: f64,
+    /// sin and cos of `propagation_rad`, computed once.
+    propagation_sin_cos: (f64, f64),
     /// Sum over components of 0.5 rho g L a^2 C(lambda/L): (X, Y, N).
     mean: [f64; 3],
     oscillating: bool,
@@ -102,10 +104,12 @@ impl Waves {
                 osc: [base * coef[0], base * coef[1], base * coef[2]],
             });
         }
+        // Waves given as "coming from"; they propagate the opposite way.
+        let propagation_rad = cfg.direction_from_deg.to_radians() + PI;
         Waves {
             components,
-            // Waves given as "coming from"; they propagate the opposite way.
-            propagation_rad: cfg.direction_from_deg.to_radians() + PI,
+            propagation_rad,
+            propagation_sin_cos: propagation_rad.sin_cos(),
             mean,
             oscillating: cfg.oscillating,
         }
@@ -120,7 +124,7 @@ impl Waves {
     }
 
     fn along_m(&self, x_m: f64, y_m: f64) -> f64 {
-        let (sb, cb) = self.propagation_rad.sin_cos();
+        let (sb, cb) = self.propagation_sin_cos;
         x_m * cb + y_m * sb
     }
 

@@ -3,6 +3,7 @@
 //! spectrum (Fossen 2021, ch. 10), so the wind is a pure function of time.
 
 use std::f64::consts::PI;
+use std::sync::{Arc, OnceLock};
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -29,6 +30,19 @@ pub struct Wind {
     model: WindModelKind,
     windage: WindageConfig,
     isherwood: IsherwoodShip,
+    /// The wind speed at the times a plant will ask for it, kept once computed
+    /// and shared by every run that sails through this wind.
+    table: Option<Arc<GustTable>>,
+}
+
+/// Wind speeds at known times, each computed on first use: runs through the
+/// same wind (a campaign's controllers on one draw) ask for the same times, and
+/// a value kept is the same to the bit as one computed again.
+#[derive(Debug)]
+struct GustTable {
+    /// Ascending.
+    times_s: Vec<f64>,
+    speeds_mps: Vec<OnceLock<f64>>,
 }
 
 /// Apparent wind and the loads it causes.
@@ -86,11 +100,38 @@ impl Wind {
             model: cfg.model,
             windage: windage.clone(),
             isherwood: IsherwoodShip::new(windage, beam_m),
+            table: None,
         }
+    }
+
+    /// This wind with its speed kept at `times_s` (ascending) once computed;
+    /// any other time is computed as before. Without gusts the speed is a
+    /// constant and nothing is kept.
+    pub fn tabulated(mut self, times_s: Vec<f64>) -> Wind {
+        if !self.gusts.is_empty() {
+            let speeds_mps = times_s.iter().map(|_| OnceLock::new()).collect();
+            self.table = Some(Arc::new(GustTable {
+                times_s,
+                speeds_mps,
+            }));
+        }
+        self
     }
 
     /// True wind speed at time `t_s` (m/s), never negative.
     pub fn speed_at(&self, t_s: f64) -> f64 {
+        let Some(table) = &self.table else {
+            return self.computed_speed_at(t_s);
+        };
+        // total_cmp is equal for the same bits only: a time one rounding away
+        // is not taken for another.
+        match table.times_s.binary_search_by(|t| t.total_cmp(&t_s)) {
+            Ok(i) => *table.speeds_mps[i].get_or_init(|| self.computed_speed_at(t_s)),
+            Err(_) => self.computed_speed_at(t_s),
+        }
+    }
+
+    fn computed_speed_at(&self, t_s: f64) -> f64 {
         let gust: f64 = self
             .gusts
             .iter()

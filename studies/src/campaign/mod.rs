@@ -146,6 +146,19 @@ pub fn rows_of(
     let err = |message: String| RunError { index, message };
     let env =
         Environment::new(&s.file.environment, &s.ship, &s.path).map_err(|e| err(e.to_string()))?;
+    rows_in(s, env, kind, (index, window_m), sailing)
+}
+
+/// [`rows_of`] in a given environment (a clone of one its draw's other runs
+/// share).
+fn rows_in(
+    s: &Scenario,
+    env: Environment,
+    kind: ControllerKind,
+    (index, window_m): (u64, f64),
+    sailing: Sailing,
+) -> Result<Vec<Row>, RunError> {
+    let err = |message: String| RunError { index, message };
     let mut lp = closed_loop(s, kind, env, sailing).map_err(|e| err(e.to_string()))?;
     if kind != ControllerKind::AfsmcFtdo {
         lp = lp.without_observer();
@@ -186,8 +199,12 @@ pub fn sail(plan: &Plan, base_ship: &[f64; 5], d: &Draw) -> Result<Vec<RunRow>, 
     let window = plan.file.judge.turn_window_m;
     let mut out = Vec::new();
     for (s, sailing) in &ways {
+        let env = shared_environment(s).map_err(|message| RunError {
+            index: d.index,
+            message,
+        })?;
         for &kind in &plan.controllers {
-            let rows = rows_of(s, kind, (d.index, window), *sailing)?;
+            let rows = rows_in(s, env.clone(), kind, (d.index, window), *sailing)?;
             let dt = s.file.timing.control_period_s;
             out.push(RunRow {
                 draw: d.clone(),
@@ -201,6 +218,16 @@ pub fn sail(plan: &Plan, base_ship: &[f64; 5], d: &Draw) -> Result<Vec<RunRow>, 
         }
     }
     Ok(out)
+}
+
+/// The environment of a draw's runs, its wind speed kept once computed: every
+/// controller sails through the same gusts at the same times, so the gust sum,
+/// a fifth of a run's time, is computed once a draw instead of once a run.
+fn shared_environment(s: &Scenario) -> Result<Environment, String> {
+    let env = Environment::new(&s.file.environment, &s.ship, &s.path).map_err(|e| e.to_string())?;
+    let step_s = s.file.timing.plant_step_s;
+    let steps = (s.file.duration_s / step_s).ceil() as usize + 1;
+    Ok(env.with_wind_tabulated(plant_proc::Plant::wind_times(0.0, step_s, steps)))
 }
 
 /// A run measured on its draw's path (as drawn, not as rounded into the
