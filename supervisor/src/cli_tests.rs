@@ -133,7 +133,7 @@ fn unknown_options(text: &str) -> Vec<String> {
 }
 
 /// The README and every page of the docs.
-const PAGES: [(&str, &str); 17] = [
+const PAGES: [(&str, &str); 18] = [
     ("README.md", include_str!("../../README.md")),
     (
         "docs/user-guide.md",
@@ -166,6 +166,10 @@ const PAGES: [(&str, &str); 17] = [
         include_str!("../../docs/development.md"),
     ),
     ("bench/README.md", include_str!("../../bench/README.md")),
+    (
+        "docs/performance.md",
+        include_str!("../../docs/performance.md"),
+    ),
     (
         "docs/design/controller.md",
         include_str!("../../docs/design/controller.md"),
