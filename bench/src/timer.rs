@@ -1,32 +1,129 @@
-//! The timer floor: how late an absolute-deadline periodic thread wakes
-//! (`clock_nanosleep(TIMER_ABSTIME)`, as the loop's plant does and as cyclictest
-//! measures), and cyclictest's own figure where it is installed.
+//! The timer floor: how late an absolute-deadline periodic thread wakes, by
+//! `clock_nanosleep(TIMER_ABSTIME)` (as cyclictest measures) or by a periodic
+//! `timerfd` (the loop's two `--tick` strategies), alone or beside a running
+//! loop, and cyclictest's own figure where it is installed.
 
 use std::process::Command;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Duration;
 
 use hdrhistogram::Histogram;
 
+use rt_shell::{TickStrategy, Ticker};
+
 use crate::rt::RtArgs;
 
-/// Wakes every `period` for `duration` on CPU 0 (when pinning) and records how
-/// late each wake-up was (ns). Runs in its own thread so its privileges stay there.
-pub fn measure(period: Duration, duration: Duration, rt: RtArgs) -> Histogram<u64> {
+/// Wakes every `period` for `duration` on CPU 0 (when pinning), waiting by
+/// `tick`, and records how late each wake-up was (ns). Runs in its own thread
+/// so its privileges stay there.
+pub fn measure(
+    period: Duration,
+    duration: Duration,
+    rt: RtArgs,
+    tick: TickStrategy,
+) -> Histogram<u64> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let floor = Floor::start(period, rt, tick, Some(duration), stop);
+    histogram_of(floor.join().iter())
+}
+
+/// A timer floor measured in a thread of its own while something else runs
+/// (the loop, in `loop-sweep`): until `stop` is set or for `duration`. Each
+/// wake-up is kept with its deadline, so the histogram can be taken over a
+/// window of the run (its periods, not its start-up or its plotting).
+pub struct Floor {
+    thread: std::thread::JoinHandle<Vec<(u64, u64)>>,
+    stop: Arc<AtomicBool>,
+}
+
+/// Wake-ups a floor without a duration keeps room for: ten minutes at 0.5 ms.
+const OPEN_FLOOR_SAMPLES: usize = 1_200_000;
+
+impl Floor {
+    /// Starts waking every `period` from one period from now.
+    pub fn start(
+        period: Duration,
+        rt: RtArgs,
+        tick: TickStrategy,
+        duration: Option<Duration>,
+        stop: Arc<AtomicBool>,
+    ) -> Floor {
+        let flag = stop.clone();
+        let thread = std::thread::spawn(move || {
+            let _rt = rt.apply(0);
+            let period_ns = (period.as_nanos() as u64).max(1);
+            let n = duration.map_or(u64::MAX, |d| (d.as_nanos() as u64 / period_ns).max(1));
+            let mut wakes = Vec::with_capacity(n.min(OPEN_FLOOR_SAMPLES as u64) as usize);
+            let (mut ticker, _) =
+                Ticker::new(rt_shell::monotonic_ns() + period_ns, period_ns, tick);
+            let mut k = 0;
+            while k < n && !flag.load(Ordering::Relaxed) {
+                let late = ticker.wait(k);
+                wakes.push((ticker.deadline_ns(k), late));
+                k += 1;
+            }
+            wakes
+        });
+        Floor { thread, stop }
+    }
+
+    /// Stops the thread; the lateness of every wake-up whose deadline is in
+    /// `from_ns..to_ns` (monotonic).
+    pub fn finish_within(self, from_ns: u64, to_ns: u64) -> Histogram<u64> {
+        self.stop.store(true, Ordering::Relaxed);
+        let wakes = self.join();
+        histogram_of(wakes.iter().filter(|(d, _)| (from_ns..to_ns).contains(d)))
+    }
+
+    fn join(self) -> Vec<(u64, u64)> {
+        self.thread.join().unwrap_or_default()
+    }
+}
+
+fn histogram_of<'a>(wakes: impl Iterator<Item = &'a (u64, u64)>) -> Histogram<u64> {
+    let mut h = helm_report::hgrm::histogram();
+    for (_, late) in wakes {
+        h.saturating_record((*late).max(1));
+    }
+    h
+}
+
+/// The lateness of both tick strategies in alternating slices of about a
+/// second in one thread, so that a slow spell of the machine falls on both:
+/// (sleep, timerfd), each over half of `duration`.
+pub fn measure_both(
+    period: Duration,
+    duration: Duration,
+    rt: RtArgs,
+) -> (Histogram<u64>, Histogram<u64>) {
     let handle = std::thread::spawn(move || {
         let _rt = rt.apply(0);
-        let mut h = helm_report::hgrm::histogram();
-        let period_ns = period.as_nanos() as u64;
-        let n = (duration.as_nanos() as u64 / period_ns.max(1)).max(1);
-        let start = rt_shell::monotonic_ns() + period_ns;
-        for k in 0..n {
-            let late = rt_shell::sleep_until_ns(start + k * period_ns);
-            h.saturating_record(late.max(1));
+        let mut h = [
+            helm_report::hgrm::histogram(),
+            helm_report::hgrm::histogram(),
+        ];
+        let period_ns = (period.as_nanos() as u64).max(1);
+        let slices = duration.as_secs().max(2);
+        let per_slice = (duration.as_nanos() as u64 / slices / period_ns).max(1);
+        for slice in 0..slices {
+            let which = (slice % 2) as usize;
+            let tick = [TickStrategy::Sleep, TickStrategy::Timerfd][which];
+            let (mut ticker, _) =
+                Ticker::new(rt_shell::monotonic_ns() + period_ns, period_ns, tick);
+            for k in 0..per_slice {
+                h[which].saturating_record(ticker.wait(k).max(1));
+            }
         }
-        h
+        let [sleep, fd] = h;
+        (sleep, fd)
     });
-    handle
-        .join()
-        .unwrap_or_else(|_| helm_report::hgrm::histogram())
+    handle.join().unwrap_or_else(|_| {
+        (
+            helm_report::hgrm::histogram(),
+            helm_report::hgrm::histogram(),
+        )
+    })
 }
 
 /// cyclictest's histogram of the same measurement, or why there is none.
@@ -108,6 +205,7 @@ mod tests {
             Duration::from_millis(1),
             Duration::from_millis(50),
             RtArgs::default(),
+            TickStrategy::Timerfd,
         );
         assert_eq!(h.len(), 50);
     }

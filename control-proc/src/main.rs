@@ -13,7 +13,7 @@ use ipc_types::{
 };
 use rt_shell::ipc::{termination_requested, Heartbeats, Receiver, Sender};
 use rt_shell::Schedule;
-use rt_shell::{monotonic_ns, sleep_until_ns, ShellSpec, StartupError, TimingArgs};
+use rt_shell::{monotonic_ns, ShellSpec, StartupError, Ticker, TimingArgs};
 
 const SPEC: ShellSpec = ShellSpec {
     program: "control-proc",
@@ -77,6 +77,7 @@ fn run(args: &rt_shell::ProcessArgs) -> Result<i32, StartupError> {
         stop: false,
         next: cfg.start_sequence,
         tick: 0,
+        ticker: args.timing.ticker("control-proc"),
     };
     Ok(l.run(&mut ctl))
 }
@@ -104,6 +105,8 @@ struct Loop<'a> {
     next: u64,
     /// Ticks of the time schedule so far.
     tick: u64,
+    /// The time schedule's deadlines (this process's offset in each period).
+    ticker: Ticker,
 }
 
 impl Loop<'_> {
@@ -138,9 +141,7 @@ impl Loop<'_> {
         let since = monotonic_ns();
         loop {
             if timing.schedule == Schedule::Time {
-                self.lateness = sleep_until_ns(
-                    timing.epoch_ns + self.tick * timing.period_ns + timing.offset_ns,
-                );
+                self.lateness = self.ticker.wait(self.tick);
                 self.tick += 1;
             }
             let (latest, refused) = (&mut self.latest, &mut self.refused_states);

@@ -16,7 +16,7 @@ use observer_proc::process::{
 };
 use observer_proc::Ftdo;
 use rt_shell::ipc::{termination_requested, Heartbeats, IpcNode, Receiver, Sender};
-use rt_shell::{monotonic_ns, sleep_until_ns, Schedule, ShellSpec, StartupError, TimingArgs};
+use rt_shell::{monotonic_ns, Schedule, ShellSpec, StartupError, Ticker, TimingArgs};
 
 const SPEC: ShellSpec = ShellSpec {
     program: "observer-proc",
@@ -82,6 +82,7 @@ fn run(args: &rt_shell::ProcessArgs) -> Result<i32, StartupError> {
         last_estimate: current_estimate(&ftdo.state()),
         lateness: 0,
         tick: 0,
+        ticker: args.timing.ticker("observer-proc"),
     };
     Ok(l.run(&mut ftdo))
 }
@@ -107,6 +108,8 @@ struct Loop<'a> {
     lateness: u64,
     /// Ticks of the time schedule so far.
     tick: u64,
+    /// The time schedule's deadlines (this process's offset in each period).
+    ticker: Ticker,
 }
 
 impl Loop<'_> {
@@ -115,9 +118,7 @@ impl Loop<'_> {
         let timing = self.timing;
         while self.done < self.cfg.periods {
             if timing.schedule == Schedule::Time {
-                self.lateness = sleep_until_ns(
-                    timing.epoch_ns + self.tick * timing.period_ns + timing.offset_ns,
-                );
+                self.lateness = self.ticker.wait(self.tick);
                 self.tick += 1;
             }
             let Some((c, received_ns, s)) = self.next_command() else {

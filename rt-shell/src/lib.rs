@@ -12,11 +12,13 @@ pub mod ipc;
 pub mod parent;
 pub mod realtime;
 pub mod startup;
+pub mod tick;
 
 pub use clock::{monotonic_ns, sleep_until_ns};
 pub use ipc::{IpcError, Receiver, Sender, WaitMode, WaitStrategy};
 pub use realtime::{RtOptions, RtReport};
 pub use startup::{exit_with, start, ShellSpec, Started, StartupError};
+pub use tick::{TickStrategy, Ticker};
 
 /// Command-line options every process shell takes.
 #[derive(Debug, Clone, clap::Args)]
@@ -86,6 +88,9 @@ pub struct TimingArgs {
     /// With `--wait hybrid`: spin this long before sleeping on the event (us).
     #[arg(long, default_value_t = 50)]
     pub spin_us: u64,
+    /// How the loop waits for its period's deadlines.
+    #[arg(long, value_enum, default_value_t = TickStrategy::Sleep)]
+    pub tick: TickStrategy,
 }
 
 impl TimingArgs {
@@ -95,5 +100,17 @@ impl TimingArgs {
             strategy: self.wait,
             spin: std::time::Duration::from_micros(self.spin_us),
         }
+    }
+
+    /// The deadlines `epoch + k * period + offset` of this process, by
+    /// `--tick`; a fallback to sleeping is said once on stderr (start-up, not
+    /// the loop).
+    pub fn ticker(&self, name: &str) -> Ticker {
+        let (ticker, warning) =
+            Ticker::new(self.epoch_ns + self.offset_ns, self.period_ns, self.tick);
+        if let Some(w) = warning {
+            eprintln!("{name}: warning: {w}");
+        }
+        ticker
     }
 }

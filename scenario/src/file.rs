@@ -133,6 +133,9 @@ pub struct RealtimeConfig {
     /// With `wait = "hybrid"`: how long to spin before sleeping on the event (us).
     #[serde(default = "default_spin_us")]
     pub hybrid_spin_us: u64,
+    /// How each loop waits for its period's deadlines (`--tick` overrides).
+    #[serde(default)]
+    pub tick: TickChoice,
 }
 
 fn default_spin_us() -> u64 {
@@ -149,6 +152,7 @@ impl Default for RealtimeConfig {
             timer_slack_ns: None,
             wait: WaitChoice::default(),
             hybrid_spin_us: default_spin_us(),
+            tick: TickChoice::default(),
         }
     }
 }
@@ -175,6 +179,30 @@ impl WaitChoice {
             WaitChoice::Event => "event",
             WaitChoice::Spin => "spin",
             WaitChoice::Hybrid => "hybrid",
+        }
+    }
+}
+
+/// How a loop keeps its period (the shells' `--tick`; docs/real-time-loop.md,
+/// "Keeping the period").
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum TickChoice {
+    /// An absolute `clock_nanosleep` to each deadline.
+    #[default]
+    Sleep,
+    /// A periodic absolute `timerfd`, read once a deadline.
+    Timerfd,
+}
+
+impl TickChoice {
+    /// The name on the shells' command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            TickChoice::Sleep => "sleep",
+            TickChoice::Timerfd => "timerfd",
         }
     }
 }

@@ -45,6 +45,42 @@ fn full_loop_with_a_generous_period_has_no_deadline_misses() {
     assert!(shm_files(&p).is_empty(), "left behind: {:?}", shm_files(&p));
 }
 
+/// `--tick timerfd`: the plant, the controller and the observer (time schedule,
+/// so each keeps its own offset in the period) wait on a periodic timerfd, and
+/// the run is the same run: every period, none missed, the choice in the summary.
+#[test]
+fn every_process_can_keep_its_period_with_a_timerfd() {
+    let out = temp_dir("timerfd");
+    let p = prefix("tfd");
+    let args = [
+        "--schedule",
+        "time",
+        "--tick",
+        "timerfd",
+        "--period-ms",
+        "100",
+    ];
+    let child = start_run(&[&args[..], &["--duration-s", "3"]].concat(), &out, &p);
+    finish_ok(child, Duration::from_secs(60));
+    let s = summary(&out);
+    assert_eq!(
+        (s["tick"].as_str(), s["completed"].as_bool()),
+        (Some("timerfd"), Some(true))
+    );
+    assert_eq!(
+        (
+            s["periods_completed"].as_u64(),
+            s["deadline_misses"].as_u64()
+        ),
+        (Some(30), Some(0)),
+        "{s}"
+    );
+    let epoch = s["epoch_monotonic_ns"].as_u64().unwrap();
+    assert!(epoch > 0 && epoch < rt_shell::monotonic_ns(), "{s}");
+    let log = std::fs::read_to_string(out.join("processes.log")).unwrap_or_default();
+    assert!(!log.contains("timerfd unavailable"), "{log}");
+}
+
 #[test]
 fn lockstep_equals_offline_bit_for_bit() {
     let out = temp_dir("lockstep");

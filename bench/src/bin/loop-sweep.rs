@@ -1,19 +1,25 @@
 //! `loop-sweep`: the real three-process loop (`supervisor run`) swept over
-//! periods, schedules, real-time privileges and a CPU load on both cores, with the
-//! timer floor measured just before each run under the same conditions, so the
+//! periods, schedules, tick strategies, real-time privileges and a CPU load on
+//! both cores, with the timer floor measured under the same conditions (in a
+//! thread of this process while the loop runs, or just before it), so the
 //! loop's overhead over the operating system is a ratio taken side by side.
 #![allow(clippy::disallowed_methods)] // benchmarks time things
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
 use std::time::Duration;
 
 use bench::harness::{report, Series};
 use bench::load::Load;
 use bench::rt::RtArgs;
+use bench::timer::Floor;
 use clap::Parser;
+use hdrhistogram::Histogram;
 use helm_report::hgrm::PercentilesUs;
 use helm_report::Table;
+use rt_shell::TickStrategy;
 
 #[derive(Parser)]
 #[command(about = "the whole loop swept over periods, schedules, privileges and load")]
@@ -33,9 +39,19 @@ struct Args {
     /// Wall seconds of loop per configuration.
     #[arg(long, default_value_t = 20.0)]
     seconds_per_run: f64,
-    /// Wall seconds of timer floor before each run.
+    /// Wall seconds of timer floor before each run (`--floors before`).
     #[arg(long, default_value_t = 5.0)]
     floor_seconds: f64,
+    /// When the timer floor is measured: `during` the run (a thread of this
+    /// process waking at the same period, same privileges, for as long as the
+    /// run), `before` it, or both (`before,during`: each configuration runs
+    /// twice, which shows what the floor's thread costs the loop).
+    #[arg(long, value_delimiter = ',', default_values_t = ["during".to_string()])]
+    floors: Vec<String>,
+    /// How the loops keep their period (`sleep`, `timerfd`); the floor waits
+    /// the same way.
+    #[arg(long, value_delimiter = ',', default_values_t = ["sleep".to_string()])]
+    ticks: Vec<String>,
     /// The receivers' waits to sweep (`event`, `spin`, `hybrid`).
     #[arg(long, value_delimiter = ',', default_values_t = ["event".to_string()])]
     waits: Vec<String>,
@@ -61,26 +77,39 @@ struct Config {
     period_ms: f64,
     schedule: String,
     wait: String,
+    tick: String,
+    floor: String,
     rt: bool,
     load: bool,
 }
 
 impl Config {
-    /// `2ms-event`, `2ms-event-spin-rt-load`: the receivers' wait is named when
-    /// it is not the default `event`.
+    /// `2ms-event`, `2ms-event-spin-timerfd-rt-load-floorbefore`: the
+    /// receivers' wait, the tick and the floor are named when they are not the
+    /// defaults (`event`, `sleep`, `during`).
     fn name(&self) -> String {
-        format!(
-            "{}ms-{}{}{}{}",
-            self.period_ms,
-            self.schedule,
-            if self.wait == "event" {
+        let unless = |v: &str, default: &str, prefix: &str| {
+            if v == default {
                 String::new()
             } else {
-                format!("-{}", self.wait)
-            },
+                format!("-{prefix}{v}")
+            }
+        };
+        format!(
+            "{}ms-{}{}{}{}{}{}",
+            self.period_ms,
+            self.schedule,
+            unless(&self.wait, "event", ""),
+            unless(&self.tick, "sleep", ""),
             if self.rt { "-rt" } else { "" },
-            if self.load { "-load" } else { "" }
+            if self.load { "-load" } else { "" },
+            unless(&self.floor, "during", "floor"),
         )
+    }
+
+    fn tick(&self) -> anyhow::Result<TickStrategy> {
+        <TickStrategy as clap::ValueEnum>::from_str(&self.tick, true)
+            .map_err(|e| anyhow::anyhow!("--ticks {}: {e}", self.tick))
     }
 }
 
@@ -88,8 +117,13 @@ struct Outcome {
     config: Config,
     loop_latency: PercentilesUs,
     floor: PercentilesUs,
+    /// The floor's wake-ups later than a period: what the loop's misses are held to.
+    floor_over_period: u64,
     run: RunFacts,
 }
+
+/// A run's loop histogram and facts, or why there are none.
+type LoopRun = Result<(Histogram<u64>, RunFacts), String>;
 
 /// What a run's summary says besides its loop histogram.
 struct RunFacts {
@@ -100,6 +134,8 @@ struct RunFacts {
     not_completed: Option<String>,
     /// p99 of the parts of the loop ([`PARTS`]), us; NaN where not measured.
     parts_p99_us: Vec<f64>,
+    /// The loop's periods, tick 0 to the last planned tick (monotonic ns).
+    window_ns: (u64, u64),
 }
 
 /// The histograms a run's summary holds besides the loop's, as their p99 in the
@@ -119,6 +155,8 @@ fn configs(a: &Args) -> Vec<Config> {
             period_ms: 2.0,
             schedule: "event".into(),
             wait: "event".into(),
+            tick: a.ticks.first().cloned().unwrap_or_else(|| "sleep".into()),
+            floor: a.floors.first().cloned().unwrap_or_else(|| "during".into()),
             rt: false,
             load: false,
         }];
@@ -127,21 +165,30 @@ fn configs(a: &Args) -> Vec<Config> {
     for load in &a.load {
         for rt in &a.rt {
             for schedule in &a.schedules {
-                for wait in &a.waits {
+                for (wait, tick) in pairs(&a.waits, &a.ticks) {
                     for &period_ms in &a.periods_ms {
-                        v.push(Config {
-                            period_ms,
-                            schedule: schedule.clone(),
-                            wait: wait.clone(),
-                            rt: rt == "on",
-                            load: load == "on",
-                        });
+                        for floor in &a.floors {
+                            v.push(Config {
+                                period_ms,
+                                schedule: schedule.clone(),
+                                wait: wait.clone(),
+                                tick: tick.clone(),
+                                floor: floor.clone(),
+                                rt: rt == "on",
+                                load: load == "on",
+                            });
+                        }
                     }
                 }
             }
         }
     }
     v
+}
+
+/// Every (a, b) of two lists.
+fn pairs<'a>(a: &'a [String], b: &'a [String]) -> impl Iterator<Item = (&'a String, &'a String)> {
+    a.iter().flat_map(move |x| b.iter().map(move |y| (x, y)))
 }
 
 fn main() -> anyhow::Result<()> {
@@ -166,25 +213,15 @@ fn main() -> anyhow::Result<()> {
     for (i, c) in all.into_iter().enumerate() {
         let name = c.name();
         eprintln!("loop-sweep: [{}/{n}] {name}", i + 1);
-        let load = c.load.then(Load::start);
-        let rt = RtArgs {
-            pin: c.rt,
-            fifo_priority: c.rt.then_some(50),
-            mlockall: c.rt,
-            // The loop's privileges: --rt leaves the DMA latency alone, and the
-            // default scenario sets a 1 ns timer slack with or without --rt.
-            dma_latency_zero: false,
-            timer_slack_ns: Some(1),
-        };
         let period = Duration::from_secs_f64(c.period_ms / 1e3);
-        let floor = bench::timer::measure(period, Duration::from_secs_f64(floor_s), rt);
-        let run = run_loop(&supervisor, &c, run_s, &a.out.join(&name));
-        drop(load);
+        let (floor, run) = measure_config(&c, &supervisor, (run_s, floor_s), &a.out.join(&name))?;
+        let floor_over_period = floor.count_between(period.as_nanos() as u64 + 1, u64::MAX);
         let (histogram, note) = match run {
             Ok((loop_h, run)) => {
                 outcomes.push(Outcome {
                     loop_latency: PercentilesUs::of(&loop_h),
                     floor: PercentilesUs::of(&floor),
+                    floor_over_period,
                     config: c,
                     run,
                 });
@@ -210,10 +247,12 @@ fn main() -> anyhow::Result<()> {
     println!("loop-sweep (latencies in us)\n{}", table.text());
     let conditions = serde_json::json!({
         "loop": "supervisor run, default scenario; loop latency = state publish to command at the plant, every period (misses included)",
-        "floor": "clock_nanosleep wake-up lateness at the same period, same privileges and load, just before the run",
+        "floor": "wake-up lateness of a thread of loop-sweep at the same period, same privileges, load and tick strategy, during the run (or just before it: a name ending -floorbefore)",
         "seconds_per_run": run_s,
         "floor_seconds": floor_s,
         "waits": a.waits,
+        "ticks": a.ticks,
+        "floors": a.floors,
         "quick": a.quick,
         "sweep": outcomes.iter().map(|o| serde_json::json!({
             "config": o.config.name(),
@@ -225,6 +264,7 @@ fn main() -> anyhow::Result<()> {
             "loop_p99_us": o.loop_latency.p99_us,
             "floor_p99_us": o.floor.p99_us,
             "loop_p99_over_floor_p99": o.loop_latency.p99_us / o.floor.p99_us,
+            "floor_later_than_a_period": o.floor_over_period,
         })).collect::<Vec<_>>(),
         "shortest_zero_miss_period_ms": shortest_zero_miss(&outcomes),
     });
@@ -278,14 +318,45 @@ fn plot_groups(_: &Path, _: &[Config]) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// One configuration's loop run and its timer floor (during or before it, as
+/// the configuration says), under its privileges and load.
+fn measure_config(
+    c: &Config,
+    supervisor: &Path,
+    (run_s, floor_s): (f64, f64),
+    dir: &Path,
+) -> anyhow::Result<(Histogram<u64>, LoopRun)> {
+    let load = c.load.then(Load::start);
+    let rt = RtArgs {
+        pin: c.rt,
+        fifo_priority: c.rt.then_some(50),
+        mlockall: c.rt,
+        // The loop's privileges: --rt leaves the DMA latency alone, and the
+        // default scenario sets a 1 ns timer slack with or without --rt.
+        dma_latency_zero: false,
+        timer_slack_ns: Some(1),
+    };
+    let period = Duration::from_secs_f64(c.period_ms / 1e3);
+    let tick = c.tick()?;
+    let (floor, run) = if c.floor == "before" {
+        let floor = bench::timer::measure(period, Duration::from_secs_f64(floor_s), rt, tick);
+        (floor, run_loop(supervisor, c, run_s, dir))
+    } else {
+        let stop = Arc::new(AtomicBool::new(false));
+        let during = Floor::start(period, rt, tick, None, stop);
+        let run = run_loop(supervisor, c, run_s, dir);
+        // The loop's periods only: not the supervisor's start-up or its
+        // figures at the end, which the loop does not see either.
+        let (from, to) = run.as_ref().map_or((0, 0), |(_, f)| f.window_ns);
+        (during.finish_within(from, to), run)
+    };
+    drop(load);
+    Ok((floor, run))
+}
+
 /// Runs `supervisor run` for one configuration; returns the loop histogram, the
 /// misses and the periods.
-fn run_loop(
-    supervisor: &Path,
-    c: &Config,
-    seconds: f64,
-    dir: &Path,
-) -> Result<(hdrhistogram::Histogram<u64>, RunFacts), String> {
+fn run_loop(supervisor: &Path, c: &Config, seconds: f64, dir: &Path) -> LoopRun {
     // A folder left by an earlier sweep would be read back as this run's when the
     // run writes nothing (refused before it starts): it goes first.
     match std::fs::remove_dir_all(dir) {
@@ -305,7 +376,14 @@ fn run_loop(
             "--duration-s",
             &duration_s.to_string(),
         ])
-        .args(["--schedule", &c.schedule, "--wait", &c.wait])
+        .args([
+            "--schedule",
+            &c.schedule,
+            "--wait",
+            &c.wait,
+            "--tick",
+            &c.tick,
+        ])
         .arg("--out")
         .arg(dir)
         .stdin(Stdio::null())
@@ -329,6 +407,11 @@ fn run_loop(
                 .unwrap_or("unknown")
                 .to_string()
         }),
+        window_ns: {
+            let epoch = summary["epoch_monotonic_ns"].as_u64().unwrap_or(0);
+            let periods = summary["periods_planned"].as_u64().unwrap_or(0);
+            (epoch, epoch + (periods as f64 * c.period_ms * 1e6) as u64)
+        },
         parts_p99_us: PARTS
             .iter()
             .map(|p| summary["latency"][p]["p99_us"].as_f64().unwrap_or(f64::NAN))
@@ -363,6 +446,7 @@ fn sweep_table(outcomes: &[Outcome], failed: &[(String, String)]) -> Table {
         "floor p99",
         "p99 ratio",
         "misses",
+        "floor > period",
         "per 100k",
         "cores busy",
         "ended",
@@ -379,6 +463,7 @@ fn sweep_table(outcomes: &[Outcome], failed: &[(String, String)]) -> Table {
             us(o.floor.p99_us),
             format!("{:.2}", o.loop_latency.p99_us / o.floor.p99_us),
             r.misses.to_string(),
+            o.floor_over_period.to_string(),
             format!("{:.0}", 1e5 * r.misses as f64 / r.periods.max(1) as f64),
             format!("{:.2}", r.cores_busy),
             r.not_completed
@@ -388,7 +473,7 @@ fn sweep_table(outcomes: &[Outcome], failed: &[(String, String)]) -> Table {
     }
     for (name, why) in failed {
         let mut cells = vec![name.clone()];
-        cells.extend(std::iter::repeat_n("-".to_string(), 9));
+        cells.extend(std::iter::repeat_n("-".to_string(), 10));
         // One line of the reason: the run's own first error line.
         cells.push(why.lines().next().unwrap_or("").replace('|', "/"));
         t.row(cells);
@@ -418,11 +503,13 @@ fn write_docs(
 ) -> anyhow::Result<()> {
     let body = format!(
         "`supervisor run` on the default scenario, {run_s} s of loop per row; the floor is \
-         the timer floor measured for {floor_s} s just before, at the same period with the \
-         same privileges and load. Latencies in microseconds; every period is in the loop \
+         the wake-up lateness of a thread of `loop-sweep` at the same period with the same \
+         privileges, load and tick strategy, measured while the loop runs (a name ending \
+         `-floorbefore`: for {floor_s} s just before). \"floor > period\" counts the \
+         floor's wake-ups later than a period, what the loop's misses are held to. Latencies in microseconds; every period is in the loop \
          histogram (late commands at their true latency, commands that never came at their \
          hold time). A name says the period, the schedule, the receivers' wait when it is \
-         not `event`, `-rt` for `--rt` (FIFO 50, pinning, mlockall) and `-load` for \
+         not `event`, `-timerfd` when the loops keep their period with a periodic timerfd, `-rt` for `--rt` (FIFO 50, pinning, mlockall) and `-load` for \
          `stress-ng --cpu 2`; every row has the default scenario's 1 ns timer slack. \
          \"cores busy\" is the loop's processes' CPU time over the wall time.\n\n{}\n\
          Where a period's time goes, p99 of each part (us): the state's hop to the \

@@ -61,12 +61,19 @@ fn main() -> anyhow::Result<()> {
         a.period_us,
         duration.as_secs_f64()
     );
-    let ours = bench::timer::measure(period, duration, a.rt);
-    let mut series = vec![Series {
-        name: "clock_nanosleep".into(),
-        histogram: Some(ours),
-        note: None,
-    }];
+    let (sleep, timerfd) = bench::timer::measure_both(period, duration, a.rt);
+    let mut series = vec![
+        Series {
+            name: "clock_nanosleep".into(),
+            histogram: Some(sleep),
+            note: Some("half the time, in alternating slices of about 1 s".into()),
+        },
+        Series {
+            name: "timerfd".into(),
+            histogram: Some(timerfd),
+            note: Some("periodic absolute timerfd, the other half".into()),
+        },
+    ];
     if !a.quick {
         eprintln!("timer-floor: cyclictest, same period and duration");
         let (histogram, note) = match bench::timer::cyclictest(period, duration, a.rt) {

@@ -8,9 +8,7 @@ use plant_proc::Plant;
 use rt_shell::ipc::{termination_requested, Heartbeats, IpcNode};
 
 use crate::inbox::{Book, Inbox, Links};
-use rt_shell::{
-    monotonic_ns, sleep_until_ns, CommonArgs, Schedule, ShellSpec, StartupError, TimingArgs,
-};
+use rt_shell::{monotonic_ns, CommonArgs, Schedule, ShellSpec, StartupError, TimingArgs};
 
 pub(crate) const SPEC: ShellSpec = ShellSpec {
     program: "plant-proc",
@@ -60,7 +58,8 @@ fn plant_loop(
     let mut integrate_ns = 0u64;
     // Tick 0 is the common epoch: every process has had the start-up time to open
     // its services by then.
-    book.lateness_ns = sleep_until_ns(timing.epoch_ns);
+    let mut ticker = timing.ticker("plant-proc");
+    book.lateness_ns = ticker.wait(0);
     for k in cfg.slot.start_sequence..=cfg.slot.periods {
         let t0 = monotonic_ns();
         let mut s = state_sample(plant, k, last);
@@ -78,7 +77,7 @@ fn plant_loop(
             break;
         }
         // Command k: waited for in lockstep, otherwise whatever arrived by tick k+1.
-        let tick = timing.epoch_ns + (k + 1) * timing.period_ns;
+        let tick = ticker.deadline_ns(k + 1);
         if timing.schedule == Schedule::Lockstep {
             if let Err(code) = inbox.wait_lockstep(
                 command_rx,
@@ -97,7 +96,7 @@ fn plant_loop(
         } else {
             inbox.wait_until(command_rx, k, tick, timing.wait_mode());
         }
-        book.lateness_ns = sleep_until_ns(tick);
+        book.lateness_ns = ticker.wait(k + 1);
         book.settle(&mut inbox);
         let t1 = monotonic_ns();
         last = run_period(plant, book.rudder_rad(), cfg.steps_per_period);

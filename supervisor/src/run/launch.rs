@@ -220,6 +220,8 @@ pub struct Launcher {
     pub wait: scenario::file::WaitChoice,
     /// Hybrid wait's spin (us).
     pub spin_us: u64,
+    /// How each loop keeps its period.
+    pub tick: scenario::file::TickChoice,
     /// The simulated plant or the sensor bridge in the plant's place.
     pub plant_source: PlantSource,
     /// Where the processes' stderr goes (inherited when `None`).
@@ -269,6 +271,7 @@ impl Launcher {
         cmd.arg("--offset-ns").arg(offset_ns.to_string());
         cmd.arg("--wait").arg(self.wait.name());
         cmd.arg("--spin-us").arg(self.spin_us.to_string());
+        cmd.arg("--tick").arg(self.tick.name());
         let r = self.privileges;
         if let Some(prio) = r.fifo_priority {
             cmd.arg("--fifo-priority").arg(prio.to_string());

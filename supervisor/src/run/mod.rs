@@ -167,7 +167,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
     // must close too before the voices are settled, or they wait for it in vain.
     drop((server, ship));
     voices.settle(Duration::from_secs(2));
-    let mut facts = run_facts(opts, &plan, r.launcher.wait.name(), &prefix);
+    let mut facts = run_facts(opts, &plan, &r.launcher, &prefix);
     facts.cpu_before = cpu_before;
     let codes = r.children.exit_codes().0;
     let mut summary = outputs::summary(&facts, &w, reason, codes, machine.at_end());

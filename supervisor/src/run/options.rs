@@ -54,6 +54,10 @@ pub struct RunOptions {
     /// How the processes' receivers wait; default: the scenario's `realtime.wait`.
     #[arg(long, value_enum)]
     pub wait: Option<WaitArg>,
+    /// How each loop waits for its period's deadlines; default: the scenario's
+    /// `realtime.tick`.
+    #[arg(long, value_enum)]
+    pub tick: Option<TickArg>,
     /// A process silent for this many loop periods is hung...
     #[arg(long, default_value_t = 10)]
     pub hang_periods: u32,
@@ -222,6 +226,25 @@ impl WaitArg {
             WaitArg::Event => scenario::file::WaitChoice::Event,
             WaitArg::Spin => scenario::file::WaitChoice::Spin,
             WaitArg::Hybrid => scenario::file::WaitChoice::Hybrid,
+        }
+    }
+}
+
+/// `--tick`: how each loop waits for its period's deadlines.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TickArg {
+    /// An absolute `clock_nanosleep` to each deadline.
+    Sleep,
+    /// A periodic absolute `timerfd`.
+    Timerfd,
+}
+
+impl TickArg {
+    /// The scenario's spelling.
+    pub fn choice(self) -> scenario::file::TickChoice {
+        match self {
+            TickArg::Sleep => scenario::file::TickChoice::Sleep,
+            TickArg::Timerfd => scenario::file::TickChoice::Timerfd,
         }
     }
 }

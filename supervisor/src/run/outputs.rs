@@ -31,6 +31,11 @@ pub struct Summary {
     pub schedule: Schedule,
     /// How the receivers waited (`event`, `spin`, `hybrid`).
     pub wait: &'static str,
+    /// How each loop kept its period (`sleep`, `timerfd`).
+    pub tick: &'static str,
+    /// CLOCK_MONOTONIC of tick 0 (ns): where the loop's periods begin, for
+    /// lining up other measurements of the same machine (`loop-sweep`'s floor).
+    pub epoch_monotonic_ns: u64,
     /// Wall-clock period (ms).
     pub period_ms: f64,
     /// Control period in ship time (s).
@@ -122,6 +127,10 @@ pub struct RunFacts<'a> {
     pub schedule: Schedule,
     /// The wait strategy.
     pub wait: &'static str,
+    /// How the loops kept their period.
+    pub tick: &'static str,
+    /// CLOCK_MONOTONIC of tick 0 (ns).
+    pub epoch_ns: u64,
     /// Wall-clock period (ms).
     pub period_ms: f64,
     /// Control period (ship s).
@@ -267,6 +276,8 @@ pub fn summary(
         controller: f.controller,
         schedule: f.schedule,
         wait: f.wait,
+        tick: f.tick,
+        epoch_monotonic_ns: f.epoch_ns,
         period_ms: f.period_ms,
         control_period_s: f.control_period_s,
         realtime_factor: f.control_period_s * 1e3 / f.period_ms,
@@ -372,11 +383,12 @@ pub fn table(s: &Summary) -> String {
         )
     };
     format!(
-        "{headline}Loop: {} on {} ({} schedule, {} wait), {:.2} ms period = {:.0}x real time\n  periods {} of {}, {status}; the processes kept {:.2} cores busy\n  deadline misses {} (in the loop histogram: {} at their late arrival, {} never arrived, at their hold time)\n  faults: saturation {}, sensor stale {}, sensor refused {}, bad commands {}, bad states {} (states lost {}), orders not sent {} of {}, process {} (died {}, hung {}), restarts {}, safe states {}\n  real-time: requested {}, in force: {}\n{}\n  wall time {:.1} s",
+        "{headline}Loop: {} on {} ({} schedule, {} wait, {} tick), {:.2} ms period = {:.0}x real time\n  periods {} of {}, {status}; the processes kept {:.2} cores busy\n  deadline misses {} (in the loop histogram: {} at their late arrival, {} never arrived, at their hold time)\n  faults: saturation {}, sensor stale {}, sensor refused {}, bad commands {}, bad states {} (states lost {}), orders not sent {} of {}, process {} (died {}, hung {}), restarts {}, safe states {}\n  real-time: requested {}, in force: {}\n{}\n  wall time {:.1} s",
         s.controller,
         s.scenario.display(),
         format!("{:?}", s.schedule).to_lowercase(),
         s.wait,
+        s.tick,
         s.period_ms,
         s.realtime_factor,
         s.periods_completed,

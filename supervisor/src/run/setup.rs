@@ -138,7 +138,7 @@ pub(super) fn privileges(opts: &RunOptions, scn: &Scenario) -> Privileges {
 pub(super) fn run_facts<'a>(
     opts: &'a RunOptions,
     plan: &'a Plan,
-    wait: &'static str,
+    launcher: &Launcher,
     prefix: &'a str,
 ) -> outputs::RunFacts<'a> {
     let p = privileges(opts, &plan.scenario);
@@ -147,7 +147,9 @@ pub(super) fn run_facts<'a>(
         scenario_hash: &plan.scenario.hash,
         controller: plan.controller.name(),
         schedule: opts.schedule,
-        wait,
+        wait: launcher.wait.name(),
+        tick: launcher.tick.name(),
+        epoch_ns: launcher.epoch_ns,
         period_ms: plan.period_ms,
         control_period_s: plan.control_period_s,
         periods_planned: plan.periods,
@@ -265,6 +267,9 @@ pub(super) fn launcher(
         privileges: privileges(opts, &plan.scenario),
         wait: wait_choice(opts, &plan.scenario),
         spin_us: plan.scenario.file.realtime.hybrid_spin_us,
+        tick: opts
+            .tick
+            .map_or(plan.scenario.file.realtime.tick, |t| t.choice()),
         plant_source: plan.scenario.plant_source(),
         voices: None,
     }

@@ -12,7 +12,7 @@ use ipc_types::{
 };
 use plant_proc::process::BridgeProcessConfig;
 use rt_shell::ipc::{termination_requested, Heartbeats, IpcNode, Sender};
-use rt_shell::{monotonic_ns, sleep_until_ns, CommonArgs, Schedule, StartupError, TimingArgs};
+use rt_shell::{monotonic_ns, CommonArgs, Schedule, StartupError, TimingArgs};
 use sensor_bridge::{ship_state, Fusion};
 
 use super::output::Outgoing;
@@ -167,7 +167,8 @@ impl Loop<'_> {
             self.cfg.slot.command_age,
         );
         let mut inbox = Inbox::resuming(self.cfg.slot.resumed_state_stamp_ns);
-        book.lateness_ns = sleep_until_ns(timing.epoch_ns);
+        let mut ticker = timing.ticker("plant-proc");
+        book.lateness_ns = ticker.wait(0);
         for k in self.cfg.slot.start_sequence..=self.cfg.slot.periods {
             let t0 = monotonic_ns();
             while let Ok((t, fix)) = fixes.pop() {
@@ -191,9 +192,9 @@ impl Loop<'_> {
             if last || book.stop {
                 break;
             }
-            let tick = timing.epoch_ns + (k + 1) * timing.period_ns;
+            let tick = ticker.deadline_ns(k + 1);
             inbox.wait_until(command_rx, k, tick, timing.wait_mode());
-            book.lateness_ns = sleep_until_ns(tick);
+            book.lateness_ns = ticker.wait(k + 1);
             book.settle(&mut inbox);
             // Every period, even a held one: steering systems drop to their own
             // safe mode when orders stop coming, which is what a dead loop should
