@@ -37,6 +37,18 @@ fn run(
     set: &[String],
     seconds: &str,
 ) -> std::process::Child {
+    run_with(out, tag, (input, output_port), set, seconds, &[])
+}
+
+/// [`run`] with `extra` options of `supervisor run`.
+fn run_with(
+    out: &Path,
+    tag: &str,
+    (input, output_port): (&str, u16),
+    set: &[String],
+    seconds: &str,
+    extra: &[&str],
+) -> std::process::Child {
     let mut args = vec![
         "--scenario".to_string(),
         "scenarios/bridge-replay.toml".into(),
@@ -51,6 +63,7 @@ fn run(
         args.push("--set".into());
         args.push(s.clone());
     }
+    args.extend(extra.iter().map(|e| e.to_string()));
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
     start_run(&args, out, &prefix(tag))
 }
@@ -317,7 +330,9 @@ fn heading_control_ends_in_standby_when_its_compass_is_lost() {
 /// A chart plotter sends a route as WPL and RTE sentences to the bridge while
 /// the loop runs in track control: it is offered, not steered, until the
 /// operator accepts it with `supervisor pilot accept-route`; then it is the
-/// track, and the summary counts both.
+/// track, and the summary counts both. A bridge killed and restarted numbers
+/// the next route after the one in force: counting from 1 again, it would
+/// offer a new route under the number the operator accepted before.
 #[test]
 fn a_route_from_a_plotter_is_steered_only_once_the_operator_accepts_it() {
     let Some(log) = bundg() else { return };
@@ -328,13 +343,13 @@ fn a_route_from_a_plotter_is_steered_only_once_the_operator_accepts_it() {
     let p = prefix("pilotroute");
     let input = format!("udp:{input_port}");
     let radius = "guidance.turns.plan=\"radius\"".to_string();
-    let child = run(
+    let child = run_with(
         &out,
         "pilotroute",
-        &input,
-        port,
+        (&input, port),
         &[pilot_table(5000.0), radius],
-        "30",
+        "45",
+        &["--max-restarts", "1"],
     );
     let (done, feeder) = feed(&log, input_port);
     let t = Instant::now();
@@ -394,7 +409,18 @@ fn a_route_from_a_plotter_is_steered_only_once_the_operator_accepts_it() {
         "{}",
         common::text(&o)
     );
-    let w = watchdog(child, Duration::from_secs(90));
+    kill_and_wait_for_restart("plant-proc", &p);
+    let after = [
+        sentence("ECWPL,5251.0094,N,00518.8172,E,HERE"),
+        sentence("ECWPL,5250.6700,N,00518.2300,E,HALF"),
+        sentence("ECRTE,1,1,c,AFTER,HERE,HALF"),
+    ];
+    let number = offered_when_listened_to(&p, &sock, input_port, &after);
+    assert!(
+        number >= 3,
+        "route {number} offered after route 2 was accepted"
+    );
+    let w = watchdog(child, Duration::from_secs(120));
     done.store(true, Ordering::Relaxed);
     let _ = feeder.join();
     let s = common::summary(&out);
@@ -404,8 +430,43 @@ fn a_route_from_a_plotter_is_steered_only_once_the_operator_accepts_it() {
             ps["routes_offered"].as_u64(),
             ps["routes_accepted"].as_u64()
         ),
-        (Some(2), Some(1)),
+        (Some(number), Some(1)),
         "{ps}\n{}",
         String::from_utf8_lossy(&w.stderr)
     );
+}
+
+/// Kills this run's `binary` and waits until the supervisor has restarted it.
+fn kill_and_wait_for_restart(binary: &str, p: &str) {
+    let before = common::pid_when_running(binary, p);
+    common::kill_when_running(binary, p);
+    let t = Instant::now();
+    while common::pid_when_running(binary, p) == before {
+        assert!(t.elapsed() < Duration::from_secs(20), "never restarted");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+/// The number of the route `lines` once offered: a restarted bridge listens
+/// again a little after it starts, so the route goes until it is offered.
+fn offered_when_listened_to(p: &str, sock: &UdpSocket, port: u16, lines: &[String]) -> u64 {
+    let t = Instant::now();
+    loop {
+        for l in lines {
+            sock.send_to(l.as_bytes(), format!("127.0.0.1:{port}"))
+                .unwrap();
+        }
+        std::thread::sleep(Duration::from_millis(700));
+        let status = common::text(&common::pilot(p, &["status"]));
+        let offered = status
+            .lines()
+            .find_map(|l| l.strip_prefix("route offered: "));
+        if let Some(k) = offered.and_then(|k| k.split(' ').next()) {
+            return k.parse().unwrap();
+        }
+        assert!(
+            t.elapsed() < Duration::from_secs(20),
+            "never offered: {status}"
+        );
+    }
 }

@@ -72,6 +72,9 @@ pub(crate) struct PilotShown {
     pub active: u32,
     /// Alarms unacknowledged (bits).
     pub unacknowledged: u32,
+    /// The highest route number the pilot holds (waiting or in force), and
+    /// whether a command has said so since this process started: `None` before.
+    pub routes_seen: Option<u64>,
 }
 
 impl Book {
@@ -134,6 +137,7 @@ impl Book {
                     standby: c.flags & ipc_types::command_flags::STANDBY != 0,
                     active: c.alarms_active,
                     unacknowledged: c.alarms_unacknowledged,
+                    routes_seen: Some(c.route_offered.max(c.route)),
                 };
                 self.latency_ns = at.saturating_sub(c.state_stamp_ns);
                 self.held = false;

@@ -89,6 +89,7 @@ pub(crate) fn run(common: &CommonArgs, timing: &TimingArgs) -> Result<i32, Start
         acks: (ack_rx, pilot_tx, 0),
         routes: (route_rx, offer_tx, 0, 0),
         shown: PilotShown::default(),
+        route_id: 0,
     };
     let code = ctx.run(&mut fusion, &mut fix_rx);
     let (_, _, offered, unplaced) = ctx.routes;
@@ -151,6 +152,8 @@ struct Loop<'a> {
     routes: RouteLinks,
     /// The pilot's alarms as last sent out.
     shown: PilotShown,
+    /// The number of the last route offered: never one the pilot holds.
+    route_id: u64,
 }
 
 impl Loop<'_> {
@@ -206,7 +209,7 @@ impl Loop<'_> {
             }
             self.alerts(book.pilot);
             self.forward_acks();
-            self.offer_routes(fusion);
+            self.offer_routes(fusion, book.pilot.routes_seen);
             // The command holds from tick k + 1 on, in bridge time.
             fusion.rudder_command((tick - timing.epoch_ns) as f64 * 1e-9, book.rudder_rad());
         }
@@ -237,18 +240,25 @@ impl Loop<'_> {
     }
 
     /// The routes that came in, in the bridge's frame, offered to the pilot.
-    fn offer_routes(&mut self, fusion: &Fusion) {
+    /// A restarted bridge counts on from the highest number the pilot holds
+    /// (`seen`, from its commands), so an operator's `accept-route N` can never
+    /// take a new route for the one N named before the restart; until a
+    /// command has said which that is, routes wait in the ring.
+    fn offer_routes(&mut self, fusion: &Fusion, seen: Option<u64>) {
         let (rx, tx, offered, unplaced) = &mut self.routes;
+        let Some(seen) = seen else { return };
+        self.route_id = self.route_id.max(seen);
         while let Ok(r) = rx.pop() {
             let (Some(tx), Some(frame)) = (tx.as_ref(), fusion.frame()) else {
                 *unplaced += 1;
                 continue;
             };
             *offered += 1;
+            self.route_id += 1;
             let mut o = RouteOffer {
                 layout_version: LAYOUT_VERSION,
                 count: r.count as u32,
-                id: *offered,
+                id: self.route_id,
                 stamp_ns: monotonic_ns(),
                 name: r.name,
                 ..RouteOffer::default()
