@@ -14,6 +14,7 @@
 //! The design is in `docs/design/track-control.md`.
 
 pub mod alarm;
+pub mod alr;
 
 use alarm::{AlarmId, AlarmState, Change, ALL};
 use serde::{Deserialize, Serialize};

@@ -73,6 +73,9 @@ pub struct BridgeConfig {
     pub talker: String,
     /// Sentences per order.
     pub order_sentences: Vec<OrderSentence>,
+    /// An alarm's `ALR` goes again this often while it is active or
+    /// unacknowledged (s).
+    pub alarm_repeat_s: f64,
     /// +1 or -1: the sign of a starboard rudder angle in the input.
     pub rudder_sign: f64,
     /// A position older than this is stale (s).
@@ -178,6 +181,7 @@ impl BridgeConfig {
             ("bridge.yaw_rate_stale_s", self.yaw_rate_stale_s, 600.0),
             ("bridge.rudder_stale_s", self.rudder_stale_s, 600.0),
             ("bridge.yaw_rate_window_s", self.yaw_rate_window_s, 60.0),
+            ("bridge.alarm_repeat_s", self.alarm_repeat_s, 3600.0),
             (
                 "bridge.max_clock_step_s",
                 self.max_clock_step_s,

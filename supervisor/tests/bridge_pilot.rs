@@ -157,6 +157,9 @@ fn free_udp_port() -> u16 {
         .port()
 }
 
+/// An `ACK` on the bridge's input acknowledges the alarm it names; the
+/// bridge's `ALR` of a standing alarm goes again every `bridge.alarm_repeat_s`
+/// (1 s here), before the acknowledgement and after it while still active.
 #[test]
 fn an_ack_sentence_on_the_bridge_acknowledges_the_alarm_it_names() {
     let Some(log) = bundg() else { return };
@@ -169,26 +172,28 @@ fn an_ack_sentence_on_the_bridge_acknowledges_the_alarm_it_names() {
         "pilotack",
         &format!("udp:{input_port}"),
         port,
-        &[pilot_table(1.0)],
+        &[pilot_table(1.0), "bridge.alarm_repeat_s=1.0".into()],
         "25",
     );
     let (done, feeder) = feed(&log, input_port);
     let mut seen = Vec::new();
-    let wait_for = |seen: &mut Vec<String>, want: (&str, bool, bool)| {
+    // Until `want` has come `times` times.
+    let wait_for = |seen: &mut Vec<String>, want: (&str, bool, bool), times: usize| {
         let t = Instant::now();
+        let want = (want.0.to_string(), want.1, want.2);
         while t.elapsed() < Duration::from_secs(20) {
             if let Ok(d) = rx.recv_timeout(Duration::from_millis(200)) {
                 seen.push(d);
             }
-            if alarms(seen).contains(&(want.0.into(), want.1, want.2)) {
+            if alarms(seen).iter().filter(|a| **a == want).count() >= times {
                 return true;
             }
         }
         false
     };
     assert!(
-        wait_for(&mut seen, ("103", true, false)),
-        "no off-track ALR: {:?}",
+        wait_for(&mut seen, ("103", true, false), 3),
+        "no off-track ALR, or not repeated: {:?}",
         alarms(&seen)
     );
     UdpSocket::bind("127.0.0.1:0")
@@ -199,8 +204,8 @@ fn an_ack_sentence_on_the_bridge_acknowledges_the_alarm_it_names() {
         )
         .unwrap();
     assert!(
-        wait_for(&mut seen, ("103", true, true)),
-        "not acknowledged: {:?}",
+        wait_for(&mut seen, ("103", true, true), 2),
+        "not acknowledged, or not repeated: {:?}",
         alarms(&seen)
     );
     let o = watchdog(child, Duration::from_secs(90));

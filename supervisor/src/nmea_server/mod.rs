@@ -14,7 +14,8 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use anyhow::Context;
 use ipc_types::{service, RouteOffer, RudderCommand, ShipState, LAYOUT_VERSION};
-use pilot::alarm::{AlarmId, ALL};
+use pilot::alarm::AlarmId;
+use pilot::alr::AlrSchedule;
 use rt_shell::ipc::{termination_requested, Tap};
 use scenario::file::PlantSource;
 use scenario::Scenario;
@@ -321,17 +322,15 @@ impl Book {
     }
 }
 
-/// Each alarm's last `ALR` (active, acknowledged) and when it was sent.
+/// When each alarm's `ALR` is due ([`AlrSchedule`], the bridge's rule too).
 struct Alarms {
-    last: [(bool, bool, Option<Instant>); ALL.len()],
-    repeat: Duration,
+    schedule: AlrSchedule,
 }
 
 impl Alarms {
     fn new(repeat: Duration) -> Alarms {
         Alarms {
-            last: [(false, true, None); ALL.len()],
-            repeat,
+            schedule: AlrSchedule::new(repeat.as_nanos() as u64),
         }
     }
 
@@ -343,13 +342,12 @@ impl Alarms {
         };
         let time_of_day = utc_now_s() % 86_400.0;
         let mut out = Vec::new();
-        for (a, last) in ALL.iter().zip(self.last.iter_mut()) {
-            let (active, acknowledged) = a.state_in(c.alarms_active, c.alarms_unacknowledged);
-            let changed = (active, acknowledged) != (last.0, last.1);
-            let due =
-                (active || !acknowledged) && last.2.is_none_or(|t| t.elapsed() >= self.repeat);
-            if changed || due {
-                let (number, text) = AlarmId::alr(*a);
+        let masks = (c.alarms_active, c.alarms_unacknowledged);
+        self.schedule.due(
+            masks,
+            rt_shell::monotonic_ns(),
+            |a, active, acknowledged| {
+                let (number, text) = AlarmId::alr(a);
                 out.push(sensor_bridge::alert::alr(
                     talker,
                     time_of_day,
@@ -358,9 +356,8 @@ impl Alarms {
                     acknowledged,
                     text,
                 ));
-                *last = (active, acknowledged, Some(Instant::now()));
-            }
-        }
+            },
+        );
         out
     }
 }

@@ -10,6 +10,7 @@ use std::sync::Arc;
 use ipc_types::{
     exit_code, pilot_command, pilot_event, service, PilotCommand, RouteOffer, LAYOUT_VERSION,
 };
+use pilot::alr::AlrSchedule;
 use plant_proc::process::BridgeProcessConfig;
 use rt_shell::ipc::{termination_requested, Heartbeats, IpcNode, Sender};
 use rt_shell::{monotonic_ns, CommonArgs, Schedule, StartupError, TimingArgs};
@@ -88,7 +89,7 @@ pub(crate) fn run(common: &CommonArgs, timing: &TimingArgs) -> Result<i32, Start
         orders: out.as_ref().map(|o| (o.sent.clone(), o.failed.clone())),
         acks: (ack_rx, pilot_tx, 0),
         routes: (route_rx, offer_tx, 0, 0),
-        shown: PilotShown::default(),
+        alr: AlrSchedule::new((cfg.bridge.alarm_repeat_s * 1e9) as u64),
         route_id: 0,
     };
     let code = ctx.run(&mut fusion, &mut fix_rx);
@@ -150,8 +151,8 @@ struct Loop<'a> {
     /// Routes from the input, the route topic, routes offered, routes dropped
     /// for want of a frame to place them in.
     routes: RouteLinks,
-    /// The pilot's alarms as last sent out.
-    shown: PilotShown,
+    /// When each of the pilot's alarms goes out next.
+    alr: AlrSchedule,
     /// The number of the last route offered: never one the pilot holds.
     route_id: u64,
 }
@@ -221,22 +222,16 @@ impl Loop<'_> {
         book.exit_code()
     }
 
-    /// An `ALR` for every alarm whose state changed since the last period.
+    /// An `ALR` for every alarm whose state changed since the last period,
+    /// and again for each that stands once `bridge.alarm_repeat_s` has passed.
     fn alerts(&mut self, now: PilotShown) {
-        // Most periods change nothing: then no alarm is looked at.
-        let was = (self.shown.active, self.shown.unacknowledged);
-        if (now.active, now.unacknowledged) != was {
-            for alarm in pilot::alarm::ALL {
-                let (active, acknowledged) = alarm.state_in(now.active, now.unacknowledged);
-                if (active, acknowledged) != alarm.state_in(was.0, was.1) {
-                    let (number, _) = alarm.alr();
-                    let _ = self
-                        .order_tx
-                        .push(Outgoing::Alert(number, active, acknowledged));
-                }
-            }
-        }
-        self.shown = now;
+        let tx = &mut self.order_tx;
+        let masks = (now.active, now.unacknowledged);
+        self.alr
+            .due(masks, monotonic_ns(), |alarm, active, acknowledged| {
+                let (number, _) = alarm.alr();
+                let _ = tx.push(Outgoing::Alert(number, active, acknowledged));
+            });
     }
 
     /// The routes that came in, in the bridge's frame, offered to the pilot.
