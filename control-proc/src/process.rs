@@ -58,6 +58,10 @@ pub struct ControllerProcessConfig {
     /// The route accepted while the loop ran, to resume on after a restart.
     #[serde(default)]
     pub resume_route: Option<ResumedRoute>,
+    /// The number of the route in force before a restart (0: the scenario's):
+    /// a scripted route (`pilot.routes`) is found again by it.
+    #[serde(default)]
+    pub resume_route_id: u64,
     /// The radius planned at each turn of a route offered while the loop runs
     /// (m; 0: its corners), by the scenario's `[guidance.turns]`.
     #[serde(default)]
@@ -130,17 +134,22 @@ impl ResumedRoute {
 
     /// As the offer it was.
     pub fn offer(&self) -> ipc_types::RouteOffer {
-        let mut o = ipc_types::RouteOffer {
-            layout_version: LAYOUT_VERSION,
-            count: self.waypoints_m.len() as u32,
-            id: self.id,
-            ..ipc_types::RouteOffer::default()
-        };
-        for (slot, w) in o.waypoints_m.iter_mut().zip(&self.waypoints_m) {
-            *slot = *w;
-        }
-        o
+        route_offer(self.id, &self.waypoints_m)
     }
+}
+
+/// The offer numbered `id` of `waypoints_m` (at most the sample's 32 of them).
+pub fn route_offer(id: u64, waypoints_m: &[[f64; 2]]) -> ipc_types::RouteOffer {
+    let mut o = ipc_types::RouteOffer {
+        layout_version: LAYOUT_VERSION,
+        count: waypoints_m.len().min(ipc_types::MAX_ROUTE_WAYPOINTS) as u32,
+        id,
+        ..ipc_types::RouteOffer::default()
+    };
+    for (slot, w) in o.waypoints_m.iter_mut().zip(waypoints_m) {
+        *slot = *w;
+    }
+    o
 }
 
 /// The controller's input from state sample `s` and the latest estimate.

@@ -84,6 +84,21 @@ pub struct Action {
     pub command: Command,
 }
 
+/// A route a scenario offers at a stated time, as a chart plotter would offer
+/// one while the loop runs (`pilot.routes`): numbered 1, 2, ... in time order,
+/// and steered only once the operator accepts it (an `accept-route` action).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ScriptedRoute {
+    /// When it is offered (s of ship time).
+    pub at_s: f64,
+    /// Its name, as a plotter's `RTE` names it (at most 31 bytes are kept).
+    #[serde(default)]
+    pub name: String,
+    /// Its waypoints [north, east] in the scenario's frame (m), 2 to 32.
+    pub waypoints_m: Vec<[f64; 2]>,
+}
+
 /// The `[pilot]` table of a scenario: the limits and the scripted actions.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct PilotSetup {
@@ -93,6 +108,10 @@ pub struct PilotSetup {
     /// The operator's actions, in time order.
     #[serde(default)]
     pub actions: Vec<Action>,
+    /// Routes offered at stated times (simulated runs: a bridge's routes come
+    /// from its plotter).
+    #[serde(default)]
+    pub routes: Vec<ScriptedRoute>,
 }
 
 /// What the pilot is told at each step: the sensors' validity and the track.

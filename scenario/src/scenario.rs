@@ -260,6 +260,7 @@ impl Scenario {
             resume_pilot_mode: None,
             resume_pilot_events: 0,
             resume_route: None,
+            resume_route_id: 0,
             live_route_turn_radius_m: self.live_route_turn_radius_m,
             live_route_check: self.live_route_check,
         }
@@ -371,7 +372,8 @@ fn validate(path: &Path, f: &ScenarioFile) -> Result<(), ConfigError> {
     let v = Validator { path };
     v.positive("duration_s", f.duration_s, 1e6)?;
     if let Some(p) = &f.pilot {
-        crate::pilot::validate(&v, p, f.duration_s)?;
+        let bridge = f.plant.is_some_and(|p| p.source == PlantSource::Bridge);
+        crate::pilot::validate(&v, p, f.duration_s, bridge)?;
     }
     if let Some(p) = &f.plant {
         v.range(

@@ -174,6 +174,22 @@ fn lockstep_equals_offline(tag: &str, set: &[&str], duration_s: f64) -> std::pat
     out
 }
 
+/// A route the scenario offers at a stated time (`pilot.routes`), accepted by
+/// the officer's script, through the processes in lockstep: the same run as
+/// offline to the byte, and the summary counts both offers and the acceptance.
+#[test]
+fn a_scripted_route_offer_in_lockstep_equals_offline_and_is_counted() {
+    let actions = "pilot.actions = [{ at_s = 0.0, command = \"track\" }, { at_s = 110.0, command = \"accept-route\", route = 2 }]";
+    let routes = "pilot.routes = [{ at_s = 50.0, waypoints_m = [[0.0, 0.0], [5000.0, 0.0]] }, { at_s = 100.0, name = \"DETOUR\", waypoints_m = [[0.0, 150.0], [4000.0, 150.0], [6000.0, 2000.0]] }]";
+    let out = lockstep_equals_offline("pilot-route-script", &[actions, routes], 300.0);
+    let ps = &common::summary(&out)["pilot"];
+    let counts = (
+        ps["routes_offered"].as_u64(),
+        ps["routes_accepted"].as_u64(),
+    );
+    assert_eq!(counts, (Some(2), Some(1)), "{ps}");
+}
+
 /// The officer's whole watch on the north-sea route through the processes,
 /// made to raise every alarm a route can: no acknowledgement (so the back-up
 /// navigator is called), a low-speed limit above the ship's speed and a tight
@@ -306,27 +322,8 @@ fn a_key_in_the_live_view_engages_track_control() {
 /// actions again, or lose the count.
 #[test]
 fn a_restarted_controller_keeps_the_pilots_mode_and_its_events_numbering() {
-    let out = temp_dir("pilot-restart");
-    let p = prefix("pilotrst");
-    let args = [
-        "--scenario",
-        "scenarios/north-sea-pilot.toml",
-        "--set",
-        "pilot.actions = [{ at_s = 0.0, command = \"track\" }, { at_s = 5.0, command = \"heading\", set_deg = 20.0 }]",
-        "--schedule",
-        "lockstep",
-        "--period-ms",
-        "2",
-        "--duration-s",
-        "200",
-        "--max-restarts",
-        "1",
-    ];
-    let run = start_run(&args, &out, &p);
-    common::kill_when_running("control-proc", &p);
-    finish_ok(run, Duration::from_secs(120));
-    let events = std::fs::read_to_string(out.join("events.jsonl")).unwrap();
-    assert!(events.contains("\"restart\""), "{events}");
+    let actions = "pilot.actions = [{ at_s = 0.0, command = \"track\" }, { at_s = 5.0, command = \"heading\", set_deg = 20.0 }]";
+    let out = with_the_controller_killed("pilot-restart", &[actions], "200");
     let s = common::summary(&out);
     let ps = &s["pilot"];
     assert_eq!(ps["final_mode"]["mode"], "heading", "{ps}");
@@ -334,4 +331,49 @@ fn a_restarted_controller_keeps_the_pilots_mode_and_its_events_numbering() {
     assert_eq!(ps["mode_changes_prescribed"], 0, "{ps}");
     assert_eq!(ps["commands_accepted"], 2, "{ps}");
     assert_eq!(ps["events_lost"], 0, "{ps}");
+}
+
+/// A controller killed after the officer accepted a scripted route is
+/// restarted on that route, not on the scenario's: the track it measures its
+/// cross-track error to after the restart is the route 150 m east.
+#[test]
+fn a_restarted_controller_stays_on_the_scripted_route_accepted() {
+    let actions = "pilot.actions = [{ at_s = 0.0, command = \"track\" }, { at_s = 3.0, command = \"accept-route\", route = 1 }]";
+    let routes = "pilot.routes = [{ at_s = 2.0, waypoints_m = [[0.0, 150.0], [9000.0, 150.0]] }]";
+    let out = with_the_controller_killed("pilot-route-restart", &[actions, routes], "300");
+    let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    let last: Vec<f64> = csv
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .take(12)
+        .map(|v| v.parse().unwrap())
+        .collect();
+    // Columns 2 and 11: east (m) and the cross-track error (m).
+    let (east_m, e_y_m) = (last[2], last[11]);
+    assert!(
+        (e_y_m - (east_m - 150.0)).abs() < 5.0,
+        "east {east_m} m, e_y {e_y_m} m"
+    );
+}
+
+/// The north-sea pilot scenario with `set`, in lockstep for `duration_s`, its
+/// controller killed once it runs and restarted (once) by the supervisor: the
+/// run's folder.
+fn with_the_controller_killed(tag: &str, set: &[&str], duration_s: &str) -> std::path::PathBuf {
+    let out = temp_dir(tag);
+    let p = prefix(&tag.replace('-', ""));
+    let mut args = vec!["--scenario", "scenarios/north-sea-pilot.toml"];
+    for s in set {
+        args.extend(["--set", s]);
+    }
+    args.extend(["--schedule", "lockstep", "--period-ms", "2"]);
+    args.extend(["--duration-s", duration_s, "--max-restarts", "1"]);
+    let run = start_run(&args, &out, &p);
+    common::kill_when_running("control-proc", &p);
+    finish_ok(run, Duration::from_secs(120));
+    let events = std::fs::read_to_string(out.join("events.jsonl")).unwrap();
+    assert!(events.contains("\"restart\""), "{events}");
+    out
 }

@@ -41,6 +41,9 @@ pub struct Steering {
     waiting: Option<routes::Waiting>,
     /// The route in force (0: the scenario's).
     route: u64,
+    /// The scenario's scripted routes in time order, and the next to offer.
+    scripted: Vec<pilot::ScriptedRoute>,
+    next_scripted: usize,
 }
 
 impl Steering {
@@ -53,6 +56,8 @@ impl Steering {
         // of the steps already answered are not taken again.
         let start_s = cfg.start_sequence as f64 * cfg.period_s;
         let next_action = actions.iter().take_while(|a| a.at_s < start_s).count();
+        let routes = cfg.pilot.as_ref().map_or(&[][..], |p| &p.routes[..]);
+        let (scripted, next_scripted) = routes::scripted(routes, start_s);
         let mut pilot = cfg.pilot.as_ref().map(|p| Pilot::new(p.limits));
         if let (Some(p), Some(m)) = (pilot.as_mut(), cfg.resume_pilot_mode) {
             p.resume(m);
@@ -66,9 +71,15 @@ impl Steering {
         // state (its leg, integral, previous sample) is the state on it.
         let mut controller = cfg.build()?;
         let mut route = 0;
-        let resumed = cfg.resume_route.as_ref().and_then(|r| {
-            routes::path_of(&r.offer(), cfg.live_route_turn_radius_m).map(|p| (r.id, p))
+        let offer = cfg.resume_route.as_ref().map(|r| r.offer()).or_else(|| {
+            let k = (cfg.resume_route_id as usize).checked_sub(1)?;
+            Some(routes::scripted_offer(
+                scripted.get(k)?,
+                cfg.resume_route_id,
+            ))
         });
+        let resumed = offer
+            .and_then(|o| routes::path_of(&o, cfg.live_route_turn_radius_m).map(|p| (o.id, p)));
         if let Some((id, path)) = resumed {
             controller = controller.with_path(path);
             if let Some(st) = cfg.resume {
@@ -87,6 +98,8 @@ impl Steering {
             events: cfg.resume_pilot_events,
             waiting: None,
             route,
+            scripted,
+            next_scripted,
         })
     }
 
@@ -183,6 +196,7 @@ impl Steering {
         delta_hat: f64,
         emit: &mut dyn FnMut(PilotEvent),
     ) -> RudderCommand {
+        self.offer_scripted(s, emit);
         while let Some(a) = self
             .actions
             .get(self.next_action)

@@ -9,7 +9,7 @@
 
 use helm_math::{Path, MAX_WAYPOINTS};
 use ipc_types::{PilotEvent, RouteOffer, ShipState, LAYOUT_VERSION, MAX_ROUTE_WAYPOINTS};
-use pilot::{Command, Mode, Pilot};
+use pilot::{Command, Mode, Pilot, ScriptedRoute};
 
 use super::Steering;
 use crate::pilot_wire::{self, Origin};
@@ -44,7 +44,39 @@ pub(super) fn path_of(o: &RouteOffer, radius_m: f64) -> Option<Path> {
         .map(|p| p.with_turn_radii(&radii[..n]))
 }
 
+/// Scripted route `r` as the offer numbered `id`.
+pub(super) fn scripted_offer(r: &ScriptedRoute, id: u64) -> RouteOffer {
+    let mut o = crate::process::route_offer(id, &r.waypoints_m);
+    let name = r.name.as_bytes();
+    let n = name.len().min(o.name.len() - 1);
+    o.name[..n].copy_from_slice(&name[..n]);
+    o
+}
+
+/// The scripted routes in time order (their numbers are their places in it,
+/// from 1), and how many of them come before `start_s`.
+pub(super) fn scripted(routes: &[ScriptedRoute], start_s: f64) -> (Vec<ScriptedRoute>, usize) {
+    let mut v = routes.to_vec();
+    v.sort_by(|a, b| a.at_s.total_cmp(&b.at_s));
+    let before = v.iter().take_while(|r| r.at_s < start_s).count();
+    (v, before)
+}
+
 impl Steering {
+    /// Offers the scripted routes due at state `s`, as the bridge offers a
+    /// plotter's.
+    pub(super) fn offer_scripted(&mut self, s: &ShipState, emit: &mut dyn FnMut(PilotEvent)) {
+        while let Some(r) = self
+            .scripted
+            .get(self.next_scripted)
+            .filter(|r| r.at_s <= s.t_s)
+        {
+            let o = scripted_offer(r, self.next_scripted as u64 + 1);
+            self.next_scripted += 1;
+            self.offer(&o, s, emit);
+        }
+    }
+
     /// A route offered at state `s`: kept for the operator (announced through
     /// the pilot) if it is one; a loop without a pilot has nobody to accept it.
     pub fn offer(&mut self, o: &RouteOffer, s: &ShipState, emit: &mut dyn FnMut(PilotEvent)) {

@@ -512,6 +512,7 @@ impl ConfigSource<'_> {
                         .routes
                         .get(&c.route)
                         .map(control_proc::process::ResumedRoute::of);
+                    cfg.resume_route_id = c.route;
                 }
                 if let Some(e) = samples.last_estimate {
                     cfg.initial_delta_hat = e.delta_hat;
