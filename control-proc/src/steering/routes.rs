@@ -47,9 +47,12 @@ pub(super) fn path_of(o: &RouteOffer, radius_m: f64) -> Option<Path> {
 /// Scripted route `r` as the offer numbered `id`.
 pub(super) fn scripted_offer(r: &ScriptedRoute, id: u64) -> RouteOffer {
     let mut o = crate::process::route_offer(id, &r.waypoints_m);
-    let name = r.name.as_bytes();
-    let n = name.len().min(o.name.len() - 1);
-    o.name[..n].copy_from_slice(&name[..n]);
+    // Zero-padded UTF-8: cut at a character's boundary, one byte left for the end.
+    let mut n = r.name.len().min(o.name.len() - 1);
+    while !r.name.is_char_boundary(n) {
+        n -= 1;
+    }
+    o.name[..n].copy_from_slice(&r.name.as_bytes()[..n]);
     o
 }
 
@@ -139,5 +142,25 @@ impl Steering {
     pub(super) fn routes(&self) -> (u64, u64) {
         let offered = self.pilot.as_ref().and_then(Pilot::offered).unwrap_or(0);
         (offered, self.route)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_scripted_route_keeps_its_waypoints_and_a_name_cut_at_a_character() {
+        let r = ScriptedRoute {
+            at_s: 0.0,
+            // 30 bytes, then a two-byte character across the 31-byte limit.
+            name: format!("{}ø and more", "x".repeat(30)),
+            waypoints_m: vec![[0.0, 0.0], [100.0, 50.0]],
+        };
+        let o = scripted_offer(&r, 3);
+        assert_eq!((o.id, o.count), (3, 2));
+        assert_eq!(o.waypoints_m[1], [100.0, 50.0]);
+        let end = o.name.iter().position(|b| *b == 0).unwrap();
+        assert_eq!(std::str::from_utf8(&o.name[..end]).unwrap(), "x".repeat(30));
     }
 }
