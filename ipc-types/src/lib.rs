@@ -54,7 +54,7 @@ pub mod state_flags {
 }
 
 /// Ship state k, published by the plant (or the sensor bridge).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
@@ -125,7 +125,7 @@ pub struct ShipState {
 }
 
 /// Rudder command k, published by the controller in answer to state k.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),

@@ -77,7 +77,7 @@ pub struct PilotCommand {
 ///   number.
 ///
 /// A reply to [`pilot_command::ACCEPT_ROUTE`] has the route's number in `route`.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),

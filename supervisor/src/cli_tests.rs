@@ -133,7 +133,7 @@ fn unknown_options(text: &str) -> Vec<String> {
 }
 
 /// The README and every page of the docs.
-const PAGES: [(&str, &str); 18] = [
+const PAGES: [(&str, &str); 19] = [
     ("README.md", include_str!("../../README.md")),
     (
         "docs/user-guide.md",
@@ -193,6 +193,10 @@ const PAGES: [(&str, &str); 18] = [
     (
         "docs/design/sensed-twin.md",
         include_str!("../../docs/design/sensed-twin.md"),
+    ),
+    (
+        "docs/design/telemetry.md",
+        include_str!("../../docs/design/telemetry.md"),
     ),
 ];
 

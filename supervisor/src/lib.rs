@@ -9,6 +9,7 @@
 
 pub mod nmea_server;
 pub mod run;
+pub mod telemetry;
 pub mod watch;
 
 /// `LAT,LON` in degrees from the command line (an origin of the local frame).
@@ -33,7 +34,7 @@ mod tests {
     fn the_runtime_does_not_reach_the_studies() {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
         let mut read = 0;
-        let files = ["src/run", "src/watch", "src/nmea_server"]
+        let files = ["src/run", "src/watch", "src/nmea_server", "src/telemetry"]
             .iter()
             .flat_map(|d| std::fs::read_dir(root.join(d)).unwrap());
         for entry in files {

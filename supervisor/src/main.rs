@@ -28,6 +28,8 @@ enum Command {
     Watch(supervisor::watch::WatchArgs),
     /// Tell chart plotters and Signal K servers about a running loop: NMEA 0183 over TCP (port 10110).
     NmeaServer(supervisor::nmea_server::NmeaServerArgs),
+    /// Tell the shore about a running loop over zenoh (`watch --connect` shows it).
+    Telemetry(supervisor::telemetry::TelemetryArgs),
     /// Command a running loop's track-control system: status, standby,
     /// heading DEG, track, ack [NUMBER].
     Pilot(cmd::pilot::Args),
@@ -95,6 +97,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Scenario(c) => cmd::scenario::scenario_cmd(&c),
         Command::Watch(a) => supervisor::watch::watch(&a),
         Command::NmeaServer(a) => supervisor::nmea_server::serve(&a),
+        Command::Telemetry(a) => supervisor::telemetry::serve(&a),
         Command::Pilot(a) => a.run(),
         Command::Plot(a) => a.run(),
         Command::Manoeuvre(a) => a.run(),

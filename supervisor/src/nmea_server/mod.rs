@@ -133,13 +133,12 @@ fn broadcast(a: &NmeaServerArgs, scenario: Option<&Scenario>) -> anyhow::Result<
 /// Serves until the run ends or the server is told to stop.
 pub fn serve(a: &NmeaServerArgs) -> anyhow::Result<()> {
     a.check()?;
-    if let Err(e) = rt_shell::realtime::run_only_when_idle() {
-        eprintln!("nmea-server: warning: SCHED_IDLE not set ({e}); it competes with the loop");
-    }
-    let (prefix, pid) = match (a.supervisor_pid, &a.prefix) {
-        (Some(p), Some(prefix)) => (prefix.clone(), Some(p)),
-        _ => crate::watch::find_live_run(a.prefix.as_deref(), a.wait_s)?,
-    };
+    let (prefix, pid) = crate::watch::companion_of(
+        "nmea-server",
+        a.supervisor_pid,
+        a.prefix.as_deref(),
+        a.wait_s,
+    )?;
     let scenario = pid.and_then(crate::watch::run_line).map(|(s, _)| s);
     let made = broadcast(a, scenario.as_ref())?;
     let listener = TcpListener::bind(&a.listen)

@@ -337,6 +337,60 @@ impl Launcher {
     }
 }
 
+/// `supervisor telemetry` telling the shore about the loop: started after the
+/// loop's processes, ended (SIGTERM, then waited for) when dropped, which is
+/// after the run's summary is written, so that it goes out too.
+pub struct Telemetry(Child);
+
+impl Launcher {
+    /// Starts `supervisor telemetry` for this run on `link`.
+    pub fn spawn_telemetry(
+        &self,
+        link: &crate::telemetry::link::LinkArgs,
+        ship: Option<&str>,
+        rate_hz: f64,
+        summary: &Path,
+    ) -> anyhow::Result<Telemetry> {
+        let me = std::env::current_exe().context("finding the supervisor's own program")?;
+        let mut cmd = Command::new(&me);
+        cmd.arg("telemetry")
+            .arg("--prefix")
+            .arg(&self.prefix)
+            .arg("--supervisor-pid")
+            .arg(std::process::id().to_string())
+            .arg("--rate-hz")
+            .arg(rate_hz.to_string())
+            .arg("--summary")
+            .arg(summary);
+        for e in &link.listen {
+            cmd.arg("--listen").arg(e);
+        }
+        for e in &link.connect {
+            cmd.arg("--connect").arg(e);
+        }
+        if let Some(s) = ship {
+            cmd.arg("--ship").arg(s);
+        }
+        // Its own log beside the summary: it outlives the other processes'
+        // voices, which are settled before the summary is written.
+        let log_path = summary.with_file_name("telemetry.log");
+        let log = std::fs::File::create(&log_path)
+            .with_context(|| format!("creating {}", log_path.display()))?;
+        std::os::unix::process::CommandExt::process_group(&mut cmd, 0);
+        cmd.stdin(Stdio::null()).stdout(Stdio::null()).stderr(log);
+        let child = cmd
+            .spawn()
+            .with_context(|| format!("starting {} (telemetry)", me.display()))?;
+        Ok(Telemetry(child))
+    }
+}
+
+impl Drop for Telemetry {
+    fn drop(&mut self) {
+        end_companion(&mut self.0);
+    }
+}
+
 /// Ends a process that lives beside the loop: SIGTERM, then waited for.
 fn end_companion(child: &mut Child) {
     let pid = nix::unistd::Pid::from_raw(child.id() as i32);

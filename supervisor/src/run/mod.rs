@@ -138,6 +138,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
         children.0[p].child = Some(launcher.spawn(p, &configs[p])?);
     }
     let server = nmea_server(opts, &launcher);
+    let telemetry = telemetry(opts, &launcher, &plan);
     let rules = Rules {
         control_period_s: plan.control_period_s,
         saturation_fault_s: opts.saturation_fault_s,
@@ -173,6 +174,8 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
     let mut summary = outputs::summary(&facts, &w, reason, codes, machine.at_end());
     summary.process_lines_not_shown = voices.dropped();
     r.conclude(&w, &mut summary);
+    // After the summary is written: the telemetry sends it to the shore as it ends.
+    drop(telemetry);
     let all_exited = r.children.all_exited();
     rt_shell::ipc::cleanup_dead_nodes(&r.node);
     drop(r);
@@ -194,6 +197,27 @@ fn nmea_server(opts: &RunOptions, launcher: &Launcher) -> Option<launch::NmeaSer
             .map_err(|e| eprintln!("supervisor: warning: {e:#}: no NMEA 0183 server"))
             .ok()
     })
+}
+
+/// `--telemetry`'s process. The loop runs already: one that cannot start is
+/// said, not fatal.
+fn telemetry(opts: &RunOptions, launcher: &Launcher, plan: &Plan) -> Option<launch::Telemetry> {
+    let link = setup::telemetry_link(opts)?;
+    let ship = opts.telemetry_ship.clone().or_else(|| {
+        plan.scenario
+            .path
+            .file_stem()
+            .map(|s| crate::telemetry::wire::ship_name_from(&s.to_string_lossy()))
+    });
+    launcher
+        .spawn_telemetry(
+            &link,
+            ship.as_deref(),
+            opts.telemetry_rate_hz,
+            &opts.out.join("summary.json"),
+        )
+        .map_err(|e| eprintln!("supervisor: warning: {e:#}: no telemetry"))
+        .ok()
 }
 
 impl Running<'_> {

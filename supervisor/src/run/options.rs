@@ -125,6 +125,22 @@ pub struct RunOptions {
     /// degrees, where the scenario gives none.
     #[arg(long, value_parser = crate::parse_origin)]
     pub nmea_origin: Option<(f64, f64)>,
+    /// Tell the shore about the loop over zenoh, listening on this endpoint,
+    /// e.g. tcp/0.0.0.0:7447 (`supervisor telemetry`; the shore's view is
+    /// `supervisor watch --connect ENDPOINT`).
+    #[arg(long, value_name = "ENDPOINT")]
+    pub telemetry: Option<String>,
+    /// The same, connecting to this endpoint (a zenoh router, or a shore
+    /// view that listens) instead of or as well as listening.
+    #[arg(long, value_name = "ENDPOINT")]
+    pub telemetry_connect: Option<String>,
+    /// The ship's name in the telemetry's keys, `helmsman/<ship>/...`
+    /// (default: the scenario's file name).
+    #[arg(long, value_name = "NAME")]
+    pub telemetry_ship: Option<String>,
+    /// States a second the telemetry sends (0.1-100).
+    #[arg(long, default_value_t = 10.0)]
+    pub telemetry_rate_hz: f64,
     /// iceoryx2 prefix (default: fresh per run; tests set it to find the run).
     #[arg(long, hide = true)]
     pub prefix: Option<String>,

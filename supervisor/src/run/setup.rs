@@ -75,6 +75,7 @@ pub(super) fn plan(opts: &RunOptions) -> anyhow::Result<Plan> {
     }
     check_spin_under_fifo(opts, &scenario)?;
     check_nmea_tcp(opts, &scenario)?;
+    check_telemetry(opts)?;
     Ok(Plan {
         periods: scenario.periods(duration_s),
         scenario,
@@ -206,6 +207,49 @@ fn check_nmea_tcp(opts: &RunOptions, scenario: &Scenario) -> anyhow::Result<()> 
     std::net::TcpListener::bind(addr)
         .map(drop)
         .with_context(|| format!("--nmea-tcp {addr}: cannot listen there"))
+}
+
+/// `--telemetry`: its endpoints, name and rate are checked before anything
+/// starts, and a TCP address to listen on must be free.
+fn check_telemetry(opts: &RunOptions) -> anyhow::Result<()> {
+    let Some(link) = telemetry_link(opts) else {
+        return Ok(());
+    };
+    link.check().context("--telemetry")?;
+    if let Some(s) = &opts.telemetry_ship {
+        crate::telemetry::wire::check_ship(s)
+            .map_err(|e| anyhow::anyhow!("--telemetry-ship: {e}"))?;
+    }
+    anyhow::ensure!(
+        (0.1..=100.0).contains(&opts.telemetry_rate_hz),
+        "--telemetry-rate-hz {}: expected 0.1 to 100",
+        opts.telemetry_rate_hz
+    );
+    for e in &link.listen {
+        if let Some(addr) = e
+            .strip_prefix("tcp/")
+            .and_then(|a| a.parse::<std::net::SocketAddr>().ok())
+        {
+            std::net::TcpListener::bind(addr)
+                .map(drop)
+                .with_context(|| format!("--telemetry {e}: cannot listen there"))?;
+        }
+    }
+    Ok(())
+}
+
+/// The telemetry's link, if the run has one.
+pub(crate) fn telemetry_link(opts: &RunOptions) -> Option<crate::telemetry::link::LinkArgs> {
+    if opts.telemetry.is_none() && opts.telemetry_connect.is_none() {
+        return None;
+    }
+    Some(crate::telemetry::link::LinkArgs {
+        listen: opts.telemetry.iter().cloned().collect(),
+        connect: opts.telemetry_connect.iter().cloned().collect(),
+        multicast_scouting: false,
+        lease_ms: 3000,
+        retry_max_ms: 500,
+    })
 }
 
 pub(super) fn announcement(prefix: &str, out: &Path) -> String {

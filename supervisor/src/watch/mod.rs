@@ -5,6 +5,7 @@
 //! by `bench --bin watch-effect`.
 
 pub mod pilot;
+pub mod remote;
 pub mod state;
 pub mod view;
 
@@ -44,10 +45,55 @@ pub struct WatchArgs {
     /// log or a bug report.
     #[arg(long)]
     pub snapshot: Option<PathBuf>,
+    /// With --connect or --listen: the ship to show, by the name its telemetry
+    /// publishes under (default: the first seen).
+    #[arg(long)]
+    pub ship: Option<String>,
+    /// A ship far away, through its telemetry over zenoh (`supervisor run
+    /// --telemetry`): where to meet it.
+    #[command(flatten)]
+    pub link: crate::telemetry::link::LinkArgs,
+}
+
+impl WatchArgs {
+    /// Whether the ship is watched over the network rather than on this machine.
+    pub fn remote(&self) -> bool {
+        !self.link.listen.is_empty() || !self.link.connect.is_empty()
+    }
+}
+
+/// Where the view's samples come from, and when it is over.
+trait Feed {
+    /// Takes what came into `live`; the lines worth printing.
+    fn take(&mut self, live: &mut Live) -> Vec<String>;
+    /// Whether the run is over (or the view was told to end).
+    fn over(&mut self, live: &Live) -> bool;
+}
+
+/// The taps of a run on this machine.
+struct Local<'a> {
+    states: &'a Tap<ShipState>,
+    commands: &'a Tap<RudderCommand>,
+    end: End,
+    n: &'a rt_shell::ipc::IpcNode,
+}
+
+impl Feed for Local<'_> {
+    fn take(&mut self, live: &mut Live) -> Vec<String> {
+        take(self.states, self.commands, live);
+        Vec::new()
+    }
+
+    fn over(&mut self, live: &Live) -> bool {
+        self.end.over(live.states) || termination_requested(self.n)
+    }
 }
 
 /// Watches until the run ends or the user quits; prints the last status.
 pub fn watch(a: &WatchArgs) -> anyhow::Result<()> {
+    if a.remote() {
+        return remote::watch(a);
+    }
     // The loop first: the view takes only CPU time nothing else wants.
     if let Err(e) = rt_shell::realtime::run_only_when_idle() {
         eprintln!("watch: warning: SCHED_IDLE not set ({e}); the view competes with the loop");
@@ -60,35 +106,16 @@ pub fn watch(a: &WatchArgs) -> anyhow::Result<()> {
         pid.map_or(String::new(), |p| format!(" (supervisor pid {p})"))
     );
     let mut live = Live::new(facts);
-    let mut end = End::new(pid);
-    if a.plain {
-        let every = Duration::from_secs_f64(a.every_s.max(0.05));
-        while !end.over(live.states) && !termination_requested(&n) {
-            std::thread::sleep(every);
-            take(&states, &commands, &mut live);
-            match live.pilot_line() {
-                Some(p) => println!("watch: {}  |  {p}", live.status()),
-                None => println!("watch: {}", live.status()),
-            }
-        }
-    } else {
-        let frame = Duration::from_secs_f64(1.0 / a.fps.clamp(0.2, 30.0));
-        // The keys command the pilot; a run from an older supervisor has no
-        // pilot topics, and its view has no keys but q.
-        let mut client = pilot::Client::open(&n).ok();
-        tui(
-            (&states, &commands),
-            &mut live,
-            (&prefix, frame),
-            (&mut end, client.as_mut()),
-            &n,
-        )?;
-    }
-    take(&states, &commands, &mut live);
-    if let Some(file) = &a.snapshot {
-        std::fs::write(file, view::snapshot(&live, &prefix, 140, 45)?)
-            .with_context(|| format!("writing {}", file.display()))?;
-    }
+    let mut feed = Local {
+        states: &states,
+        commands: &commands,
+        end: End::new(pid),
+        n: &n,
+    };
+    // The keys command the pilot; a run from an older supervisor has no
+    // pilot topics, and its view has no keys but q.
+    let mut client = (!a.plain).then(|| pilot::Client::open(&n).ok()).flatten();
+    show(a, &mut feed, &mut live, &prefix, client.as_mut())?;
     println!(
         "watch: {} ({} states seen, {} dropped by the watch)",
         live.status(),
@@ -98,6 +125,43 @@ pub fn watch(a: &WatchArgs) -> anyhow::Result<()> {
     drop((states, commands));
     drop(n);
     clean_up_after(&prefix, pid);
+    Ok(())
+}
+
+/// The plain lines or the terminal view until `feed` is over, then the
+/// snapshot if asked for.
+fn show(
+    a: &WatchArgs,
+    feed: &mut dyn Feed,
+    live: &mut Live,
+    title: &str,
+    client: Option<&mut pilot::Client>,
+) -> anyhow::Result<()> {
+    if a.plain {
+        let every = Duration::from_secs_f64(a.every_s.max(0.05));
+        while !feed.over(live) {
+            std::thread::sleep(every);
+            for note in feed.take(live) {
+                println!("{note}");
+            }
+            let mut line = format!("watch: {}", live.status());
+            for extra in [live.pilot_line(), live.link_line.clone()]
+                .into_iter()
+                .flatten()
+            {
+                line = format!("{line}  |  {extra}");
+            }
+            println!("{line}");
+        }
+    } else {
+        let frame = Duration::from_secs_f64(1.0 / a.fps.clamp(0.2, 30.0));
+        tui(feed, live, (title, frame), client)?;
+    }
+    feed.take(live);
+    if let Some(file) = &a.snapshot {
+        std::fs::write(file, view::snapshot(live, title, 140, 45)?)
+            .with_context(|| format!("writing {}", file.display()))?;
+    }
     Ok(())
 }
 
@@ -154,19 +218,18 @@ pub(crate) fn clean_up_after(prefix: &str, supervisor: Option<i32>) {
 }
 
 fn tui(
-    (states, commands): (&Tap<ShipState>, &Tap<RudderCommand>),
+    feed: &mut dyn Feed,
     live: &mut Live,
-    (prefix, frame): (&str, Duration),
-    (end, mut client): (&mut End, Option<&mut pilot::Client>),
-    n: &rt_shell::ipc::IpcNode,
+    (title, frame): (&str, Duration),
+    mut client: Option<&mut pilot::Client>,
 ) -> anyhow::Result<()> {
     use ratatui::crossterm::event::{self, Event, KeyCode, KeyModifiers};
     let mut term = ratatui::init();
     let mut asked: Option<u64> = None;
     let result = (|| -> anyhow::Result<()> {
-        while !end.over(live.states) && !termination_requested(n) {
+        while !feed.over(live) {
             let next = Instant::now() + frame;
-            take(states, commands, live);
+            feed.take(live);
             if let Some(c) = client.as_deref() {
                 for (id, _, words) in c.answers() {
                     if asked == Some(id) {
@@ -174,7 +237,7 @@ fn tui(
                     }
                 }
             }
-            term.draw(|f| view::draw(f, live, prefix))?;
+            term.draw(|f| view::draw(f, live, title))?;
             // One frame each `frame`; q ends the view, the pilot's keys send.
             if event::poll(next.saturating_duration_since(Instant::now()))? {
                 if let Event::Key(k) = event::read()? {
@@ -240,6 +303,24 @@ pub fn find_live_run(prefix: Option<&str>, wait_s: f64) -> anyhow::Result<(Strin
                 runs.iter().map(|r| format!("{} (supervisor pid {})", r.0, r.1)).collect::<Vec<_>>().join(", ")
             ),
         }
+    }
+}
+
+/// A process beside the loop (`nmea-server`, `telemetry`), named `name`: set to
+/// idle priority, and the run it serves with its supervisor's pid (given by the
+/// supervisor that started it, or the one live run, or the run under `prefix`).
+pub(crate) fn companion_of(
+    name: &str,
+    supervisor_pid: Option<i32>,
+    prefix: Option<&str>,
+    wait_s: f64,
+) -> anyhow::Result<(String, Option<i32>)> {
+    if let Err(e) = rt_shell::realtime::run_only_when_idle() {
+        eprintln!("{name}: warning: SCHED_IDLE not set ({e}); it competes with the loop");
+    }
+    match (supervisor_pid, prefix) {
+        (Some(p), Some(prefix)) => Ok((prefix.to_string(), Some(p))),
+        _ => find_live_run(prefix, wait_s),
     }
 }
 
@@ -314,7 +395,7 @@ pub(crate) fn run_line(pid: i32) -> Option<(Scenario, RunOptions)> {
 }
 
 /// The run's scenario, read from its supervisor's command line and folder.
-fn run_facts(pid: i32) -> Option<RunFacts> {
+pub(crate) fn run_facts(pid: i32) -> Option<RunFacts> {
     let (s, o) = run_line(pid)?;
     let controller = o.controller.unwrap_or(s.file.controller);
     let period_ms = crate::run::period_ms(&o, &s);

@@ -13,7 +13,7 @@ pub const WINDOW_S: f64 = 300.0;
 const TRACK_POINTS: usize = 20_000;
 
 /// What the run is, when its command line could be read.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RunFacts {
     /// Scenario name and controller.
     pub title: String,
@@ -63,6 +63,8 @@ pub struct Live {
     pub missed_by_watch: u64,
     /// The answer to the last command sent from the view's keys.
     pub pilot_answer: Option<String>,
+    /// How the samples reach a view of a ship far away (`watch --connect`).
+    pub link_line: Option<String>,
 }
 
 impl Live {
@@ -80,6 +82,7 @@ impl Live {
             commands: 0,
             missed_by_watch: 0,
             pilot_answer: None,
+            link_line: None,
         }
     }
 

@@ -25,8 +25,11 @@ pub fn draw(f: &mut Frame, live: &Live, prefix: &str) {
         format!(" helmsman watch - {} - {prefix} ", live.facts.title)
     };
     let mut text = live.status();
-    if let Some(p) = live.pilot_line() {
-        text = format!("{text}\n{p}");
+    for extra in [live.pilot_line(), live.link_line.clone()]
+        .into_iter()
+        .flatten()
+    {
+        text = format!("{text}\n{extra}");
     }
     f.render_widget(
         Paragraph::new(text)
