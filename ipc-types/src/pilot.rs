@@ -36,7 +36,7 @@ pub mod pilot_command {
 
 /// An operator's command, from `supervisor pilot`, an `ACK` sentence, or any
 /// local client.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 #[cfg_attr(
     feature = "zero-copy",
     derive(ZeroCopySend),
@@ -167,6 +167,8 @@ pub mod pilot_event {
         pub const LOCAL: u32 = 2;
         /// An `ACK` sentence on the bridge.
         pub const NMEA: u32 = 3;
+        /// A shore client over the telemetry's link, its key checked.
+        pub const REMOTE: u32 = 4;
     }
 
     /// How an alarm changed.

@@ -68,6 +68,10 @@ pub struct ScenarioFile {
     /// actions. Without it the loop steers the route from the start.
     #[serde(default)]
     pub pilot: Option<pilot::PilotSetup>,
+    /// The loop told to the shore over zenoh (none: no telemetry unless
+    /// `supervisor run --telemetry` asks for it).
+    #[serde(default)]
+    pub telemetry: Option<crate::telemetry::TelemetrySection>,
 }
 
 /// The `[nmea_ship]` table.

@@ -16,6 +16,7 @@ pub mod reference;
 pub mod route;
 mod scenario;
 pub mod sensed;
+pub mod telemetry;
 pub mod trajectory;
 pub mod turns;
 

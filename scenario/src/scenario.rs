@@ -375,6 +375,9 @@ fn validate(path: &Path, f: &ScenarioFile) -> Result<(), ConfigError> {
         let bridge = f.plant.is_some_and(|p| p.source == PlantSource::Bridge);
         crate::pilot::validate(&v, p, f.duration_s, bridge)?;
     }
+    if let Some(t) = &f.telemetry {
+        crate::telemetry::validate(&v, t)?;
+    }
     if let Some(p) = &f.plant {
         v.range(
             "plant.stale_input_rudder_deg",

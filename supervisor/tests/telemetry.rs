@@ -78,16 +78,16 @@ fn the_shore_sees_the_ship_over_zenoh_and_its_summary_at_the_end() {
     let p = prefix("tlo");
     let mut view = shore("60", &["--connect", &endpoint, "--ship", "loopback-1"]);
     let lines = lines_of(&mut view);
+    // Asked for by the scenario's [telemetry] table, not the command line.
+    let table = format!("telemetry = {{ listen = [\"{endpoint}\"], ship = \"loopback-1\" }}");
     let run = start_run(
         &[
             "--duration-s",
             "120",
             "--realtime-factor",
             "10",
-            "--telemetry",
-            &endpoint,
-            "--telemetry-ship",
-            "loopback-1",
+            "--set",
+            &table,
         ],
         &out,
         &p,
@@ -144,6 +144,14 @@ fn a_telemetry_that_cannot_work_is_refused_before_the_run_starts() {
             vec!["--telemetry", &*format!("tcp/127.0.0.1:{port}")],
             "cannot listen there",
         ),
+        (vec!["--set", "telemetry = { rate_hz = 5.0 }"], "telemetry.listen"),
+        (
+            vec![
+                "--set",
+                "telemetry = { listen = [\"tcp/127.0.0.1:7447\"], remote_command_key_file = \"nowhere.key\" }",
+            ],
+            "telemetry.remote_command_key_file",
+        ),
     ] {
         let mut a = vec!["--duration-s", "5"];
         a.extend(args.iter().map(|s| &**s));
@@ -161,6 +169,147 @@ fn a_telemetry_that_cannot_work_is_refused_before_the_run_starts() {
         "{err}"
     );
     drop(taken);
+}
+
+/// A key file only its owner may read.
+fn key_file(dir: &Path, name: &str, key: &str) -> std::path::PathBuf {
+    use std::os::unix::fs::PermissionsExt;
+    let f = dir.join(name);
+    std::fs::write(&f, key).unwrap();
+    std::fs::set_permissions(&f, std::fs::Permissions::from_mode(0o600)).unwrap();
+    f
+}
+
+/// `supervisor pilot` from shore to the ship `ship` at `endpoint`.
+fn from_shore(endpoint: &str, ship: &str, args: &[&str]) -> std::process::Output {
+    let child = supervisor()
+        .args([
+            "pilot",
+            "--connect",
+            endpoint,
+            "--ship",
+            ship,
+            "--wait-s",
+            "20",
+        ])
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    watchdog(child, Duration::from_secs(60))
+}
+
+fn said(o: &std::process::Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+#[test]
+fn a_command_from_shore_is_taken_only_under_the_ship_key_and_recorded_with_its_sender() {
+    let port = free_tcp_port();
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let out = temp_dir("telemetry-command");
+    let keys = temp_dir("telemetry-keys");
+    let ship_key = key_file(&keys, "ship.key", "a-shared-secret-of-the-ship-1\n");
+    let wrong = key_file(&keys, "wrong.key", "a-guessed-secret-of-the-ship-2");
+    let run = start_run(
+        &[
+            "--scenario",
+            "scenarios/north-sea-pilot.toml",
+            "--set",
+            "pilot.actions = []",
+            "--duration-s",
+            "300",
+            "--realtime-factor",
+            "10",
+            "--telemetry",
+            &endpoint,
+            "--telemetry-ship",
+            "mv-cmd",
+            "--telemetry-command-key",
+            &ship_key.to_string_lossy(),
+        ],
+        &out,
+        &prefix("tcm"),
+    );
+    let status = from_shore(&endpoint, "mv-cmd", &["status"]);
+    assert!(
+        status.status.success() && said(&status).contains("mode: standby"),
+        "{}",
+        said(&status)
+    );
+    // No key, the wrong key: nothing reaches the pilot.
+    let o = from_shore(&endpoint, "mv-cmd", &["heading", "90"]);
+    assert!(
+        !o.status.success() && said(&o).contains("needs the ship's access key"),
+        "{}",
+        said(&o)
+    );
+    let k = wrong.to_string_lossy();
+    let o = from_shore(
+        &endpoint,
+        "mv-cmd",
+        &["--key", &k, "--from", "intruder", "heading", "90"],
+    );
+    assert!(
+        !o.status.success() && said(&o).contains("tag does not match"),
+        "{}",
+        said(&o)
+    );
+    // The right key: the pilot's own answer, and its refusals as they are.
+    let k = ship_key.to_string_lossy();
+    let o = from_shore(
+        &endpoint,
+        "mv-cmd",
+        &["--key", &k, "--from", "office", "heading", "90"],
+    );
+    assert!(
+        o.status.success() && said(&o).contains("accepted"),
+        "{}",
+        said(&o)
+    );
+    let o = from_shore(
+        &endpoint,
+        "mv-cmd",
+        &["--key", &k, "--from", "office", "heading", "400"],
+    );
+    assert!(
+        !o.status.success() && said(&o).contains("[0, 360)"),
+        "{}",
+        said(&o)
+    );
+    let status = from_shore(&endpoint, "mv-cmd", &["status"]);
+    assert!(
+        said(&status).contains("heading control, set 90.0 deg"),
+        "{}",
+        said(&status)
+    );
+    finish_ok(run, Duration::from_secs(120));
+    let record = std::fs::read_to_string(out.join("remote-commands.jsonl")).unwrap();
+    let lines: Vec<serde_json::Value> = record
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 3, "{record}");
+    assert_eq!(lines[0]["from"], "intruder", "{record}");
+    assert_eq!(lines[0]["passed"], false, "{record}");
+    assert!(
+        lines[1..]
+            .iter()
+            .all(|l| l["from"] == "office" && l["passed"] == true),
+        "{record}"
+    );
+    // The loop's own record names where each command came from.
+    let events = std::fs::read_to_string(out.join("events.jsonl")).unwrap();
+    let remote = events
+        .lines()
+        .filter(|l| l.contains("a shore client over the telemetry's link"))
+        .count();
+    assert_eq!(remote, 2, "{events}");
 }
 
 /// Two network namespaces and the cable between them, removed when dropped.
@@ -278,10 +427,12 @@ fn across_a_cut_cable_the_shore_view_comes_back_and_the_loop_misses_nothing_more
             "run",
             "--bin-dir",
             &bin_dir.to_string_lossy(),
+            // In real time, 100 ms periods: a miss here would be the link's
+            // doing, not a loaded test machine's.
             "--duration-s",
-            "300",
+            "40",
             "--realtime-factor",
-            "10",
+            "1",
             "--telemetry",
             &endpoint,
             "--out",

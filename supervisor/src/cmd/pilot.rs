@@ -23,6 +23,20 @@ pub(crate) struct Args {
     /// Seconds to wait for a run, and for the answer.
     #[arg(long, default_value_t = 10.0)]
     wait_s: f64,
+    /// From shore (with --connect or --listen): the ship, by the name its
+    /// telemetry publishes under.
+    #[arg(long)]
+    ship: Option<String>,
+    /// From shore: the access key the ship's telemetry was given
+    /// (`--telemetry-command-key`), in a file only its owner may read.
+    #[arg(long, value_name = "FILE")]
+    key: Option<std::path::PathBuf>,
+    /// From shore: this client's name in the ship's record.
+    #[arg(long, default_value = "shore")]
+    from: String,
+    /// A ship far away, through its telemetry over zenoh: where to meet it.
+    #[command(flatten)]
+    link: supervisor::telemetry::link::LinkArgs,
     #[command(subcommand)]
     what: What,
 }
@@ -56,25 +70,15 @@ enum What {
 
 impl Args {
     pub(crate) fn run(&self) -> anyhow::Result<()> {
+        if !self.link.listen.is_empty() || !self.link.connect.is_empty() {
+            return self.sent_from_shore();
+        }
         let (prefix, _) = supervisor::watch::find_live_run(self.prefix.as_deref(), self.wait_s)?;
         let n = node(&prefix, "pilot-client").context("joining the run")?;
-        let command = match self.what {
-            What::Status => return status(&n, self.wait_s),
-            What::AcceptRoute { number: Some(route) } => Command::AcceptRoute { route },
-            What::AcceptRoute { number: None } => match last_command(&n, self.wait_s)?.route_offered {
-                0 => bail!("no route is waiting to be accepted (a chart plotter sends one to the bridge's input as WPL and RTE sentences)"),
-                route => Command::AcceptRoute { route },
-            },
-            What::Standby => Command::Standby,
-            What::Heading { deg } => Command::Heading { set_deg: deg },
-            What::Track => Command::Track,
-            What::Ack { number: None } => Command::AckAll,
-            What::Ack { number: Some(k) } => Command::Ack {
-                alarm: AlarmId::from_alr(k).with_context(|| {
-                    format!("no alarm has the number {k}: they are 101 to 110 (`supervisor pilot status` shows those raised)")
-                })?,
-            },
-        };
+        if matches!(self.what, What::Status) {
+            return status(&last_command(&n, self.wait_s)?);
+        }
+        let command = self.command(|| last_command(&n, self.wait_s))?;
         let mut client = Client::open(&n)
             .context("this run has no pilot topics (was it started by an older supervisor?)")?;
         // A command is kept for nobody: sent before the controller listens, it
@@ -103,6 +107,57 @@ impl Args {
     }
 }
 
+impl Args {
+    /// The command asked for; `last` gives the pilot's newest state where the
+    /// command depends on it (the route waiting).
+    fn command(
+        &self,
+        last: impl FnOnce() -> anyhow::Result<RudderCommand>,
+    ) -> anyhow::Result<Command> {
+        Ok(match self.what {
+            What::Status => bail!("status is not a command"),
+            What::AcceptRoute { number: Some(route) } => Command::AcceptRoute { route },
+            What::AcceptRoute { number: None } => match last()?.route_offered {
+                0 => bail!("no route is waiting to be accepted (a chart plotter sends one to the bridge's input as WPL and RTE sentences)"),
+                route => Command::AcceptRoute { route },
+            },
+            What::Standby => Command::Standby,
+            What::Heading { deg } => Command::Heading { set_deg: deg },
+            What::Track => Command::Track,
+            What::Ack { number: None } => Command::AckAll,
+            What::Ack { number: Some(k) } => Command::Ack {
+                alarm: AlarmId::from_alr(k).with_context(|| {
+                    format!("no alarm has the number {k}: they are 101 to 110 (`supervisor pilot status` shows those raised)")
+                })?,
+            },
+        })
+    }
+
+    /// The same, to a ship far away through its telemetry.
+    fn sent_from_shore(&self) -> anyhow::Result<()> {
+        let ship = self
+            .ship
+            .as_deref()
+            .context("from shore, name the ship: --ship NAME")?;
+        let shore = supervisor::telemetry::shore::Shore::open(&self.link, ship, self.wait_s)?;
+        let result = if matches!(self.what, What::Status) {
+            shore.heard().and_then(|c| status(&c))
+        } else {
+            let key = self
+                .key
+                .as_deref()
+                .context("from shore, a command needs the ship's access key: --key FILE");
+            key.and_then(|k| {
+                let command = self.command(|| shore.heard())?;
+                shore.command(command, k, &self.from)
+            })
+            .map(|words| println!("{words}"))
+        };
+        shore.close();
+        result
+    }
+}
+
 /// The controller's latest rudder command (the topic keeps one for a newcomer).
 fn last_command(n: &IpcNode, wait_s: f64) -> anyhow::Result<RudderCommand> {
     let commands = Tap::<RudderCommand>::open(n, service::RUDDER_COMMAND)?;
@@ -120,16 +175,15 @@ fn last_command(n: &IpcNode, wait_s: f64) -> anyhow::Result<RudderCommand> {
     }
 }
 
-fn status(n: &IpcNode, wait_s: f64) -> anyhow::Result<()> {
-    let last = last_command(n, wait_s)?;
-    let Some(mode) = mode_words(&last) else {
+fn status(last: &RudderCommand) -> anyhow::Result<()> {
+    let Some(mode) = mode_words(last) else {
         println!(
             "mode: none (this run's scenario has no [pilot]: the route is steered from the start)"
         );
         return Ok(());
     };
     println!("mode: {mode}");
-    for a in alarm_lines(&last) {
+    for a in alarm_lines(last) {
         println!("alarm {a}");
     }
     match last.route {

@@ -344,11 +344,9 @@ pub struct Telemetry(Child);
 
 impl Launcher {
     /// Starts `supervisor telemetry` for this run on `link`.
-    pub fn spawn_telemetry(
+    pub(crate) fn spawn_telemetry(
         &self,
-        link: &crate::telemetry::link::LinkArgs,
-        ship: Option<&str>,
-        rate_hz: f64,
+        t: &super::setup::TelemetryPlan,
         summary: &Path,
     ) -> anyhow::Result<Telemetry> {
         let me = std::env::current_exe().context("finding the supervisor's own program")?;
@@ -359,17 +357,21 @@ impl Launcher {
             .arg("--supervisor-pid")
             .arg(std::process::id().to_string())
             .arg("--rate-hz")
-            .arg(rate_hz.to_string())
+            .arg(t.rate_hz.to_string())
             .arg("--summary")
-            .arg(summary);
-        for e in &link.listen {
+            .arg(summary)
+            .arg("--ship")
+            .arg(&t.ship)
+            .arg("--command-log")
+            .arg(summary.with_file_name("remote-commands.jsonl"));
+        for e in &t.link.listen {
             cmd.arg("--listen").arg(e);
         }
-        for e in &link.connect {
+        for e in &t.link.connect {
             cmd.arg("--connect").arg(e);
         }
-        if let Some(s) = ship {
-            cmd.arg("--ship").arg(s);
+        if let Some(k) = &t.command_key {
+            cmd.arg("--command-key").arg(k);
         }
         // Its own log beside the summary: it outlives the other processes'
         // voices, which are settled before the summary is written.

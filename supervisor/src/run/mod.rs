@@ -202,20 +202,9 @@ fn nmea_server(opts: &RunOptions, launcher: &Launcher) -> Option<launch::NmeaSer
 /// `--telemetry`'s process. The loop runs already: one that cannot start is
 /// said, not fatal.
 fn telemetry(opts: &RunOptions, launcher: &Launcher, plan: &Plan) -> Option<launch::Telemetry> {
-    let link = setup::telemetry_link(opts)?;
-    let ship = opts.telemetry_ship.clone().or_else(|| {
-        plan.scenario
-            .path
-            .file_stem()
-            .map(|s| crate::telemetry::wire::ship_name_from(&s.to_string_lossy()))
-    });
+    let t = setup::telemetry_plan(opts, &plan.scenario)?;
     launcher
-        .spawn_telemetry(
-            &link,
-            ship.as_deref(),
-            opts.telemetry_rate_hz,
-            &opts.out.join("summary.json"),
-        )
+        .spawn_telemetry(&t, &opts.out.join("summary.json"))
         .map_err(|e| eprintln!("supervisor: warning: {e:#}: no telemetry"))
         .ok()
 }

@@ -138,9 +138,15 @@ pub struct RunOptions {
     /// (default: the scenario's file name).
     #[arg(long, value_name = "NAME")]
     pub telemetry_ship: Option<String>,
-    /// States a second the telemetry sends (0.1-100).
-    #[arg(long, default_value_t = 10.0)]
-    pub telemetry_rate_hz: f64,
+    /// States a second the telemetry sends (0.1-100; default: the scenario's
+    /// telemetry.rate_hz, else 10).
+    #[arg(long)]
+    pub telemetry_rate_hz: Option<f64>,
+    /// Take commands from shore (`supervisor pilot --connect`) signed with the
+    /// access key in this file (only its owner may read it); without, the
+    /// telemetry refuses every one. Each is recorded in remote-commands.jsonl.
+    #[arg(long, value_name = "FILE")]
+    pub telemetry_command_key: Option<PathBuf>,
     /// iceoryx2 prefix (default: fresh per run; tests set it to find the run).
     #[arg(long, hide = true)]
     pub prefix: Option<String>,

@@ -181,6 +181,7 @@ fn origin_words(origin: u32) -> &'static str {
         pilot_event::origin::SCRIPT => "the scenario's script",
         pilot_event::origin::LOCAL => "a local client",
         pilot_event::origin::NMEA => "an ACK sentence on the bridge",
+        pilot_event::origin::REMOTE => "a shore client over the telemetry's link",
         _ => "an unknown sender",
     }
 }

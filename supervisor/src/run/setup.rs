@@ -75,7 +75,7 @@ pub(super) fn plan(opts: &RunOptions) -> anyhow::Result<Plan> {
     }
     check_spin_under_fifo(opts, &scenario)?;
     check_nmea_tcp(opts, &scenario)?;
-    check_telemetry(opts)?;
+    check_telemetry(opts, &scenario)?;
     Ok(Plan {
         periods: scenario.periods(duration_s),
         scenario,
@@ -209,46 +209,94 @@ fn check_nmea_tcp(opts: &RunOptions, scenario: &Scenario) -> anyhow::Result<()> 
         .with_context(|| format!("--nmea-tcp {addr}: cannot listen there"))
 }
 
-/// `--telemetry`: its endpoints, name and rate are checked before anything
-/// starts, and a TCP address to listen on must be free.
-fn check_telemetry(opts: &RunOptions) -> anyhow::Result<()> {
-    let Some(link) = telemetry_link(opts) else {
+/// `--telemetry` or the scenario's `[telemetry]`: its endpoints, name, rate
+/// and key are checked before anything starts, and a TCP address to listen on
+/// must be free.
+fn check_telemetry(opts: &RunOptions, scenario: &Scenario) -> anyhow::Result<()> {
+    let Some(t) = telemetry_plan(opts, scenario) else {
         return Ok(());
     };
-    link.check().context("--telemetry")?;
-    if let Some(s) = &opts.telemetry_ship {
-        crate::telemetry::wire::check_ship(s)
-            .map_err(|e| anyhow::anyhow!("--telemetry-ship: {e}"))?;
-    }
+    let from = if opts.telemetry.is_some() || opts.telemetry_connect.is_some() {
+        "--telemetry".to_string()
+    } else {
+        format!("{}: [telemetry]", scenario.path.display())
+    };
+    t.link.check().with_context(|| from.clone())?;
+    crate::telemetry::wire::check_ship(&t.ship)
+        .map_err(|e| anyhow::anyhow!("--telemetry-ship (or telemetry.ship): {e}"))?;
     anyhow::ensure!(
-        (0.1..=100.0).contains(&opts.telemetry_rate_hz),
+        (0.1..=100.0).contains(&t.rate_hz),
         "--telemetry-rate-hz {}: expected 0.1 to 100",
-        opts.telemetry_rate_hz
+        t.rate_hz
     );
-    for e in &link.listen {
+    if let Some(f) = &t.command_key {
+        crate::telemetry::command::Key::read(f).map_err(|e| {
+            anyhow::anyhow!("--telemetry-command-key (or telemetry.remote_command_key_file): {e}")
+        })?;
+    }
+    for e in &t.link.listen {
         if let Some(addr) = e
             .strip_prefix("tcp/")
             .and_then(|a| a.parse::<std::net::SocketAddr>().ok())
         {
             std::net::TcpListener::bind(addr)
                 .map(drop)
-                .with_context(|| format!("--telemetry {e}: cannot listen there"))?;
+                .with_context(|| format!("{from} {e}: cannot listen there"))?;
         }
     }
     Ok(())
 }
 
-/// The telemetry's link, if the run has one.
-pub(crate) fn telemetry_link(opts: &RunOptions) -> Option<crate::telemetry::link::LinkArgs> {
-    if opts.telemetry.is_none() && opts.telemetry_connect.is_none() {
-        return None;
-    }
-    Some(crate::telemetry::link::LinkArgs {
-        listen: opts.telemetry.iter().cloned().collect(),
-        connect: opts.telemetry_connect.iter().cloned().collect(),
-        multicast_scouting: false,
-        lease_ms: 3000,
-        retry_max_ms: 500,
+/// What the run's telemetry is to be, if it has one.
+pub(crate) struct TelemetryPlan {
+    pub(crate) link: crate::telemetry::link::LinkArgs,
+    pub(crate) ship: String,
+    pub(crate) rate_hz: f64,
+    pub(crate) command_key: Option<PathBuf>,
+}
+
+/// The run's telemetry: the command line's endpoints, else the scenario's
+/// `[telemetry]`; each value the command line gives, else the scenario's.
+pub(crate) fn telemetry_plan(opts: &RunOptions, scenario: &Scenario) -> Option<TelemetryPlan> {
+    let table = scenario.file.telemetry.as_ref();
+    let (listen, connect) = if opts.telemetry.is_some() || opts.telemetry_connect.is_some() {
+        (
+            opts.telemetry.iter().cloned().collect(),
+            opts.telemetry_connect.iter().cloned().collect(),
+        )
+    } else {
+        let t = table?;
+        (t.listen.clone(), t.connect.clone())
+    };
+    let ship = opts
+        .telemetry_ship
+        .clone()
+        .or_else(|| table.and_then(|t| t.ship.clone()))
+        .unwrap_or_else(|| {
+            let stem = scenario
+                .path
+                .file_stem()
+                .unwrap_or_default()
+                .to_string_lossy();
+            crate::telemetry::wire::ship_name_from(&stem)
+        });
+    Some(TelemetryPlan {
+        link: crate::telemetry::link::LinkArgs {
+            listen,
+            connect,
+            multicast_scouting: false,
+            lease_ms: 3000,
+            retry_max_ms: 500,
+        },
+        ship,
+        rate_hz: opts
+            .telemetry_rate_hz
+            .or_else(|| table.map(|t| t.rate_hz))
+            .unwrap_or(10.0),
+        command_key: opts
+            .telemetry_command_key
+            .clone()
+            .or_else(|| table.and_then(|t| scenario::telemetry::key_file(&scenario.path, t))),
     })
 }
 

@@ -7,7 +7,10 @@
 //! `docs/design/telemetry.md`. `supervisor run --telemetry ENDPOINT` starts it
 //! with the loop; `supervisor watch --connect ENDPOINT` is the shore's view.
 
+pub mod command;
+pub mod inbox;
 pub mod link;
+pub mod shore;
 pub mod wire;
 
 use std::path::PathBuf;
@@ -45,6 +48,17 @@ pub struct TelemetryArgs {
     /// Seconds to wait for a run to appear.
     #[arg(long, default_value_t = 10.0)]
     pub wait_s: f64,
+    /// Take commands from shore signed with the key in this file (only its
+    /// owner may read it); without, every command from shore is refused.
+    #[arg(long, value_name = "FILE")]
+    pub command_key: Option<PathBuf>,
+    /// Seconds a command's own stamp (the sender's clock) may be from this
+    /// machine's before it counts as a replay (1-600).
+    #[arg(long, default_value_t = 30.0)]
+    pub command_max_age_s: f64,
+    /// Every command from shore, its sender and verdict, one JSON line each.
+    #[arg(long, value_name = "FILE")]
+    pub command_log: Option<PathBuf>,
     /// The supervisor's pid, when it starts the telemetry itself.
     #[arg(long, hide = true)]
     pub supervisor_pid: Option<i32>,
@@ -62,6 +76,10 @@ impl TelemetryArgs {
         anyhow::ensure!(
             (16..=65_536).contains(&self.queue),
             "telemetry: --queue must be within 16-65,536"
+        );
+        anyhow::ensure!(
+            (1.0..=600.0).contains(&self.command_max_age_s),
+            "telemetry: --command-max-age-s must be within 1-600"
         );
         if let Some(s) = &self.ship {
             wire::check_ship(s).map_err(|e| anyhow::anyhow!("telemetry: --ship: {e}"))?;
@@ -86,13 +104,21 @@ pub fn serve(a: &TelemetryArgs) -> anyhow::Result<()> {
             })
             .map_or_else(|| "ship".into(), |s| wire::ship_name_from(&s)),
     };
+    let key = match &a.command_key {
+        Some(f) => Some(command::Key::read(f).map_err(|e| anyhow::anyhow!("telemetry: {e}"))?),
+        None => None,
+    };
+    let takes_commands = key.is_some();
     let session = a.link.open().context("telemetry")?;
-    let outbox = Outbox::start(session, a.queue)?;
+    let outbox = Outbox::start(session.clone(), a.queue)?;
     let (n, states, commands) = crate::watch::attach(&prefix, pid, a.wait_s, "telemetry")?;
+    let gate = command::Gate::new(&ship, key, a.command_max_age_s);
+    let mut inbox = inbox::Inbox::open(&session, &ship, gate, &n, a.command_log.as_deref())?;
     let events = Tap::<PilotEvent>::open_shallow(&n, service::PILOT_EVENT).ok();
     eprintln!(
-        "telemetry: the run under prefix {prefix} as helmsman/{ship}/ on {}",
-        endpoints(&a.link)
+        "telemetry: the run under prefix {prefix} as helmsman/{ship}/ on {}; commands from shore: {}",
+        endpoints(&a.link),
+        if takes_commands { "taken when signed with the access key" } else { "refused" }
     );
     let facts = pid.and_then(crate::watch::run_facts).unwrap_or_default();
     let facts = serde_json::to_vec(&facts).unwrap_or_default();
@@ -104,6 +130,7 @@ pub fn serve(a: &TelemetryArgs) -> anyhow::Result<()> {
     let mut next_health = Instant::now();
     while !end.over(t.health.states_taken) && !termination_requested(&n) {
         t.take(&states, &commands, events.as_ref());
+        inbox.take(&outbox);
         let now = Instant::now();
         // Once a state is due, the next new one goes out as it comes (polled
         // each millisecond: the loop does not wake its taps), so its age on
@@ -136,6 +163,7 @@ pub fn serve(a: &TelemetryArgs) -> anyhow::Result<()> {
     }
     let h = t.health.clone();
     drop(t);
+    drop(inbox);
     outbox.finish(Duration::from_secs(2));
     eprintln!(
         "telemetry: ended: {} states taken, {} messages sent, {} dropped at the queue",

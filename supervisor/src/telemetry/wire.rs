@@ -33,11 +33,16 @@ pub enum Kind {
     /// What the run is (`crate::watch::state::RunFacts` as JSON: title,
     /// waypoints, duration, period), every 5 s for a view that joins late.
     Facts,
+    /// Shore to ship: a `PilotCommand` sample's bytes, its attachment a
+    /// `command::Envelope` (JSON).
+    PilotCommand,
+    /// Ship to shore: a `command::Reply` (JSON) for each command received.
+    Reply,
 }
 
 impl Kind {
     /// Every kind, in the order a shore subscribes to them.
-    pub const ALL: [Kind; 7] = [
+    pub const ALL: [Kind; 9] = [
         Kind::State,
         Kind::Command,
         Kind::PilotEvent,
@@ -45,6 +50,8 @@ impl Kind {
         Kind::Health,
         Kind::Summary,
         Kind::Facts,
+        Kind::PilotCommand,
+        Kind::Reply,
     ];
 
     /// The last part of the key.
@@ -57,6 +64,8 @@ impl Kind {
             Kind::Health => "health",
             Kind::Summary => "summary",
             Kind::Facts => "facts",
+            Kind::PilotCommand => "pilot/command",
+            Kind::Reply => "pilot/reply",
         }
     }
 
@@ -172,6 +181,12 @@ impl Versioned for ShipState {
 }
 
 impl Versioned for RudderCommand {
+    fn layout_version(&self) -> u32 {
+        self.layout_version
+    }
+}
+
+impl Versioned for ipc_types::PilotCommand {
     fn layout_version(&self) -> u32 {
         self.layout_version
     }

@@ -57,7 +57,7 @@ impl Client {
 }
 
 /// An answer in words.
-fn answer_words(e: &PilotEvent) -> String {
+pub fn answer_words(e: &PilotEvent) -> String {
     match pilot_wire::decode(e) {
         Ok(Event::Refused {
             command, reason, ..

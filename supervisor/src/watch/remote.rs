@@ -177,6 +177,9 @@ impl Remote {
                 self.seen.facts = serde_json::from_slice(&payload).ok();
                 Ok(())
             }
+            // The shore's own commands and the ship's replies are
+            // `supervisor pilot --connect`'s business.
+            Kind::PilotCommand | Kind::Reply => Ok(()),
             Kind::Summary => {
                 self.seen.summary = Some(String::from_utf8_lossy(&payload).into_owned());
                 Ok(())
