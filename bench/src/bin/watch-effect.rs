@@ -2,8 +2,10 @@
 //! loop (`supervisor run`, default scenario) is run in rounds, each round once
 //! without a watcher, once with `watch --plain` and once with the terminal view
 //! (in a pseudo-terminal made by `script`, so it draws as it would over ssh),
-//! the order turned each round so a drift of the machine does not favour one.
-//! Every period of every run is in the histograms, misses included.
+//! the order turned each round so a drift of the machine does not favour one;
+//! and once with the telemetry to the shore on (`--telemetry`, over loopback,
+//! with `watch --connect --plain` as the shore). Every period of every run is
+//! in the histograms, misses included.
 #![allow(clippy::disallowed_methods)] // benchmarks time things
 
 use std::path::{Path, PathBuf};
@@ -17,7 +19,7 @@ use helm_report::Table;
 #[derive(Parser)]
 #[command(about = "the loop's latency without and with a `supervisor watch` attached")]
 struct Args {
-    /// Rounds (each: no watcher, plain, terminal view).
+    /// Rounds (each: no watcher, plain, terminal view, telemetry).
     #[arg(long, default_value_t = 4)]
     rounds: usize,
     /// Wall seconds of loop per run.
@@ -41,7 +43,7 @@ struct Args {
     write_docs: Option<PathBuf>,
 }
 
-const MODES: [&str; 3] = ["none", "plain", "tui"];
+const MODES: [&str; 4] = ["none", "plain", "tui", "telemetry"];
 
 fn main() -> anyhow::Result<()> {
     let a = Args::parse();
@@ -54,7 +56,7 @@ fn main() -> anyhow::Result<()> {
         (a.rounds, a.seconds_per_run)
     };
     let tui_ok = Command::new("script").arg("--version").output().is_ok();
-    let mut merged: Vec<Option<hdrhistogram::Histogram<u64>>> = vec![None, None, None];
+    let mut merged: Vec<Option<hdrhistogram::Histogram<u64>>> = vec![None; MODES.len()];
     let mut table = Table::new([
         "round", "mode", "periods", "misses", "p50 us", "p99 us", "p99.9 us", "max us",
     ]);
@@ -107,7 +109,7 @@ fn main() -> anyhow::Result<()> {
         "period_ms": a.period_ms,
         "seconds_per_run": seconds,
         "rounds": rounds,
-        "modes": {"none": "no watcher", "plain": "supervisor watch --plain --every-s 1", "tui": "supervisor watch in a 140x45 pseudo-terminal (script), its default 4 frames a second"},
+        "modes": {"none": "no watcher", "plain": "supervisor watch --plain --every-s 1", "tui": "supervisor watch in a 140x45 pseudo-terminal (script), its default 4 frames a second", "telemetry": "supervisor run --telemetry tcp/127.0.0.1:PORT (10 states a second over zenoh) with supervisor watch --connect --plain --every-s 1 as the shore, on the same machine"},
         "runs": runs,
     });
     let merged = report(&a.out, "loop", &conditions, &series, machine)?;
@@ -136,6 +138,8 @@ fn run_once(
 ) -> Result<(hdrhistogram::Histogram<u64>, u64, u64), String> {
     let prefix = format!("hmwe{}{mode}", std::process::id());
     let duration_s = (seconds * 1e3 / period_ms).round() * 0.1;
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port()?);
+    let telemetry = ["--telemetry", &endpoint, "--telemetry-ship", "watch-effect"];
     let run = Command::new(supervisor)
         .args([
             "run",
@@ -145,6 +149,11 @@ fn run_once(
             &duration_s.to_string(),
         ])
         .args(["--prefix", &prefix])
+        .args(if mode == "telemetry" {
+            &telemetry[..]
+        } else {
+            &[]
+        })
         .arg("--out")
         .arg(dir)
         .stdin(Stdio::null())
@@ -152,7 +161,7 @@ fn run_once(
         .stderr(Stdio::piped())
         .spawn()
         .map_err(|e| format!("starting {}: {e}", supervisor.display()))?;
-    let watcher = start_watcher(supervisor, mode, &prefix, dir)?;
+    let watcher = start_watcher(supervisor, mode, (&prefix, &endpoint), dir)?;
     let out = run.wait_with_output().map_err(|e| e.to_string())?;
     if let Some(mut w) = watcher {
         // It ends by itself within a frame of the supervisor's end and then
@@ -170,10 +179,10 @@ fn run_once(
         let seen = std::fs::read_to_string(watch_file(dir)).unwrap_or_default();
         // The terminal view moves the cursor over unchanged cells, so its words
         // stand apart: "misses" is in the status line once a state was seen.
-        let marks: &[&str] = if mode == "plain" {
-            &["watch: t "]
-        } else {
-            &["helmsman", &prefix, "misses"]
+        let marks: &[&str] = match mode {
+            "plain" => &["watch: t "],
+            "telemetry" => &["watch: t ", "remote watch-effect: "],
+            _ => &["helmsman", &prefix, "misses"],
         };
         if !marks.iter().all(|m| seen.contains(m)) {
             return Err(format!(
@@ -193,10 +202,18 @@ fn watch_file(dir: &Path) -> PathBuf {
     dir.join("watch.txt")
 }
 
+/// A TCP port of loopback nobody listens on now.
+fn free_port() -> Result<u16, String> {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .map(|a| a.port())
+        .map_err(|e| format!("finding a free port: {e}"))
+}
+
 fn start_watcher(
     supervisor: &Path,
     mode: &str,
-    prefix: &str,
+    (prefix, endpoint): (&str, &str),
     dir: &Path,
 ) -> Result<Option<Child>, String> {
     let exe = supervisor.display().to_string();
@@ -208,6 +225,15 @@ fn start_watcher(
             let out = std::fs::File::create(&file).map_err(|e| e.to_string())?;
             Command::new(supervisor)
                 .args(["watch", "--plain", "--every-s", "1", "--prefix", prefix])
+                .stdout(out)
+                .stderr(Stdio::null())
+                .spawn()
+        }
+        "telemetry" => {
+            let out = std::fs::File::create(&file).map_err(|e| e.to_string())?;
+            Command::new(supervisor)
+                .args(["watch", "--plain", "--every-s", "1", "--wait-s", "30"])
+                .args(["--connect", endpoint])
                 .stdout(out)
                 .stderr(Stdio::null())
                 .spawn()
