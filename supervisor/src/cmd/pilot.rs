@@ -70,7 +70,7 @@ enum What {
 
 impl Args {
     pub(crate) fn run(&self) -> anyhow::Result<()> {
-        if !self.link.listen.is_empty() || !self.link.connect.is_empty() {
+        if self.link.given() {
             return self.sent_from_shore();
         }
         let (prefix, _) = supervisor::watch::find_live_run(self.prefix.as_deref(), self.wait_s)?;

@@ -293,7 +293,7 @@ impl Launcher {
 }
 
 /// The simulated NMEA ship of a hardware-in-the-loop run: started before the loop,
-/// ended (SIGTERM, then waited for) when this is dropped, after the loop.
+/// ended (SIGTERM, then killed if still there after a grace) when this is dropped, after the loop.
 pub struct NmeaShip(Child);
 
 impl Launcher {
@@ -311,7 +311,7 @@ impl Launcher {
 }
 
 /// `supervisor nmea-server` serving the loop to chart plotters: started after
-/// the loop's processes, ended (SIGTERM, then waited for) when dropped.
+/// the loop's processes, ended (SIGTERM, then killed if still there after a grace) when dropped.
 pub struct NmeaServer(Child);
 
 impl Launcher {
@@ -338,7 +338,7 @@ impl Launcher {
 }
 
 /// `supervisor telemetry` telling the shore about the loop: started after the
-/// loop's processes, ended (SIGTERM, then waited for) when dropped, which is
+/// loop's processes, ended (SIGTERM, then killed if still there after a grace) when dropped, which is
 /// after the run's summary is written, so that it goes out too.
 pub struct Telemetry(Child);
 
@@ -389,26 +389,19 @@ impl Launcher {
 
 impl Drop for Telemetry {
     fn drop(&mut self) {
-        end_companion(&mut self.0);
+        super::companion::end_named(&mut self.0, "telemetry");
     }
-}
-
-/// Ends a process that lives beside the loop: SIGTERM, then waited for.
-fn end_companion(child: &mut Child) {
-    let pid = nix::unistd::Pid::from_raw(child.id() as i32);
-    let _ = nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGTERM);
-    let _ = child.wait();
 }
 
 impl Drop for NmeaServer {
     fn drop(&mut self) {
-        end_companion(&mut self.0);
+        super::companion::end_named(&mut self.0, "nmea-server");
     }
 }
 
 impl Drop for NmeaShip {
     fn drop(&mut self) {
-        end_companion(&mut self.0);
+        super::companion::end_named(&mut self.0, "nmea-ship");
     }
 }
 

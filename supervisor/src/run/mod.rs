@@ -16,6 +16,7 @@
 //! - [`latency`]: HdrHistogram recorders and their files;
 //! - [`outputs`]: the summary and the files of the run.
 
+pub mod companion;
 pub mod faults;
 pub mod journal;
 pub mod latency;

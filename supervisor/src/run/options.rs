@@ -152,6 +152,14 @@ pub struct RunOptions {
     pub prefix: Option<String>,
 }
 
+impl RunOptions {
+    /// Whether the command line asks for the telemetry (then its endpoints,
+    /// not the scenario's, are the ones used).
+    pub fn telemetry_given(&self) -> bool {
+        self.telemetry.is_some() || self.telemetry_connect.is_some()
+    }
+}
+
 /// Checks every option against its stated limits before anything is started, so a
 /// bad value is one message naming the option and what was expected, never a
 /// half-started loop. `duration_s` is the option's or the scenario's.

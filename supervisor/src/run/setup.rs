@@ -216,7 +216,7 @@ fn check_telemetry(opts: &RunOptions, scenario: &Scenario) -> anyhow::Result<()>
     let Some(t) = telemetry_plan(opts, scenario) else {
         return Ok(());
     };
-    let from = if opts.telemetry.is_some() || opts.telemetry_connect.is_some() {
+    let from = if opts.telemetry_given() {
         "--telemetry".to_string()
     } else {
         format!("{}: [telemetry]", scenario.path.display())
@@ -259,7 +259,7 @@ pub(crate) struct TelemetryPlan {
 /// `[telemetry]`; each value the command line gives, else the scenario's.
 pub(crate) fn telemetry_plan(opts: &RunOptions, scenario: &Scenario) -> Option<TelemetryPlan> {
     let table = scenario.file.telemetry.as_ref();
-    let (listen, connect) = if opts.telemetry.is_some() || opts.telemetry_connect.is_some() {
+    let (listen, connect) = if opts.telemetry_given() {
         (
             opts.telemetry.iter().cloned().collect(),
             opts.telemetry_connect.iter().cloned().collect(),
@@ -281,13 +281,7 @@ pub(crate) fn telemetry_plan(opts: &RunOptions, scenario: &Scenario) -> Option<T
             crate::telemetry::wire::ship_name_from(&stem)
         });
     Some(TelemetryPlan {
-        link: crate::telemetry::link::LinkArgs {
-            listen,
-            connect,
-            multicast_scouting: false,
-            lease_ms: 3000,
-            retry_max_ms: 500,
-        },
+        link: crate::telemetry::link::LinkArgs::on(listen, connect),
         ship,
         rate_hz: opts
             .telemetry_rate_hz

@@ -29,18 +29,47 @@ pub struct LinkArgs {
     pub multicast_scouting: bool,
     /// Milliseconds without a word from the other side before its link is
     /// counted lost (zenoh's lease; 4 keep-alives are sent in each).
-    #[arg(long, default_value_t = 3000)]
+    #[arg(long, default_value_t = LEASE_MS)]
     pub lease_ms: u64,
     /// Longest wait between two attempts to connect again (ms).
-    #[arg(long, default_value_t = 500)]
+    #[arg(long, default_value_t = RETRY_MAX_MS)]
     pub retry_max_ms: u64,
 }
 
+/// The lease when none is given (ms): long enough for a loaded link, short
+/// enough for a shore view to call a cut cable within seconds.
+const LEASE_MS: u64 = 3000;
+/// The longest wait between two attempts to connect when none is given (ms).
+const RETRY_MAX_MS: u64 = 500;
+
 impl LinkArgs {
+    /// A session on these endpoints with the defaults of the command line.
+    pub fn on(listen: Vec<String>, connect: Vec<String>) -> LinkArgs {
+        LinkArgs {
+            listen,
+            connect,
+            multicast_scouting: false,
+            lease_ms: LEASE_MS,
+            retry_max_ms: RETRY_MAX_MS,
+        }
+    }
+
+    /// Whether any endpoint was given (the network is asked for).
+    pub fn given(&self) -> bool {
+        !self.listen.is_empty() || !self.connect.is_empty()
+    }
+
+    /// The endpoints as a reader is told them: "listening on A, connecting to B".
+    pub fn describe(&self) -> String {
+        let listen = self.listen.iter().map(|e| format!("listening on {e}"));
+        let connect = self.connect.iter().map(|e| format!("connecting to {e}"));
+        listen.chain(connect).collect::<Vec<_>>().join(", ")
+    }
+
     /// Checks the endpoints and numbers, naming the option at fault.
     pub fn check(&self) -> anyhow::Result<()> {
         anyhow::ensure!(
-            !self.listen.is_empty() || !self.connect.is_empty(),
+            self.given(),
             "give at least one --listen or --connect endpoint (e.g. tcp/127.0.0.1:7447)"
         );
         for (opt, list) in [("--listen", &self.listen), ("--connect", &self.connect)] {

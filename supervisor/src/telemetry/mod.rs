@@ -117,7 +117,7 @@ pub fn serve(a: &TelemetryArgs) -> anyhow::Result<()> {
     let events = Tap::<PilotEvent>::open_shallow(&n, service::PILOT_EVENT).ok();
     eprintln!(
         "telemetry: the run under prefix {prefix} as helmsman/{ship}/ on {}; commands from shore: {}",
-        endpoints(&a.link),
+        a.link.describe(),
         if takes_commands { "taken when signed with the access key" } else { "refused" }
     );
     let facts = pid.and_then(crate::watch::run_facts).unwrap_or_default();
@@ -173,16 +173,6 @@ pub fn serve(a: &TelemetryArgs) -> anyhow::Result<()> {
     drop(n);
     crate::watch::clean_up_after(&prefix, pid);
     Ok(())
-}
-
-fn endpoints(l: &LinkArgs) -> String {
-    let mut v: Vec<String> = l
-        .listen
-        .iter()
-        .map(|e| format!("listening on {e}"))
-        .collect();
-    v.extend(l.connect.iter().map(|e| format!("connecting to {e}")));
-    v.join(", ")
 }
 
 /// What the telemetry holds between two sends.

@@ -58,7 +58,7 @@ pub struct WatchArgs {
 impl WatchArgs {
     /// Whether the ship is watched over the network rather than on this machine.
     pub fn remote(&self) -> bool {
-        !self.link.listen.is_empty() || !self.link.connect.is_empty()
+        self.link.given()
     }
 }
 

@@ -273,13 +273,7 @@ pub fn watch(a: &super::WatchArgs) -> anyhow::Result<()> {
     let mut remote = Remote::open(&a.link, a.ship.as_deref())?;
     eprintln!(
         "watch: on zenoh ({}), waiting for {}",
-        a.link
-            .listen
-            .iter()
-            .map(|e| format!("listening on {e}"))
-            .chain(a.link.connect.iter().map(|e| format!("connecting to {e}")))
-            .collect::<Vec<_>>()
-            .join(", "),
+        a.link.describe(),
         a.ship
             .as_deref()
             .map_or("a ship".into(), |s| format!("the ship {s}"))
