@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use control_proc::ControllerKind;
 use studies::campaign::draw::{draw, CampaignFile};
-use studies::campaign::{output, run, Plan};
+use studies::campaign::{output, rows, run, summary, Plan};
 
 /// A small campaign: short paths, so that a test sails in seconds.
 fn small_file(dir: &Path) -> PathBuf {
@@ -85,21 +85,74 @@ fn the_same_seed_gives_the_same_rows_and_shards_merge_into_one_campaign() {
     let (pa, pb) = (dir.join("a.csv"), dir.join("b.csv"));
     output::write_csv(&pa, &a).unwrap();
     output::write_csv(&pb, &b).unwrap();
-    let merged = output::merge(vec![
-        output::read_csv(&pb).unwrap(),
-        output::read_csv(&pa).unwrap(),
-    ])
-    .unwrap();
+    let merged = dir.join("merged.csv");
+    let made = rows::merge_files(&[pb.clone(), pa.clone()], &merged).unwrap();
+    assert_eq!((made.rows, made.draws), (8, 4));
     // Merge keeps the first shard's controller order; both are smc then helm.
-    assert_eq!(merged, whole);
-    let text = |rows| {
-        let p = dir.join("x.csv");
-        output::write_csv(&p, rows).unwrap();
-        std::fs::read_to_string(p).unwrap()
-    };
-    assert_eq!(text(&merged), text(&whole), "byte for byte");
-    // A shard given twice is refused.
-    assert!(output::merge(vec![a.clone(), a]).is_err());
+    assert_eq!(output::read_csv(&merged).unwrap(), whole);
+    let one = dir.join("whole.csv");
+    output::write_csv(&one, &whole).unwrap();
+    assert_eq!(
+        std::fs::read(&merged).unwrap(),
+        std::fs::read(&one).unwrap(),
+        "byte for byte"
+    );
+    // A shard given twice is refused, and so is one whose rows were reordered.
+    let err = rows::merge_files(&[pa.clone(), pa.clone()], &merged).unwrap_err();
+    assert!(format!("{err:#}").contains("in two shards"), "{err:#}");
+    let mut shuffled = a.clone();
+    shuffled.reverse();
+    output::write_csv(&pb, &shuffled).unwrap();
+    let err = rows::merge_files(&[pb], &merged).unwrap_err();
+    assert!(format!("{err:#}").contains("campaign's order"), "{err:#}");
+}
+
+/// The summary's medians and 95th percentiles, found a digit at a time over
+/// rows read again, are those of sorting every value; and the same from the
+/// file as from the rows in memory.
+#[test]
+fn the_summary_read_a_row_at_a_time_is_that_of_all_the_values_sorted() {
+    let dir = temp("summary");
+    let file = small_file(&dir);
+    let all = run(&plan(&file, 6, (0, 1)), &|| {}).unwrap();
+    let s = summary::summarise(7, &all).unwrap();
+    for c in &s.controllers {
+        let mine: Vec<_> = all
+            .iter()
+            .filter(|r| r.controller == c.controller)
+            .collect();
+        for (key, get) in summary::METRICS {
+            let v: Vec<f64> = mine.iter().map(|r| get(r)).collect();
+            let m = &c.metrics[key];
+            assert_eq!(
+                m.median.to_bits(),
+                summary::quantile(&v, 0.5).to_bits(),
+                "{key}"
+            );
+            assert_eq!(
+                m.p95.to_bits(),
+                summary::quantile(&v, 0.95).to_bits(),
+                "{key}"
+            );
+            // A win: the best of its draw (both controllers see the exact state).
+            let wins = (0..6)
+                .filter(|&k| {
+                    let draw: Vec<_> = all.iter().filter(|r| r.draw.index == k).collect();
+                    let best = draw.iter().map(|r| get(r)).fold(f64::INFINITY, f64::min);
+                    draw.iter()
+                        .any(|r| r.controller == c.controller && get(r) == best)
+                })
+                .count();
+            assert_eq!(m.wins, wins, "{key}");
+        }
+    }
+    let csv = dir.join("runs.csv");
+    output::write_csv(&csv, &all).unwrap();
+    let from_file = summary::summarise(7, &rows::CsvRows::new(&csv)).unwrap();
+    assert_eq!(
+        serde_json::to_string(&from_file).unwrap(),
+        serde_json::to_string(&s).unwrap()
+    );
 }
 
 /// With its turns planned as arcs, every draw's track is route-checked: the
@@ -122,11 +175,11 @@ fn a_campaign_with_arcs_route_checks_every_draw_and_says_which_fail() {
         .map(|r| r.draw.index)
         .collect();
     assert!(!failing.is_empty() && failing.len() < 8, "{failing:?}");
-    let s = studies::campaign::summary::summarise(7, &rows);
+    let s = summary::summarise(7, &rows).unwrap();
     let rc = s.route_check.as_ref().unwrap();
     assert_eq!(rc.failing_draws, failing);
     assert_eq!(rc.passing.draws, 8 - failing.len());
-    let md = studies::campaign::summary::markdown(&s);
+    let md = summary::markdown(&s);
     assert!(md.contains("draws that pass the route check"), "{md}");
     let csv = dir.join("runs.csv");
     output::write_csv(&csv, &rows).unwrap();

@@ -78,7 +78,7 @@ fn each_draw_is_sailed_exact_and_through_its_drawn_sensors() {
     assert_ne!(rows[0].draw.sensors, rows[4].draw.sensors);
     // The best on a draw is found among the runs that saw the ship the same way:
     // each way has a winner on each draw.
-    let summary = studies::campaign::summary::summarise(7, &rows);
+    let summary = studies::campaign::summary::summarise(7, &rows).unwrap();
     let wins = |sensed: bool| -> usize {
         summary
             .controllers

@@ -1,12 +1,14 @@
 //! `supervisor campaign`: every controller on thousands of voyages nobody tuned
 //! for (issue 11). Each run's draw depends on (seed, run index) alone
 //! ([`draw::draw`]), runs go in parallel over all cores, and a shard `I/N` runs the
-//! indices congruent to I modulo N, so shards merged ([`output::merge`]) are
+//! indices congruent to I modulo N, so shards merged ([`rows::merge_files`]) are
 //! exactly one campaign.
 
 pub mod draw;
 pub mod figures;
 pub mod output;
+pub mod rows;
+pub mod select;
 pub mod sensed;
 pub mod summary;
 
@@ -52,17 +54,6 @@ fn verdict(s: &Scenario, path: Option<&helm_math::Path>) -> Option<RouteVerdict>
         rudder_share: t.rudder_share,
         passed,
     })
-}
-
-/// The controllers of `rows`, in the order they first appear (the campaign's).
-pub fn controllers_of(rows: &[RunRow]) -> Vec<String> {
-    let mut names: Vec<String> = Vec::new();
-    for r in rows {
-        if !names.contains(&r.controller) {
-            names.push(r.controller.clone());
-        }
-    }
-    names
 }
 
 /// A campaign to run.

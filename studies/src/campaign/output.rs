@@ -1,6 +1,6 @@
 //! `runs.csv` written and read back exactly (Rust prints an f64 with the fewest
 //! digits that read back to the same bits), so that shards merge into exactly
-//! the file of one campaign; and the merge itself.
+//! the file of one campaign ([`crate::campaign::rows::merge_files`]).
 
 use std::path::Path;
 
@@ -117,10 +117,16 @@ pub fn write_csv(path: &Path, rows: &[RunRow]) -> anyhow::Result<()> {
 
 /// Reads a `runs.csv` back; an error names the file, the line and the column.
 pub fn read_csv(path: &Path) -> anyhow::Result<Vec<RunRow>> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let mut lines = text.lines();
-    let header = lines.next().unwrap_or_default();
+    let mut rows = Vec::new();
+    crate::campaign::rows::Rows::each(&crate::campaign::rows::CsvRows::new(path), &mut |r| {
+        rows.push(r.clone());
+        Ok(())
+    })?;
+    Ok(rows)
+}
+
+/// Checks the first line of `path`: the header of one of the file's versions.
+pub(crate) fn check_header(path: &Path, header: &str) -> anyhow::Result<()> {
     let known = [
         COLUMNS_BEFORE_SENSORS,
         COLUMNS_BEFORE_ROUTE_CHECK,
@@ -132,15 +138,10 @@ pub fn read_csv(path: &Path) -> anyhow::Result<Vec<RunRow>> {
             path.display()
         );
     }
-    lines
-        .enumerate()
-        .map(|(i, line)| {
-            parse_line(line).with_context(|| format!("{}: line {}", path.display(), i + 2))
-        })
-        .collect()
+    Ok(())
 }
 
-fn parse_line(line: &str) -> anyhow::Result<RunRow> {
+pub(crate) fn parse_line(line: &str) -> anyhow::Result<RunRow> {
     let mut c: Vec<&str> = line.split(',').collect();
     if [COLUMNS_BEFORE_SENSORS, COLUMNS_BEFORE_ROUTE_CHECK].contains(&c.len()) {
         c.resize(COLUMNS.len(), "");
@@ -207,36 +208,4 @@ fn parse_line(line: &str) -> anyhow::Result<RunRow> {
             })
         },
     })
-}
-
-/// The rows of several shards as one campaign: sorted by run and, within a run,
-/// in the controllers' order of the first shard; a run found twice is an error
-/// (overlapping shards), and so are shards of different controllers.
-pub fn merge(shards: Vec<Vec<RunRow>>) -> anyhow::Result<Vec<RunRow>> {
-    let order = shards
-        .first()
-        .map(|s| crate::campaign::controllers_of(s))
-        .unwrap_or_default();
-    let mut all: Vec<RunRow> = shards.into_iter().flatten().collect();
-    for r in &all {
-        if !order.contains(&r.controller) {
-            bail!(
-                "run {}: controller {} is not in the first shard",
-                r.draw.index,
-                r.controller
-            );
-        }
-    }
-    let rank = |r: &RunRow| order.iter().position(|n| *n == r.controller).unwrap_or(0);
-    all.sort_by_key(|r| (r.draw.index, rank(r)));
-    for w in all.windows(2) {
-        if w[0].draw.index == w[1].draw.index && w[0].controller == w[1].controller {
-            bail!(
-                "run {} of {} is in two shards",
-                w[0].draw.index,
-                w[0].controller
-            );
-        }
-    }
-    Ok(all)
 }

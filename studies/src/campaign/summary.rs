@@ -7,7 +7,8 @@ use std::fmt::Write as _;
 use helm_report::Table;
 use serde::Serialize;
 
-use crate::campaign::RunRow;
+use crate::campaign::rows::{self, Rows};
+use crate::campaign::{select, RunRow};
 
 /// How to read one metric from a row.
 pub type Metric = fn(&RunRow) -> f64;
@@ -94,80 +95,168 @@ fn sensed(controller: &str) -> bool {
     controller.ends_with(crate::campaign::sensed::SENSED)
 }
 
-/// Summarises `rows` (as [`super::output::merge`] orders them), and, where
-/// they were route-checked, the draws that pass apart.
-pub fn summarise(seed: u64, rows: &[RunRow]) -> Summary {
-    let mut s = summarise_all(seed, rows);
-    if rows.iter().any(|r| r.route_check.is_some()) {
-        let passes = |r: &RunRow| r.route_check.is_none_or(|v| v.passed);
-        let mut failing_draws: Vec<u64> = rows
-            .iter()
-            .filter(|r| !passes(r))
-            .map(|r| r.draw.index)
-            .collect();
-        failing_draws.dedup();
-        let kept: Vec<RunRow> = rows.iter().filter(|r| passes(r)).cloned().collect();
-        s.route_check = Some(RouteCheckSummary {
-            failing_draws,
-            passing: Box::new(summarise_all(seed, &kept)),
-        });
-    }
-    s
+/// What one pass gathers of a set of draws (all, or those that pass the
+/// route check): per controller, in the order they first appear.
+#[derive(Default)]
+struct Tally {
+    names: Vec<String>,
+    runs: Vec<usize>,
+    lost: Vec<Vec<u64>>,
+    wins: Vec<[usize; METRICS.len()]>,
+    draws: usize,
 }
 
-fn summarise_all(seed: u64, rows: &[RunRow]) -> Summary {
-    let names = crate::campaign::controllers_of(rows);
-    let mut by_run: BTreeMap<u64, Vec<&RunRow>> = BTreeMap::new();
-    for r in rows {
-        by_run.entry(r.draw.index).or_default().push(r);
+impl Tally {
+    fn index(&mut self, name: &str) -> usize {
+        if let Some(i) = self.names.iter().position(|n| n == name) {
+            return i;
+        }
+        self.names.push(name.to_string());
+        self.runs.push(0);
+        self.lost.push(Vec::new());
+        self.wins.push([0; METRICS.len()]);
+        self.names.len() - 1
     }
-    let controllers = names
-        .iter()
-        .map(|name| {
-            let mine: Vec<&RunRow> = rows.iter().filter(|r| r.controller == *name).collect();
-            let metrics = METRICS
-                .iter()
-                .map(|(key, get)| {
-                    let values: Vec<f64> = mine.iter().map(|r| get(r)).collect();
-                    let wins = by_run
-                        .values()
-                        .filter(|run| {
-                            // Among the controllers that saw the ship the same way.
-                            let best = run
-                                .iter()
-                                .filter(|r| sensed(&r.controller) == sensed(name))
-                                .map(|r| get(r))
-                                .filter(|x| !x.is_nan())
-                                .fold(f64::INFINITY, f64::min);
-                            run.iter().any(|r| r.controller == *name && get(r) == best)
-                        })
-                        .count();
-                    let spread = Spread {
-                        median: quantile(&values, 0.5),
-                        p95: quantile(&values, 0.95),
-                        wins,
-                    };
-                    (key.to_string(), spread)
-                })
-                .collect();
-            ControllerSummary {
-                controller: name.clone(),
-                runs: mine.len(),
-                metrics,
-                lost_runs: mine
-                    .iter()
-                    .filter(|r| r.measured.lost)
-                    .map(|r| r.draw.index)
-                    .collect(),
+
+    /// One draw's rows.
+    fn draw(&mut self, run: &[&RunRow]) {
+        if run.is_empty() {
+            return;
+        }
+        self.draws += 1;
+        let at: Vec<usize> = run.iter().map(|r| self.index(&r.controller)).collect();
+        for (r, &i) in run.iter().zip(&at) {
+            self.runs[i] += 1;
+            if r.measured.lost {
+                self.lost[i].push(r.draw.index);
             }
-        })
-        .collect();
-    Summary {
-        seed,
-        draws: by_run.len(),
-        controllers,
-        route_check: None,
+        }
+        for (m, (_, get)) in METRICS.iter().enumerate() {
+            // Among the controllers that saw the ship the same way.
+            let best = |seen: bool| {
+                run.iter()
+                    .filter(|r| sensed(&r.controller) == seen)
+                    .map(|r| get(r))
+                    .filter(|x| !x.is_nan())
+                    .fold(f64::INFINITY, f64::min)
+            };
+            let (exact, through) = (best(false), best(true));
+            let mut won = vec![false; self.names.len()];
+            for (r, &i) in run.iter().zip(&at) {
+                let b = if sensed(&r.controller) {
+                    through
+                } else {
+                    exact
+                };
+                won[i] |= get(r) == b;
+            }
+            for (i, w) in won.into_iter().enumerate() {
+                self.wins[i][m] += usize::from(w);
+            }
+        }
     }
+
+    /// The summary, given the median and 95th percentile of each of its
+    /// controllers' metrics (in `spreads`, controller by controller).
+    fn summary(self, seed: u64, spreads: &[f64]) -> Summary {
+        let controllers = self
+            .names
+            .into_iter()
+            .enumerate()
+            .map(|(i, controller)| ControllerSummary {
+                controller,
+                runs: self.runs[i],
+                metrics: METRICS
+                    .iter()
+                    .enumerate()
+                    .map(|(m, (key, _))| {
+                        let at = 2 * (i * METRICS.len() + m);
+                        let spread = Spread {
+                            median: spreads[at],
+                            p95: spreads[at + 1],
+                            wins: self.wins[i][m],
+                        };
+                        (key.to_string(), spread)
+                    })
+                    .collect(),
+                lost_runs: self.lost[i].clone(),
+            })
+            .collect();
+        Summary {
+            seed,
+            draws: self.draws,
+            controllers,
+            route_check: None,
+        }
+    }
+}
+
+/// Whether `r` passes the route check (or was not checked).
+fn passes(r: &RunRow) -> bool {
+    r.route_check.is_none_or(|v| v.passed)
+}
+
+/// Where draws were route-checked: the tally of those that pass, and the
+/// failing draws.
+type Checked = Option<(Tally, Vec<u64>)>;
+
+/// The tallies of one pass: all draws, and the route check's split.
+fn tally(rows: &dyn Rows) -> anyhow::Result<(Tally, Checked)> {
+    let (mut all, mut pass, mut failing) = (Tally::default(), Tally::default(), Vec::new());
+    let mut checked = false;
+    let mut run: Vec<RunRow> = Vec::new();
+    let flush = |run: &mut Vec<RunRow>, all: &mut Tally, pass: &mut Tally| {
+        all.draw(&run.iter().collect::<Vec<_>>());
+        pass.draw(&run.iter().filter(|r| passes(r)).collect::<Vec<_>>());
+        run.clear();
+    };
+    rows.each(&mut |r| {
+        if run.first().is_some_and(|f| f.draw.index != r.draw.index) {
+            flush(&mut run, &mut all, &mut pass);
+        }
+        checked |= r.route_check.is_some();
+        if !passes(r) && failing.last() != Some(&r.draw.index) {
+            failing.push(r.draw.index);
+        }
+        run.push(r.clone());
+        Ok(())
+    })?;
+    flush(&mut run, &mut all, &mut pass);
+    Ok((all, checked.then_some((pass, failing))))
+}
+
+/// Summarises `rows` (in the campaign's order, as [`super::rows::merge_files`]
+/// writes them), and, where they were route-checked, the draws that pass
+/// apart. Two passes and the selection's: memory independent of the rows.
+pub fn summarise(seed: u64, rows: &dyn Rows) -> anyhow::Result<Summary> {
+    let (all, checked) = tally(rows)?;
+    let per = |t: &Tally| t.names.len() * METRICS.len();
+    let split = per(&all);
+    let groups = split + checked.as_ref().map_or(0, |(p, _)| per(p));
+    let queries: Vec<(usize, f64)> = (0..groups).flat_map(|g| [(g, 0.5), (g, 0.95)]).collect();
+    let pass_names = checked.as_ref().map(|(p, _)| p.names.clone());
+    let values = |r: &RunRow, emit: &mut dyn FnMut(usize, f64)| {
+        let of = |names: &[String]| names.iter().position(|n| *n == r.controller);
+        if let Some(c) = of(&all.names) {
+            for (m, (_, get)) in METRICS.iter().enumerate() {
+                emit(c * METRICS.len() + m, get(r));
+            }
+        }
+        if let Some(c) = pass_names.as_deref().filter(|_| passes(r)).and_then(of) {
+            for (m, (_, get)) in METRICS.iter().enumerate() {
+                emit(split + c * METRICS.len() + m, get(r));
+            }
+        }
+    };
+    let q = select::quantiles(rows, groups, &queries, &values)?;
+    let mut s = all.summary(seed, &q[..2 * split]);
+    if let Some((pass, failing_draws)) = checked {
+        s.route_check = Some(RouteCheckSummary {
+            failing_draws,
+            passing: Box::new(pass.summary(seed, &q[2 * split..])),
+        });
+    }
+    Ok(s)
 }
 
 /// A median or percentile: infinite is a ship that never got there (the last
@@ -216,12 +305,12 @@ pub fn markdown(s: &Summary) -> String {
 
 /// [`markdown`], and where the draws were route-checked, the deviation near
 /// the turns by how much rudder the tightest turn needs.
-pub fn markdown_with_rows(s: &Summary, rows: &[RunRow]) -> String {
+pub fn markdown_with_rows(s: &Summary, rows: &dyn Rows) -> anyhow::Result<String> {
     let mut out = markdown(s);
     if s.route_check.is_some() {
-        by_share_markdown(&mut out, rows);
+        by_share_markdown(&mut out, rows)?;
     }
-    out
+    Ok(out)
 }
 
 /// The medians and 95th percentiles, and the wins.
@@ -263,44 +352,55 @@ const SHARE_BINS: [f64; 5] = [0.7, 0.8, 0.9, 1.0, f64::INFINITY];
 
 /// Each controller's `max_near_turns_m` (median / 95th percentile) by the
 /// share the draw's tightest turn needs: where the route check's line falls.
-fn by_share_markdown(out: &mut String, rows: &[RunRow]) {
-    let names = crate::campaign::controllers_of(rows);
+fn by_share_markdown(out: &mut String, rows: &dyn Rows) -> anyhow::Result<()> {
+    let names = rows::controllers(rows)?;
+    let bin = |r: &RunRow| {
+        let share = r.route_check?.rudder_share;
+        let mut lo = 0.0;
+        for (b, hi) in SHARE_BINS.iter().enumerate() {
+            if share > lo && share <= *hi {
+                return Some(b);
+            }
+            lo = *hi;
+        }
+        None
+    };
+    let mut draws = [0usize; SHARE_BINS.len()];
+    rows.each(&mut |r| {
+        if let Some(b) = bin(r).filter(|_| names.first() == Some(&r.controller)) {
+            draws[b] += 1;
+        }
+        Ok(())
+    })?;
+    let groups = SHARE_BINS.len() * names.len();
+    let queries: Vec<(usize, f64)> = (0..groups).flat_map(|g| [(g, 0.5), (g, 0.95)]).collect();
+    let values = |r: &RunRow, emit: &mut dyn FnMut(usize, f64)| {
+        if let (Some(b), Some(c)) = (bin(r), names.iter().position(|n| *n == r.controller)) {
+            emit(b * names.len() + c, METRICS[0].1(r));
+        }
+    };
+    let q = select::quantiles(rows, groups, &queries, &values)?;
     let mut head = vec!["tightest turn needs".to_string(), "draws".to_string()];
     head.extend(names.iter().cloned());
     let mut t = Table::new(head);
     let mut lo = 0.0;
-    for hi in SHARE_BINS {
-        let inside = |r: &&RunRow| {
-            r.route_check
-                .is_some_and(|v| v.rudder_share > lo && v.rudder_share <= hi)
-        };
-        let mine: Vec<&RunRow> = rows.iter().filter(inside).collect();
+    for (b, hi) in SHARE_BINS.into_iter().enumerate() {
         let mut row = vec![
             if hi.is_finite() {
                 format!("{lo:.1}-{hi:.1} of the limit")
             } else {
                 format!("over {lo:.1}")
             },
-            mine.iter()
-                .filter(|r| r.controller == names[0])
-                .count()
-                .to_string(),
+            draws[b].to_string(),
         ];
-        for n in &names {
-            let v: Vec<f64> = mine
-                .iter()
-                .filter(|r| r.controller == *n)
-                .map(|r| METRICS[0].1(r))
-                .collect();
-            row.push(format!(
-                "{} / {}",
-                cell(quantile(&v, 0.5)),
-                cell(quantile(&v, 0.95))
-            ));
+        for c in 0..names.len() {
+            let at = 2 * (b * names.len() + c);
+            row.push(format!("{} / {}", cell(q[at]), cell(q[at + 1])));
         }
         t.row(row);
         lo = hi;
     }
     out.push_str("\nmax_near_turns_m (median / 95th percentile) by the share of the rudder limit the draw's tightest turn needs on the design model as the ship is eased onto it:\n\n");
     out.push_str(&t.markdown());
+    Ok(())
 }

@@ -7,7 +7,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context};
 use clap::{Args, Subcommand};
 use control_proc::ControllerKind;
-use studies::campaign::{self, draw::CampaignFile, output, summary, Plan, RunRow};
+use studies::campaign::rows::{self, CsvRows};
+use studies::campaign::{self, draw::CampaignFile, output, summary, Plan};
 
 /// `supervisor campaign ...`.
 #[derive(Args)]
@@ -198,7 +199,11 @@ pub(crate) fn campaign_cmd(a: &CampaignArgs) -> anyhow::Result<()> {
             .collect(),
         set: a.overrides.clone(),
     };
-    let md = write_all(&a.out, &plan, &made, &rows, !a.no_figures)?;
+    let out = &a.out;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    output::write_csv(&out.join("runs.csv"), &rows)?;
+    drop(rows);
+    let md = write_all(out, &plan, &made, !a.no_figures)?;
     if let Some(p) = page {
         p.write(
             &format!(
@@ -212,22 +217,17 @@ pub(crate) fn campaign_cmd(a: &CampaignArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn write_all(
-    out: &Path,
-    plan: &Plan,
-    made: &Made,
-    rows: &[RunRow],
-    figures: bool,
-) -> anyhow::Result<String> {
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    output::write_csv(&out.join("runs.csv"), rows)?;
+/// Everything but `runs.csv` (already in `out`), from it, a row at a time:
+/// one campaign and a merge of its shards write the same bytes.
+fn write_all(out: &Path, plan: &Plan, made: &Made, figures: bool) -> anyhow::Result<String> {
     std::fs::write(
         out.join("campaign.json"),
         serde_json::to_string_pretty(made)?,
     )?;
-    let s = summary::summarise(plan.seed, rows);
+    let rows = &CsvRows::new(&out.join("runs.csv"));
+    let s = summary::summarise(plan.seed, rows)?;
     std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(&s)?)?;
-    let md = summary::markdown_with_rows(&s, rows);
+    let md = summary::markdown_with_rows(&s, rows)?;
     std::fs::write(out.join("summary.md"), &md)?;
     println!("{md}");
     if figures {
@@ -275,28 +275,34 @@ fn merge_cmd(dirs: &[PathBuf], out: &Path, no_figures: bool, partial: bool) -> a
         }
         covered.push(made.shard);
         first.get_or_insert(made);
-        shards.push(output::read_csv(&d.join("runs.csv"))?);
+        shards.push(d.join("runs.csv"));
     }
     let Some(made) = first else {
         bail!("no shard given")
     };
-    let rows = output::merge(shards)?;
-    let draws: std::collections::BTreeSet<u64> = rows.iter().map(|r| r.draw.index).collect();
-    if draws.len() as u64 != made.runs {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    // Merged beside the real name, which it takes only once judged whole.
+    let part = out.join("runs.csv.part");
+    let merged = rows::merge_files(&shards, &part).inspect_err(|_| {
+        let _ = std::fs::remove_file(&part);
+    })?;
+    if merged.draws != made.runs {
         let of = made.shard.1;
         let missing: Vec<u64> = (0..of).filter(|i| !covered.contains(&(*i, of))).collect();
         let what = format!(
             "{} of {} draws present; shards {missing:?} of {of} missing",
-            draws.len(),
-            made.runs
+            merged.draws, made.runs
         );
         // A failed shard must not make a campaign that looks whole.
-        anyhow::ensure!(
-            partial,
-            "campaign merge: {what}: did a shard fail? (--partial merges what there is)"
-        );
+        if !partial {
+            let _ = std::fs::remove_file(&part);
+            bail!("campaign merge: {what}: did a shard fail? (--partial merges what there is)");
+        }
         eprintln!("campaign merge: warning: {what} (--partial)");
     }
+    let runs_csv = out.join("runs.csv");
+    std::fs::rename(&part, &runs_csv)
+        .with_context(|| format!("renaming {} to {}", part.display(), runs_csv.display()))?;
     let file_path = helm_config::shipped::locate(&made.file)?;
     let mut file = CampaignFile::load(&file_path)?;
     file.base_set.extend(made.set.iter().cloned());
@@ -312,5 +318,5 @@ fn merge_cmd(dirs: &[PathBuf], out: &Path, no_figures: bool, partial: bool) -> a
         shard: (0, 1),
         ..made
     };
-    write_all(out, &plan, &whole, &rows, !no_figures).map(drop)
+    write_all(out, &plan, &whole, !no_figures).map(drop)
 }
