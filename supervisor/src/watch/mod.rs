@@ -8,6 +8,7 @@ pub mod pilot;
 pub mod remote;
 pub mod state;
 pub mod view;
+pub mod web;
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -53,6 +54,10 @@ pub struct WatchArgs {
     /// --telemetry`): where to meet it.
     #[command(flatten)]
     pub link: crate::telemetry::link::LinkArgs,
+    /// Also serve the view as a web page on this address, e.g.
+    /// 127.0.0.1:8080 (read-only: the track, rudder, errors and alarms, live).
+    #[arg(long, value_name = "ADDR")]
+    pub web: Option<std::net::SocketAddr>,
 }
 
 impl WatchArgs {
@@ -63,11 +68,15 @@ impl WatchArgs {
 }
 
 /// Where the view's samples come from, and when it is over.
-trait Feed {
+pub trait Feed {
     /// Takes what came into `live`; the lines worth printing.
     fn take(&mut self, live: &mut Live) -> Vec<String>;
     /// Whether the run is over (or the view was told to end).
     fn over(&mut self, live: &Live) -> bool;
+    /// The ship's name where the feed knows it (a remote ship's telemetry).
+    fn source(&self) -> Option<String> {
+        None
+    }
 }
 
 /// The taps of a run on this machine.
@@ -91,8 +100,13 @@ impl Feed for Local<'_> {
 
 /// Watches until the run ends or the user quits; prints the last status.
 pub fn watch(a: &WatchArgs) -> anyhow::Result<()> {
+    // Bound first, so that an address in use is told before any wait.
+    let web = a.web.map(web::Web::serve).transpose()?;
+    if let Some(addr) = a.web {
+        eprintln!("watch: the view's web page is at http://{addr}/");
+    }
     if a.remote() {
-        return remote::watch(a);
+        return remote::watch(a, web.as_ref());
     }
     // The loop first: the view takes only CPU time nothing else wants.
     if let Err(e) = rt_shell::realtime::run_only_when_idle() {
@@ -115,7 +129,13 @@ pub fn watch(a: &WatchArgs) -> anyhow::Result<()> {
     // The keys command the pilot; a run from an older supervisor has no
     // pilot topics, and its view has no keys but q.
     let mut client = (!a.plain).then(|| pilot::Client::open(&n).ok()).flatten();
-    show(a, &mut feed, &mut live, &prefix, client.as_mut())?;
+    show(
+        a,
+        &mut feed,
+        &mut live,
+        (&prefix, web.as_ref()),
+        client.as_mut(),
+    )?;
     println!(
         "watch: {} ({} states seen, {} dropped by the watch)",
         live.status(),
@@ -134,9 +154,17 @@ fn show(
     a: &WatchArgs,
     feed: &mut dyn Feed,
     live: &mut Live,
-    title: &str,
+    (title, web): (&str, Option<&web::Web>),
     client: Option<&mut pilot::Client>,
 ) -> anyhow::Result<()> {
+    let mut paged;
+    let feed: &mut dyn Feed = match web {
+        Some(w) => {
+            paged = web::WebFeed::new(feed, w, title.to_string());
+            &mut paged
+        }
+        None => feed,
+    };
     if a.plain {
         let every = Duration::from_secs_f64(a.every_s.max(0.05));
         while !feed.over(live) {

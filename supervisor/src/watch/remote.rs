@@ -269,7 +269,7 @@ impl Remote {
 
 /// `supervisor watch --connect/--listen`: the view of a ship far away, until
 /// its run's summary comes or the user quits.
-pub fn watch(a: &super::WatchArgs) -> anyhow::Result<()> {
+pub fn watch(a: &super::WatchArgs, web: Option<&super::web::Web>) -> anyhow::Result<()> {
     let mut remote = Remote::open(&a.link, a.ship.as_deref())?;
     eprintln!(
         "watch: on zenoh ({}), waiting for {}",
@@ -286,7 +286,7 @@ pub fn watch(a: &super::WatchArgs) -> anyhow::Result<()> {
         wait: Duration::from_secs_f64(a.wait_s.max(0.0)),
         gave_up: false,
     };
-    super::show(a, &mut feed, &mut live, &title, None)?;
+    super::show(a, &mut feed, &mut live, (&title, web), None)?;
     let gave_up = feed.gave_up;
     println!(
         "watch: {} ({} states seen)  |  {}",
@@ -331,5 +331,9 @@ impl super::Feed for Shore<'_> {
             self.gave_up = true;
         }
         self.gave_up || self.remote.seen.summary.is_some()
+    }
+
+    fn source(&self) -> Option<String> {
+        self.remote.ship.clone()
     }
 }
