@@ -8,6 +8,7 @@
 #![allow(clippy::disallowed_methods)] // the supervisor owns the clock and its threads
 
 pub mod nmea_server;
+pub mod record;
 pub mod run;
 pub mod telemetry;
 pub mod watch;

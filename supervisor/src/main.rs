@@ -30,6 +30,9 @@ enum Command {
     NmeaServer(supervisor::nmea_server::NmeaServerArgs),
     /// Tell the shore about a running loop over zenoh (`watch --connect` shows it).
     Telemetry(supervisor::telemetry::TelemetryArgs),
+    /// Write a running loop to a recording Rerun's viewer opens (.rrd; needs
+    /// the `record` feature).
+    Record(supervisor::record::RecordArgs),
     /// Command a running loop's track-control system: status, standby,
     /// heading DEG, track, ack [NUMBER].
     Pilot(cmd::pilot::Args),
@@ -98,6 +101,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Watch(a) => supervisor::watch::watch(&a),
         Command::NmeaServer(a) => supervisor::nmea_server::serve(&a),
         Command::Telemetry(a) => supervisor::telemetry::serve(&a),
+        Command::Record(a) => supervisor::record::serve(&a),
         Command::Pilot(a) => a.run(),
         Command::Plot(a) => a.run(),
         Command::Manoeuvre(a) => a.run(),

@@ -31,6 +31,13 @@ struct Args {
     /// One short round: checks that it works.
     #[arg(long)]
     quick: bool,
+    /// The modes to run, comma-separated (default all: none, plain, tui,
+    /// telemetry); a table of two is the telemetry's cost alone.
+    #[arg(long, value_delimiter = ',')]
+    modes: Vec<String>,
+    /// A CPU load on every core during every run (stress-ng, else busy threads).
+    #[arg(long)]
+    load: bool,
     /// The supervisor binary (default: next to this one).
     #[arg(long)]
     supervisor: Option<PathBuf>,
@@ -56,6 +63,15 @@ fn main() -> anyhow::Result<()> {
         (a.rounds, a.seconds_per_run)
     };
     let tui_ok = Command::new("script").arg("--version").output().is_ok();
+    for m in &a.modes {
+        anyhow::ensure!(
+            MODES.contains(&m.as_str()),
+            "--modes: {m} is not one of {}",
+            MODES.join(", ")
+        );
+    }
+    let asked = |m: &str| a.modes.is_empty() || a.modes.iter().any(|x| x == m);
+    let load = a.load.then(bench::load::Load::start);
     let mut merged: Vec<Option<hdrhistogram::Histogram<u64>>> = vec![None; MODES.len()];
     let mut table = Table::new([
         "round", "mode", "periods", "misses", "p50 us", "p99 us", "p99.9 us", "max us",
@@ -64,7 +80,7 @@ fn main() -> anyhow::Result<()> {
     for round in 0..rounds {
         for k in 0..MODES.len() {
             let m = (k + round) % MODES.len();
-            if MODES[m] == "tui" && !tui_ok {
+            if (MODES[m] == "tui" && !tui_ok) || !asked(MODES[m]) {
                 continue;
             }
             let dir = a.out.join(format!("round{round}-{}", MODES[m]));
@@ -109,9 +125,15 @@ fn main() -> anyhow::Result<()> {
         "period_ms": a.period_ms,
         "seconds_per_run": seconds,
         "rounds": rounds,
+        "load": load.as_ref().map_or("none", |l| l.kind),
         "modes": {"none": "no watcher", "plain": "supervisor watch --plain --every-s 1", "tui": "supervisor watch in a 140x45 pseudo-terminal (script), its default 4 frames a second", "telemetry": "supervisor run --telemetry tcp/127.0.0.1:PORT (10 states a second over zenoh) with supervisor watch --connect --plain --every-s 1 as the shore, on the same machine"},
         "runs": runs,
     });
+    drop(load);
+    let series: Vec<Series> = series
+        .into_iter()
+        .filter(|s| asked(s.name.trim_start_matches("loop-watch-")))
+        .collect();
     let merged = report(&a.out, "loop", &conditions, &series, machine)?;
     println!("{}", table.markdown());
     if let Some(p) = page {

@@ -79,11 +79,12 @@ impl Args {
             return status(&last_command(&n, self.wait_s)?);
         }
         let command = self.command(|| last_command(&n, self.wait_s))?;
+        // A command is kept for nobody: sent before the controller listens, it
+        // would be lost. Its first rudder command shows it listens, and that
+        // the run's topics exist: a run just starting has none yet.
+        last_command(&n, self.wait_s)?;
         let mut client = Client::open(&n)
             .context("this run has no pilot topics (was it started by an older supervisor?)")?;
-        // A command is kept for nobody: sent before the controller listens, it
-        // would be lost. Its first rudder command shows it listens.
-        last_command(&n, self.wait_s)?;
         let id = client
             .send(command)
             .context("the command could not be published")?;

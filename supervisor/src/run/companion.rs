@@ -1,13 +1,20 @@
-//! Ending the processes that live beside the loop (the NMEA ship, the NMEA
-//! server, the telemetry): asked first, killed if they do not listen, so a
+//! The processes that live beside the loop (the NMEA ship, the NMEA server,
+//! the telemetry, the recorder): started by the launcher, and ended asked
+//! first, killed if they do not listen, so a
 //! companion stuck on a dead network or a full pipe can never keep the
 //! supervisor from exiting after the run.
 
-use std::process::Child;
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
+
+use anyhow::Context;
 
 use nix::sys::signal::{killpg, Signal};
 use nix::unistd::Pid;
+
+use crate::run::launch::Launcher;
+use crate::run::process::Process;
 
 /// How long a companion has after SIGTERM before it is killed: the telemetry
 /// gives its queue 2 s and then closes its session, which needs well under this.
@@ -49,6 +56,156 @@ pub fn end_named(child: &mut Child, name: &str) {
             "supervisor: warning: {name} did not end within {} s of SIGTERM and was killed",
             COMPANION_GRACE_MS / 1000
         );
+    }
+}
+
+/// The simulated NMEA ship of a hardware-in-the-loop run: started before the loop,
+/// ended (SIGTERM, then killed if still there after a grace) when this is dropped, after the loop.
+pub struct NmeaShip(Child);
+
+impl Launcher {
+    /// Starts `plant-proc nmea-ship` with `config`, its ship time 0 at tick 0.
+    pub fn spawn_ship(&self, config: &Path) -> anyhow::Result<NmeaShip> {
+        let mut cmd = Command::new(&self.binaries[Process::Plant]);
+        cmd.arg("nmea-ship")
+            .arg("--config")
+            .arg(config)
+            .arg("--epoch-ns")
+            .arg(self.epoch_ns.to_string());
+        let child = self.start(cmd, "nmea-ship", &self.binaries[Process::Plant])?;
+        Ok(NmeaShip(child))
+    }
+}
+
+/// `supervisor nmea-server` serving the loop to chart plotters: started after
+/// the loop's processes, ended (SIGTERM, then killed if still there after a grace) when dropped.
+pub struct NmeaServer(Child);
+
+impl Launcher {
+    /// Starts `supervisor nmea-server` on `addr` for this run.
+    pub fn spawn_nmea_server(
+        &self,
+        addr: std::net::SocketAddr,
+        origin: Option<(f64, f64)>,
+    ) -> anyhow::Result<NmeaServer> {
+        let me = std::env::current_exe().context("finding the supervisor's own program")?;
+        let mut cmd = Command::new(&me);
+        cmd.arg("nmea-server")
+            .arg("--prefix")
+            .arg(&self.prefix)
+            .arg("--supervisor-pid")
+            .arg(std::process::id().to_string())
+            .arg("--listen")
+            .arg(addr.to_string());
+        if let Some((lat, lon)) = origin {
+            cmd.arg("--origin").arg(format!("{lat},{lon}"));
+        }
+        Ok(NmeaServer(self.start(cmd, "nmea-server", &me)?))
+    }
+}
+
+/// `supervisor telemetry` telling the shore about the loop: started after the
+/// loop's processes, ended (SIGTERM, then killed if still there after a grace) when dropped, which is
+/// after the run's summary is written, so that it goes out too.
+pub struct Telemetry(Child);
+
+impl Launcher {
+    /// Starts `supervisor telemetry` for this run on `link`.
+    pub(crate) fn spawn_telemetry(
+        &self,
+        t: &super::setup::TelemetryPlan,
+        summary: &Path,
+    ) -> anyhow::Result<Telemetry> {
+        let me = std::env::current_exe().context("finding the supervisor's own program")?;
+        let mut cmd = Command::new(&me);
+        cmd.arg("telemetry")
+            .arg("--prefix")
+            .arg(&self.prefix)
+            .arg("--supervisor-pid")
+            .arg(std::process::id().to_string())
+            .arg("--rate-hz")
+            .arg(t.rate_hz.to_string())
+            .arg("--summary")
+            .arg(summary)
+            .arg("--ship")
+            .arg(&t.ship)
+            .arg("--command-log")
+            .arg(summary.with_file_name("remote-commands.jsonl"));
+        for e in &t.link.listen {
+            cmd.arg("--listen").arg(e);
+        }
+        for e in &t.link.connect {
+            cmd.arg("--connect").arg(e);
+        }
+        if let Some(k) = &t.command_key {
+            cmd.arg("--command-key").arg(k);
+        }
+        Ok(Telemetry(spawn_logged(
+            cmd,
+            &summary.with_file_name("telemetry.log"),
+        )?))
+    }
+}
+
+/// Starts `cmd` (the supervisor itself as a companion) in a process group of
+/// its own, its output into its own log beside the summary: it outlives the
+/// loop's processes, whose voices are settled before the summary is written.
+fn spawn_logged(mut cmd: Command, log_path: &Path) -> anyhow::Result<Child> {
+    let log = std::fs::File::create(log_path)
+        .with_context(|| format!("creating {}", log_path.display()))?;
+    std::os::unix::process::CommandExt::process_group(&mut cmd, 0);
+    cmd.stdin(Stdio::null()).stdout(Stdio::null()).stderr(log);
+    let what = format!("{cmd:?}");
+    cmd.spawn().with_context(|| format!("starting {what}"))
+}
+
+impl Drop for Telemetry {
+    fn drop(&mut self) {
+        end_named(&mut self.0, "telemetry");
+    }
+}
+
+impl Drop for NmeaServer {
+    fn drop(&mut self) {
+        end_named(&mut self.0, "nmea-server");
+    }
+}
+
+impl Drop for NmeaShip {
+    fn drop(&mut self) {
+        end_named(&mut self.0, "nmea-ship");
+    }
+}
+
+/// `supervisor record` writing the run to a recording: started after the
+/// loop's processes, ended when dropped, after the run's summary is written,
+/// so that it goes into the recording too.
+pub struct Recorder(Child);
+
+impl Launcher {
+    /// Starts `supervisor record` for this run into `file`.
+    pub(crate) fn spawn_recorder(&self, file: &Path, summary: &Path) -> anyhow::Result<Recorder> {
+        let me = std::env::current_exe().context("finding the supervisor's own program")?;
+        let mut cmd = Command::new(&me);
+        cmd.arg("record")
+            .arg("--prefix")
+            .arg(&self.prefix)
+            .arg("--supervisor-pid")
+            .arg(std::process::id().to_string())
+            .arg("--out")
+            .arg(file)
+            .arg("--summary")
+            .arg(summary);
+        Ok(Recorder(spawn_logged(
+            cmd,
+            &summary.with_file_name("record.log"),
+        )?))
+    }
+}
+
+impl Drop for Recorder {
+    fn drop(&mut self) {
+        end_named(&mut self.0, "record");
     }
 }
 

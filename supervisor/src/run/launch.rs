@@ -230,7 +230,12 @@ pub struct Launcher {
 
 impl Launcher {
     /// Starts `cmd` for the process called `name`, its stderr to the voices.
-    fn start(&self, mut cmd: Command, name: &'static str, what: &Path) -> anyhow::Result<Child> {
+    pub(super) fn start(
+        &self,
+        mut cmd: Command,
+        name: &'static str,
+        what: &Path,
+    ) -> anyhow::Result<Child> {
         // Own process group: a terminal's Ctrl-C reaches the supervisor only, which
         // then stops the children by its ladder.
         std::os::unix::process::CommandExt::process_group(&mut cmd, 0);
@@ -289,119 +294,6 @@ impl Launcher {
             cmd.arg("--timer-slack-ns").arg(ns.to_string());
         }
         self.start(cmd, p.name(), &self.binaries[p])
-    }
-}
-
-/// The simulated NMEA ship of a hardware-in-the-loop run: started before the loop,
-/// ended (SIGTERM, then killed if still there after a grace) when this is dropped, after the loop.
-pub struct NmeaShip(Child);
-
-impl Launcher {
-    /// Starts `plant-proc nmea-ship` with `config`, its ship time 0 at tick 0.
-    pub fn spawn_ship(&self, config: &Path) -> anyhow::Result<NmeaShip> {
-        let mut cmd = Command::new(&self.binaries[Process::Plant]);
-        cmd.arg("nmea-ship")
-            .arg("--config")
-            .arg(config)
-            .arg("--epoch-ns")
-            .arg(self.epoch_ns.to_string());
-        let child = self.start(cmd, "nmea-ship", &self.binaries[Process::Plant])?;
-        Ok(NmeaShip(child))
-    }
-}
-
-/// `supervisor nmea-server` serving the loop to chart plotters: started after
-/// the loop's processes, ended (SIGTERM, then killed if still there after a grace) when dropped.
-pub struct NmeaServer(Child);
-
-impl Launcher {
-    /// Starts `supervisor nmea-server` on `addr` for this run.
-    pub fn spawn_nmea_server(
-        &self,
-        addr: std::net::SocketAddr,
-        origin: Option<(f64, f64)>,
-    ) -> anyhow::Result<NmeaServer> {
-        let me = std::env::current_exe().context("finding the supervisor's own program")?;
-        let mut cmd = Command::new(&me);
-        cmd.arg("nmea-server")
-            .arg("--prefix")
-            .arg(&self.prefix)
-            .arg("--supervisor-pid")
-            .arg(std::process::id().to_string())
-            .arg("--listen")
-            .arg(addr.to_string());
-        if let Some((lat, lon)) = origin {
-            cmd.arg("--origin").arg(format!("{lat},{lon}"));
-        }
-        Ok(NmeaServer(self.start(cmd, "nmea-server", &me)?))
-    }
-}
-
-/// `supervisor telemetry` telling the shore about the loop: started after the
-/// loop's processes, ended (SIGTERM, then killed if still there after a grace) when dropped, which is
-/// after the run's summary is written, so that it goes out too.
-pub struct Telemetry(Child);
-
-impl Launcher {
-    /// Starts `supervisor telemetry` for this run on `link`.
-    pub(crate) fn spawn_telemetry(
-        &self,
-        t: &super::setup::TelemetryPlan,
-        summary: &Path,
-    ) -> anyhow::Result<Telemetry> {
-        let me = std::env::current_exe().context("finding the supervisor's own program")?;
-        let mut cmd = Command::new(&me);
-        cmd.arg("telemetry")
-            .arg("--prefix")
-            .arg(&self.prefix)
-            .arg("--supervisor-pid")
-            .arg(std::process::id().to_string())
-            .arg("--rate-hz")
-            .arg(t.rate_hz.to_string())
-            .arg("--summary")
-            .arg(summary)
-            .arg("--ship")
-            .arg(&t.ship)
-            .arg("--command-log")
-            .arg(summary.with_file_name("remote-commands.jsonl"));
-        for e in &t.link.listen {
-            cmd.arg("--listen").arg(e);
-        }
-        for e in &t.link.connect {
-            cmd.arg("--connect").arg(e);
-        }
-        if let Some(k) = &t.command_key {
-            cmd.arg("--command-key").arg(k);
-        }
-        // Its own log beside the summary: it outlives the other processes'
-        // voices, which are settled before the summary is written.
-        let log_path = summary.with_file_name("telemetry.log");
-        let log = std::fs::File::create(&log_path)
-            .with_context(|| format!("creating {}", log_path.display()))?;
-        std::os::unix::process::CommandExt::process_group(&mut cmd, 0);
-        cmd.stdin(Stdio::null()).stdout(Stdio::null()).stderr(log);
-        let child = cmd
-            .spawn()
-            .with_context(|| format!("starting {} (telemetry)", me.display()))?;
-        Ok(Telemetry(child))
-    }
-}
-
-impl Drop for Telemetry {
-    fn drop(&mut self) {
-        super::companion::end_named(&mut self.0, "telemetry");
-    }
-}
-
-impl Drop for NmeaServer {
-    fn drop(&mut self) {
-        super::companion::end_named(&mut self.0, "nmea-server");
-    }
-}
-
-impl Drop for NmeaShip {
-    fn drop(&mut self) {
-        super::companion::end_named(&mut self.0, "nmea-ship");
     }
 }
 

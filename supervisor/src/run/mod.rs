@@ -138,8 +138,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
     for p in Process::ALL {
         children.0[p].child = Some(launcher.spawn(p, &configs[p])?);
     }
-    let server = nmea_server(opts, &launcher);
-    let telemetry = telemetry(opts, &launcher, &plan);
+    let (server, telemetry, recorder) = companions(opts, &launcher, &plan);
     let rules = Rules {
         control_period_s: plan.control_period_s,
         saturation_fault_s: opts.saturation_fault_s,
@@ -176,7 +175,7 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
     summary.process_lines_not_shown = voices.dropped();
     r.conclude(&w, &mut summary);
     // After the summary is written: the telemetry sends it to the shore as it ends.
-    drop(telemetry);
+    drop((telemetry, recorder));
     let all_exited = r.children.all_exited();
     rt_shell::ipc::cleanup_dead_nodes(&r.node);
     drop(r);
@@ -189,9 +188,33 @@ pub fn run(opts: &RunOptions) -> anyhow::Result<Summary> {
     Ok(summary)
 }
 
+/// The processes beside the loop that the options ask for: the NMEA server,
+/// the telemetry, the recorder.
+fn companions(
+    opts: &RunOptions,
+    launcher: &Launcher,
+    plan: &Plan,
+) -> (
+    Option<companion::NmeaServer>,
+    Option<companion::Telemetry>,
+    Option<companion::Recorder>,
+) {
+    let recorder = opts.record.as_ref().and_then(|f| {
+        launcher
+            .spawn_recorder(f, &opts.out.join("summary.json"))
+            .map_err(|e| eprintln!("supervisor: warning: {e:#}: no recording"))
+            .ok()
+    });
+    (
+        nmea_server(opts, launcher),
+        telemetry(opts, launcher, plan),
+        recorder,
+    )
+}
+
 /// `--nmea-tcp`'s server. The loop runs already: a server that cannot start
 /// is said, not fatal.
-fn nmea_server(opts: &RunOptions, launcher: &Launcher) -> Option<launch::NmeaServer> {
+fn nmea_server(opts: &RunOptions, launcher: &Launcher) -> Option<companion::NmeaServer> {
     opts.nmea_tcp.and_then(|addr| {
         launcher
             .spawn_nmea_server(addr, opts.nmea_origin)
@@ -202,7 +225,7 @@ fn nmea_server(opts: &RunOptions, launcher: &Launcher) -> Option<launch::NmeaSer
 
 /// `--telemetry`'s process. The loop runs already: one that cannot start is
 /// said, not fatal.
-fn telemetry(opts: &RunOptions, launcher: &Launcher, plan: &Plan) -> Option<launch::Telemetry> {
+fn telemetry(opts: &RunOptions, launcher: &Launcher, plan: &Plan) -> Option<companion::Telemetry> {
     let t = setup::telemetry_plan(opts, &plan.scenario)?;
     launcher
         .spawn_telemetry(&t, &opts.out.join("summary.json"))

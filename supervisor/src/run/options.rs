@@ -147,6 +147,10 @@ pub struct RunOptions {
     /// telemetry refuses every one. Each is recorded in remote-commands.jsonl.
     #[arg(long, value_name = "FILE")]
     pub telemetry_command_key: Option<PathBuf>,
+    /// Also write the run to this recording for Rerun's viewer (`.rrd`,
+    /// `supervisor record`; needs a supervisor built with `--features record`).
+    #[arg(long, value_name = "FILE.rrd")]
+    pub record: Option<PathBuf>,
     /// iceoryx2 prefix (default: fresh per run; tests set it to find the run).
     #[arg(long, hide = true)]
     pub prefix: Option<String>,

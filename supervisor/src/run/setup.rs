@@ -76,6 +76,9 @@ pub(super) fn plan(opts: &RunOptions) -> anyhow::Result<Plan> {
     check_spin_under_fifo(opts, &scenario)?;
     check_nmea_tcp(opts, &scenario)?;
     check_telemetry(opts, &scenario)?;
+    if let Some(f) = &opts.record {
+        crate::record::check_path(f)?;
+    }
     Ok(Plan {
         periods: scenario.periods(duration_s),
         scenario,

@@ -293,18 +293,39 @@ fn tui(
 
 /// Drains both taps in sample order: each state, then the commands that answer it.
 fn take(states: &Tap<ShipState>, commands: &Tap<RudderCommand>, live: &mut Live) {
+    for s in in_order(states, commands) {
+        match s {
+            Tapped::State(s) => live.on_state(s),
+            Tapped::Command(c) => live.on_command(c),
+        }
+    }
+}
+
+/// A sample a tap gave.
+pub enum Tapped {
+    /// A state.
+    State(ShipState),
+    /// A command.
+    Command(RudderCommand),
+}
+
+/// What the taps hold, in the loop's order: each command after the state it
+/// answers and before the next.
+pub(crate) fn in_order(states: &Tap<ShipState>, commands: &Tap<RudderCommand>) -> Vec<Tapped> {
     let mut ss = Vec::new();
     let mut cs = Vec::new();
     states.drain(|s| ss.push(s));
     commands.drain(|c| cs.push(c));
+    let mut out = Vec::with_capacity(ss.len() + cs.len());
     let mut cs = cs.into_iter().peekable();
     for s in ss {
         while let Some(c) = cs.next_if(|c| c.state_sequence < s.sequence) {
-            live.on_command(c);
+            out.push(Tapped::Command(c));
         }
-        live.on_state(s);
+        out.push(Tapped::State(s));
     }
-    cs.for_each(|c| live.on_command(c));
+    out.extend(cs.map(Tapped::Command));
+    out
 }
 
 /// The run to watch: `--prefix`, or the one live run (waiting `--wait-s` for it).
