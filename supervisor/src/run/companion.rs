@@ -4,7 +4,7 @@
 //! companion stuck on a dead network or a full pipe can never keep the
 //! supervisor from exiting after the run.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -59,13 +59,25 @@ pub fn end_named(child: &mut Child, name: &str) {
     }
 }
 
-/// The simulated NMEA ship of a hardware-in-the-loop run: started before the loop,
-/// ended (SIGTERM, then killed if still there after a grace) when this is dropped, after the loop.
-pub struct NmeaShip(Child);
+/// A process beside the loop, named as its warnings say it: ended (SIGTERM,
+/// then killed if still there after the grace) when dropped. The NMEA ship
+/// is dropped after the loop; the NMEA server with it; the telemetry and the
+/// recorder after the run's summary is written, so that it goes out too.
+pub struct Companion {
+    child: Child,
+    name: &'static str,
+}
+
+impl Drop for Companion {
+    fn drop(&mut self) {
+        end_named(&mut self.child, self.name);
+    }
+}
 
 impl Launcher {
-    /// Starts `plant-proc nmea-ship` with `config`, its ship time 0 at tick 0.
-    pub fn spawn_ship(&self, config: &Path) -> anyhow::Result<NmeaShip> {
+    /// Starts `plant-proc nmea-ship` with `config`, its ship time 0 at tick 0
+    /// (the simulated NMEA ship of a hardware-in-the-loop run).
+    pub fn spawn_ship(&self, config: &Path) -> anyhow::Result<Companion> {
         let mut cmd = Command::new(&self.binaries[Process::Plant]);
         cmd.arg("nmea-ship")
             .arg("--config")
@@ -73,57 +85,53 @@ impl Launcher {
             .arg("--epoch-ns")
             .arg(self.epoch_ns.to_string());
         let child = self.start(cmd, "nmea-ship", &self.binaries[Process::Plant])?;
-        Ok(NmeaShip(child))
+        Ok(Companion {
+            child,
+            name: "nmea-ship",
+        })
     }
-}
 
-/// `supervisor nmea-server` serving the loop to chart plotters: started after
-/// the loop's processes, ended (SIGTERM, then killed if still there after a grace) when dropped.
-pub struct NmeaServer(Child);
+    /// The supervisor itself as the companion `subcommand` of this run: told
+    /// the run's prefix and this supervisor's pid.
+    fn supervisor_companion(&self, subcommand: &str) -> anyhow::Result<(Command, PathBuf)> {
+        let me = std::env::current_exe().context("finding the supervisor's own program")?;
+        let mut cmd = Command::new(&me);
+        cmd.arg(subcommand)
+            .arg("--prefix")
+            .arg(&self.prefix)
+            .arg("--supervisor-pid")
+            .arg(std::process::id().to_string());
+        Ok((cmd, me))
+    }
 
-impl Launcher {
-    /// Starts `supervisor nmea-server` on `addr` for this run.
+    /// Starts `supervisor nmea-server` on `addr` for this run, serving the
+    /// loop to chart plotters.
     pub fn spawn_nmea_server(
         &self,
         addr: std::net::SocketAddr,
         origin: Option<(f64, f64)>,
-    ) -> anyhow::Result<NmeaServer> {
-        let me = std::env::current_exe().context("finding the supervisor's own program")?;
-        let mut cmd = Command::new(&me);
-        cmd.arg("nmea-server")
-            .arg("--prefix")
-            .arg(&self.prefix)
-            .arg("--supervisor-pid")
-            .arg(std::process::id().to_string())
-            .arg("--listen")
-            .arg(addr.to_string());
+    ) -> anyhow::Result<Companion> {
+        let (mut cmd, me) = self.supervisor_companion("nmea-server")?;
+        cmd.arg("--listen").arg(addr.to_string());
         if let Some((lat, lon)) = origin {
             cmd.arg("--origin").arg(format!("{lat},{lon}"));
         }
-        Ok(NmeaServer(self.start(cmd, "nmea-server", &me)?))
+        let child = self.start(cmd, "nmea-server", &me)?;
+        Ok(Companion {
+            child,
+            name: "nmea-server",
+        })
     }
-}
 
-/// `supervisor telemetry` telling the shore about the loop: started after the
-/// loop's processes, ended (SIGTERM, then killed if still there after a grace) when dropped, which is
-/// after the run's summary is written, so that it goes out too.
-pub struct Telemetry(Child);
-
-impl Launcher {
-    /// Starts `supervisor telemetry` for this run on `link`.
+    /// Starts `supervisor telemetry` for this run on `link`, telling the
+    /// shore about the loop.
     pub(crate) fn spawn_telemetry(
         &self,
         t: &super::setup::TelemetryPlan,
         summary: &Path,
-    ) -> anyhow::Result<Telemetry> {
-        let me = std::env::current_exe().context("finding the supervisor's own program")?;
-        let mut cmd = Command::new(&me);
-        cmd.arg("telemetry")
-            .arg("--prefix")
-            .arg(&self.prefix)
-            .arg("--supervisor-pid")
-            .arg(std::process::id().to_string())
-            .arg("--rate-hz")
+    ) -> anyhow::Result<Companion> {
+        let (mut cmd, _) = self.supervisor_companion("telemetry")?;
+        cmd.arg("--rate-hz")
             .arg(t.rate_hz.to_string())
             .arg("--summary")
             .arg(summary)
@@ -140,10 +148,22 @@ impl Launcher {
         if let Some(k) = &t.command_key {
             cmd.arg("--command-key").arg(k);
         }
-        Ok(Telemetry(spawn_logged(
-            cmd,
-            &summary.with_file_name("telemetry.log"),
-        )?))
+        let child = spawn_logged(cmd, &summary.with_file_name("telemetry.log"))?;
+        Ok(Companion {
+            child,
+            name: "telemetry",
+        })
+    }
+
+    /// Starts `supervisor record` for this run into `file`.
+    pub(crate) fn spawn_recorder(&self, file: &Path, summary: &Path) -> anyhow::Result<Companion> {
+        let (mut cmd, _) = self.supervisor_companion("record")?;
+        cmd.arg("--out").arg(file).arg("--summary").arg(summary);
+        let child = spawn_logged(cmd, &summary.with_file_name("record.log"))?;
+        Ok(Companion {
+            child,
+            name: "record",
+        })
     }
 }
 
@@ -157,56 +177,6 @@ fn spawn_logged(mut cmd: Command, log_path: &Path) -> anyhow::Result<Child> {
     cmd.stdin(Stdio::null()).stdout(Stdio::null()).stderr(log);
     let what = format!("{cmd:?}");
     cmd.spawn().with_context(|| format!("starting {what}"))
-}
-
-impl Drop for Telemetry {
-    fn drop(&mut self) {
-        end_named(&mut self.0, "telemetry");
-    }
-}
-
-impl Drop for NmeaServer {
-    fn drop(&mut self) {
-        end_named(&mut self.0, "nmea-server");
-    }
-}
-
-impl Drop for NmeaShip {
-    fn drop(&mut self) {
-        end_named(&mut self.0, "nmea-ship");
-    }
-}
-
-/// `supervisor record` writing the run to a recording: started after the
-/// loop's processes, ended when dropped, after the run's summary is written,
-/// so that it goes into the recording too.
-pub struct Recorder(Child);
-
-impl Launcher {
-    /// Starts `supervisor record` for this run into `file`.
-    pub(crate) fn spawn_recorder(&self, file: &Path, summary: &Path) -> anyhow::Result<Recorder> {
-        let me = std::env::current_exe().context("finding the supervisor's own program")?;
-        let mut cmd = Command::new(&me);
-        cmd.arg("record")
-            .arg("--prefix")
-            .arg(&self.prefix)
-            .arg("--supervisor-pid")
-            .arg(std::process::id().to_string())
-            .arg("--out")
-            .arg(file)
-            .arg("--summary")
-            .arg(summary);
-        Ok(Recorder(spawn_logged(
-            cmd,
-            &summary.with_file_name("record.log"),
-        )?))
-    }
-}
-
-impl Drop for Recorder {
-    fn drop(&mut self) {
-        end_named(&mut self.0, "record");
-    }
 }
 
 #[cfg(test)]

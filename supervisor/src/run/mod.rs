@@ -195,9 +195,9 @@ fn companions(
     launcher: &Launcher,
     plan: &Plan,
 ) -> (
-    Option<companion::NmeaServer>,
-    Option<companion::Telemetry>,
-    Option<companion::Recorder>,
+    Option<companion::Companion>,
+    Option<companion::Companion>,
+    Option<companion::Companion>,
 ) {
     let recorder = opts.record.as_ref().and_then(|f| {
         launcher
@@ -214,7 +214,7 @@ fn companions(
 
 /// `--nmea-tcp`'s server. The loop runs already: a server that cannot start
 /// is said, not fatal.
-fn nmea_server(opts: &RunOptions, launcher: &Launcher) -> Option<companion::NmeaServer> {
+fn nmea_server(opts: &RunOptions, launcher: &Launcher) -> Option<companion::Companion> {
     opts.nmea_tcp.and_then(|addr| {
         launcher
             .spawn_nmea_server(addr, opts.nmea_origin)
@@ -225,7 +225,7 @@ fn nmea_server(opts: &RunOptions, launcher: &Launcher) -> Option<companion::Nmea
 
 /// `--telemetry`'s process. The loop runs already: one that cannot start is
 /// said, not fatal.
-fn telemetry(opts: &RunOptions, launcher: &Launcher, plan: &Plan) -> Option<companion::Telemetry> {
+fn telemetry(opts: &RunOptions, launcher: &Launcher, plan: &Plan) -> Option<companion::Companion> {
     let t = setup::telemetry_plan(opts, &plan.scenario)?;
     launcher
         .spawn_telemetry(&t, &opts.out.join("summary.json"))
